@@ -1,0 +1,181 @@
+"""Reconstruction kernels: one value object for time and for space.
+
+A kernel ``w(x)`` turns uniformly spaced samples ``f[k]`` into a continuous
+signal::
+
+    f(x) = sum_k  c[k] * w(x - k)
+
+where ``c = f`` for an interpolating kernel and ``c = prefilter(f)`` for the
+cubic B-spline used as an interpolator.  Uniformly spaced keyframes are such
+a signal along time, and an image row is one along x: in-betweening ``n``
+frames per interval is upsampling the key sequence by ``n + 1`` in time, and
+resizing an image is resampling its rows and columns.  That is why
+``interp.Track`` and ``imaging.resize`` take the very same ``Kernel`` objects.
+
+On the interval between keys ``i`` and ``i + 1`` at fraction ``u`` in [0, 1)
+a kernel of support 2 uses the four taps ``i-1, i, i+1, i+2`` with weights::
+
+    [w(u + 1), w(u), w(u - 1), w(u - 2)] = [1 u u^2 u^3] @ basis
+
+``Kernel.basis()`` returns that 4x4 matrix; for Catmull-Rom it is the seed's
+``1/2 [[0,2,0,0],[-1,0,1,0],[2,-5,4,-1],[-1,3,-3,1]]`` and for the uniform
+cubic B-spline the seed's matrix (written there for ``[t^3 t^2 t 1]``) with
+its rows reversed, over 6.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+
+class KernelError(ValueError):
+    """An unknown kernel name or a parameter out of range."""
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """A reconstruction kernel as a value.
+
+    Attributes:
+        name: the name ``interp.kernel`` knows it by.
+        support: radius ``r``: ``w(x) = 0`` for ``|x| >= r``.
+        weight: vectorised ``w(x)`` on a float array of offsets.
+        interpolating: the reconstruction passes through the samples.  For
+            kernels without a prefilter this means ``w(0) = 1`` and
+            ``w(n) = 0`` at every other integer; for ``bspline-interp`` it
+            holds after the prefilter (``w`` itself is the B-spline).
+        continuity: ``k`` such that the reconstruction is C^k (-1: not even
+            continuous, as the box).
+        prefilter_poles: poles of the recursive prefilter that turns samples
+            into coefficients (``(sqrt(3) - 2,)`` for the cubic B-spline);
+            empty when the samples are the coefficients.
+        params: the parameters the kernel was built with (``a`` for Keys).
+    """
+
+    name: str
+    support: float
+    weight: Callable[[np.ndarray], np.ndarray] = field(repr=False, compare=False)
+    interpolating: bool
+    continuity: int
+    prefilter_poles: tuple[float, ...] = ()
+    params: tuple[tuple[str, float], ...] = ()
+
+    def __call__(self, offsets) -> np.ndarray:
+        """Weights ``w(x)`` for an array of offsets ``x`` (any shape)."""
+        return self.weight(np.asarray(offsets, dtype=np.float64))
+
+    @property
+    def taps(self) -> int:
+        """Samples that contribute to one point at unit scale: ``2 * ceil(support)``."""
+        return 2 * int(np.ceil(self.support))
+
+    @property
+    def has_prefilter(self) -> bool:
+        return bool(self.prefilter_poles)
+
+    def basis(self) -> np.ndarray:
+        """The 4x4 matrix ``B`` with ``weights(u) = [1 u u^2 u^3] @ B``.
+
+        Rows are powers of ``u``; columns the taps ``i-1, i, i+1, i+2``.  Only
+        defined for piecewise-cubic kernels of support at most 2; it is found by
+        sampling the weights at four fractions and solving the Vandermonde
+        system, which is exact for cubic pieces (up to rounding).
+        """
+        if self.support > 2 or self.name == "lanczos3":
+            raise KernelError(f"kernel {self.name!r} is not a piecewise cubic of support <= 2: no 4x4 basis")
+        fractions = np.array([0.125, 0.375, 0.625, 0.875])
+        vandermonde = fractions[:, None] ** np.arange(4)[None, :]
+        weights = self(fractions[:, None] - np.arange(-1, 3)[None, :])
+        return np.linalg.solve(vandermonde, weights)
+
+    def tap_weights(self, fractions) -> np.ndarray:
+        """Weights of the four taps ``i-1 .. i+2`` at fractions ``u`` (shape ``u.shape + (4,)``)."""
+        fractions = np.asarray(fractions, dtype=np.float64)
+        return self(fractions[..., None] - np.arange(-1, 3))
+
+
+def _box(x: np.ndarray) -> np.ndarray:
+    # Half-open [-1/2, 1/2) so that a sample exactly between two pixels takes one, not both.
+    return ((x >= -0.5) & (x < 0.5)).astype(np.float64)
+
+
+def _tent(x: np.ndarray) -> np.ndarray:
+    return np.maximum(0.0, 1.0 - np.abs(x))
+
+
+def _keys(a: float) -> Callable[[np.ndarray], np.ndarray]:
+    """Keys (1981) cubic convolution.
+
+    w(x) = (a+2)|x|^3 - (a+3)|x|^2 + 1          for |x| < 1
+           a|x|^3 - 5a|x|^2 + 8a|x| - 4a         for 1 <= |x| < 2
+           0                                     otherwise
+    C1 for every a; a = -1/2 reproduces quadratics and equals Catmull-Rom.
+    """
+
+    def weight(x: np.ndarray) -> np.ndarray:
+        ax = np.abs(x)
+        inner = ((a + 2.0) * ax - (a + 3.0)) * ax * ax + 1.0
+        outer = ((a * ax - 5.0 * a) * ax + 8.0 * a) * ax - 4.0 * a
+        return np.where(ax < 1.0, inner, np.where(ax < 2.0, outer, 0.0))
+
+    return weight
+
+
+def _cubic_bspline(x: np.ndarray) -> np.ndarray:
+    """Uniform cubic B-spline: (4 - 6x^2 + 3|x|^3)/6 on |x| < 1, (2 - |x|)^3/6 on 1 <= |x| < 2."""
+    ax = np.abs(x)
+    inner = (4.0 - 6.0 * ax * ax + 3.0 * ax ** 3) / 6.0
+    outer = (2.0 - ax) ** 3 / 6.0
+    return np.where(ax < 1.0, inner, np.where(ax < 2.0, outer, 0.0))
+
+
+def _lanczos(lobes: int) -> Callable[[np.ndarray], np.ndarray]:
+    """Lanczos window: sinc(x) sinc(x / lobes) on |x| < lobes (np.sinc is the normalised sinc)."""
+
+    def weight(x: np.ndarray) -> np.ndarray:
+        return np.where(np.abs(x) < lobes, np.sinc(x) * np.sinc(x / lobes), 0.0)
+
+    return weight
+
+
+#: The pole of the cubic B-spline's interpolation prefilter, 1 / (4 + 1/z) + ... = 0.
+BSPLINE3_POLE = float(np.sqrt(3.0) - 2.0)
+
+KERNEL_NAMES = ("nearest", "linear", "catmull-rom", "keys", "bspline", "bspline-interp", "lanczos3")
+
+
+def kernel(name: str | Kernel, **params) -> Kernel:
+    """Look a kernel up by name; a ``Kernel`` passes through unchanged.
+
+    ``keys`` takes ``a`` (default -0.5, i.e. Catmull-Rom; -0.75 is OpenCV's).
+    """
+    if isinstance(name, Kernel):
+        if params:
+            raise KernelError(f"kernel {name.name!r} is already built; parameters {sorted(params)} cannot apply")
+        return name
+    if not isinstance(name, str):
+        raise KernelError(f"kernel must be a name or a Kernel, got {type(name).__name__}")
+    allowed = {"keys": {"a"}}.get(name, set())
+    unknown = set(params) - allowed
+    if unknown:
+        raise KernelError(f"kernel {name!r} takes no parameter {sorted(unknown)[0]!r}")
+    if name == "nearest":
+        return Kernel("nearest", 0.5, _box, True, -1)
+    if name == "linear":
+        return Kernel("linear", 1.0, _tent, True, 0)
+    if name == "catmull-rom":
+        return Kernel("catmull-rom", 2.0, _keys(-0.5), True, 1, params=(("a", -0.5),))
+    if name == "keys":
+        a = float(params.get("a", -0.5))
+        if not np.isfinite(a) or not -3.0 <= a <= 0.0:
+            raise KernelError(f"kernel 'keys': parameter a={params.get('a')!r} must be finite, in [-3, 0]")
+        return Kernel("keys", 2.0, _keys(a), True, 1, params=(("a", a),))
+    if name == "bspline":
+        return Kernel("bspline", 2.0, _cubic_bspline, False, 2)
+    if name == "bspline-interp":
+        return Kernel("bspline-interp", 2.0, _cubic_bspline, True, 2, prefilter_poles=(BSPLINE3_POLE,))
+    if name == "lanczos3":
+        return Kernel("lanczos3", 3.0, _lanczos(3), True, 1)
+    raise KernelError(f"unknown kernel {name!r}; known: {', '.join(KERNEL_NAMES)}")

@@ -1,0 +1,95 @@
+"""One mesh data model for every loader, the writer and the rasterizer.
+
+Conventions (converted by the loaders on the way in, stated here once):
+- Positions are in model space, right-handed, y up, in the file's units.
+- Texture coordinates follow OpenGL: ``u`` grows to the right, ``v`` grows
+  upwards, ``v = 0`` is the bottom row of the texture image.  Texture images
+  are stored as arrays with row 0 at the top, so texel row = ``(1 - v) * H``.
+  MS3D stores ``t`` downwards (``v = 1 - t``); OBJ already uses ``v`` upwards.
+- Triangles wind counter-clockwise seen from the front (OpenGL's default).
+- Every vertex belongs to exactly one part (loaders split a vertex shared by
+  two parts), so a per-part transform moves each vertex once.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class ModelFormatError(ValueError):
+    """A model file that cannot be read: the message names the file, the byte offset or line, and what was expected."""
+
+
+@dataclass
+class Material:
+    """Surface colours (RGBA in [0, 1]) and an optional texture image (H, W, 3 or 4) uint8, row 0 at the top."""
+
+    name: str
+    diffuse: np.ndarray = field(default_factory=lambda: np.array([0.8, 0.8, 0.8, 1.0], np.float32))
+    ambient: np.ndarray = field(default_factory=lambda: np.array([0.2, 0.2, 0.2, 1.0], np.float32))
+    specular: np.ndarray = field(default_factory=lambda: np.zeros(4, np.float32))
+    emissive: np.ndarray = field(default_factory=lambda: np.zeros(4, np.float32))
+    shininess: float = 0.0
+    transparency: float = 1.0
+    texture_file: str = ""  # as written in the model file
+    texture_path: str | None = None  # resolved on disk, or None
+    texture: np.ndarray | None = None  # the loaded image, or a marked fallback when the file was missing
+    texture_missing: bool = False
+
+
+@dataclass
+class Mesh:
+    """A triangle mesh split into named parts.
+
+    Shapes: V vertices, T triangles, P parts.
+        positions        (V, 3) float64   model space
+        triangles        (T, 3) int32     vertex indices, counter-clockwise
+        corner_uvs       (T, 3, 2) float32  per-corner (u, v), OpenGL orientation
+        corner_normals   (T, 3, 3) float32  per-corner unit normals, model space
+        triangle_parts   (T,) int32       part index of each triangle
+        vertex_parts     (V,) int32       part index of each vertex
+        part_names       list of P names
+        part_pivots      (P, 3) float64   the point a part turns about (bounding-box centre unless the file says)
+        part_materials   (P,) int32       material index per part, -1 for none
+        materials        list of Material
+    """
+
+    positions: np.ndarray
+    triangles: np.ndarray
+    corner_uvs: np.ndarray
+    corner_normals: np.ndarray
+    triangle_parts: np.ndarray
+    vertex_parts: np.ndarray
+    part_names: list[str]
+    part_pivots: np.ndarray
+    part_materials: np.ndarray
+    materials: list[Material]
+    source: str = ""
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def triangle_count(self) -> int:
+        return int(self.triangles.shape[0])
+
+    def part_index(self, name: str) -> int:
+        """Index of the part called ``name``; a ``ModelFormatError`` naming the known parts otherwise."""
+        try:
+            return self.part_names.index(name)
+        except ValueError:
+            raise ModelFormatError(
+                f"{self.source or 'mesh'}: no part named {name!r}; parts are {', '.join(self.part_names)}"
+            ) from None
+
+
+def bounding_box_centres(positions: np.ndarray, vertex_parts: np.ndarray, part_count: int) -> np.ndarray:
+    """Centre of each part's axis-aligned bounding box, (P, 3); the origin for a part with no vertices."""
+    centres = np.zeros((part_count, 3))
+    for part in range(part_count):
+        members = positions[vertex_parts == part]
+        if len(members):
+            centres[part] = (members.min(axis=0) + members.max(axis=0)) / 2.0
+    return centres
