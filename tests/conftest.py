@@ -1,0 +1,27 @@
+"""Shared test fixtures: where the seed's Psionic jeep lives, and hypothesis profiles."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+REPO = Path(__file__).resolve().parent.parent
+#: The seed's original jeep, beside the project; never committed (credit: Psionic).
+PSIONIC_DIR = Path(os.environ.get("TWEENLAB_PSIONIC_DIR", REPO.parent / "shared" / "assets" / "psionic-jeep"))
+PSIONIC_MS3D = PSIONIC_DIR / "jeep1.ms3d"
+
+# CI runs the suite twice (once with NUMBA_BOUNDSCHECK=1): keep example counts modest and
+# deadlines off, since the first call of a numba function includes its compilation.
+settings.register_profile("ci", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("dev", max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture(scope="session")
+def psionic_jeep_path() -> Path:
+    """Path of the shared Psionic jeep, or a skip with the reason when it is absent."""
+    if not PSIONIC_MS3D.is_file():
+        pytest.skip(f"the seed's Psionic jeep is not at {PSIONIC_MS3D} (it lives in ../shared/assets, never in the repo)")
+    return PSIONIC_MS3D
