@@ -36,6 +36,10 @@ class Material:
     texture_path: str | None = None  # resolved on disk, or None
     texture: np.ndarray | None = None  # the loaded image, or a marked fallback when the file was missing
     texture_missing: bool = False
+    # Added for the MS3D loader and writer (issue 3); defaults keep older constructors valid.
+    alphamap_file: str = ""  # as written in the model file
+    alphamap_path: str | None = None  # resolved on disk, or None (the image is not loaded)
+    mode: int = 0  # MS3D material mode byte, kept so a written file says what the read one said
 
 
 @dataclass
@@ -66,6 +70,9 @@ class Mesh:
     part_materials: np.ndarray
     materials: list[Material]
     source: str = ""
+    #: Vertices as stored in the file, before loaders split vertices shared by two parts and
+    #: drop vertices no triangle uses; None for a mesh built in memory.
+    file_vertex_count: int | None = None
 
     @property
     def vertex_count(self) -> int:
@@ -93,3 +100,40 @@ def bounding_box_centres(positions: np.ndarray, vertex_parts: np.ndarray, part_c
         if len(members):
             centres[part] = (members.min(axis=0) + members.max(axis=0)) / 2.0
     return centres
+
+
+_MESH_ARRAYS = ("positions", "triangles", "corner_uvs", "corner_normals", "triangle_parts", "vertex_parts",
+                "part_pivots", "part_materials")
+_MATERIAL_ARRAYS = ("diffuse", "ambient", "specular", "emissive")
+_MATERIAL_VALUES = ("name", "shininess", "transparency", "texture_file", "texture_missing", "alphamap_file", "mode")
+
+
+def mesh_differences(first: Mesh, second: Mesh) -> list[str]:
+    """What differs between two meshes, exactly (bit for bit, dtype included); [] when they are equal.
+
+    Compares geometry, parts, pivots and materials with their texture images.  Provenance is
+    ignored: ``source``, ``file_vertex_count`` and the resolved ``texture_path``/``alphamap_path``
+    depend on where a file was read from, not on what it holds.  Cost O(V + T + texels).
+    """
+    differences = []
+    for name in _MESH_ARRAYS:
+        left, right = np.asarray(getattr(first, name)), np.asarray(getattr(second, name))
+        if left.dtype != right.dtype or left.shape != right.shape or not np.array_equal(left, right):
+            differences.append(f"{name}: {left.dtype}{left.shape} vs {right.dtype}{right.shape}"
+                               + ("" if left.shape != right.shape else ", values differ"))
+    if list(first.part_names) != list(second.part_names):
+        differences.append(f"part_names: {first.part_names} vs {second.part_names}")
+    if len(first.materials) != len(second.materials):
+        differences.append(f"materials: {len(first.materials)} vs {len(second.materials)}")
+    for index, (left, right) in enumerate(zip(first.materials, second.materials)):
+        for name in _MATERIAL_VALUES:
+            if getattr(left, name) != getattr(right, name):
+                differences.append(f"materials[{index}].{name}: {getattr(left, name)!r} vs {getattr(right, name)!r}")
+        for name in _MATERIAL_ARRAYS:
+            if not np.array_equal(np.asarray(getattr(left, name), np.float32), np.asarray(getattr(right, name), np.float32)):
+                differences.append(f"materials[{index}].{name}: {getattr(left, name)} vs {getattr(right, name)}")
+        if (left.texture is None) != (right.texture is None) or (
+            left.texture is not None and not np.array_equal(left.texture, right.texture)
+        ):
+            differences.append(f"materials[{index}].texture differs")
+    return differences
