@@ -1,5 +1,24 @@
-"""interp: kernels and keyframe curves (depends on numpy only)."""
+"""interp: kernels and keyframe curves (depends on numpy only).
+
+One kernel for time and space: ``interp.kernel`` objects weight the keys of a
+``Track`` exactly as they weight the pixels of an image row in ``imaging``.
+"""
 from .kernels import KERNEL_NAMES, Kernel, KernelError, kernel
 from .prefilter import BoundaryError, bspline_coefficients
+from .tracks import ENDS, METHODS, Track, TrackError, inbetween_times, solve_tridiagonal, spline_slopes
 
-__all__ = ["KERNEL_NAMES", "Kernel", "KernelError", "kernel", "BoundaryError", "bspline_coefficients"]
+__all__ = [
+    "KERNEL_NAMES",
+    "Kernel",
+    "KernelError",
+    "kernel",
+    "BoundaryError",
+    "bspline_coefficients",
+    "ENDS",
+    "METHODS",
+    "Track",
+    "TrackError",
+    "inbetween_times",
+    "solve_tridiagonal",
+    "spline_slopes",
+]

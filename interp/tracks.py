@@ -1,0 +1,736 @@
+"""Keyframe tracks: key times and key values in, a function of time out.
+
+One representation serves every method (STYLE.md, point 9).  On the interval
+``[t[i], t[i+1]]`` of length ``h[i]``, at the fraction ``u = (t - t[i]) / h[i]``,
+a track is a weighted sum of four rows of a *control stack* ``C``::
+
+    Q(t) = sum_j  w_j(u) C[tap_j(i)],     [w_0 .. w_3] = [1 u u^2 u^3] @ B_i
+
+A method only decides what goes into the stack, which four rows each interval
+reads (``taps``) and the 4x4 matrix ``B_i`` (rows are powers of ``u``, columns
+the taps).  Derivatives come from differentiating the power row:
+``dQ/dt = [0 1 2u 3u^2] @ B_i @ C[taps] / h[i]`` and
+``d2Q/dt2 = [0 0 2 6u] @ B_i @ C[taps] / h[i]^2``.
+
+* Uniform cubic kernels (``catmull-rom``, ``bspline``, ``bspline-interp`` on
+  uniformly spaced times): ``C`` is the keys (or B-spline coefficients) with one
+  phantom key on each side, taps ``i-1 .. i+2``, and the weights are
+  ``kernel.tap_weights(u)`` of the very ``interp.kernel`` objects that
+  ``imaging`` resamples pixels with: uniformly spaced keys are a 1-D signal and
+  in-betweening ``n`` frames per interval is upsampling it by ``n + 1`` in
+  time.  ``B_i = kernel.basis()``.
+* Cubic Hermite methods (non-uniform Catmull-Rom and its centripetal/chordal
+  variants, Kochanek-Bartels, natural and clamped splines, non-uniform
+  ``bspline-interp``): ``C = [P_0..P_{K-1}, D+_0..D+_{K-2}, D-_1..D-_{K-1}]``
+  where ``D+_i = h_i m+_i`` is the tangent leaving key ``i`` and
+  ``D-_{i+1} = h_i m-_{i+1}`` the tangent arriving at key ``i+1``, both scaled to
+  the interval; taps ``(P_i, D+_i, P_{i+1}, D-_{i+1})`` and the Hermite matrix::
+
+      B_hermite = [[ 1,  0,  0,  0],
+                   [ 0,  1,  0,  0],
+                   [-3, -2,  3, -1],
+                   [ 2,  1, -2,  1]]
+
+* Non-uniform ``bspline``: the cubic B-spline with knots at the key times (and
+  three more beyond each end, spaced as the end interval); ``B_i`` is found per
+  interval from the Cox-de Boor recursion.
+
+Ends (what the first and last intervals use for their missing neighbour):
+
+* ``extrapolate`` (default): phantom keys ``2 Q_0 - Q_1`` before and
+  ``2 Q_{K-1} - Q_{K-2}`` after, one end interval away in time.  For Catmull-Rom
+  the end tangent becomes the chord of the end interval, so the first and last
+  in-betweens move at the interval's mean speed (no easing in or out).
+* ``repeat``: the phantom is the end key itself.  Catmull-Rom's end tangent is
+  half the chord: the motion eases out of the first key and into the last, so
+  the first and last in-betweens lag behind (before the chord's midpoint).
+* ``explicit``: the caller gives ``phantoms=(before, after)``, auxiliary keys
+  that are never shown.  **This is what the seed did** (it added one key before
+  the first and one after the last, sampled from the true motion), so its first
+  and last in-betweens were as good as the interior ones.
+* ``periodic``: a closed loop; ``values[-1]`` must equal ``values[0]`` and the
+  neighbours are ``values[-2]`` and ``values[1]``; times outside the range wrap.
+
+Times outside ``[times[0], times[-1]]`` are clamped (the track holds its end
+values and its derivatives are 0 there), except for ``periodic``, which wraps.
+No evaluation ever reads outside the arrays: the segment index is clipped.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import Kernel, kernel as _kernel
+from .prefilter import bspline_coefficients
+
+METHODS = (
+    "step",
+    "linear",
+    "catmull-rom",
+    "catmull-rom-centripetal",
+    "catmull-rom-chordal",
+    "bspline",
+    "bspline-interp",
+    "natural",
+    "clamped",
+    "kochanek-bartels",
+)
+ENDS = ("extrapolate", "repeat", "explicit", "periodic")
+
+#: Does the method pass through its keys, and its continuity order in time (with c = 0 for KB).
+#: The centripetal and chordal variants are C1 in their own distance parameter (G1 in space); in time
+#: they are C0 because each interval is traversed at its own pace.
+METHOD_CONTINUITY = {
+    "step": -1,
+    "linear": 0,
+    "catmull-rom": 1,
+    "catmull-rom-centripetal": 0,
+    "catmull-rom-chordal": 0,
+    "bspline": 2,
+    "bspline-interp": 2,
+    "natural": 2,
+    "clamped": 2,
+    "kochanek-bartels": 1,
+}
+METHOD_INTERPOLATES = {name: name != "bspline" for name in METHODS}
+
+#: Space exponent alpha of the Catmull-Rom parameter intervals |P_{i+1} - P_i|^alpha.
+_SPACE_ALPHA = {"catmull-rom-centripetal": 0.5, "catmull-rom-chordal": 1.0}
+_STEP_BASIS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0] * 4, [0.0] * 4, [0.0] * 4])
+HERMITE_BASIS = np.array(
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-3.0, -2.0, 3.0, -1.0], [2.0, 1.0, -2.0, 1.0]]
+)
+LINEAR_BASIS = np.array([[1.0, 0.0, 0.0, 0.0], [-1.0, 1.0, 0.0, 0.0], [0.0] * 4, [0.0] * 4])
+
+#: Relative spread of interval lengths below which the times count as uniform (the kernel path).
+UNIFORM_TOLERANCE = 1e-9
+
+
+class TrackError(ValueError):
+    """Bad input to a track: the message names the argument and the offending index or value."""
+
+
+# ----------------------------------------------------------------------------- input checks
+
+
+def _check_times(times) -> np.ndarray:
+    times = np.asarray(times, dtype=np.float64)
+    if times.ndim != 1:
+        raise TrackError(f"times must be 1-D, got shape {times.shape}")
+    bad = np.flatnonzero(~np.isfinite(times))
+    if bad.size:
+        raise TrackError(f"times[{bad[0]}] = {times[bad[0]]} is not finite")
+    steps = np.diff(times)
+    bad = np.flatnonzero(steps <= 0)
+    if bad.size:
+        k = bad[0] + 1
+        raise TrackError(f"times must be strictly increasing: times[{k}] = {times[k]} <= times[{k - 1}] = {times[k - 1]}")
+    return times
+
+
+def _check_finite(name: str, array: np.ndarray) -> None:
+    bad = np.argwhere(~np.isfinite(array))
+    if bad.size:
+        index = tuple(int(i) for i in bad[0])
+        raise TrackError(f"{name}[{', '.join(map(str, index))}] = {array[index]} is not finite")
+
+
+def _check_values(values, key_count: int) -> np.ndarray:
+    try:
+        values = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise TrackError(f"values cannot be read as a float array: {error}") from None
+    if values.ndim == 0 or values.shape[0] != key_count:
+        raise TrackError(
+            f"values must have one entry per key along axis 0: times has {key_count} keys, values has shape {values.shape}"
+        )
+    _check_finite("values", values)
+    return values
+
+
+def _check_key_param(name: str, param, key_count: int) -> np.ndarray:
+    """A Kochanek-Bartels parameter: one number for every key, or one per key."""
+    array = np.asarray(param, dtype=np.float64)
+    if array.ndim == 0:
+        array = np.full(key_count, float(array))
+    if array.shape != (key_count,):
+        raise TrackError(f"{name} must be a number or one per key ({key_count}), got shape {array.shape}")
+    _check_finite(name, array)
+    return array
+
+
+def _check_point(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    array = np.asarray(value, dtype=np.float64)
+    try:
+        array = np.broadcast_to(array, shape).copy()
+    except ValueError:
+        raise TrackError(f"{name} must have the shape of one key {shape}, got {array.shape}") from None
+    _check_finite(name, array)
+    return array
+
+
+# ----------------------------------------------------------------------------- linear algebra
+
+
+def solve_tridiagonal(lower, diagonal, upper, rhs) -> np.ndarray:
+    """Solve ``lower[i] x[i-1] + diagonal[i] x[i] + upper[i] x[i+1] = rhs[i]`` (Thomas algorithm).
+
+    ``lower[0]`` and ``upper[-1]`` are ignored.  ``rhs`` has shape ``(N, ...)``; the
+    solve is vectorised over its trailing axes.  No pivoting: meant for the
+    diagonally dominant systems of cubic splines.  Cost: about 8 flops per
+    unknown and trailing element.
+    """
+    lower = np.asarray(lower, dtype=np.float64)
+    diagonal = np.asarray(diagonal, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    rhs = np.asarray(rhs, dtype=np.float64)
+    count = diagonal.shape[0]
+    scaled_upper = np.empty(count)
+    scaled_rhs = np.empty_like(rhs)
+    scaled_upper[0] = upper[0] / diagonal[0] if count > 1 else 0.0
+    scaled_rhs[0] = rhs[0] / diagonal[0]
+    for i in range(1, count):
+        pivot = diagonal[i] - lower[i] * scaled_upper[i - 1]
+        scaled_upper[i] = upper[i] / pivot if i < count - 1 else 0.0
+        scaled_rhs[i] = (rhs[i] - lower[i] * scaled_rhs[i - 1]) / pivot
+    solution = np.empty_like(rhs)
+    solution[-1] = scaled_rhs[-1]
+    for i in range(count - 2, -1, -1):
+        solution[i] = scaled_rhs[i] - scaled_upper[i] * solution[i + 1]
+    return solution
+
+
+def spline_slopes(times, values, start="natural", end="natural") -> np.ndarray:
+    """Slopes ``m_i = Q'(t_i)`` of the C2 cubic spline through ``(times, values)``.
+
+    Interior rows (continuity of the second derivative at key ``i``)::
+
+        h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i s_{i-1} + h_{i-1} s_i)
+
+    with ``s_i = (Q_{i+1} - Q_i) / h_i``.  End rows: ``"natural"`` (``Q'' = 0``):
+    ``2 m_0 + m_1 = 3 s_0``; a given array: that slope (clamped).  ``start =
+    end = "periodic"`` closes the loop (``values[-1] == values[0]``) and is
+    solved densely, O(K^3); the other cases are tridiagonal, O(K).
+    """
+    times = np.asarray(times, dtype=np.float64)
+    values = np.asarray(values, dtype=np.float64)
+    count = times.shape[0]
+    steps = np.diff(times)
+    shape = (-1,) + (1,) * (values.ndim - 1)
+    secants = np.diff(values, axis=0) / steps.reshape(shape)
+    if isinstance(start, str) and start == "periodic":
+        unknowns = count - 1  # m_{K-1} = m_0
+        matrix = np.zeros((unknowns, unknowns))
+        rhs = np.empty((unknowns,) + values.shape[1:])
+        for i in range(unknowns):
+            before, after = (i - 1) % unknowns, i
+            h_before, h_after = steps[before], steps[after]
+            matrix[i, (i - 1) % unknowns] += h_after
+            matrix[i, i] += 2.0 * (h_before + h_after)
+            matrix[i, (i + 1) % unknowns] += h_before
+            rhs[i] = 3.0 * (h_after * secants[before] + h_before * secants[after])
+        flat = np.linalg.solve(matrix, rhs.reshape(unknowns, -1))
+        slopes = flat.reshape(rhs.shape)
+        return np.concatenate([slopes, slopes[:1]], axis=0)
+    lower = np.zeros(count)
+    diagonal = np.zeros(count)
+    upper = np.zeros(count)
+    rhs = np.empty_like(values)
+    lower[1:-1] = steps[1:]
+    diagonal[1:-1] = 2.0 * (steps[:-1] + steps[1:])
+    upper[1:-1] = steps[:-1]
+    rhs[1:-1] = 3.0 * (steps[1:].reshape(shape) * secants[:-1] + steps[:-1].reshape(shape) * secants[1:])
+    if isinstance(start, str):
+        diagonal[0], upper[0], rhs[0] = 2.0, 1.0, 3.0 * secants[0]
+    else:
+        diagonal[0], upper[0], rhs[0] = 1.0, 0.0, start
+    if isinstance(end, str):
+        lower[-1], diagonal[-1], rhs[-1] = 1.0, 2.0, 3.0 * secants[-1]
+    else:
+        lower[-1], diagonal[-1], rhs[-1] = 0.0, 1.0, end
+    return solve_tridiagonal(lower, diagonal, upper, rhs)
+
+
+def natural_bspline_coefficients(samples) -> np.ndarray:
+    """Uniform cubic B-spline coefficients ``c_{-1} .. c_N`` of the natural spline through ``samples``.
+
+    ``(c_{k-1} + 4 c_k + c_{k+1}) / 6 = f_k`` for every sample, plus ``Q'' = 0`` at
+    both ends, i.e. ``c_{-1} - 2 c_0 + c_1 = 0``, which with the first row gives
+    ``c_0 = f_0`` (and likewise at the end).  Returns ``N + 2`` rows.  O(N).
+    """
+    samples = np.asarray(samples, dtype=np.float64)
+    count = samples.shape[0]
+    coefficients = np.empty((count + 2,) + samples.shape[1:])
+    inner = coefficients[1:-1]
+    inner[0], inner[-1] = samples[0], samples[-1]
+    if count > 2:
+        rhs = 6.0 * samples[1:-1].copy()
+        rhs[0] -= samples[0]
+        rhs[-1] -= samples[-1]
+        size = count - 2
+        inner[1:-1] = solve_tridiagonal(np.ones(size), np.full(size, 4.0), np.ones(size), rhs)
+    coefficients[0] = 2.0 * inner[0] - inner[1]
+    coefficients[-1] = 2.0 * inner[-1] - inner[-2]
+    return coefficients
+
+
+def _bspline_basis_functions(knots: np.ndarray, span: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The four cubic B-spline basis functions that are nonzero on ``[knots[span], knots[span+1]]``.
+
+    Cox-de Boor's triangular recursion (de Boor 1978), vectorised over the
+    points ``t``; column ``r`` is the basis function starting at knot ``span-3+r``.
+    """
+    count = t.shape[0]
+    basis = np.zeros((count, 4))
+    basis[:, 0] = 1.0
+    left = np.zeros((count, 4))
+    right = np.zeros((count, 4))
+    for degree in range(1, 4):
+        left[:, degree] = t - knots[span + 1 - degree]
+        right[:, degree] = knots[span + degree] - t
+        saved = np.zeros(count)
+        for r in range(degree):
+            temp = basis[:, r] / (right[:, r + 1] + left[:, degree - r])
+            basis[:, r] = saved + right[:, r + 1] * temp
+            saved = left[:, degree - r] * temp
+        basis[:, degree] = saved
+    return basis
+
+
+# ----------------------------------------------------------------------------- tangent rules
+
+
+def _three_point_tangents(secants, lengths, tension, continuity, bias):
+    """Outgoing and incoming tangents at every key from the secants on either side.
+
+    ``secants[j]`` is the slope of extended interval ``j`` (``j = 0`` is the
+    phantom interval before key 0) and ``lengths[j]`` its length (broadcastable).
+    At key ``i`` with ``a = L_i / (L_{i-1} + L_i)`` and ``b = L_{i-1} / (L_{i-1} + L_i)``::
+
+        m+_i = (1 - T) [(1 + B)(1 + C) a s_{i-1} + (1 - B)(1 - C) b s_i]
+        m-_i = (1 - T) [(1 + B)(1 - C) a s_{i-1} + (1 - B)(1 + C) b s_i]
+
+    For uniform intervals ``a = b = 1/2`` and these are Kochanek-Bartels'
+    tangents; with ``T = C = B = 0`` they are the slope of the parabola through
+    the three keys (exact for quadratics in time; on uniform times the central
+    difference ``(P_{i+1} - P_{i-1}) / 2h``, i.e. Catmull-Rom).
+    NB: Kochanek-Bartels' own non-uniform rule scales the uniform tangents by
+    ``2 h / (h_{i-1} + h_i)``, which gives the plain central difference
+    ``(P_{i+1} - P_{i-1}) / (t_{i+1} - t_{i-1})``: continuous too, but not exact
+    for quadratics; not taken.
+    """
+    before, after = secants[:-1], secants[1:]
+    length_before, length_after = lengths[:-1], lengths[1:]
+    total = length_before + length_after
+    weight_before = length_after / total
+    weight_after = length_before / total
+    shape = (-1,) + (1,) * (secants.ndim - 1)
+    tension, continuity, bias = (np.reshape(p, shape) for p in (tension, continuity, bias))
+    outgoing = (1 - tension) * (
+        (1 + bias) * (1 + continuity) * weight_before * before + (1 - bias) * (1 - continuity) * weight_after * after
+    )
+    incoming = (1 - tension) * (
+        (1 + bias) * (1 - continuity) * weight_before * before + (1 - bias) * (1 + continuity) * weight_after * after
+    )
+    return outgoing, incoming
+
+
+# ----------------------------------------------------------------------------- the track
+
+
+class Track:
+    """A keyframe track ``Q(t)``: key times, key values of any trailing shape, one method.
+
+    ``Track(times, values, method="catmull-rom", ends="extrapolate", phantoms=None,
+    *, tension=0, continuity=0, bias=0, slopes=None)``
+
+    ``track(t)`` evaluates at an array of times and returns ``t.shape +
+    values.shape[1:]``; ``track.derivative(t, order=1)`` the first or second
+    time derivative.  See the module docstring for the shared representation and
+    the ends; per method (``h_i`` the interval, ``u`` the fraction in it):
+
+    * ``step``: ``Q(t) = Q_i`` for ``t_i <= t < t_{i+1}``.  Discontinuous, passes
+      the keys, derivative 0.  0 multiply-adds (a copy).
+    * ``linear``: ``Q = (1 - u) Q_i + u Q_{i+1}`` (the tent kernel).  C0 (the
+      velocity jumps by the change of slope at every key), passes the keys.
+      2 multiply-adds per value.
+    * ``catmull-rom``: ``Q = 1/2 [1 u u^2 u^3] M [Q_{i-1} Q_i Q_{i+1} Q_{i+2}]^T``
+      with the seed's ``M = [[0,2,0,0],[-1,0,1,0],[2,-5,4,-1],[-1,3,-3,1]]`` on
+      uniform times (= Keys' cubic convolution, a = -1/2); on non-uniform times a
+      cubic Hermite with the three-point tangents (exact for straight lines
+      *and* parabolas in time, so stretched time never speeds up or slows down).
+      C1, passes the keys, local control (a key moves the track within two
+      intervals of it).  4 multiply-adds per value.
+    * ``catmull-rom-centripetal`` / ``-chordal``: for curves in space (the last
+      axis holds coordinates); the Hermite tangents are taken over the parameter
+      ``|Q_{i+1} - Q_i|^alpha`` (alpha 1/2 and 1) instead of time, which avoids
+      cusps and self-intersections.  G1 in space, C0 in time, passes the keys.
+    * ``bspline``: ``Q = 1/6 [u^3 u^2 u 1] M [P_{i-1} P_i P_{i+1} P_{i+2}]^T`` with
+      the seed's ``M = [[-1,3,-3,1],[3,-6,3,0],[-3,0,3,0],[1,4,1,0]]``; the keys
+      are control points.  C2 but *approximating*: at a key it gives
+      ``(P_{i-1} + 4 P_i + P_{i+1}) / 6`` (the seed's shrunken wheel).  Non-uniform
+      times: the cubic B-spline with knots at the key times.  4 multiply-adds.
+    * ``bspline-interp``: the same B-spline on prefiltered control points
+      (``interp.bspline_coefficients``), so it passes through every key, C2.  Ends:
+      extrapolate = natural (``Q'' = 0`` at the ends); repeat/explicit = natural
+      spline through the keys and the two phantom keys (one interval beyond);
+      periodic = periodic spline.  Non-uniform times: the same spline through
+      the key times via the Hermite form.  4 multiply-adds.
+    * ``natural`` / ``clamped``: the C2 cubic spline with ``Q'' = 0`` at both ends,
+      or with ``Q'(t_0), Q'(t_{K-1}) = slopes``.  Global (one tridiagonal solve at
+      construction), passes the keys.  They set their own ends: ``ends`` must stay
+      ``"extrapolate"``.  4 multiply-adds.
+    * ``kochanek-bartels``: Hermite with tension/continuity/bias tangents per key
+      (numbers or one per key); C1 when continuity is 0, C0 otherwise; passes
+      the keys.  4 multiply-adds.
+
+    Cost per evaluated time: a binary search over the keys (O(log K)) and a
+    4x4 weight table; then ``multiply_adds_per_value`` per coordinate.
+    """
+
+    def __init__(
+        self,
+        times,
+        values,
+        method: str = "catmull-rom",
+        ends: str = "extrapolate",
+        phantoms=None,
+        *,
+        tension=0.0,
+        continuity=0.0,
+        bias=0.0,
+        slopes=None,
+        _kernel_path: bool | None = None,
+    ):
+        if method not in METHODS:
+            raise TrackError(f"method: unknown method {method!r}; known: {', '.join(METHODS)}")
+        if ends not in ENDS:
+            raise TrackError(f"ends: unknown end condition {ends!r}; known: {', '.join(ENDS)}")
+        self.method = method
+        self.ends = ends
+        self.times = _check_times(times)
+        key_count = self.times.shape[0]
+        if key_count < 2:
+            raise TrackError(f"times: method {method!r} needs at least 2 keys, got {key_count}")
+        if ends == "periodic" and key_count < 3:
+            raise TrackError(f"times: ends='periodic' needs at least 3 keys (a loop), got {key_count}")
+        self.values = _check_values(values, key_count)
+        self.value_shape = self.values.shape[1:]
+        if method in ("natural", "clamped") and ends != "extrapolate":
+            raise TrackError(f"ends: method {method!r} sets its own end conditions; ends={ends!r} does not apply")
+        if (phantoms is not None) != (ends == "explicit"):
+            raise TrackError("phantoms: give phantoms=(before, after) exactly when ends='explicit'")
+        if method != "kochanek-bartels" and any(np.any(np.asarray(p) != 0) for p in (tension, continuity, bias)):
+            raise TrackError(f"tension/continuity/bias: only method 'kochanek-bartels' takes them, not {method!r}")
+        if (slopes is not None) != (method == "clamped"):
+            raise TrackError("slopes: give slopes=(start, end) exactly when method='clamped'")
+        if ends == "periodic":
+            scale = max(1.0, float(np.max(np.abs(self.values))))
+            gap = np.abs(self.values[-1] - self.values[0])
+            if np.any(gap > 1e-12 * scale):
+                raise TrackError(
+                    f"values: ends='periodic' needs values[-1] == values[0] (a closed loop); "
+                    f"they differ by up to {float(np.max(gap))}"
+                )
+        self.phantoms = self._phantom_keys(phantoms)
+        self.steps = np.diff(self.times)
+        spread = np.max(np.abs(self.steps - self.steps.mean())) / self.steps.mean()
+        self.uniform = bool(spread <= UNIFORM_TOLERANCE)
+        kernel_methods = {"catmull-rom": "catmull-rom", "bspline": "bspline", "bspline-interp": "bspline-interp"}
+        if _kernel_path is None:
+            _kernel_path = self.uniform and method in kernel_methods
+        if _kernel_path and method not in kernel_methods:
+            raise TrackError(f"method {method!r} has no uniform-kernel form")
+        #: The interp.kernel this track convolves its control points with (uniform cubic methods), else None.
+        self.kernel: Kernel | None = _kernel(kernel_methods[method]) if _kernel_path else None
+        self.tension = _check_key_param("tension", tension, key_count)
+        self.continuity = _check_key_param("continuity", continuity, key_count)
+        self.bias = _check_key_param("bias", bias, key_count)
+        if method == "clamped":
+            if len(slopes) != 2:
+                raise TrackError(f"slopes: must be (start, end), got {len(slopes)} entries")
+            self.slopes = tuple(_check_point(f"slopes[{k}]", s, self.value_shape) for k, s in enumerate(slopes))
+        else:
+            self.slopes = None
+        self._build()
+
+    # ------------------------------------------------------------------ construction
+
+    def _phantom_keys(self, phantoms):
+        """The keys before the first and after the last, as the end rule defines them."""
+        values = self.values
+        if self.ends == "extrapolate":
+            return 2.0 * values[0] - values[1], 2.0 * values[-1] - values[-2]
+        if self.ends == "repeat":
+            return values[0].copy(), values[-1].copy()
+        if self.ends == "periodic":
+            return values[-2].copy(), values[1].copy()
+        try:
+            before, after = phantoms
+        except (TypeError, ValueError):
+            raise TrackError("phantoms: must be a pair (before, after)") from None
+        return _check_point("phantoms[0]", before, self.value_shape), _check_point("phantoms[1]", after, self.value_shape)
+
+    def _extended_times(self) -> np.ndarray:
+        """Key times with one phantom time on each side (one end interval away; periodic: wrapped)."""
+        times, steps = self.times, np.diff(self.times)
+        if self.ends == "periodic":
+            before, after = times[0] - steps[-1], times[-1] + steps[0]
+        else:
+            before, after = times[0] - steps[0], times[-1] + steps[-1]
+        return np.concatenate([[before], times, [after]])
+
+    def _extended_values(self) -> np.ndarray:
+        before, after = self.phantoms
+        return np.concatenate([before[None], self.values, after[None]], axis=0)
+
+    def _build(self) -> None:
+        key_count = self.times.shape[0]
+        intervals = key_count - 1
+        first = np.arange(intervals)
+        method = self.method
+        if method == "step":
+            self.stack = self.values
+            self.taps = np.stack([first] * 4, axis=1)
+            self.bases = np.broadcast_to(_STEP_BASIS, (intervals, 4, 4))
+            self.multiply_adds_per_value = 0
+            return
+        self.multiply_adds_per_value = 4
+        if method == "linear":
+            self.stack = self.values
+            self.taps = np.stack([first, first + 1, first + 1, first + 1], axis=1)
+            self.bases = np.broadcast_to(LINEAR_BASIS, (intervals, 4, 4))
+            self.multiply_adds_per_value = 2
+            return
+        if self.kernel is not None:
+            self._build_uniform_kernel()
+            return
+        if method == "bspline":
+            self._build_nonuniform_bspline()
+            return
+        self._build_hermite()
+
+    def _build_uniform_kernel(self) -> None:
+        """Control points for the kernel form: taps i-1 .. i+2 shifted by the phantom row."""
+        intervals = self.times.shape[0] - 1
+        if self.method == "bspline-interp":
+            if self.ends == "periodic":
+                loop = bspline_coefficients(self.values[:-1], axis=0, boundary="wrap")
+                period = loop.shape[0]
+                rows = np.arange(-1, period + 2) % period  # c_{-1} .. c_{K}, K = period + 1
+                self.stack = loop[rows]
+            elif self.ends == "extrapolate":
+                self.stack = natural_bspline_coefficients(self.values)
+            else:
+                # Natural through the keys and the two phantoms: c_{-1} .. c_K are its inner coefficients.
+                self.stack = natural_bspline_coefficients(self._extended_values())[1:-1]
+        else:
+            self.stack = self._extended_values()
+        first = np.arange(intervals)
+        self.taps = np.stack([first, first + 1, first + 2, first + 3], axis=1)
+        self.bases = np.broadcast_to(self.kernel.basis(), (intervals, 4, 4))
+
+    def _build_nonuniform_bspline(self) -> None:
+        """Cubic B-spline with knots at the key times, control points phantom + keys + phantom."""
+        key_count = self.times.shape[0]
+        intervals = key_count - 1
+        knot_index = np.arange(-3, key_count + 3)
+        if self.ends == "periodic":
+            period = self.times[-1] - self.times[0]
+            wraps, inner = np.divmod(knot_index, intervals)
+            knots = self.times[inner] + wraps * period
+        else:
+            steps = np.diff(self.times)
+            knots = np.where(
+                knot_index < 0,
+                self.times[0] + knot_index * steps[0],
+                np.where(
+                    knot_index > key_count - 1,
+                    self.times[-1] + (knot_index - key_count + 1) * steps[-1],
+                    self.times[np.clip(knot_index, 0, key_count - 1)],
+                ),
+            )
+        fractions = np.array([0.125, 0.375, 0.625, 0.875])
+        vandermonde = fractions[:, None] ** np.arange(4)[None, :]
+        spans = np.repeat(np.arange(intervals) + 3, 4)  # knots[span] = times[i]
+        sample_times = (self.times[:-1, None] + np.diff(self.times)[:, None] * fractions[None, :]).ravel()
+        weights = _bspline_basis_functions(knots, spans, sample_times).reshape(intervals, 4, 4)
+        self.bases = np.linalg.solve(vandermonde[None], weights)
+        self.stack = self._extended_values()
+        first = np.arange(intervals)
+        self.taps = np.stack([first, first + 1, first + 2, first + 3], axis=1)
+
+    def _build_hermite(self) -> None:
+        """Per-key tangents, scaled to each interval, stacked after the keys."""
+        key_count = self.times.shape[0]
+        intervals = key_count - 1
+        values = self.values
+        steps = np.diff(self.times)
+        shape = (-1,) + (1,) * (values.ndim - 1)
+        method = self.method
+        if method in ("natural", "clamped", "bspline-interp"):
+            if method == "natural":
+                slopes = spline_slopes(self.times, values)
+            elif method == "clamped":
+                slopes = spline_slopes(self.times, values, self.slopes[0], self.slopes[1])
+            elif self.ends == "periodic":
+                slopes = spline_slopes(self.times, values, "periodic", "periodic")
+            elif self.ends == "extrapolate":
+                slopes = spline_slopes(self.times, values)
+            else:
+                slopes = spline_slopes(self._extended_times(), self._extended_values())[1:-1]
+            leaving = steps.reshape(shape) * slopes[:-1]
+            arriving = steps.reshape(shape) * slopes[1:]
+        else:
+            points = self._extended_values()
+            chords = np.diff(points, axis=0)
+            if method in _SPACE_ALPHA:
+                # Parameter interval per curve: |chord|^alpha over the coordinate axis (last axis).
+                if values.ndim == 1:
+                    distance = np.abs(chords)
+                else:
+                    distance = np.linalg.norm(chords, axis=-1, keepdims=True)
+                lengths = distance ** _SPACE_ALPHA[method]
+                # Coincident consecutive keys: a tiny interval instead of 0 keeps the tangent finite (0).
+                floor = 1e-12 * np.maximum(np.max(lengths, axis=0, keepdims=True), 1e-300)
+                lengths = np.maximum(lengths, floor)
+            else:
+                lengths = np.diff(self._extended_times()).reshape(shape)
+            secants = chords / lengths
+            outgoing, incoming = _three_point_tangents(secants, lengths, self.tension, self.continuity, self.bias)
+            segment = lengths[1:-1]  # the parameter length of each real interval
+            leaving = segment * outgoing[:-1]
+            arriving = segment * incoming[1:]
+        self.stack = np.concatenate([values, leaving, arriving], axis=0)
+        first = np.arange(intervals)
+        self.taps = np.stack([first, key_count + first, first + 1, key_count + intervals + first], axis=1)
+        self.bases = np.broadcast_to(HERMITE_BASIS, (intervals, 4, 4))
+
+    # ------------------------------------------------------------------ evaluation
+
+    def _locate(self, t):
+        """Interval index, fraction in it, and which times lay outside the range (clamped)."""
+        t = np.asarray(t, dtype=np.float64)
+        bad = np.argwhere(~np.isfinite(t))
+        if bad.size:
+            index = tuple(int(i) for i in bad[0])
+            raise TrackError(f"t[{', '.join(map(str, index))}] = {t[index]} is not finite")
+        flat = t.ravel()
+        start, stop = self.times[0], self.times[-1]
+        if self.ends == "periodic":
+            flat = np.where((flat < start) | (flat > stop), start + np.mod(flat - start, stop - start), flat)
+            outside = np.zeros(flat.shape, dtype=bool)
+        else:
+            outside = (flat < start) | (flat > stop)
+            flat = np.clip(flat, start, stop)
+        segment = np.clip(np.searchsorted(self.times, flat, side="right") - 1, 0, self.times.shape[0] - 2)
+        fraction = np.clip((flat - self.times[segment]) / self.steps[segment], 0.0, 1.0)
+        return t.shape, flat, segment, fraction, outside
+
+    def _weights(self, segment, fraction, order):
+        """The (T, 4) tap weights at each fraction for the value (order 0) or a derivative."""
+        if order == 0 and self.kernel is not None:
+            return self.kernel.tap_weights(fraction)
+        ones, zeros = np.ones_like(fraction), np.zeros_like(fraction)
+        if order == 0:
+            powers = np.stack([ones, fraction, fraction**2, fraction**3], axis=1)
+        elif order == 1:
+            powers = np.stack([zeros, ones, 2.0 * fraction, 3.0 * fraction**2], axis=1)
+        elif order == 2:
+            powers = np.stack([zeros, zeros, 2.0 * ones, 6.0 * fraction], axis=1)
+        else:
+            powers = np.stack([zeros, zeros, zeros, 6.0 * ones], axis=1)
+        weights = np.einsum("tp,tpj->tj", powers, self.bases[segment])
+        if order:
+            weights /= self.steps[segment, None] ** order
+        return weights
+
+    def _combine(self, segment, weights):
+        """``sum_j weights[:, j] * stack[taps[segment, j]]``, as one matrix product when the stack is short."""
+        rows = self.stack.shape[0]
+        flat_stack = self.stack.reshape(rows, -1)
+        width = flat_stack.shape[1]
+        taps = self.taps[segment]
+        count = segment.shape[0]
+        if rows <= 64 and width >= 16:
+            # A dense (T, rows) weight table times the stack: one pass over the output, done by BLAS.
+            table = np.zeros((count, rows))
+            np.add.at(table, (np.repeat(np.arange(count), 4), taps.ravel()), weights.ravel())
+            return table @ flat_stack
+        result = weights[:, 0, None] * flat_stack[taps[:, 0]]
+        for j in range(1, 4):
+            result += weights[:, j, None] * flat_stack[taps[:, j]]
+        return result
+
+    def _evaluate(self, t, order: int) -> np.ndarray:
+        shape, flat, segment, fraction, outside = self._locate(t)
+        if self.method == "step":
+            if order:
+                return np.zeros(shape + self.value_shape)
+            index = np.clip(np.searchsorted(self.times, flat, side="right") - 1, 0, self.times.shape[0] - 1)
+            return self.values[index].reshape(shape + self.value_shape)
+        weights = self._weights(segment, fraction, order)
+        if order:
+            weights[outside] = 0.0  # the clamped track is constant outside its range
+        return self._combine(segment, weights).reshape(shape + self.value_shape)
+
+    def __call__(self, t) -> np.ndarray:
+        """``Q(t)`` at an array of times: shape ``t.shape + values.shape[1:]`` (float64)."""
+        return self._evaluate(t, 0)
+
+    def derivative(self, t, order: int = 1) -> np.ndarray:
+        """``d^order Q / dt^order`` at an array of times (order 1, 2 or 3; right-sided at keys).
+
+        At a key time the derivative of the interval that starts there is
+        returned (the last key: the last interval's).  Outside the range the
+        clamped track is constant: 0 (periodic tracks wrap instead).
+        """
+        if order not in (1, 2, 3):
+            raise TrackError(f"order: must be 1, 2 or 3, got {order!r}")
+        return self._evaluate(t, order)
+
+    def one_sided_derivatives(self, key: int, order: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right ``order``-th derivatives at interior key ``key`` (from the two intervals).
+
+        The jump between them measures the continuity at the key.
+        """
+        if not 0 < key < self.times.shape[0] - 1:
+            raise TrackError(f"key: {key} is not an interior key (1 .. {self.times.shape[0] - 2})")
+        if self.method == "step":
+            zero = np.zeros(self.value_shape)
+            return zero, zero.copy()
+        sides = []
+        for segment, fraction in ((key - 1, 1.0), (key, 0.0)):
+            segment = np.array([segment])
+            weights = self._weights(segment, np.array([fraction]), order)
+            sides.append(self._combine(segment, weights).reshape(self.value_shape))
+        return sides[0], sides[1]
+
+    def __repr__(self) -> str:
+        return (
+            f"Track(method={self.method!r}, ends={self.ends!r}, keys={self.times.shape[0]}, "
+            f"value_shape={self.value_shape}, uniform={self.uniform})"
+        )
+
+
+
+def inbetween_times(key_times, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every frame time of a sequence with ``n`` in-betweens per interval, and which frames are keys.
+
+    The seed's schedule: the q-th in-between of the interval ``[t_i, t_{i+1}]``
+    sits at ``t_i + (t_{i+1} - t_i) q / (n + 1)``, q = 1..n.  Returns
+    ``(times, is_key)`` with ``(K - 1)(n + 1) + 1`` entries; the key times are
+    returned exactly (not recomputed).  The seed's 3 keys with n = 3: 9 frames, 6
+    interpolated.  Cost O(K n).
+    """
+    key_times = _check_times(key_times)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise TrackError(f"n: number of in-betweens must be an integer >= 0, got {n!r}")
+    if key_times.shape[0] < 1:
+        raise TrackError("key_times: needs at least one key")
+    fractions = np.arange(n + 1) / (n + 1)
+    steps = np.diff(key_times)
+    body = (key_times[:-1, None] + steps[:, None] * fractions[None, :]).ravel()
+    times = np.concatenate([body, key_times[-1:]])
+    is_key = np.zeros(times.shape[0], dtype=bool)
+    is_key[:: n + 1] = True
+    return times, is_key
