@@ -1,4 +1,15 @@
-"""imaging: resampling RGB images with the kernels of interp, and quality metrics."""
-from .atomic import atomic_output
+"""imaging: resampling images with the kernels of interp, quality metrics, image files.
 
-__all__ = ["atomic_output"]
+Public names: ``resize`` (and its slow ``reference_resize``), ``mse``, ``psnr``,
+``ssim``, ``load_image``, ``save_image``, ``ImageError``, ``atomic_output``.
+"""
+from .atomic import atomic_output
+from .errors import ImageError
+from .io import ImageConversionWarning, load_image, save_image
+from .metrics import difference_image, mse, psnr, reference_ssim, ssim, ssim_image, ssim_map, ssim_per_channel
+from .resample import MAX_SIDE, MAX_WORKING_BYTES, reference_resize, resize
+from .tables import BOUNDARIES
+
+__all__ = ["atomic_output", "ImageError", "resize", "reference_resize", "BOUNDARIES", "MAX_SIDE",
+           "MAX_WORKING_BYTES", "load_image", "save_image", "ImageConversionWarning", "mse", "psnr", "ssim",
+           "ssim_per_channel", "ssim_map", "reference_ssim", "difference_image", "ssim_image"]

@@ -1,0 +1,231 @@
+"""Image quality: MSE, PSNR and SSIM, with error maps for reports.
+
+- ``mse(a, b) = 1/N sum (a - b)^2`` over every pixel and channel (float64).
+- ``psnr(a, b) = 10 log10(R^2 / mse)`` dB with ``R`` the data range (255 for
+  uint8).  Identical images have ``mse = 0`` and ``psnr = +inf``: the PSNR is
+  the ratio of the peak power to the noise power, and no noise means an infinite
+  ratio.  NB: the seed returned 0 dB there, which ranks a perfect reconstruction
+  *below* every imperfect one (any 30 dB result would "beat" it) and makes sequence
+  means of PSNR silently wrong; +inf sorts correctly and makes a mean with a
+  perfect frame +inf, which is the honest answer.
+- ``ssim`` as Wang, Bovik, Sheikh and Simoncelli (2004): Gaussian window
+  sigma = 1.5 (11 taps, truncated at 3.5 sigma), K1 = 0.01, K2 = 0.03,
+  population (co)variances::
+
+      SSIM = (2 mu_a mu_b + C1)(2 cov_ab + C2) / ((mu_a^2 + mu_b^2 + C1)(var_a + var_b + C2))
+      C1 = (K1 R)^2,  C2 = (K2 R)^2
+
+  per channel, averaged over the pixels at least 5 from the border and then
+  over channels: scikit-image's ``structural_similarity(gaussian_weights=True,
+  sigma=1.5, use_sample_covariance=False, channel_axis=-1)`` computes the same.
+  Because the mean ignores that strip, the valid region needs no boundary rule;
+  the full map (``ssim_map``) extends the image half-sample symmetrically
+  (scipy's ``reflect``) as scikit-image does.
+
+Cost of ssim: per channel ~2 * 11 * 5 multiply-adds per pixel (separable
+Gaussian, the five moments in one fused pass), float64.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .errors import ImageError
+from .resample import check_array
+
+SSIM_SIGMA = 1.5
+SSIM_TRUNCATE = 3.5
+SSIM_K1 = 0.01
+SSIM_K2 = 0.03
+_INTEGER_RANGE = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}
+
+
+def _pair(a, b):
+    first = check_array(a, "first image")
+    second = check_array(b, "second image")
+    if first.shape != second.shape:
+        raise ImageError(f"images differ in shape: {first.shape} vs {second.shape}")
+    return first, second
+
+
+def _data_range(first: np.ndarray, second: np.ndarray, data_range) -> float:
+    if data_range is None:
+        if first.dtype != second.dtype or first.dtype not in _INTEGER_RANGE:
+            raise ImageError(f"data_range is required for {first.dtype}/{second.dtype} images "
+                             "(it defaults to the dtype's range only for two uint8 or two uint16 images)")
+        return _INTEGER_RANGE[first.dtype]
+    value = float(data_range)
+    if not np.isfinite(value) or value <= 0:
+        raise ImageError(f"data_range must be a positive finite number, got {data_range!r}")
+    return value
+
+
+def mse(a, b) -> float:
+    """Mean squared error over every pixel and channel, in float64. Cost: 3 operations per value."""
+    first, second = _pair(a, b)
+    difference = first.astype(np.float64) - second.astype(np.float64)
+    return float(np.mean(difference * difference))
+
+
+def psnr(a, b, data_range=None) -> float:
+    """Peak signal-to-noise ratio ``10 log10(R^2 / mse)`` in dB; ``+inf`` for identical images.
+
+    ``data_range`` R defaults to the dtype's range for integer images and is
+    required for float images.
+    """
+    first, second = _pair(a, b)
+    peak = _data_range(first, second, data_range)
+    error = mse(first, second)
+    if error == 0.0:
+        return float("inf")
+    return float(10.0 * np.log10(peak * peak / error))
+
+
+def gaussian_taps(sigma: float = SSIM_SIGMA, truncate: float = SSIM_TRUNCATE) -> np.ndarray:
+    """Normalised samples of ``exp(-x^2 / (2 sigma^2))`` for ``|x| <= int(truncate sigma + 0.5)``."""
+    radius = int(truncate * sigma + 0.5)
+    offsets = np.arange(-radius, radius + 1, dtype=np.float64)
+    taps = np.exp(-0.5 * offsets * offsets / (sigma * sigma))
+    return taps / taps.sum()
+
+
+@njit(cache=True, parallel=True)
+def _ssim_valid(first, second, taps, c1, c2, target):
+    """SSIM map where the whole window fits: target is (H - 2r, W - 2r).
+
+    Horizontal pass: the five moments a, b, a^2, b^2, ab filtered along rows in
+    one read of the inputs; vertical pass: filtered down the columns and combined
+    into SSIM on the fly.  Both parallel over rows.
+    """
+    rows = first.shape[0]
+    width = first.shape[1]
+    size = taps.shape[0]
+    rows_out = target.shape[0]
+    width_out = target.shape[1]
+    moments = np.empty((5, rows, width_out))
+    for y in prange(rows):
+        for x in range(width_out):
+            mean_a = 0.0
+            mean_b = 0.0
+            power_a = 0.0
+            power_b = 0.0
+            cross = 0.0
+            for k in range(size):
+                weight = taps[k]
+                value_a = first[y, x + k]
+                value_b = second[y, x + k]
+                mean_a += weight * value_a
+                mean_b += weight * value_b
+                power_a += weight * value_a * value_a
+                power_b += weight * value_b * value_b
+                cross += weight * value_a * value_b
+            moments[0, y, x] = mean_a
+            moments[1, y, x] = mean_b
+            moments[2, y, x] = power_a
+            moments[3, y, x] = power_b
+            moments[4, y, x] = cross
+    for y in prange(rows_out):
+        sums = np.zeros((5, width_out))
+        for k in range(size):
+            weight = taps[k]
+            for m in range(5):
+                for x in range(width_out):
+                    sums[m, x] += weight * moments[m, y + k, x]
+        for x in range(width_out):
+            mean_a = sums[0, x]
+            mean_b = sums[1, x]
+            var_a = sums[2, x] - mean_a * mean_a
+            var_b = sums[3, x] - mean_b * mean_b
+            covariance = sums[4, x] - mean_a * mean_b
+            numerator = (2.0 * mean_a * mean_b + c1) * (2.0 * covariance + c2)
+            denominator = (mean_a * mean_a + mean_b * mean_b + c1) * (var_a + var_b + c2)
+            target[y, x] = numerator / denominator
+
+
+def _channels(array: np.ndarray):
+    return [array] if array.ndim == 2 else [array[:, :, c] for c in range(array.shape[2])]
+
+
+def _prepare_ssim(a, b, data_range):
+    first, second = _pair(a, b)
+    peak = _data_range(first, second, data_range)
+    taps = gaussian_taps()
+    window = taps.shape[0]
+    if first.shape[0] < window or first.shape[1] < window:
+        raise ImageError(f"ssim needs images of at least {window}x{window} pixels, got {first.shape[1]}x{first.shape[0]}")
+    return first, second, taps, (SSIM_K1 * peak) ** 2, (SSIM_K2 * peak) ** 2
+
+
+def ssim_per_channel(a, b, data_range=None) -> np.ndarray:
+    """Mean SSIM of each channel (shape (C,), or (1,) for a 2-D image)."""
+    first, second, taps, c1, c2 = _prepare_ssim(a, b, data_range)
+    radius = (taps.shape[0] - 1) // 2
+    values = []
+    for plane_a, plane_b in zip(_channels(first), _channels(second)):
+        target = np.empty((plane_a.shape[0] - 2 * radius, plane_a.shape[1] - 2 * radius))
+        _ssim_valid(np.ascontiguousarray(plane_a, dtype=np.float64), np.ascontiguousarray(plane_b, dtype=np.float64),
+                    taps, c1, c2, target)
+        values.append(target.mean())
+    return np.array(values)
+
+
+def ssim(a, b, data_range=None) -> float:
+    """Mean SSIM (Wang et al. 2004), per channel then averaged; 1.0 for identical images."""
+    return float(np.mean(ssim_per_channel(a, b, data_range)))
+
+
+def ssim_map(a, b, data_range=None) -> np.ndarray:
+    """The SSIM of every pixel, shape of the input ((H, W) or (H, W, C)), border extended by scipy's 'reflect'."""
+    first, second, taps, c1, c2 = _prepare_ssim(a, b, data_range)
+    radius = (taps.shape[0] - 1) // 2
+    planes = []
+    for plane_a, plane_b in zip(_channels(first), _channels(second)):
+        padded_a = np.pad(plane_a.astype(np.float64), radius, mode="symmetric")
+        padded_b = np.pad(plane_b.astype(np.float64), radius, mode="symmetric")
+        target = np.empty(plane_a.shape)
+        _ssim_valid(padded_a, padded_b, taps, c1, c2, target)
+        planes.append(target)
+    return planes[0] if first.ndim == 2 else np.stack(planes, axis=-1)
+
+
+def reference_ssim(a, b, data_range=None) -> float:
+    """The slow, obvious SSIM: for every valid pixel, the window's weighted moments by a direct 2-D sum."""
+    first, second, taps, c1, c2 = _prepare_ssim(a, b, data_range)
+    window = np.outer(taps, taps)
+    size = taps.shape[0]
+    values = []
+    for plane_a, plane_b in zip(_channels(first), _channels(second)):
+        plane_a = plane_a.astype(np.float64)
+        plane_b = plane_b.astype(np.float64)
+        scores = []
+        for y in range(plane_a.shape[0] - size + 1):
+            for x in range(plane_a.shape[1] - size + 1):
+                patch_a = plane_a[y:y + size, x:x + size]
+                patch_b = plane_b[y:y + size, x:x + size]
+                mean_a = np.sum(window * patch_a)
+                mean_b = np.sum(window * patch_b)
+                var_a = np.sum(window * (patch_a - mean_a) ** 2)
+                var_b = np.sum(window * (patch_b - mean_b) ** 2)
+                covariance = np.sum(window * (patch_a - mean_a) * (patch_b - mean_b))
+                scores.append((2 * mean_a * mean_b + c1) * (2 * covariance + c2)
+                              / ((mean_a ** 2 + mean_b ** 2 + c1) * (var_a + var_b + c2)))
+        values.append(np.mean(scores))
+    return float(np.mean(values))
+
+
+def difference_image(a, b, data_range=None, gain: float = 4.0) -> np.ndarray:
+    """Absolute difference as a uint8 grey image: ``255 * gain * |a - b| / R``, the channel mean, clipped."""
+    first, second = _pair(a, b)
+    peak = _data_range(first, second, data_range)
+    difference = np.abs(first.astype(np.float64) - second.astype(np.float64))
+    if difference.ndim == 3:
+        difference = difference.mean(axis=2)
+    return np.clip(np.rint(255.0 * gain * difference / peak), 0, 255).astype(np.uint8)
+
+
+def ssim_image(a, b, data_range=None) -> np.ndarray:
+    """``1 - SSIM`` per pixel (channel mean) as a uint8 grey image: black where the images agree."""
+    values = ssim_map(a, b, data_range)
+    if values.ndim == 3:
+        values = values.mean(axis=2)
+    return np.clip(np.rint(255.0 * (1.0 - values)), 0, 255).astype(np.uint8)
