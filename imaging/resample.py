@@ -193,12 +193,10 @@ def _from_working(work: np.ndarray, dtype: np.dtype, full: float, linear_light: 
     colour = slice(0, channels - 1) if _has_alpha(channels) else slice(0, channels)
     integer = dtype in _INTEGER_MAX
     if _has_alpha(channels):
-        alpha = work[:, :, -1:]
-        if integer:
-            alpha = np.clip(np.rint(alpha), 0.0, full)
-            work[:, :, -1:] = alpha
-        opaque = alpha > 0
-        # Where alpha is 0 (or overshoots below 0) the colour is 0, by definition.
+        alpha = work[:, :, -1:].copy()
+        # Where alpha is 0 (rounded to 0 for integers, or overshooting below 0) the colour is 0.
+        opaque = (np.rint(alpha) > 0) if integer else (alpha > 0)
+        # Divide by the unrounded alpha: colour and alpha were resampled with the same weights.
         work[:, :, colour] = np.where(opaque, work[:, :, colour] * full / np.where(opaque, alpha, 1.0), 0.0)
     if linear_light:
         work[:, :, colour] = linear_to_srgb(work[:, :, colour] / full) * full
