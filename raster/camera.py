@@ -1,0 +1,162 @@
+"""A look-at camera as a value, its text form for the command line, and a default that frames a model."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .transforms import TransformError, look_at, orthographic, perspective
+
+
+class CameraError(ValueError):
+    """A camera description that cannot be used: the message names the field and the value."""
+
+
+PROJECTIONS = ("perspective", "orthographic")
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A camera at ``eye`` looking at ``target`` with ``up`` roughly up.
+
+    ``fov_y_deg`` is the vertical field of view (perspective); ``ortho_height`` the
+    height of the view volume in world units (orthographic; default: the height
+    the perspective view would show at the target's distance).  ``near``/``far``
+    are distances along the view direction.
+    """
+
+    eye: tuple[float, float, float] = (0.0, 0.0, 5.0)
+    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov_y_deg: float = 35.0
+    near: float = 0.1
+    far: float = 100.0
+    projection: str = "perspective"
+    ortho_height: float | None = None
+
+    def __post_init__(self):
+        if self.projection not in PROJECTIONS:
+            raise CameraError(f"camera projection must be one of {PROJECTIONS}, got {self.projection!r}")
+        try:
+            self.view_matrix()
+            self.projection_matrix(1.0)
+        except TransformError as error:
+            raise CameraError(f"camera {self.describe()}: {error}") from None
+
+    def view_matrix(self) -> np.ndarray:
+        """World -> view space (4x4), see ``transforms.look_at``."""
+        return look_at(self.eye, self.target, self.up)
+
+    def projection_matrix(self, aspect: float) -> np.ndarray:
+        """View -> clip space (4x4) for an image of ``aspect = width / height``."""
+        if self.projection == "perspective":
+            return perspective(self.fov_y_deg, aspect, self.near, self.far)
+        height = self.ortho_height
+        if height is None:
+            distance = float(np.linalg.norm(np.subtract(self.target, self.eye)))
+            height = 2.0 * distance * np.tan(np.deg2rad(self.fov_y_deg) / 2.0)
+        if not (np.isfinite(height) and height > 0):
+            raise TransformError(f"ortho height must be positive, got {height!r}")
+        half_h = height / 2.0
+        half_w = half_h * aspect
+        return orthographic(-half_w, half_w, -half_h, half_h, self.near, self.far)
+
+    def view_projection(self, aspect: float) -> np.ndarray:
+        """``projection @ view``: world -> clip space."""
+        return self.projection_matrix(aspect) @ self.view_matrix()
+
+    def describe(self) -> str:
+        """The camera in the text form ``parse_camera`` reads back."""
+        fields = [
+            "eye=" + ",".join(f"{v:.6g}" for v in self.eye),
+            "target=" + ",".join(f"{v:.6g}" for v in self.target),
+            "up=" + ",".join(f"{v:.6g}" for v in self.up),
+            f"fov={self.fov_y_deg:.6g}",
+            f"near={self.near:.6g}",
+            f"far={self.far:.6g}",
+        ]
+        if self.projection != "perspective":
+            fields.append(f"projection={self.projection}")
+        if self.ortho_height is not None:
+            fields.append(f"ortho_height={self.ortho_height:.6g}")
+        return " ".join(fields)
+
+
+_VECTOR_FIELDS = {"eye": "eye", "target": "target", "up": "up"}
+_NUMBER_FIELDS = {"fov": "fov_y_deg", "near": "near", "far": "far", "ortho_height": "ortho_height", "ortho": "ortho_height"}
+
+
+def parse_camera(text: str, base: Camera | None = None) -> Camera:
+    """Read ``'eye=X,Y,Z target=X,Y,Z up=0,1,0 fov=35 near=N far=F'`` (any subset, any order).
+
+    Also ``projection=perspective|orthographic`` and ``ortho_height=H`` (``ortho=H``
+    implies orthographic).  Fields not given come from ``base`` (default: ``Camera()``).
+    Raises ``CameraError`` naming the offending field.
+    """
+    base = base or Camera()
+    changes: dict = {}
+    for token in text.replace(";", " ").split():
+        key, sep, value = token.partition("=")
+        key = key.strip().lower()
+        if not sep:
+            raise CameraError(f"camera field {token!r} is not of the form key=value")
+        if key in _VECTOR_FIELDS:
+            parts = value.split(",")
+            try:
+                vector = tuple(float(p) for p in parts)
+            except ValueError:
+                raise CameraError(f"camera field {key}={value!r}: expected three numbers X,Y,Z") from None
+            if len(vector) != 3 or not all(np.isfinite(vector)):
+                raise CameraError(f"camera field {key}={value!r}: expected three finite numbers X,Y,Z")
+            changes[_VECTOR_FIELDS[key]] = vector
+        elif key in _NUMBER_FIELDS:
+            try:
+                number = float(value)
+            except ValueError:
+                raise CameraError(f"camera field {key}={value!r}: expected a number") from None
+            if not np.isfinite(number):
+                raise CameraError(f"camera field {key}={value!r}: expected a finite number")
+            changes[_NUMBER_FIELDS[key]] = number
+            if key == "ortho":
+                changes["projection"] = "orthographic"
+        elif key == "projection":
+            names = {"perspective": "perspective", "orthographic": "orthographic", "ortho": "orthographic"}
+            if value not in names:
+                raise CameraError(f"camera field projection={value!r}: expected perspective or orthographic")
+            changes["projection"] = names[value]
+        else:
+            raise CameraError(f"unknown camera field {key!r} in {text!r}; known: eye target up fov near far projection ortho_height")
+    return dataclasses.replace(base, **changes)
+
+
+#: Where the default camera sits relative to the model's centre: in front (-z is
+#: the jeep's front), to its left and above, so wheels, side and bonnet all show.
+DEFAULT_VIEW_DIRECTION = (-0.62, 0.42, -0.66)
+
+
+def default_camera(points_world: np.ndarray, aspect: float, fov_y_deg: float = 35.0,
+                   direction=DEFAULT_VIEW_DIRECTION, margin: float = 1.08) -> Camera:
+    """A perspective camera that frames ``points_world`` (N, 3) in an image of ``aspect``.
+
+    The target is the bounding-box centre; the eye lies along ``direction`` at the
+    distance where the bounding sphere (radius r, times ``margin``) fits both the
+    vertical and the horizontal field of view: ``d = r / sin(fov / 2)``.
+    near/far bracket the sphere.  Non-finite points are ignored.
+    """
+    points = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
+    points = points[np.all(np.isfinite(points), axis=1)]
+    if len(points) == 0:
+        raise CameraError("default_camera: no finite points to frame")
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre = (low + high) / 2.0
+    radius = max(float(np.linalg.norm(high - low)) / 2.0, 1e-6) * margin
+    half_fov_y = np.deg2rad(fov_y_deg) / 2.0
+    half_fov_x = np.arctan(np.tan(half_fov_y) * aspect)
+    distance = radius / np.sin(min(half_fov_y, half_fov_x))
+    view = np.asarray(direction, dtype=np.float64)
+    view = view / np.linalg.norm(view)
+    eye = centre + view * distance
+    near = max(distance - 2.0 * radius, distance * 1e-3)
+    far = distance + 2.0 * radius
+    return Camera(tuple(eye.tolist()), tuple(centre.tolist()), (0.0, 1.0, 0.0), fov_y_deg, near, far)

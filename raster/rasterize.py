@@ -1,0 +1,469 @@
+"""Triangle setup, tile binning and the tile rasterizer (numba).
+
+Coverage, in fixed point (``x_fixed = round(x_screen * 256)``, see ``raster.clip``).
+For a triangle ``a, b, c`` and a pixel centre ``p``, the edge function of edge
+``a -> b`` is::
+
+    E_ab(p) = (b.x - a.x) (p.y - a.y) - (b.y - a.y) (p.x - a.x)      (exact int64)
+
+With ``area = E_ab(c) > 0`` (triangles with ``area < 0`` get ``b`` and ``c``
+swapped; in NDC with y up these are the clockwise, back-facing ones), ``p`` is
+inside when all three edge functions are positive.  A pixel centre exactly on an
+edge belongs to the triangle only when the edge is a *top* edge (horizontal,
+``b.y == a.y`` and ``b.x > a.x``: the interior lies below it on screen) or a
+*left* edge (``b.y < a.y``: going up the screen, interior to its right).  Two
+triangles sharing an edge traverse it in opposite directions, and exactly one of
+``d`` and ``-d`` is top-left, so a shared edge's pixels are drawn exactly once.
+
+Barycentrics: ``bary_screen = (E_bc, E_ca, E_ab) / area`` are affine in screen
+space; depth ``(z/w + 1)/2`` is interpolated with them.  Attributes are
+interpolated perspective-correctly with ``bary_clip_k = bary_screen_k / w_k /
+sum_j (bary_screen_j / w_j)`` (1/w and attribute/w are affine in screen space).
+
+Parallelism: triangles are binned into square tiles of the image; workers take
+tiles (interleaved, so a model in the middle is shared fairly) and each tile's
+pixels are written by exactly one worker: no write races, and the triangle order
+within a tile is the submission order, so the image does not depend on the
+thread count.  Depth test: float32, less-than, before any attribute work (early z).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import get_num_threads, njit, prange
+
+from .clip import (MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
+                   SUBPIXEL_ONE, clip_polygon, to_screen)
+from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
+                      sample_trilinear)
+
+TILE_SIZE = 64
+SHADE_NONE, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG = 0, 1, 2, 3
+STATUS_CULLED, STATUS_DRAW, STATUS_CLIP = 0, 1, 2
+HALF = SUBPIXEL_ONE // 2
+
+
+@njit(cache=True)
+def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
+    """Pixels whose centres ``(i + 1/2) * 256`` lie in the triangle's fixed-point bounding box,
+    clamped to the image: ``(i0, j0, i1, j1)`` inclusive (empty when ``i0 > i1`` or ``j0 > j1``)."""
+    min_x = min(ax, min(bx, cx))
+    max_x = max(ax, max(bx, cx))
+    min_y = min(ay, min(by, cy))
+    max_y = max(ay, max(by, cy))
+    # smallest i with i*256 + 128 >= min_x, largest with <= max_x (>> floors, also for negatives)
+    i0 = (min_x - HALF + SUBPIXEL_ONE - 1) >> SUBPIXEL_BITS
+    i1 = (max_x - HALF) >> SUBPIXEL_BITS
+    j0 = (min_y - HALF + SUBPIXEL_ONE - 1) >> SUBPIXEL_BITS
+    j1 = (max_y - HALF) >> SUBPIXEL_BITS
+    i0 = max(i0, 0)
+    j0 = max(j0, 0)
+    i1 = min(i1, width - 1)
+    j1 = min(j1, height - 1)
+    return i0, j0, i1, j1
+
+
+@njit(cache=True, parallel=True)
+def setup_triangles(triangles, vert_fixed, vert_code, width, height, cull_backfaces, status, bbox):
+    """Classify every triangle (parallel): culled, drawn as is, or sent to the clipper; store its pixel bbox.
+
+    Culled: a non-finite vertex, all three vertices outside one plane of the view
+    volume, zero area in fixed point, back-facing (when culling), or no pixel
+    centre inside its bounding box.  O(T).
+    """
+    for tri in prange(triangles.shape[0]):
+        a = triangles[tri, 0]
+        b = triangles[tri, 1]
+        c = triangles[tri, 2]
+        code_a = vert_code[a]
+        code_b = vert_code[b]
+        code_c = vert_code[c]
+        result = STATUS_CULLED
+        if ((code_a | code_b | code_c) & OUT_NONFINITE) != 0 or (code_a & code_b & code_c & OUTSIDE_PLANES) != 0:
+            result = STATUS_CULLED
+        elif ((code_a | code_b | code_c) & NEEDS_CLIP) != 0:
+            result = STATUS_CLIP
+        else:
+            ax = vert_fixed[a, 0]
+            ay = vert_fixed[a, 1]
+            bx = vert_fixed[b, 0]
+            by = vert_fixed[b, 1]
+            cx = vert_fixed[c, 0]
+            cy = vert_fixed[c, 1]
+            area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+            if area != 0 and not (cull_backfaces and area < 0):
+                i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
+                if i0 <= i1 and j0 <= j1:
+                    bbox[tri, 0] = i0
+                    bbox[tri, 1] = j0
+                    bbox[tri, 2] = i1
+                    bbox[tri, 3] = j1
+                    result = STATUS_DRAW
+        status[tri] = result
+
+
+@njit(cache=True)
+def clip_triangles(clip_list, triangles, verts_clip, width, height, guard_x, guard_y, cull_backfaces,
+                   first_vertex, extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox):
+    """Clip the triangles listed in ``clip_list`` (Sutherland-Hodgman, see ``clip.clip_polygon``) and
+    fan-triangulate what is left into extra primitives.
+
+    New vertices go to ``extra_*`` (index ``first_vertex + k`` in the combined vertex
+    arrays).  Each extra primitive keeps its source triangle and a 3x3 matrix
+    ``extra_bary[e, corner, j]``: the weight of source corner ``j`` in its corner, so
+    the rasterizer reads the source's attributes.  Capacity: ``MAX_FAN`` primitives
+    and ``MAX_FAN + 2`` vertices per listed triangle.  Serial: clipped triangles are
+    few.  Returns ``(vertex_count, primitive_count)``.
+    """
+    polygon = np.zeros((POLYGON_ROWS, 7))
+    scratch = np.zeros((POLYGON_ROWS, 7))
+    vertex_count = 0
+    prim_count = 0
+    for item in range(clip_list.shape[0]):
+        tri = clip_list[item]
+        for corner in range(3):
+            vertex = triangles[tri, corner]
+            for k in range(4):
+                polygon[corner, k] = verts_clip[vertex, k]
+            for k in range(3):
+                polygon[corner, 4 + k] = 1.0 if k == corner else 0.0
+        count = clip_polygon(polygon, 3, scratch, guard_x, guard_y)
+        if count < 3 or count > MAX_FAN + 2:
+            continue
+        ok_all = True
+        for index in range(count):
+            x_fixed, y_fixed, depth, inv_w, ok = to_screen(polygon[index, 0], polygon[index, 1],
+                                                           polygon[index, 2], polygon[index, 3], width, height)
+            ok_all = ok_all and ok
+            extra_fixed[vertex_count + index, 0] = x_fixed
+            extra_fixed[vertex_count + index, 1] = y_fixed
+            extra_zw[vertex_count + index, 0] = depth
+            extra_zw[vertex_count + index, 1] = inv_w
+        if not ok_all:
+            continue
+        for fan in range(1, count - 1):
+            corners = (0, fan, fan + 1)
+            ax = extra_fixed[vertex_count, 0]
+            ay = extra_fixed[vertex_count, 1]
+            bx = extra_fixed[vertex_count + fan, 0]
+            by = extra_fixed[vertex_count + fan, 1]
+            cx = extra_fixed[vertex_count + fan + 1, 0]
+            cy = extra_fixed[vertex_count + fan + 1, 1]
+            area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+            if area == 0 or (cull_backfaces and area < 0):
+                continue
+            i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
+            if i0 > i1 or j0 > j1:
+                continue
+            for k in range(3):
+                extra_tris[prim_count, k] = first_vertex + vertex_count + corners[k]
+                for j in range(3):
+                    extra_bary[prim_count, k, j] = polygon[corners[k], 4 + j]
+            extra_src[prim_count] = tri
+            extra_bbox[prim_count, 0] = i0
+            extra_bbox[prim_count, 1] = j0
+            extra_bbox[prim_count, 2] = i1
+            extra_bbox[prim_count, 3] = j1
+            prim_count += 1
+        vertex_count += count
+    return vertex_count, prim_count
+
+
+@njit(cache=True)
+def _prim_bbox(prim, status, bbox, extra_bbox, triangle_count):
+    """``(drawn, i0, j0, i1, j1)`` of primitive ``prim`` (mesh triangle or extra)."""
+    if prim < triangle_count:
+        if status[prim] != STATUS_DRAW:
+            return False, 0, 0, -1, -1
+        return True, bbox[prim, 0], bbox[prim, 1], bbox[prim, 2], bbox[prim, 3]
+    extra = prim - triangle_count
+    return True, extra_bbox[extra, 0], extra_bbox[extra, 1], extra_bbox[extra, 2], extra_bbox[extra, 3]
+
+
+@njit(cache=True, parallel=True)
+def bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, tile_count, chunk_count):
+    """``counts[chunk, tile]``: how many primitives of each chunk touch each tile (parallel over chunks)."""
+    triangle_count = status.shape[0]
+    total = triangle_count + extra_count
+    counts = np.zeros((chunk_count, tile_count), np.int64)
+    for chunk in prange(chunk_count):
+        start = total * chunk // chunk_count
+        stop = total * (chunk + 1) // chunk_count
+        for prim in range(start, stop):
+            drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
+            if drawn:
+                for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
+                    for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
+                        counts[chunk, tile_y * tiles_x + tile_x] += 1
+    return counts
+
+
+@njit(cache=True, parallel=True)
+def bin_fill(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims):
+    """Write each primitive's index into the lists of the tiles it touches; ``offsets[chunk, tile]`` is
+    where that chunk's part of the tile's list starts, so the lists keep submission order."""
+    triangle_count = status.shape[0]
+    total = triangle_count + extra_count
+    chunk_count = offsets.shape[0]
+    for chunk in prange(chunk_count):
+        cursor = offsets[chunk].copy()
+        start = total * chunk // chunk_count
+        stop = total * (chunk + 1) // chunk_count
+        for prim in range(start, stop):
+            drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
+            if drawn:
+                for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
+                    for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
+                        tile = tile_y * tiles_x + tile_x
+                        tile_prims[cursor[tile]] = prim
+                        cursor[tile] += 1
+
+
+def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
+    """Per-tile primitive lists: ``(tile_start (tiles+1,), tile_prims)``; tile ``t``'s list is
+    ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two parallel passes (count, fill) and a prefix sum."""
+    tiles_x = (width + tile_size - 1) // tile_size
+    tiles_y = (height + tile_size - 1) // tile_size
+    tile_count = tiles_x * tiles_y
+    chunk_count = max(1, min(4 * get_num_threads(), (status.shape[0] + extra_count) // 1024 + 1))
+    counts = bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, tile_count, chunk_count)
+    order = counts.T.ravel()  # tile-major, chunk-minor: chunk 0's primitives first within each tile
+    starts = np.zeros(order.size + 1, np.int64)
+    np.cumsum(order, out=starts[1:])
+    offsets = np.ascontiguousarray(starts[:-1].reshape(tile_count, chunk_count).T)
+    tile_start = np.append(starts[:-1:chunk_count], starts[-1]) if tile_count else np.zeros(1, np.int64)
+    tile_prims = np.empty(int(starts[-1]), np.int64)
+    bin_fill(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
+    return tile_start, tile_prims, tiles_x, tiles_y
+
+
+@njit(cache=True)
+def _is_top_left(dx, dy):
+    """Top edge (horizontal, going right) or left edge (going up the screen), with y pointing down."""
+    return dy < 0 or (dy == 0 and dx > 0)
+
+
+@njit(cache=True)
+def _corner_value(prim_is_extra, extra_bary_row, source, k):
+    """Attribute ``source[k']`` of a corner: direct, or mixed by the clip weights (3,) of that corner."""
+    if not prim_is_extra:
+        return source[k]
+    return extra_bary_row[0] * source[0] + extra_bary_row[1] * source[1] + extra_bary_row[2] * source[2]
+
+
+@njit(cache=True)
+def _clamp_byte(value):
+    if not (value > 0.0):
+        return np.uint8(0)
+    if value >= 255.0:
+        return np.uint8(255)
+    return np.uint8(np.int64(value + 0.5))
+
+
+@njit(cache=True, parallel=True)
+def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
+                 triangles, extra_tris, extra_src, extra_bary,
+                 vert_fixed, vert_zw,
+                 corner_uvs, tri_material, material_texture, material_colour,
+                 shading, tri_intensity, corner_shade, light_direction, ambient,
+                 texels, levels, first_level, level_count, texture_filter, texture_wrap,
+                 color, depth, worker_count):
+    """Rasterize every tile's primitives into ``color`` (H, W, 3) uint8 and ``depth`` (H, W) float32.
+
+    Worker ``k`` takes tiles ``k, k + workers, ...`` (interleaved); each tile's
+    pixels are written only by the worker that owns it.  Per primitive: the edge
+    functions at the first pixel centre of its bounding box (clipped to the tile),
+    then integer increments per pixel and per row.  Per covered pixel: depth from
+    ``bary_screen``; if it passes, ``bary_clip``, the attributes, the texel and the
+    shading.  Cost: O(pixels in bounding boxes) + O(covered pixels x filter taps).
+    """
+    height = color.shape[0]
+    width = color.shape[1]
+    triangle_count = triangles.shape[0]
+    tile_count = tiles_x * tiles_y
+    for worker in prange(worker_count):
+        for tile in range(worker, tile_count, worker_count):
+            tile_x0 = (tile % tiles_x) * tile_size
+            tile_y0 = (tile // tiles_x) * tile_size
+            tile_x1 = min(tile_x0 + tile_size, width) - 1
+            tile_y1 = min(tile_y0 + tile_size, height) - 1
+            for item in range(tile_start[tile], tile_start[tile + 1]):
+                prim = tile_prims[item]
+                is_extra = prim >= triangle_count
+                if is_extra:
+                    extra = prim - triangle_count
+                    source = extra_src[extra]
+                    va = extra_tris[extra, 0]
+                    vb = extra_tris[extra, 1]
+                    vc = extra_tris[extra, 2]
+                else:
+                    extra = 0
+                    source = prim
+                    va = triangles[prim, 0]
+                    vb = triangles[prim, 1]
+                    vc = triangles[prim, 2]
+                ka, kb, kc = 0, 1, 2  # which corner of the primitive plays a, b, c
+                ax = vert_fixed[va, 0]
+                ay = vert_fixed[va, 1]
+                bx = vert_fixed[vb, 0]
+                by = vert_fixed[vb, 1]
+                cx = vert_fixed[vc, 0]
+                cy = vert_fixed[vc, 1]
+                area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+                if area == 0:
+                    continue
+                if area < 0:  # back-facing (culling was decided at setup): swap b and c
+                    vb, vc = vc, vb
+                    kb, kc = kc, kb
+                    bx, cx = cx, bx
+                    by, cy = cy, by
+                    area = -area
+                i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
+                i0 = max(i0, tile_x0)
+                j0 = max(j0, tile_y0)
+                i1 = min(i1, tile_x1)
+                j1 = min(j1, tile_y1)
+                if i0 > i1 or j0 > j1:
+                    continue
+                # edge a->b weighs c, b->c weighs a, c->a weighs b
+                bias_ab = 0 if _is_top_left(bx - ax, by - ay) else -1
+                bias_bc = 0 if _is_top_left(cx - bx, cy - by) else -1
+                bias_ca = 0 if _is_top_left(ax - cx, ay - cy) else -1
+                px0 = (np.int64(i0) << SUBPIXEL_BITS) + HALF
+                py0 = (np.int64(j0) << SUBPIXEL_BITS) + HALF
+                row_ab = (bx - ax) * (py0 - ay) - (by - ay) * (px0 - ax)
+                row_bc = (cx - bx) * (py0 - by) - (cy - by) * (px0 - bx)
+                row_ca = (ax - cx) * (py0 - cy) - (ay - cy) * (px0 - cx)
+                step_x_ab = -(by - ay) << SUBPIXEL_BITS
+                step_x_bc = -(cy - by) << SUBPIXEL_BITS
+                step_x_ca = -(ay - cy) << SUBPIXEL_BITS
+                step_y_ab = (bx - ax) << SUBPIXEL_BITS
+                step_y_bc = (cx - bx) << SUBPIXEL_BITS
+                step_y_ca = (ax - cx) << SUBPIXEL_BITS
+                inv_area = 1.0 / np.float64(area)
+                za = vert_zw[va, 0]
+                zb = vert_zw[vb, 0]
+                zc = vert_zw[vc, 0]
+                iwa = vert_zw[va, 1]
+                iwb = vert_zw[vb, 1]
+                iwc = vert_zw[vc, 1]
+                # per-primitive attributes at corners a, b, c
+                bary_a = extra_bary[extra, ka]
+                bary_b = extra_bary[extra, kb]
+                bary_c = extra_bary[extra, kc]
+                uvs = corner_uvs[source]
+                ua = _corner_value(is_extra, bary_a, uvs[:, 0], ka)
+                ub = _corner_value(is_extra, bary_b, uvs[:, 0], kb)
+                uc = _corner_value(is_extra, bary_c, uvs[:, 0], kc)
+                va_tex = _corner_value(is_extra, bary_a, uvs[:, 1], ka)
+                vb_tex = _corner_value(is_extra, bary_b, uvs[:, 1], kb)
+                vc_tex = _corner_value(is_extra, bary_c, uvs[:, 1], kc)
+                material = tri_material[source]
+                texture = material_texture[material] if material >= 0 else -1
+                base_r = material_colour[material, 0] if material >= 0 else 204.0
+                base_g = material_colour[material, 1] if material >= 0 else 204.0
+                base_b = material_colour[material, 2] if material >= 0 else 204.0
+                intensity_flat = 1.0
+                sa, sb, sc = 1.0, 1.0, 1.0
+                nax, nay, naz, nbx, nby, nbz, ncx, ncy, ncz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+                if shading == SHADE_FLAT:
+                    intensity_flat = tri_intensity[source]
+                elif shading == SHADE_GOURAUD:
+                    shade = corner_shade[source]
+                    sa = _corner_value(is_extra, bary_a, shade[:, 0], ka)
+                    sb = _corner_value(is_extra, bary_b, shade[:, 0], kb)
+                    sc = _corner_value(is_extra, bary_c, shade[:, 0], kc)
+                elif shading == SHADE_PHONG:
+                    shade = corner_shade[source]
+                    nax = _corner_value(is_extra, bary_a, shade[:, 0], ka)
+                    nay = _corner_value(is_extra, bary_a, shade[:, 1], ka)
+                    naz = _corner_value(is_extra, bary_a, shade[:, 2], ka)
+                    nbx = _corner_value(is_extra, bary_b, shade[:, 0], kb)
+                    nby = _corner_value(is_extra, bary_b, shade[:, 1], kb)
+                    nbz = _corner_value(is_extra, bary_b, shade[:, 2], kb)
+                    ncx = _corner_value(is_extra, bary_c, shade[:, 0], kc)
+                    ncy = _corner_value(is_extra, bary_c, shade[:, 1], kc)
+                    ncz = _corner_value(is_extra, bary_c, shade[:, 2], kc)
+                # screen derivatives of u/w, v/w, 1/w (for the trilinear footprint)
+                tex_width = 1.0
+                tex_height = 1.0
+                dq_dx = dq_dy = dsu_dx = dsu_dy = dsv_dx = dsv_dy = 0.0
+                if texture >= 0:
+                    tex_width = np.float64(levels[first_level[texture], 1])
+                    tex_height = np.float64(levels[first_level[texture], 2])
+                    if texture_filter > FILTER_BILINEAR:
+                        dla_dx = step_x_bc * inv_area
+                        dlb_dx = step_x_ca * inv_area
+                        dlc_dx = step_x_ab * inv_area
+                        dla_dy = step_y_bc * inv_area
+                        dlb_dy = step_y_ca * inv_area
+                        dlc_dy = step_y_ab * inv_area
+                        dq_dx = dla_dx * iwa + dlb_dx * iwb + dlc_dx * iwc
+                        dq_dy = dla_dy * iwa + dlb_dy * iwb + dlc_dy * iwc
+                        dsu_dx = dla_dx * iwa * ua + dlb_dx * iwb * ub + dlc_dx * iwc * uc
+                        dsu_dy = dla_dy * iwa * ua + dlb_dy * iwb * ub + dlc_dy * iwc * uc
+                        dsv_dx = dla_dx * iwa * va_tex + dlb_dx * iwb * vb_tex + dlc_dx * iwc * vc_tex
+                        dsv_dy = dla_dy * iwa * va_tex + dlb_dy * iwb * vb_tex + dlc_dy * iwc * vc_tex
+                for j in range(j0, j1 + 1):
+                    e_ab = row_ab
+                    e_bc = row_bc
+                    e_ca = row_ca
+                    for i in range(i0, i1 + 1):
+                        if (e_ab + bias_ab) >= 0 and (e_bc + bias_bc) >= 0 and (e_ca + bias_ca) >= 0:
+                            la = e_bc * inv_area
+                            lb = e_ca * inv_area
+                            lc = e_ab * inv_area
+                            z = np.float32(la * za + lb * zb + lc * zc)
+                            if z < depth[j, i]:
+                                depth[j, i] = z
+                                wa = la * iwa
+                                wb = lb * iwb
+                                wc = lc * iwc
+                                q = wa + wb + wc
+                                inv_q = 1.0 / q
+                                ca = wa * inv_q  # bary_clip
+                                cb = wb * inv_q
+                                cc = wc * inv_q
+                                if texture >= 0:
+                                    u = ca * ua + cb * ub + cc * uc
+                                    v = ca * va_tex + cb * vb_tex + cc * vc_tex
+                                    if texture_filter == FILTER_NEAREST:
+                                        red, green, blue = sample_nearest(texels, levels, first_level[texture], u, v,
+                                                                          texture_wrap)
+                                    elif texture_filter == FILTER_BILINEAR:
+                                        red, green, blue = sample_bilinear(texels, levels, first_level[texture], u, v,
+                                                                           texture_wrap)
+                                    else:
+                                        du_dx = (dsu_dx - u * dq_dx) * inv_q
+                                        du_dy = (dsu_dy - u * dq_dy) * inv_q
+                                        dv_dx = (dsv_dx - v * dq_dx) * inv_q
+                                        dv_dy = (dsv_dy - v * dq_dy) * inv_q
+                                        lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, tex_width, tex_height)
+                                        red, green, blue = sample_trilinear(texels, levels, first_level[texture],
+                                                                            level_count[texture], u, v, lod,
+                                                                            texture_wrap)
+                                else:
+                                    red, green, blue = base_r, base_g, base_b
+                                intensity = 1.0
+                                if shading == SHADE_FLAT:
+                                    intensity = intensity_flat
+                                elif shading == SHADE_GOURAUD:
+                                    intensity = ca * sa + cb * sb + cc * sc
+                                elif shading == SHADE_PHONG:
+                                    nx = ca * nax + cb * nbx + cc * ncx
+                                    ny = ca * nay + cb * nby + cc * ncy
+                                    nz = ca * naz + cb * nbz + cc * ncz
+                                    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+                                    lambert = 0.0
+                                    if length > 0.0:
+                                        lambert = (nx * light_direction[0] + ny * light_direction[1]
+                                                   + nz * light_direction[2]) / length
+                                    intensity = ambient + (1.0 - ambient) * max(lambert, 0.0)
+                                color[j, i, 0] = _clamp_byte(red * intensity)
+                                color[j, i, 1] = _clamp_byte(green * intensity)
+                                color[j, i, 2] = _clamp_byte(blue * intensity)
+                        e_ab += step_x_ab
+                        e_bc += step_x_bc
+                        e_ca += step_x_ca
+                    row_ab += step_y_ab
+                    row_bc += step_y_bc
+                    row_ca += step_y_ca

@@ -1,0 +1,264 @@
+"""The rendering pipeline: settings, a frame buffer, and a Renderer that prepares a mesh once.
+
+One frame, stage by stage (numpy for whole arrays, numba for the loops)::
+
+    verts_world --world_to_clip--> verts_clip     clip.project_vertices   (parallel over vertices)
+    verts_clip  --classify-------> draw / clip    rasterize.setup_triangles (parallel over triangles)
+    clip list   --Sutherland-Hodgman--> extras    rasterize.clip_triangles (serial, few triangles)
+    primitives  --bbox---------> tile lists      rasterize.bin_primitives (parallel count + fill)
+    tiles       --edge functions, z, texture--> color, depth   rasterize.raster_tiles (parallel over tiles)
+    (ssaa k)    --k x k box filter--> the output size
+
+Shading (one directional light towards ``light_direction``, world space, plus ambient)::
+
+    intensity = ambient + (1 - ambient) * max(0, n . l)       color = base * intensity
+
+with ``n`` the face normal (flat), per-corner intensities interpolated (gouraud)
+or the interpolated, renormalised normal (phong); ``none`` shows the texture (or the
+material's diffuse colour) unlit.  Base colour: the texel, or the diffuse colour
+of an untextured material.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import get_num_threads
+
+from . import clip as clip_module
+from . import rasterize
+from .camera import Camera
+from .mesh import Mesh
+from .texture import FILTERS, WRAPS, TextureAtlas, pack_textures
+
+SHADINGS = ("none", "flat", "gouraud", "phong")
+
+
+class RenderError(ValueError):
+    """Bad render settings or vertex arrays: the message names the field and the value."""
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """How to render a frame.  ``background`` is 0..255 RGB; ``ssaa = k`` renders at k x k the size."""
+
+    width: int = 784
+    height: int = 364
+    shading: str = "none"
+    texture_filter: str = "bilinear"
+    texture_wrap: str = "repeat"
+    ssaa: int = 1
+    background: tuple[int, int, int] = (0, 0, 0)
+    cull_backfaces: bool = False
+    light_direction: tuple[float, float, float] = (-0.35, 0.8, -0.5)
+    ambient: float = 0.35
+
+    def __post_init__(self):
+        for name in ("width", "height", "ssaa"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+                raise RenderError(f"render setting {name} must be a positive integer, got {value!r}")
+        if self.width * self.ssaa > 16384 or self.height * self.ssaa > 16384:
+            raise RenderError(f"render size {self.width}x{self.height} with ssaa {self.ssaa} exceeds 16384 pixels a side")
+        if self.shading not in SHADINGS:
+            raise RenderError(f"render setting shading must be one of {SHADINGS}, got {self.shading!r}")
+        if self.texture_filter not in FILTERS:
+            raise RenderError(f"render setting texture_filter must be one of {FILTERS}, got {self.texture_filter!r}")
+        if self.texture_wrap not in WRAPS:
+            raise RenderError(f"render setting texture_wrap must be one of {WRAPS}, got {self.texture_wrap!r}")
+        background = tuple(self.background)
+        if len(background) != 3 or not all(isinstance(c, (int, np.integer)) and 0 <= c <= 255 for c in background):
+            raise RenderError(f"render setting background must be three integers 0..255, got {self.background!r}")
+        light = np.asarray(self.light_direction, dtype=np.float64)
+        if light.shape != (3,) or not np.all(np.isfinite(light)) or not np.any(light):
+            raise RenderError(f"render setting light_direction must be a non-zero 3-vector, got {self.light_direction!r}")
+        if not (0.0 <= self.ambient <= 1.0):
+            raise RenderError(f"render setting ambient must be in [0, 1], got {self.ambient!r}")
+
+
+@dataclass
+class FrameBuffer:
+    """A rendered frame: ``color`` (H, W, 3) uint8, row 0 at the top; ``depth`` (H, W) float32 window
+    depth in [0, 1] (1 where nothing was drawn), or None when not requested."""
+
+    color: np.ndarray
+    depth: np.ndarray | None = None
+
+
+@dataclass
+class _Scratch:
+    """Per-vertex and per-triangle arrays reused from frame to frame (sizes fixed by the mesh)."""
+
+    verts_clip: np.ndarray
+    vert_fixed: np.ndarray
+    vert_zw: np.ndarray
+    vert_code: np.ndarray
+    status: np.ndarray
+    bbox: np.ndarray
+
+
+def _box_downsample(image: np.ndarray, factor: int) -> np.ndarray:
+    """Mean over ``factor x factor`` blocks (the box kernel of width ``factor``)."""
+    height, width = image.shape[0] // factor, image.shape[1] // factor
+    blocks = image.reshape(height, factor, width, factor, *image.shape[2:]).astype(np.float64)
+    return blocks.mean(axis=(1, 3))
+
+
+def downsample_ssaa(color_hi: np.ndarray, factor: int, width: int, height: int) -> np.ndarray:
+    """SSAA resolve: ``imaging.resize`` with the box kernel (antialias) when it exists, else the same box mean."""
+    try:
+        from imaging import resize  # helper C's resampler; raster may import imaging
+    except ImportError:
+        resize = None
+    if resize is not None:
+        result = resize(color_hi, size=(width, height), kernel="nearest", antialias=True)
+        return np.asarray(result, dtype=np.uint8)
+    return np.clip(np.rint(_box_downsample(color_hi, factor)), 0, 255).astype(np.uint8)
+
+
+class Renderer:
+    """Renders one mesh many times: textures, mipmaps and per-triangle tables are prepared once.
+
+    ``render(verts_world, camera)`` takes the posed vertices (V, 3) (see
+    ``transforms.pose_vertices``) and returns a ``FrameBuffer``.  With
+    ``part_normal_matrices`` (P, 3, 3) the corner normals follow the parts (gouraud,
+    phong); by default they are taken as the model's.
+    """
+
+    def __init__(self, mesh: Mesh, settings: RenderSettings | None = None):
+        self.mesh = mesh
+        self.settings = settings or RenderSettings()
+        triangle_count = mesh.triangle_count
+        triangles = np.ascontiguousarray(mesh.triangles, dtype=np.int64).reshape(-1, 3)
+        if triangle_count and (triangles.min() < 0 or triangles.max() >= mesh.vertex_count):
+            raise RenderError(f"{mesh.source or 'mesh'}: triangle indices outside 0..{mesh.vertex_count - 1}")
+        self.triangles = triangles
+        self.corner_uvs = np.ascontiguousarray(mesh.corner_uvs, dtype=np.float64).reshape(-1, 3, 2)
+        self.corner_normals = np.ascontiguousarray(mesh.corner_normals, dtype=np.float64).reshape(-1, 3, 3)
+        part_materials = np.asarray(mesh.part_materials, dtype=np.int64)
+        triangle_parts = np.asarray(mesh.triangle_parts, dtype=np.int64)
+        material_count = len(mesh.materials)
+        tri_material = part_materials[triangle_parts] if triangle_count else np.zeros(0, np.int64)
+        tri_material = np.where((tri_material >= 0) & (tri_material < material_count), tri_material, -1)
+        self.tri_material = np.ascontiguousarray(tri_material, dtype=np.int64)
+        images, material_texture = [], []
+        for material in mesh.materials:
+            if material.texture is not None:
+                material_texture.append(len(images))
+                images.append(material.texture)
+            else:
+                material_texture.append(-1)
+        self.atlas: TextureAtlas = pack_textures(images, mipmaps=True)  # mipmaps once per texture
+        self.material_texture = np.asarray(material_texture + [-1], dtype=np.int64)
+        colours = [np.asarray(m.diffuse, dtype=np.float64)[:3] * 255.0 for m in mesh.materials]
+        self.material_colour = np.asarray(colours + [[204.0, 204.0, 204.0]], dtype=np.float64).reshape(-1, 3)
+        self._scratch: _Scratch | None = None
+
+    # -- one frame -------------------------------------------------------------------------
+
+    def _scratch_arrays(self) -> _Scratch:
+        vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
+        if self._scratch is None:
+            self._scratch = _Scratch(
+                verts_clip=np.empty((vertex_count, 4)),
+                vert_fixed=np.empty((vertex_count, 2), np.int64),
+                vert_zw=np.empty((vertex_count, 2)),
+                vert_code=np.empty(vertex_count, np.int32),
+                status=np.empty(triangle_count, np.int8),
+                bbox=np.empty((triangle_count, 4), np.int32),
+            )
+        return self._scratch
+
+    def _shading_inputs(self, verts_world, part_normal_matrices, light):
+        shading = self.settings.shading
+        dummy_tri = np.ones(1)
+        dummy_corner = np.zeros((1, 3, 3))
+        ambient = float(self.settings.ambient)
+        if shading == "flat":
+            corners = verts_world[self.triangles]
+            normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+            lengths = np.linalg.norm(normals, axis=1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                lambert = np.nan_to_num((normals @ light) / lengths)
+            return rasterize.SHADE_FLAT, ambient + (1.0 - ambient) * np.maximum(lambert, 0.0), dummy_corner
+        if shading in ("gouraud", "phong"):
+            normals = self.corner_normals
+            if part_normal_matrices is not None:
+                per_triangle = np.asarray(part_normal_matrices, dtype=np.float64)[self.mesh.triangle_parts]
+                normals = np.einsum("tij,tkj->tki", per_triangle, normals)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                normals = np.nan_to_num(normals / np.linalg.norm(normals, axis=2, keepdims=True))
+            if shading == "phong":
+                return rasterize.SHADE_PHONG, dummy_tri, np.ascontiguousarray(normals)
+            intensity = ambient + (1.0 - ambient) * np.maximum(normals @ light, 0.0)
+            shade = np.zeros_like(normals)
+            shade[:, :, 0] = intensity
+            return rasterize.SHADE_GOURAUD, dummy_tri, shade
+        return rasterize.SHADE_NONE, dummy_tri, dummy_corner
+
+    def render(self, verts_world: np.ndarray, camera: Camera, want_depth: bool = False,
+               part_normal_matrices: np.ndarray | None = None) -> FrameBuffer:
+        """Render posed vertices ``verts_world`` (V, 3) seen by ``camera``."""
+        settings = self.settings
+        verts_world = np.ascontiguousarray(verts_world, dtype=np.float64)
+        if verts_world.shape != (self.mesh.vertex_count, 3):
+            raise RenderError(f"verts_world must have shape ({self.mesh.vertex_count}, 3), got {verts_world.shape}")
+        factor = settings.ssaa
+        width, height = settings.width * factor, settings.height * factor
+        world_to_clip = np.ascontiguousarray(camera.view_projection(width / height))
+        guard_x, guard_y = clip_module.guard_factors(width, height)
+        scratch = self._scratch_arrays()
+        clip_module.project_vertices(verts_world, world_to_clip, width, height, guard_x, guard_y,
+                                     scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
+        cull = bool(settings.cull_backfaces)
+        rasterize.setup_triangles(self.triangles, scratch.vert_fixed, scratch.vert_code, width, height, cull,
+                                  scratch.status, scratch.bbox)
+        vert_fixed, vert_zw = scratch.vert_fixed, scratch.vert_zw
+        clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
+        capacity = clip_list.size
+        extra_fixed = np.zeros((max(1, capacity * (clip_module.MAX_FAN + 2)), 2), np.int64)
+        extra_zw = np.zeros((extra_fixed.shape[0], 2))
+        extra_tris = np.zeros((max(1, capacity * clip_module.MAX_FAN), 3), np.int64)
+        extra_src = np.zeros(extra_tris.shape[0], np.int64)
+        extra_bary = np.zeros((extra_tris.shape[0], 3, 3))
+        extra_bbox = np.zeros((extra_tris.shape[0], 4), np.int32)
+        extra_count = 0
+        if capacity:
+            vertex_count, extra_count = rasterize.clip_triangles(
+                clip_list, self.triangles, scratch.verts_clip, width, height, guard_x, guard_y, cull,
+                self.mesh.vertex_count, extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox)
+            if vertex_count:
+                vert_fixed = np.concatenate([vert_fixed, extra_fixed[:vertex_count]])
+                vert_zw = np.concatenate([vert_zw, extra_zw[:vertex_count]])
+        tile_size = rasterize.TILE_SIZE
+        tile_start, tile_prims, tiles_x, tiles_y = rasterize.bin_primitives(
+            scratch.status, scratch.bbox, extra_bbox, extra_count, width, height, tile_size)
+        light = np.asarray(settings.light_direction, dtype=np.float64)
+        light = light / np.linalg.norm(light)
+        shading, tri_intensity, corner_shade = self._shading_inputs(verts_world, part_normal_matrices, light)
+        color = np.empty((height, width, 3), np.uint8)
+        color[:] = np.asarray(settings.background, dtype=np.uint8)
+        depth = np.ones((height, width), np.float32)
+        atlas = self.atlas
+        rasterize.raster_tiles(
+            tile_start, tile_prims, tiles_x, tiles_y, tile_size,
+            self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw,
+            self.corner_uvs, self.tri_material, self.material_texture, self.material_colour,
+            shading, tri_intensity, corner_shade, light, float(settings.ambient),
+            atlas.texels, atlas.levels, atlas.first_level, atlas.level_count,
+            FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
+            color, depth, get_num_threads())
+        if factor > 1:
+            color = downsample_ssaa(color, factor, settings.width, settings.height)
+            if want_depth:
+                # nearest surface in each block: a depth image that keeps thin parts visible
+                depth = depth.reshape(settings.height, factor, settings.width, factor).min(axis=(1, 3))
+        return FrameBuffer(color=color, depth=depth if want_depth else None)
+
+
+def render(mesh: Mesh, camera: Camera, settings: RenderSettings | None = None,
+           verts_world: np.ndarray | None = None, want_depth: bool = False) -> FrameBuffer:
+    """One-off frame: ``Renderer(mesh, settings).render(verts_world or mesh.positions, camera)``."""
+    positions = mesh.positions if verts_world is None else verts_world
+    return Renderer(mesh, settings).render(positions, camera, want_depth=want_depth)

@@ -1,0 +1,209 @@
+"""Textures for the rasterizer: mipmaps built once, packed into flat arrays, sampled inside numba.
+
+Texture space (stated once, see ``raster.mesh``): ``u`` grows to the right,
+``v`` grows upwards and ``v = 0`` is the bottom edge of the image, whose row 0
+is at the top.  A level of ``width x height`` texels has texel centres at::
+
+    s = u * width - 0.5        (column, continuous)
+    t = (1 - v) * height - 0.5 (row, continuous)
+
+so nearest sampling reads column ``floor(u * width)``, row ``floor((1 - v) * height)``,
+and bilinear blends the four texels around ``(s, t)``.  Wrap modes act on texel
+indices: ``repeat`` takes them modulo the size, ``clamp`` clamps them to the edge
+(GL_CLAMP_TO_EDGE).  Out-of-range reads are never silently black.
+
+Trilinear (GL_LINEAR_MIPMAP_LINEAR): level of detail ``lod = log2(rho)`` with
+``rho`` the longer screen-space footprint of one pixel in level-0 texels; for
+``lod <= 0`` (magnification) it is bilinear on level 0, otherwise the blend of
+bilinear samples of levels ``floor(lod)`` and ``floor(lod) + 1``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+FILTERS = ("nearest", "bilinear", "trilinear")
+WRAPS = ("repeat", "clamp")
+FILTER_NEAREST, FILTER_BILINEAR, FILTER_TRILINEAR = 0, 1, 2
+WRAP_REPEAT, WRAP_CLAMP = 0, 1
+
+#: |u|, |v| beyond this are clamped before flooring: keeps float -> int conversion
+#: defined (and equal with and without the JIT) for huge or infinite coordinates.
+UV_LIMIT = 1.0e6
+
+
+def as_rgb8(image: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 from a grey, RGB or RGBA uint8/float image (alpha is ignored)."""
+    array = np.asarray(image)
+    if array.ndim == 2:
+        array = np.repeat(array[:, :, None], 3, axis=2)
+    if array.ndim != 3 or array.shape[2] not in (1, 3, 4) or array.shape[0] == 0 or array.shape[1] == 0:
+        raise ValueError(f"texture must be (H, W), (H, W, 3) or (H, W, 4), got shape {array.shape}")
+    if array.shape[2] == 1:
+        array = np.repeat(array, 3, axis=2)
+    array = array[:, :, :3]
+    if array.dtype != np.uint8:
+        scale = 255.0 if np.issubdtype(array.dtype, np.floating) else 1.0
+        array = np.clip(np.rint(np.nan_to_num(array.astype(np.float64) * scale)), 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(array)
+
+
+def build_mipmaps(image: np.ndarray) -> list[np.ndarray]:
+    """The mip chain of an (H, W, 3) uint8 image down to 1x1.
+
+    Each level halves each side (``max(1, n // 2)``); a texel is the mean of the
+    2x2 block above it (a box filter; with an odd side the block's second index is
+    clamped to the edge, so the last row or column counts double).  Cost: 4/3 of
+    the level-0 texels, once per texture.
+    """
+    levels = [as_rgb8(image)]
+    while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
+        above = levels[-1].astype(np.float64)
+        height, width = above.shape[:2]
+        new_height, new_width = max(1, height // 2), max(1, width // 2)
+        rows0 = np.minimum(2 * np.arange(new_height), height - 1)
+        rows1 = np.minimum(rows0 + 1, height - 1)
+        cols0 = np.minimum(2 * np.arange(new_width), width - 1)
+        cols1 = np.minimum(cols0 + 1, width - 1)
+        block = (above[rows0][:, cols0] + above[rows0][:, cols1] + above[rows1][:, cols0] + above[rows1][:, cols1]) / 4.0
+        levels.append(np.clip(np.rint(block), 0, 255).astype(np.uint8))
+    return levels
+
+
+@dataclass
+class TextureAtlas:
+    """Every texture's mip levels in one flat texel array, for numba.
+
+    texels       (N, 3) uint8     all levels of all textures, row-major per level
+    levels       (L, 3) int64     (first texel, width, height) of each level
+    first_level  (K,) int64       level index of texture k's level 0
+    level_count  (K,) int64       number of levels of texture k
+    """
+
+    texels: np.ndarray
+    levels: np.ndarray
+    first_level: np.ndarray
+    level_count: np.ndarray
+
+    @property
+    def texture_count(self) -> int:
+        return int(self.first_level.shape[0])
+
+
+def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtlas:
+    """Pack images (each (H, W[, C])) and, with ``mipmaps``, their mip chains."""
+    chunks, levels, first_level, level_count = [], [], [], []
+    offset = 0
+    for image in images:
+        chain = build_mipmaps(image) if mipmaps else [as_rgb8(image)]
+        first_level.append(len(levels))
+        level_count.append(len(chain))
+        for level in chain:
+            height, width = level.shape[:2]
+            levels.append((offset, width, height))
+            chunks.append(level.reshape(-1, 3))
+            offset += width * height
+    if not chunks:  # numba wants arrays of the right type even when nothing is textured
+        chunks, levels = [np.zeros((1, 3), np.uint8)], [(0, 1, 1)]
+    return TextureAtlas(
+        texels=np.ascontiguousarray(np.concatenate(chunks)),
+        levels=np.asarray(levels, dtype=np.int64).reshape(-1, 3),
+        first_level=np.asarray(first_level, dtype=np.int64),
+        level_count=np.asarray(level_count, dtype=np.int64),
+    )
+
+
+@njit(cache=True)
+def _safe_coordinate(value):
+    """NaN -> 0 and clamp to +-UV_LIMIT, so flooring is defined."""
+    if not (value == value):
+        return 0.0
+    if value > UV_LIMIT:
+        return UV_LIMIT
+    if value < -UV_LIMIT:
+        return -UV_LIMIT
+    return value
+
+
+@njit(cache=True)
+def _wrap_index(index, size, wrap):
+    if wrap == WRAP_REPEAT:
+        return index % size  # numba and Python: result in [0, size) for size > 0
+    if index < 0:
+        return 0
+    if index >= size:
+        return size - 1
+    return index
+
+
+@njit(cache=True)
+def sample_nearest(texels, levels, level, u, v, wrap):
+    """The texel containing ``(u, v)`` on one level: (r, g, b) floats 0..255."""
+    offset = levels[level, 0]
+    width = levels[level, 1]
+    height = levels[level, 2]
+    column = _wrap_index(np.int64(np.floor(_safe_coordinate(u) * width)), width, wrap)
+    row = _wrap_index(np.int64(np.floor((1.0 - _safe_coordinate(v)) * height)), height, wrap)
+    index = offset + row * width + column
+    return np.float64(texels[index, 0]), np.float64(texels[index, 1]), np.float64(texels[index, 2])
+
+
+@njit(cache=True)
+def sample_bilinear(texels, levels, level, u, v, wrap):
+    """Bilinear blend of the 4 texel centres around ``(s, t) = (u W - 1/2, (1 - v) H - 1/2)``."""
+    offset = levels[level, 0]
+    width = levels[level, 1]
+    height = levels[level, 2]
+    s = _safe_coordinate(u) * width - 0.5
+    t = (1.0 - _safe_coordinate(v)) * height - 0.5
+    s_floor = np.floor(s)
+    t_floor = np.floor(t)
+    fs = s - s_floor
+    ft = t - t_floor
+    column0 = np.int64(s_floor)
+    row0 = np.int64(t_floor)
+    column1 = _wrap_index(column0 + 1, width, wrap)
+    row1 = _wrap_index(row0 + 1, height, wrap)
+    column0 = _wrap_index(column0, width, wrap)
+    row0 = _wrap_index(row0, height, wrap)
+    i00 = offset + row0 * width + column0
+    i01 = offset + row0 * width + column1
+    i10 = offset + row1 * width + column0
+    i11 = offset + row1 * width + column1
+    w00 = (1.0 - fs) * (1.0 - ft)
+    w01 = fs * (1.0 - ft)
+    w10 = (1.0 - fs) * ft
+    w11 = fs * ft
+    red = w00 * texels[i00, 0] + w01 * texels[i01, 0] + w10 * texels[i10, 0] + w11 * texels[i11, 0]
+    green = w00 * texels[i00, 1] + w01 * texels[i01, 1] + w10 * texels[i10, 1] + w11 * texels[i11, 1]
+    blue = w00 * texels[i00, 2] + w01 * texels[i01, 2] + w10 * texels[i10, 2] + w11 * texels[i11, 2]
+    return red, green, blue
+
+
+@njit(cache=True)
+def sample_trilinear(texels, levels, first_level, level_count, u, v, lod, wrap):
+    """GL_LINEAR_MIPMAP_LINEAR at level of detail ``lod`` (see the module docstring)."""
+    if not (lod > 0.0):  # magnification, or NaN footprint: level 0
+        return sample_bilinear(texels, levels, first_level, u, v, wrap)
+    top = np.float64(level_count - 1)
+    if lod >= top:
+        return sample_bilinear(texels, levels, first_level + level_count - 1, u, v, wrap)
+    below = np.floor(lod)
+    fraction = lod - below
+    level = first_level + np.int64(below)
+    r0, g0, b0 = sample_bilinear(texels, levels, level, u, v, wrap)
+    r1, g1, b1 = sample_bilinear(texels, levels, level + 1, u, v, wrap)
+    return r0 + (r1 - r0) * fraction, g0 + (g1 - g0) * fraction, b0 + (b1 - b0) * fraction
+
+
+@njit(cache=True)
+def level_of_detail(du_dx, dv_dx, du_dy, dv_dy, width, height):
+    """``log2(max(|(du/dx W, dv/dx H)|, |(du/dy W, dv/dy H)|))``, the OpenGL footprint rule."""
+    along_x = (du_dx * width) ** 2 + (dv_dx * height) ** 2
+    along_y = (du_dy * width) ** 2 + (dv_dy * height) ** 2
+    rho_squared = max(along_x, along_y)
+    if not (rho_squared > 0.0):
+        return 0.0
+    return 0.5 * np.log2(rho_squared)
