@@ -25,7 +25,11 @@ MODEL_SUFFIXES = (".ms3d", ".obj")
 _WINDOWS_DRIVE = re.compile(r"^[A-Za-z]:")
 
 
-class MissingTextureWarning(UserWarning):
+class ModelWarning(UserWarning):
+    """A model file is readable but incomplete (a material library or material it names is missing)."""
+
+
+class MissingTextureWarning(ModelWarning):
     """A model names a texture that cannot be found or decoded; a checker stands in for it."""
 
 
