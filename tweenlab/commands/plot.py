@@ -1,0 +1,53 @@
+"""``tweenlab plot``: a tracked point's position, velocity and acceleration per method; kernels in two domains."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+DEFAULT_OUT = "tweenlab-plots"
+
+
+def register(subparsers) -> None:
+    from ..plots import PLOT_METHODS
+
+    parser = subparsers.add_parser(
+        "plot",
+        help="plot position/velocity/acceleration of a tracked point per method, and the kernels (needs matplotlib)",
+        description=(
+            "Writes DIR/motion.png (a point on a wheel's rim under the seed's rolling motion; with --bounce "
+            "DIR/bounce.png, the seed's bouncing ball) so that C0, C1 and C2 are visible, and DIR/kernels.png "
+            "(each kernel's shape and frequency response: one kernel, two domains). Needs matplotlib: "
+            "python -m pip install 'tweenlab[plots]'."
+        ),
+    )
+    parser.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})")
+    parser.add_argument("--bounce", action="store_true", help="track the seed's bouncing ball instead of a rim point")
+    parser.add_argument("--model", help="model for the rim point (default: the embedded jeep)")
+    parser.add_argument("--keys", type=int, default=5, help="keys, one time unit apart (default 5)")
+    parser.add_argument("--angle", type=float, default=30.0, help="wheel degrees per key interval (default 30)")
+    parser.add_argument("--step", type=float, default=2.0, help="units along -z per key interval (default 2)")
+    parser.add_argument("--methods", default=",".join(PLOT_METHODS), help=f"comma-separated (default {','.join(PLOT_METHODS)})")
+    parser.add_argument("--no-kernels", action="store_true", help="skip kernels.png")
+    parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder")
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..plots import PlotsUnavailable, write_plots
+    from ..sequence import load_mesh, prepare_output_dir
+
+    try:
+        from ..plots import require_matplotlib
+
+        require_matplotlib()
+    except PlotsUnavailable as error:
+        print(f"tweenlab plot: {error}", file=sys.stderr)
+        return 2
+    methods = tuple(name.strip() for name in args.methods.split(",") if name.strip())
+    mesh = None if args.bounce else load_mesh(args.model)
+    out_dir = prepare_output_dir(Path(args.out), force=args.force, create=False)
+    paths = write_plots(out_dir, mesh=mesh, bounce=args.bounce, keys=args.keys, angle=args.angle, step=args.step,
+                        methods=methods, kernels=not args.no_kernels)
+    for role, path in paths.items():
+        print(f"{role}: {path}")
+    return 0

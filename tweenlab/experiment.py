@@ -1,0 +1,676 @@
+"""The seed's experiment, end to end: in-between a jeep whose wheels turn while it drives, render, measure.
+
+What runs (defaults = the seed's Table 1 set-up)::
+
+    keys      K = 3 exact poses of RollingMotion at t = 0, 1, 2 (key intervals); wheels turn 30 deg
+              per interval rolling forward, the model moves 2 units towards -z (its front)
+    frames    interp.inbetween_times: every key plus n = 3 in-betweens per interval at t = i + q/(n+1)
+    methods   linear, catmull-rom, bspline (approximating, the seed's three), and bspline-interp,
+              natural, pose (interpolate the pose's numbers, then pose the mesh)
+    ends      explicit: the exact poses at t = -1 and t = K (the seed's auxiliary keys)
+    reference the mesh posed exactly at each frame time, rendered by the same Renderer
+    measures  per interpolated frame: MSE, PSNR (dB), SSIM against the reference image; max and
+              RMS vertex distance to the exact pose; wheel-radius change (%); interpolation time
+
+Everything is computed first and written last, each file atomically, so bad
+input (unknown method, too few keys, a model without wheels) fails before any
+file exists.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time as time_module
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .motion import WHEEL_PARTS, Pose, RollingMotion, check_parts, pose_mesh, vertex_errors, wheel_radius_change_pct
+
+#: The seed's Table 1: PSNR (dB) of its six interpolated frames (784x364, Psionic jeep, OpenGL).
+SEED_PSNR = {
+    "linear": (36.5557, 35.3799, 36.8967, 36.9633, 35.5383, 36.9807),
+    "catmull-rom": (54.3896, 52.9648, 55.1563, 55.0251, 52.4994, 55.4495),
+    "bspline": (34.6266, 34.6247, 34.7564, 34.6427, 34.6608, 34.7665),
+}
+SEED_MEAN_PSNR = {"linear": 36.3858, "catmull-rom": 54.2475, "bspline": 34.6796}
+SEED_METHODS = ("linear", "catmull-rom", "bspline")
+
+#: Vertex methods the experiment offers, plus ``pose`` (parameters, not vertices).
+VERTEX_METHODS = ("linear", "catmull-rom", "bspline", "bspline-interp", "natural")
+DEFAULT_METHODS = VERTEX_METHODS + ("pose",)
+EXPERIMENT_ENDS = ("explicit", "extrapolate", "repeat")
+#: Methods that set their own end conditions and take no phantom keys.
+OWN_ENDS = ("natural", "clamped")
+SHADINGS = ("none", "flat", "gouraud", "phong")
+FRAME_FIELDS = ("index", "t", "mse", "psnr", "ssim", "max_vertex_error", "rms_vertex_error",
+                "wheel_radius_change_pct", "interp_seconds")
+MEAN_FIELDS = FRAME_FIELDS[2:]
+#: Difference images on the sheet are |reference - frame| times this, so a 1-level error is visible.
+DIFFERENCE_GAIN = 8
+
+
+class ExperimentError(ValueError):
+    """Experiment settings that cannot run: the message names the option and the value."""
+
+
+@dataclass(frozen=True)
+class ExperimentSettings:
+    """Every knob of ``tweenlab experiment``; the defaults are the seed's set-up.
+
+    ``pose_method`` is the kernel the ``pose`` method runs over the pose's
+    numbers (translation, wheel angle); ``fps`` only sets the animations' speed.
+    """
+
+    model: str | None = None
+    keys: int = 3
+    inbetweens: int = 3
+    angle: float = 30.0
+    step: float = 2.0
+    width: int = 784
+    height: int = 364
+    ssaa: int = 1
+    shading: str = "none"
+    camera: str | None = None
+    methods: tuple[str, ...] = DEFAULT_METHODS
+    ends: str = "explicit"
+    pose_method: str = "catmull-rom"
+    fps: float = 4.0
+
+    def validate(self) -> None:
+        """Raise ``ExperimentError`` naming the first bad option."""
+        import interp
+
+        if not self.methods:
+            raise ExperimentError("--methods: give at least one method")
+        for name in self.methods:
+            if name not in DEFAULT_METHODS:
+                raise ExperimentError(f"--methods: unknown method {name!r}; known: {', '.join(DEFAULT_METHODS)}")
+        if len(set(self.methods)) != len(self.methods):
+            raise ExperimentError(f"--methods: a method is named twice in {','.join(self.methods)}")
+        if self.ends not in EXPERIMENT_ENDS:
+            raise ExperimentError(f"--ends: unknown end condition {self.ends!r}; known: {', '.join(EXPERIMENT_ENDS)}")
+        if self.pose_method not in interp.METHODS:
+            raise ExperimentError(f"pose method {self.pose_method!r} is not one of {', '.join(interp.METHODS)}")
+        if not isinstance(self.keys, int) or self.keys < 2:
+            raise ExperimentError(f"--keys: {self.keys!r} keys; in-betweening needs at least 2")
+        if not isinstance(self.inbetweens, int) or self.inbetweens < 1:
+            raise ExperimentError(f"--inbetweens: {self.inbetweens!r}; the experiment needs at least 1 per interval")
+        if self.keys * (self.inbetweens + 1) > 2000:
+            raise ExperimentError(f"--keys {self.keys} x --inbetweens {self.inbetweens}: more than 2000 frames")
+        for name, value in (("--width", self.width), ("--height", self.height)):
+            if not isinstance(value, int) or not 8 <= value <= 8192:
+                raise ExperimentError(f"{name}: {value!r} must be a whole number of pixels in 8..8192")
+        if not isinstance(self.ssaa, int) or not 1 <= self.ssaa <= 8:
+            raise ExperimentError(f"--ssaa: {self.ssaa!r} must be 1..8")
+        if self.shading not in SHADINGS:
+            raise ExperimentError(f"--shading: {self.shading!r} is not one of {', '.join(SHADINGS)}")
+        for name, value in (("--angle", self.angle), ("--step", self.step), ("fps", self.fps)):
+            if not math.isfinite(value):
+                raise ExperimentError(f"{name}: {value!r} must be finite")
+        if not self.fps > 0:
+            raise ExperimentError(f"fps: {self.fps!r} must be positive")
+
+    def as_json(self) -> dict:
+        values = dataclasses.asdict(self)
+        values["methods"] = list(self.methods)
+        values["model"] = self.model or "default (embedded jeep)"
+        return values
+
+
+@dataclass
+class MethodResult:
+    """One method's measurements: one dict per interpolated frame (``FRAME_FIELDS``) and their means."""
+
+    name: str
+    frames: list[dict]
+    mean: dict
+    multiply_adds_per_value: int | None
+    setup_seconds: float
+    description: str
+
+
+@dataclass
+class ExperimentResult:
+    """Everything measured, plus the images (kept in memory until ``write_outputs``)."""
+
+    settings: ExperimentSettings
+    methods: dict[str, MethodResult]
+    times: np.ndarray
+    is_key: np.ndarray
+    camera_text: str
+    model_name: str
+    vertex_count: int
+    triangle_count: int
+    render_seconds_median: float
+    reference_images: list[np.ndarray] = field(repr=False)
+    method_images: dict[str, list[np.ndarray]] = field(repr=False)
+    sheet_index: int = 0
+    wheel_crop: tuple[int, int, int, int] | None = None
+    elapsed_seconds: float = 0.0
+
+    @property
+    def interpolated_indices(self) -> list[int]:
+        return [int(index) for index in np.flatnonzero(~self.is_key)]
+
+
+METHOD_DESCRIPTIONS = {
+    "linear": "vertex positions, linear: C0, passes through the keys",
+    "catmull-rom": "vertex positions, uniform Catmull-Rom: C1, passes through the keys",
+    "bspline": "vertex positions, uniform cubic B-spline on the keys as control points: C2, approximates",
+    "bspline-interp": "vertex positions, prefiltered cubic B-spline: C2, passes through the keys",
+    "natural": "vertex positions, natural cubic spline (global solve, Q'' = 0 at the ends, no phantoms): C2, passes through the keys",
+    "pose": "pose parameters (translation, wheel angle) interpolated, then the mesh posed from them",
+}
+
+
+def run_experiment(settings: ExperimentSettings, progress: bool = True) -> ExperimentResult:
+    """Run the experiment (nothing is written; see ``write_outputs``)."""
+    import interp
+    from imaging import mse, psnr, ssim
+    from raster.camera import parse_camera
+    from raster.render import Renderer
+    from tqdm import tqdm
+
+    from .sequence import key_tracks_pose, key_tracks_vertices, load_mesh, render_settings
+
+    started = time_module.perf_counter()
+    settings.validate()
+    mesh = load_mesh(settings.model)
+    motion = RollingMotion(settings.angle, settings.step)
+    check_parts(mesh, motion.part_names, "the experiment's motion (every wheel turns)")
+
+    key_times = np.arange(settings.keys, dtype=np.float64)
+    times, is_key = interp.inbetween_times(key_times, settings.inbetweens)
+    times = np.asarray(times, dtype=np.float64)
+    is_key = np.asarray(is_key, dtype=bool)
+    key_poses = [motion.pose(t) for t in key_times]
+    # The seed's auxiliary keys: exact poses one interval before the first key and after the last.
+    phantom_poses = (motion.pose(key_times[0] - 1.0), motion.pose(key_times[-1] + 1.0))
+    exact_verts = [pose_mesh(mesh, motion.pose(t)) for t in times]
+
+    aspect = settings.width / settings.height
+    path_points = np.concatenate([exact_verts[0], exact_verts[-1]])
+    camera = framing_camera(path_points, aspect)
+    if settings.camera:
+        camera = parse_camera(settings.camera, base=camera)
+    renderer = Renderer(mesh, render_settings(settings.width, settings.height, settings.shading, settings.ssaa))
+
+    renderer.render(exact_verts[0], camera)  # warm-up (compiles when the numba cache is cold): not timed
+    total = len(times) * (1 + len(settings.methods))
+    bar = tqdm(total=total, desc="experiment", unit="frame", file=sys.stderr, disable=not progress)
+    render_seconds = []
+
+    def render(verts_world: np.ndarray) -> np.ndarray:
+        start = time_module.perf_counter()
+        color = renderer.render(verts_world, camera).color
+        render_seconds.append(time_module.perf_counter() - start)
+        bar.update(1)
+        return np.ascontiguousarray(color)
+
+    try:
+        reference_images = [render(verts) for verts in exact_verts]
+        methods: dict[str, MethodResult] = {}
+        method_images: dict[str, list[np.ndarray]] = {}
+        interpolated = np.flatnonzero(~is_key)
+        for name in settings.methods:
+            explicit = settings.ends == "explicit"
+            setup_start = time_module.perf_counter()
+            if name == "pose":
+                part_names = motion.part_names
+                track = key_tracks_pose(key_poses, key_times, part_names, settings.pose_method, settings.ends,
+                                        phantom_poses if explicit else None)
+            elif name in OWN_ENDS:
+                # The natural spline sets its own ends (Q'' = 0 at the first and last key): no phantom keys.
+                track = key_tracks_vertices(mesh, key_poses, key_times, name, "extrapolate", None)
+            else:
+                track = key_tracks_vertices(mesh, key_poses, key_times, name, settings.ends,
+                                            phantom_poses if explicit else None)
+            setup_seconds = time_module.perf_counter() - setup_start
+            frame_verts, eval_seconds = [], []
+            for t in times:
+                eval_start = time_module.perf_counter()
+                value = np.asarray(track(np.array([t])))[0]
+                if name == "pose":
+                    value = pose_mesh(mesh, Pose.from_parameters(value, motion.part_names))
+                eval_seconds.append(time_module.perf_counter() - eval_start)
+                frame_verts.append(value)
+            images = []
+            for index, verts in enumerate(frame_verts):
+                if np.array_equal(verts, exact_verts[index]):
+                    images.append(reference_images[index])  # the same vertices render the same image
+                    bar.update(1)
+                else:
+                    images.append(render(verts))
+            method_images[name] = images
+            frames = []
+            setup_share = setup_seconds / max(len(interpolated), 1)
+            for index in interpolated:
+                max_error, rms_error = vertex_errors(frame_verts[index], exact_verts[index])
+                frames.append({
+                    "index": int(index),
+                    "t": float(times[index]),
+                    "mse": float(mse(images[index], reference_images[index])),
+                    "psnr": float(psnr(images[index], reference_images[index])),
+                    "ssim": float(ssim(images[index], reference_images[index])),
+                    "max_vertex_error": max_error,
+                    "rms_vertex_error": rms_error,
+                    "wheel_radius_change_pct": wheel_radius_change_pct(frame_verts[index], exact_verts[index], mesh,
+                                                                       motion.wheels),
+                    # The evaluation of this frame plus its share of building the track (a global solve
+                    # for bspline-interp and natural, nothing much for the local methods).
+                    "interp_seconds": eval_seconds[index] + setup_share,
+                })
+            description = METHOD_DESCRIPTIONS[name]
+            if name == "pose":
+                description += f" ({settings.pose_method} over the parameters)"
+            methods[name] = MethodResult(name, frames, mean_fields(frames),
+                                         getattr(track, "multiply_adds_per_value", None), setup_seconds, description)
+    finally:
+        bar.close()
+    sheet_index = mid_interval_index(times, is_key)
+    result = ExperimentResult(
+        settings, methods, times, is_key, camera.describe(), Path(mesh.source).name if mesh.source else "embedded jeep",
+        mesh.vertex_count, mesh.triangle_count, float(np.median(render_seconds)) if render_seconds else float("nan"),
+        reference_images, method_images, sheet_index,
+        wheel_crop=wheel_crop_box(exact_verts[sheet_index], mesh, camera, settings.width, settings.height),
+    )
+    result.elapsed_seconds = time_module.perf_counter() - started
+    return result
+
+
+def framing_camera(points_world: np.ndarray, aspect: float, fill: float = 0.9):
+    """``raster.camera.default_camera`` moved along its view line until the points fill ``fill`` of the frame.
+
+    The default camera fits the bounding *sphere*, which leaves a long, low
+    jeep small in a wide frame; here the eye slides towards the target until
+    the projected points span ``fill`` of the width or the height (a few
+    fixed-point steps: the projected size is nearly inversely proportional to
+    the distance).  near/far are re-bracketed around the points.
+    """
+    import dataclasses as dc
+
+    from raster.camera import default_camera
+
+    camera = default_camera(points_world, aspect)
+    eye, target = np.asarray(camera.eye), np.asarray(camera.target)
+    direction = eye - target
+    distance = float(np.linalg.norm(direction))
+    direction /= distance
+    homogeneous = np.c_[points_world, np.ones(len(points_world))]
+    for _ in range(6):
+        clip = homogeneous @ camera.view_projection(aspect).T
+        ndc = clip[:, :2] / clip[:, 3:4]
+        extent = float(np.max(np.abs(ndc)))
+        if not np.isfinite(extent) or extent <= 0:
+            break
+        distance *= extent / fill
+        depths = (target + direction * distance - points_world) @ direction
+        near = max(float(depths.min()) * 0.5, distance * 1e-3)
+        far = float(depths.max()) * 1.5 + near
+        camera = dc.replace(camera, eye=tuple((target + direction * distance).tolist()), near=near, far=far)
+    return camera
+
+
+def mean_fields(frames: Sequence[dict]) -> dict:
+    """Plain means over the interpolated frames, as the seed averaged its PSNR (inf if any frame is inf)."""
+    return {name: float(np.mean([frame[name] for frame in frames])) for name in MEAN_FIELDS}
+
+
+def mid_interval_index(times: np.ndarray, is_key: np.ndarray) -> int:
+    """The in-between nearest the middle of the first interval (where chords deform the wheel most)."""
+    interpolated = np.flatnonzero(~is_key)
+    fractions = times[interpolated] - np.floor(times[interpolated])
+    return int(interpolated[np.argmin(np.abs(fractions - 0.5) + 1e-9 * times[interpolated])])
+
+
+def wheel_crop_box(verts_world: np.ndarray, mesh, camera, width: int, height: int, wheels=WHEEL_PARTS):
+    """Screen box (left, top, right, bottom) around the wheel nearest the camera, square, with a margin."""
+    present = [name for name in wheels if name in mesh.part_names]
+    if not present:
+        return None
+    eye = np.asarray(camera.eye)
+
+    def members(name):
+        return verts_world[mesh.vertex_parts == mesh.part_index(name)]
+
+    nearest = min(present, key=lambda name: float(np.linalg.norm(members(name).mean(axis=0) - eye)))
+    points = members(nearest)
+    clip = np.c_[points, np.ones(len(points))] @ camera.view_projection(width / height).T
+    visible = clip[:, 3] > 1e-9
+    if not visible.any():
+        return None
+    ndc = clip[visible, :2] / clip[visible, 3:4]
+    xs = (ndc[:, 0] + 1.0) / 2.0 * width
+    ys = (1.0 - ndc[:, 1]) / 2.0 * height  # image row 0 at the top
+    centre_x, centre_y = (xs.min() + xs.max()) / 2.0, (ys.min() + ys.max()) / 2.0
+    half = max(xs.max() - xs.min(), ys.max() - ys.min()) * 0.6 + 2.0
+    left, top = int(max(0, np.floor(centre_x - half))), int(max(0, np.floor(centre_y - half)))
+    right, bottom = int(min(width, np.ceil(centre_x + half))), int(min(height, np.ceil(centre_y + half)))
+    if right - left < 4 or bottom - top < 4:
+        return None
+    return left, top, right, bottom
+
+
+# --------------------------------------------------------------------------- results as data
+
+
+def _json_number(value):
+    """JSON has no infinity: write it as the string "inf" (and "-inf"); NaN as null."""
+    if isinstance(value, float):
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        if math.isnan(value):
+            return None
+    return value
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {key: _jsonable(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(item) for item in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    return _json_number(value)
+
+
+def ranking(values: dict[str, float], higher_is_better: bool = True) -> list[str]:
+    """Method names from best to worst."""
+    return sorted(values, key=lambda name: -values[name] if higher_is_better else values[name])
+
+
+def seed_comparison(result: ExperimentResult) -> dict:
+    """The seed's mean PSNR beside ours for its three methods, both rankings, and whether they agree."""
+    ours = {name: result.methods[name].mean["psnr"] for name in SEED_METHODS if name in result.methods}
+    seed = {name: SEED_MEAN_PSNR[name] for name in ours}
+    seed_order, our_order = ranking(seed), ranking(ours)
+    return {"seed_mean_psnr": seed, "our_mean_psnr": ours, "seed_ranking": seed_order, "our_ranking": our_order,
+            "ranking_holds": seed_order == our_order and len(ours) > 1}
+
+
+def cost_rows(result: ExperimentResult) -> dict[str, dict]:
+    """Per method: interpolation time per in-between, per vertex, against the render time; multiply-adds."""
+    rows = {}
+    for name, method in result.methods.items():
+        seconds = method.mean["interp_seconds"]
+        rows[name] = {
+            "interp_ms_per_inbetween": seconds * 1e3,
+            "interp_ns_per_vertex": seconds / max(result.vertex_count, 1) * 1e9,
+            "render_ms_per_frame": result.render_seconds_median * 1e3,
+            "interp_over_render": seconds / result.render_seconds_median if result.render_seconds_median else None,
+            "multiply_adds_per_coordinate": method.multiply_adds_per_value,
+            "setup_ms": method.setup_seconds * 1e3,
+        }
+    return rows
+
+
+def results_document(result: ExperimentResult) -> dict:
+    """The contents of results.json."""
+    settings = result.settings.as_json()
+    settings.update({
+        "frame_times": result.times.tolist(),
+        "is_key": result.is_key.tolist(),
+        "camera": result.camera_text,
+        "model_name": result.model_name,
+        "vertices": result.vertex_count,
+        "triangles": result.triangle_count,
+        "sheet_frame": result.sheet_index,
+        "motion": "per key interval every wheel turns --angle degrees about its axle rolling forward "
+                  "(rotation -angle about +x) and the model moves --step units towards -z",
+    })
+    document = {
+        "settings": settings,
+        "methods": {
+            name: {
+                "description": method.description,
+                "frames": method.frames,
+                "mean": method.mean,
+                "multiply_adds_per_value": method.multiply_adds_per_value,
+                "setup_seconds": method.setup_seconds,
+            }
+            for name, method in result.methods.items()
+        },
+        "seed": {"psnr": {name: list(values) for name, values in SEED_PSNR.items()}, "mean_psnr": SEED_MEAN_PSNR},
+        "comparison": seed_comparison(result),
+        "cost": cost_rows(result),
+        "render_seconds_median": result.render_seconds_median,
+        "elapsed_seconds": result.elapsed_seconds,
+    }
+    return _jsonable(document)
+
+
+# --------------------------------------------------------------------------- tables
+
+
+def _fmt(value, digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, str):
+        return value
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if math.isnan(value):
+        return "nan"
+    if value != 0 and abs(value) < 10 ** -(digits - 1):
+        return f"{value:.{digits - 1}e}"
+    return f"{value:.{digits}f}"
+
+
+def table_markdown(result: ExperimentResult) -> str:
+    """The summary table, the seed's Table 1 beside ours frame by frame, and the cost table."""
+    settings = result.settings
+    lines = [
+        f"Model: {result.model_name} ({result.vertex_count} vertices, {result.triangle_count} triangles); "
+        f"{settings.keys} keys, {settings.inbetweens} in-betweens per interval, {settings.width}x{settings.height}, "
+        f"ends={settings.ends}, shading={settings.shading}, ssaa={settings.ssaa}.",
+        "",
+        "| method | PSNR dB (mean) | seed PSNR dB | SSIM | MSE | max vertex error | RMS vertex error | wheel radius % |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, method in result.methods.items():
+        mean = method.mean
+        seed = _fmt(SEED_MEAN_PSNR[name], 2) if name in SEED_MEAN_PSNR else "-"
+        lines.append(
+            f"| {name} | {_fmt(mean['psnr'], 2)} | {seed} | {_fmt(mean['ssim'], 4)} | {_fmt(mean['mse'], 3)} | "
+            f"{_fmt(mean['max_vertex_error'], 4)} | {_fmt(mean['rms_vertex_error'], 4)} | "
+            f"{_fmt(mean['wheel_radius_change_pct'], 3)} |"
+        )
+    lines += ["", "PSNR (dB) per interpolated frame; the seed's Table 1 in brackets:", ""]
+    names = list(result.methods)
+    lines.append("| frame | t | " + " | ".join(names) + " |")
+    lines.append("|---|---|" + "---|" * len(names))
+    for row, index in enumerate(result.interpolated_indices):
+        cells = []
+        for name in names:
+            value = _fmt(result.methods[name].frames[row]["psnr"], 2)
+            seed_values = SEED_PSNR.get(name)
+            if seed_values is not None and row < len(seed_values) and len(result.interpolated_indices) == 6:
+                value += f" [{seed_values[row]:.2f}]"
+            cells.append(value)
+        lines.append(f"| {index} | {result.times[index]:.4g} | " + " | ".join(cells) + " |")
+    comparison = seed_comparison(result)
+    lines += ["", seed_sentence(result, comparison), ""]
+    lines += [
+        "Cost: interpolation alone per in-between (its share of building the track included), per vertex, "
+        "beside the median render time of one frame.",
+        "",
+        "| method | interp ms / in-between | interp ns / vertex | render ms / frame | interp / render | multiply-adds / coordinate |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, row in cost_rows(result).items():
+        lines.append(
+            f"| {name} | {_fmt(row['interp_ms_per_inbetween'], 3)} | {_fmt(row['interp_ns_per_vertex'], 2)} | "
+            f"{_fmt(row['render_ms_per_frame'], 2)} | {_fmt(row['interp_over_render'], 3)} | "
+            f"{row['multiply_adds_per_coordinate'] if row['multiply_adds_per_coordinate'] is not None else '-'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def seed_sentence(result: ExperimentResult, comparison: dict | None = None) -> str:
+    """One honest sentence: why our figures differ from the seed's, and whether its ranking holds."""
+    comparison = comparison or seed_comparison(result)
+    ours = comparison["our_mean_psnr"]
+    if len(ours) < 2:
+        return "Fewer than two of the seed's methods were run, so its ranking cannot be checked."
+    order = " > ".join(comparison["our_ranking"])
+    seed_order = " > ".join(comparison["seed_ranking"])
+    verdict = "holds" if comparison["ranking_holds"] else "does not hold"
+    return (
+        f"Our figures differ from the seed's because the camera, the lighting (the seed lit its jeep with OpenGL), "
+        f"the rasteriser and antialiasing, the background's share of the frame and the model "
+        f"({result.model_name}) differ, and PSNR depends on all of them; the seed's ranking ({seed_order}) "
+        f"{verdict} here ({order})."
+    )
+
+
+def table_csv(result: ExperimentResult) -> str:
+    """One row per method and interpolated frame, then one ``mean`` row per method."""
+    import csv
+    import io
+
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["method", *FRAME_FIELDS, "seed_psnr"])
+    for name, method in result.methods.items():
+        for row, frame in enumerate(method.frames):
+            seed = SEED_PSNR.get(name)
+            seed_value = seed[row] if seed is not None and len(method.frames) == len(seed) else ""
+            writer.writerow([name, *(_csv_value(frame[key]) for key in FRAME_FIELDS), seed_value])
+        writer.writerow([name, "mean", "", *(_csv_value(method.mean[key]) for key in MEAN_FIELDS),
+                         SEED_MEAN_PSNR.get(name, "")])
+    return buffer.getvalue()
+
+
+def _csv_value(value):
+    if isinstance(value, float):
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    return value
+
+
+# --------------------------------------------------------------------------- pictures
+
+
+def _font(size: int):
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1 has only the fixed bitmap font
+        return ImageFont.load_default()
+
+
+def amplified_difference(image: np.ndarray, reference: np.ndarray, gain: float = DIFFERENCE_GAIN) -> np.ndarray:
+    """``imaging.difference_image`` (grey, ``gain`` times the channel-mean |difference|) as RGB: black = equal."""
+    from imaging import difference_image
+
+    grey = difference_image(image, reference, gain=gain)
+    return np.repeat(grey[..., None], 3, axis=2)
+
+
+def contact_sheet(result: ExperimentResult) -> np.ndarray:
+    """The sheet for one mid-interval frame: one column for the reference and one per method.
+
+    Rows: the frame; ``DIFFERENCE_GAIN`` x |frame - reference|; the wheel nearest
+    the camera enlarged (nearest neighbour, so the pixels are the rendered ones:
+    the B-spline's shrunken wheel shows); its difference, enlarged.  Each column
+    is labelled with the method and its PSNR for that frame.
+    """
+    from PIL import Image, ImageDraw
+
+    index = result.sheet_index
+    reference = result.reference_images[index]
+    height, width = reference.shape[:2]
+    # Halve big frames so the sheet stays a reasonable size; small ones stay as they are.
+    scale = 0.5 if width > 400 else 1.0
+    tile_w, tile_h = max(1, int(round(width * scale))), max(1, int(round(height * scale)))
+    label_h = 34
+    row = result.interpolated_indices.index(index)
+    columns = [("reference (exact pose)", reference, None)]
+    for name in result.methods:
+        columns.append((name, result.method_images[name][index], result.methods[name].frames[row]["psnr"]))
+    crop = result.wheel_crop
+    rows = 4 if crop is not None else 2
+    band = tile_h + label_h
+    sheet = Image.new("RGB", (tile_w * len(columns), band * rows), (255, 255, 255))
+    draw = ImageDraw.Draw(sheet)
+    font = _font(13)
+
+    def fit(array: np.ndarray, size, resample) -> Image.Image:
+        image = Image.fromarray(np.ascontiguousarray(array))
+        return image if image.size == size else image.resize(size, resample)
+
+    lanczos, nearest = Image.Resampling.LANCZOS, Image.Resampling.NEAREST
+    for column, (name, frame, value) in enumerate(columns):
+        left = column * tile_w
+        title = name if value is None else f"{name}: PSNR {_fmt(value, 2)} dB"
+        draw.text((left + 4, 3), title, fill=(0, 0, 0), font=font)
+        draw.text((left + 4, 18), f"frame {index}, t = {result.times[index]:.3g}", fill=(90, 90, 90), font=font)
+        sheet.paste(fit(frame, (tile_w, tile_h), lanczos), (left, label_h))
+        difference = amplified_difference(frame, reference)
+        caption = f"difference x{DIFFERENCE_GAIN} (black = equal)" if value is None else f"|{name} - reference| x{DIFFERENCE_GAIN}"
+        draw.text((left + 4, band + 3), caption, fill=(0, 0, 0), font=font)
+        if value is not None:
+            sheet.paste(fit(difference, (tile_w, tile_h), lanczos), (left, band + label_h))
+        if crop is None:
+            continue
+        left_c, top_c, right_c, bottom_c = crop
+        side = min(tile_w, tile_h)
+        offset = left + (tile_w - side) // 2
+        draw.text((left + 4, 2 * band + 3), "nearest wheel, enlarged", fill=(0, 0, 0), font=font)
+        sheet.paste(fit(frame[top_c:bottom_c, left_c:right_c], (side, side), nearest), (offset, 2 * band + label_h))
+        draw.text((left + 4, 3 * band + 3), f"its difference x{DIFFERENCE_GAIN}", fill=(0, 0, 0), font=font)
+        if value is not None:
+            sheet.paste(fit(difference[top_c:bottom_c, left_c:right_c], (side, side), nearest),
+                        (offset, 3 * band + label_h))
+    return np.asarray(sheet)
+
+
+# --------------------------------------------------------------------------- files
+
+
+def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True) -> dict[str, Path]:
+    """Write every output file (each atomically) into ``out_dir``; return their paths by role."""
+    from imaging import atomic_output, save_image
+    from tqdm import tqdm
+
+    from .sequence import FRAME_PATTERN, write_animation
+
+    out_dir = Path(out_dir)
+    paths: dict[str, Path] = {}
+    count = len(result.times) * (1 + len(result.methods))
+    bar = tqdm(total=count, desc="writing", unit="png", file=sys.stderr, disable=not progress)
+    try:
+        for index, image in enumerate(result.reference_images):
+            save_image(image, out_dir / "reference" / FRAME_PATTERN.format(index))
+            bar.update(1)
+        for name, images in result.method_images.items():
+            for index, image in enumerate(images):
+                save_image(image, out_dir / "frames" / name / FRAME_PATTERN.format(index))
+                bar.update(1)
+    finally:
+        bar.close()
+    duration_ms = 1000.0 / result.settings.fps
+    for name, images in result.method_images.items():
+        paths[f"animation:{name}"] = out_dir / f"{name}.gif"
+        write_animation(images, paths[f"animation:{name}"], duration_ms)
+    paths["animation:reference"] = out_dir / "reference.gif"
+    write_animation(result.reference_images, paths["animation:reference"], duration_ms)
+    paths["sheet"] = out_dir / "sheet.png"
+    save_image(contact_sheet(result), paths["sheet"])
+    texts = {
+        "results": ("results.json", json.dumps(results_document(result), indent=2, allow_nan=False) + "\n"),
+        "table_md": ("table.md", table_markdown(result)),
+        "table_csv": ("table.csv", table_csv(result)),
+    }
+    for role, (name, text) in texts.items():
+        paths[role] = out_dir / name
+        with atomic_output(paths[role]) as temporary:
+            temporary.write_text(text, encoding="utf-8")
+    return paths

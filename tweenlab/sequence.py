@@ -1,0 +1,389 @@
+"""Animated sequences: frame schedules, posing every frame, parallel rendering, numbered PNGs and GIF/APNG.
+
+The pipeline of ``tweenlab render``::
+
+    spec keys --(Track over vertices, or over pose parameters)--> verts_world per frame
+    camera keys --(Track over eye and target)--> a Camera per frame
+    frames --(2 worker processes, one Renderer each)--> frame_0000.png ...  --> animation.gif / .apng
+
+Every file is written under a temporary name and renamed (``imaging.atomic_output``),
+so an interrupted run leaves whole frames or none; ``resume`` then skips the
+frames that exist.  Worker *processes*, not threads: the rasterizer's numba
+kernels hold the GIL unless compiled with ``nogil=True``, and a process pool
+needs nothing from them.  Each worker runs numba single-threaded, so two workers
+use the two cores without oversubscribing them.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .motion import Pose, pose_mesh
+
+FRAME_PATTERN = "frame_{:04d}.png"
+ANIMATION_FORMATS = {"gif": ("animation.gif", "GIF"), "apng": ("animation.apng", "PNG")}
+INTERPOLATE = ("vertices", "pose")
+
+
+class SequenceError(ValueError):
+    """A sequence request that cannot be rendered (bad frame rate, unsupported end condition, ...)."""
+
+
+# --------------------------------------------------------------------------- schedule
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Frame times (seconds, or key intervals), which frames are keys, and each frame's display duration (ms)."""
+
+    times: np.ndarray
+    is_key: np.ndarray
+    durations_ms: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.times.shape[0])
+
+
+def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: float | None = None,
+             seconds_per_unit: float = 1.0) -> Schedule:
+    """Frame times for a keyed sequence.
+
+    ``inbetweens = n``: the seed's schedule, every key plus ``n`` frames at
+    ``t = t_i + (t_(i+1) - t_i) q / (n + 1)``, q = 1..n, in each interval
+    (``interp.inbetween_times``).  ``fps = f``: frames at ``t_0 + k / f``
+    up to the last key.  Exactly one of the two.  A frame is shown until the
+    next one starts (``seconds_per_unit`` converts time units to seconds);
+    the last frame for as long as the one before it.
+    """
+    key_times = np.asarray(key_times, dtype=np.float64)
+    if (inbetweens is None) == (fps is None):
+        raise SequenceError("give exactly one of inbetweens and fps")
+    if inbetweens is not None:
+        if int(inbetweens) != inbetweens or inbetweens < 0:
+            raise SequenceError(f"inbetweens={inbetweens!r} must be a whole number >= 0")
+        import interp
+
+        times, is_key = interp.inbetween_times(key_times, int(inbetweens))
+        times = np.asarray(times, dtype=np.float64)
+        is_key = np.asarray(is_key, dtype=bool)
+    else:
+        if not np.isfinite(fps) or fps <= 0:
+            raise SequenceError(f"fps={fps!r} must be a positive number")
+        span = (key_times[-1] - key_times[0]) * seconds_per_unit
+        # The small allowance keeps the last key when the span is a whole number of frames.
+        count = int(np.floor(span * fps + 1e-9)) + 1
+        times = key_times[0] + np.arange(count) / (fps * seconds_per_unit)
+        is_key = np.isclose(times[:, None], key_times[None, :], rtol=0, atol=1e-9 / fps).any(axis=1)
+    if len(times) > 1:
+        gaps = np.diff(times) * seconds_per_unit * 1000.0
+        durations = np.append(gaps, gaps[-1])
+    else:
+        durations = np.array([1000.0 / (fps or 1.0)])
+    return Schedule(times, is_key, durations)
+
+
+# --------------------------------------------------------------------------- animation files
+
+
+def write_animation(frames: Sequence[np.ndarray], path: str | Path, durations_ms, loop: int = 0) -> int:
+    """Write an animated GIF (``.gif``) or APNG (``.apng``/``.png``) atomically; return the frames stored.
+
+    ``durations_ms`` is one number or one per frame.  GIF stores durations in
+    hundredths of a second (rounded here to the nearest 10 ms) and at most 256
+    colours per frame (Pillow's adaptive palette); APNG keeps full colour and
+    millisecond durations.  NB: Pillow merges a frame identical to the one
+    before it into that one (adding the durations), so a still stretch of the
+    animation stores fewer frames than it shows; the count returned says how many.
+    """
+    from PIL import Image
+
+    from imaging import atomic_output
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        image_format = "GIF"
+    elif suffix in (".apng", ".png"):
+        image_format = "PNG"
+    else:
+        raise SequenceError(f"{path}: animation must end in .gif, .apng or .png")
+    if not frames:
+        raise SequenceError(f"{path}: no frames to write")
+    durations = np.broadcast_to(np.asarray(durations_ms, dtype=np.float64), (len(frames),))
+    if image_format == "GIF":
+        durations = np.maximum(10.0, np.round(durations / 10.0) * 10.0)
+    durations_list = [int(round(value)) for value in durations]
+    images = [Image.fromarray(np.ascontiguousarray(frame[..., :3]).astype(np.uint8, copy=False)) for frame in frames]
+    stored = 1 + sum(1 for before, after in zip(frames, frames[1:]) if not np.array_equal(before, after))
+    with atomic_output(path) as temporary:
+        options = dict(save_all=True, append_images=images[1:], duration=durations_list, loop=loop)
+        if image_format == "PNG":
+            options["default_image"] = False
+        images[0].save(temporary, format=image_format, **options)
+    return stored
+
+
+def read_animation(path: str | Path) -> tuple[int, list[int]]:
+    """(frame count, per-frame durations in ms) of a GIF or APNG, as a viewer would play it."""
+    from PIL import Image, ImageSequence
+
+    with Image.open(path) as image:
+        durations = [int(frame.info.get("duration", 0)) for frame in ImageSequence.Iterator(image)]
+    return len(durations), durations
+
+
+# --------------------------------------------------------------------------- posing
+
+
+def key_tracks_vertices(mesh, poses: Sequence[Pose], key_times, method: str, ends: str, phantoms=None):
+    """A ``Track`` over whole posed meshes ``(K, V, 3)``: the seed's vertex interpolation."""
+    import interp
+
+    key_verts = np.stack([pose_mesh(mesh, pose) for pose in poses])
+    phantom_verts = None
+    if phantoms is not None:
+        phantom_verts = tuple(pose_mesh(mesh, pose) for pose in phantoms)
+    return interp.Track(np.asarray(key_times, float), key_verts, method=method, ends=ends, phantoms=phantom_verts)
+
+
+def key_tracks_pose(poses: Sequence[Pose], key_times, part_names, method: str, ends: str, phantoms=None):
+    """A ``Track`` over pose parameter vectors ``(K, 3 + P)``: translation and each part's angle."""
+    import interp
+
+    key_params = np.stack([pose.parameters(part_names) for pose in poses])
+    phantom_params = None
+    if phantoms is not None:
+        phantom_params = tuple(pose.parameters(part_names) for pose in phantoms)
+    return interp.Track(np.asarray(key_times, float), key_params, method=method, ends=ends, phantoms=phantom_params)
+
+
+def frame_vertices(mesh, track, time: float, interpolate: str, part_names) -> np.ndarray:
+    """World-space vertices of one frame from a vertex track or a pose track."""
+    value = np.asarray(track(np.array([time], dtype=np.float64)))[0]
+    if interpolate == "vertices":
+        return value
+    return pose_mesh(mesh, Pose.from_parameters(value, part_names))
+
+
+# --------------------------------------------------------------------------- rendering
+
+
+def _render_chunk(mesh, settings, chunk: list[tuple[int, np.ndarray, object, str]], threads: int | None) -> list[int]:
+    """Render a few frames with one Renderer (built here: no state lives in the worker between tasks)."""
+    from imaging import save_image
+    from raster.render import Renderer
+
+    if threads is not None:
+        # Frames are parallel across processes: keep each process's numba to its share of the cores.
+        import numba
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    renderer = Renderer(mesh, settings)
+    for index, verts_world, camera, path in chunk:
+        save_image(renderer.render(verts_world, camera).color, path)
+    return [index for index, *_ in chunk]
+
+
+def render_frames(mesh, settings, jobs: list[tuple[int, np.ndarray, object, Path]], workers: int = 2,
+                  progress: bool = True, description: str = "frames") -> None:
+    """Render ``(index, verts_world, camera, path)`` jobs to PNG files, in ``workers`` processes.
+
+    The jobs go out in small chunks (one ``Renderer`` per chunk, so its texture
+    preparation is amortised over a few frames) to a pool of ``workers``
+    spawned processes; ``workers <= 1`` (or a single chunk) renders in this
+    process.  Files appear atomically; on an interruption the pending chunks are
+    cancelled and no partial file stays.
+    """
+    from tqdm import tqdm
+
+    jobs = [(index, verts, camera, str(path)) for index, verts, camera, path in jobs]
+    chunk_size = max(1, min(8, -(-len(jobs) // (max(workers, 1) * 4))))
+    chunks = [jobs[start:start + chunk_size] for start in range(0, len(jobs), chunk_size)]
+    bar = tqdm(total=len(jobs), desc=description, unit="frame", file=sys.stderr, disable=not progress)
+    try:
+        if workers <= 1 or len(chunks) <= 1:
+            for chunk in chunks:
+                _render_chunk(mesh, settings, chunk, None)
+                bar.update(len(chunk))
+            return
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = [pool.submit(_render_chunk, mesh, settings, chunk, 1) for chunk in chunks]
+            try:
+                for future in concurrent.futures.as_completed(futures):
+                    bar.update(len(future.result()))
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
+    finally:
+        bar.close()
+
+
+def default_workers() -> int:
+    """Two workers on this 2-core machine; never more than the cores there are."""
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+# --------------------------------------------------------------------------- output folders
+
+
+class OutputError(ValueError):
+    """An output folder that must not be written into (exists, not empty, no --force)."""
+
+
+def prepare_output_dir(path: str | Path, force: bool = False, resume: bool = False, create: bool = True) -> Path:
+    """Check that ``path`` may receive outputs; create it (unless ``create`` is False: only check).
+
+    An existing non-empty folder is refused unless ``force`` (overwrite what we
+    write; other files are left alone) or ``resume`` (keep the frames already there).
+    A path that exists as a file is always refused.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: exists and is not a folder")
+    if path.is_dir() and any(path.iterdir()) and not (force or resume):
+        raise OutputError(f"{path}: folder exists and is not empty; pass --force to write into it")
+    if create:
+        path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+# --------------------------------------------------------------------------- tweenlab render
+
+
+@dataclass
+class SequenceResult:
+    """What ``render_sequence`` did: frame paths, how many it rendered (the rest existed), the animation."""
+
+    frame_paths: list[Path]
+    rendered: int
+    skipped: int
+    animation_path: Path
+    schedule: Schedule
+    animation_frames: int
+
+
+def spec_poses(spec) -> list[Pose]:
+    """One ``Pose`` per key of a ``SequenceSpec``."""
+    return [Pose(key.translation, dict(key.rotations)) for key in spec.keys]
+
+
+def spec_cameras(spec, times: np.ndarray, method: str, ends: str, points_world: np.ndarray, aspect: float) -> list:
+    """A camera per frame time: the spec's fixed camera, its keyed camera (eye and target tracked with
+    ``method``/``ends``, clamped outside the camera keys), or one framing ``points_world``."""
+    import interp
+    from raster.camera import Camera, default_camera
+
+    framing = default_camera(points_world, aspect)
+    camera_spec = spec.camera
+    if camera_spec is None:
+        return [framing] * len(times)
+    fov = camera_spec.fov
+
+    def make(eye, target) -> Camera:
+        eye = np.asarray(eye, float)
+        # near/far from the spec, or bracketing the model's bounding sphere from this eye.
+        centre = (points_world.min(axis=0) + points_world.max(axis=0)) / 2.0
+        radius = float(np.linalg.norm(points_world.max(axis=0) - points_world.min(axis=0))) / 2.0 * 1.1
+        distance = float(np.linalg.norm(centre - eye))
+        near = camera_spec.near or max(distance - radius, distance * 1e-3, 1e-3)
+        far = camera_spec.far or max(distance + radius, near * 2.0)
+        return Camera(tuple(map(float, eye)), tuple(map(float, target)), camera_spec.up, fov, near, far)
+
+    if not camera_spec.keys:
+        return [make(camera_spec.eye, camera_spec.target)] * len(times)
+    if len(camera_spec.keys) == 1:
+        only = camera_spec.keys[0]
+        return [make(only.eye, only.target)] * len(times)
+    key_times = np.array([key.time for key in camera_spec.keys])
+    values = np.array([[*key.eye, *key.target] for key in camera_spec.keys])
+    track = interp.Track(key_times, values, method=method, ends=ends)
+    clamped = np.clip(times, key_times[0], key_times[-1])
+    sampled = np.asarray(track(clamped))
+    return [make(row[:3], row[3:]) for row in sampled]
+
+
+def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", interpolate: str = "vertices",
+                    ends: str = "extrapolate", inbetweens: int | None = None, fps: float | None = None,
+                    resume: bool = False, force: bool = False, workers: int | None = None,
+                    animation: str = "gif", progress: bool = True) -> SequenceResult:
+    """Render a ``SequenceSpec`` to ``out_dir/frame_NNNN.png`` and ``out_dir/animation.gif`` (or ``.apng``).
+
+    Everything that can fail on bad input (the model, its parts, the method, the
+    ends, the camera) is checked before the first file is written.
+    """
+    import interp
+
+    from .spec import check_model_parts
+
+    if interpolate not in INTERPOLATE:
+        raise SequenceError(f"--interpolate {interpolate!r}: expected one of {', '.join(INTERPOLATE)}")
+    if method not in interp.METHODS:
+        raise SequenceError(f"--method {method!r}: unknown; known: {', '.join(interp.METHODS)}")
+    if ends not in interp.ENDS:
+        raise SequenceError(f"--ends {ends!r}: unknown; known: {', '.join(interp.ENDS)}")
+    if ends == "explicit":
+        raise SequenceError("--ends explicit needs auxiliary keys outside the sequence, which a spec file does not "
+                            "give; use extrapolate, repeat or periodic")
+    if animation not in ANIMATION_FORMATS:
+        raise SequenceError(f"--animation {animation!r}: expected one of {', '.join(ANIMATION_FORMATS)}")
+    if inbetweens is None and fps is None:
+        inbetweens = spec.inbetweens
+        fps = None if inbetweens is not None else spec.fps
+    mesh = load_mesh(spec.model)
+    check_model_parts(spec, mesh)
+    frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps)
+    poses = spec_poses(spec)
+    part_names = spec.part_names
+    if interpolate == "vertices":
+        track = key_tracks_vertices(mesh, poses, spec.key_times, method, ends)
+    else:
+        track = key_tracks_pose(poses, spec.key_times, part_names, method, ends)
+    key_points = np.concatenate([pose_mesh(mesh, pose) for pose in poses])
+    cameras = spec_cameras(spec, frames.times, method, ends, key_points, spec.width / spec.height)
+    settings = render_settings(spec.width, spec.height, spec.shading, spec.ssaa, spec.background)
+    out_dir = prepare_output_dir(out_dir, force=force, resume=resume)
+
+    paths = [out_dir / FRAME_PATTERN.format(index) for index in range(len(frames))]
+    jobs = []
+    for index, (time, path) in enumerate(zip(frames.times, paths)):
+        if resume and path.is_file():
+            continue
+        jobs.append((index, frame_vertices(mesh, track, float(time), interpolate, part_names), cameras[index], path))
+    render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
+                  progress=progress, description=f"render {method}")
+    from imaging import load_image
+
+    name, _ = ANIMATION_FORMATS[animation]
+    animation_path = out_dir / name
+    stored = write_animation([load_image(path) for path in paths], animation_path, frames.durations_ms)
+    return SequenceResult(paths, len(jobs), len(paths) - len(jobs), animation_path, frames, stored)
+
+
+def load_mesh(model: str | Path | None):
+    """The embedded jeep (``None``) or a model file (``raster.loaders.load_model``)."""
+    if model is None:
+        from raster.jeep import load_default_jeep
+
+        return load_default_jeep()
+    from raster.loaders import load_model
+
+    return load_model(Path(model))
+
+
+def render_settings(width: int, height: int, shading: str = "none", ssaa: int = 1, background=None):
+    """``raster.render.RenderSettings`` from the few fields a sequence sets."""
+    from raster.render import RenderSettings
+
+    options = dict(width=int(width), height=int(height), shading=shading, ssaa=int(ssaa))
+    if background is not None:
+        options["background"] = tuple(background)
+    return RenderSettings(**options)

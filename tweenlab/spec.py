@@ -1,0 +1,332 @@
+"""Keyframe files for ``tweenlab render``: TOML in, a checked ``SequenceSpec`` out.
+
+A spec names a model, an output size and frame rate, an optional camera (fixed,
+or keyed: eye and target over time) and at least two keys, each with a time
+(seconds), a translation of the whole model and per-part rotations (degrees
+about the x axis through the part's pivot)::
+
+    model = "default"          # the embedded jeep, or a path relative to this file
+    fps = 24                   # frames per second of the output
+    width = 784
+    height = 364
+    shading = "none"           # none | flat | gouraud | phong
+    ssaa = 1
+    method = "catmull-rom"     # optional defaults for the command line
+    ends = "extrapolate"
+
+    [camera]                   # optional: omitted, a camera framing every key pose
+    eye = [24.0, 10.0, 18.0]
+    target = [0.0, 2.0, -4.0]
+    up = [0.0, 1.0, 0.0]
+    fov = 35.0
+    near = 0.5
+    far = 300.0
+
+    [[camera.keys]]            # optional: eye and target over time (seconds)
+    time = 0.0
+    eye = [24.0, 10.0, 18.0]
+    target = [0.0, 2.0, 0.0]
+
+    [[keys]]
+    time = 0.0
+    translation = [0.0, 0.0, 0.0]
+    rotations = { frw = 0.0, rrw = 0.0, flw = 0.0, rlw = 0.0 }
+
+Every error is a ``SpecError`` (a ``ValueError``) whose message starts with the
+file and names the field, e.g. ``drive.toml: keys[2].time: 1.0 is not after
+keys[1].time = 1.0``.  Parts are checked against the model later
+(``check_model_parts``), once the model is loaded.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+SHADINGS = ("none", "flat", "gouraud", "phong")
+TOP_LEVEL_FIELDS = {"model", "fps", "width", "height", "shading", "ssaa", "background", "method", "ends",
+                    "interpolate", "inbetweens", "camera", "keys", "title"}
+KEY_FIELDS = {"time", "translation", "rotations"}
+CAMERA_FIELDS = {"eye", "target", "up", "fov", "near", "far", "keys"}
+CAMERA_KEY_FIELDS = {"time", "eye", "target"}
+#: Output sizes beyond this are refused (a typo such as width = 78400 would otherwise fill the disk).
+MAX_SIDE = 8192
+
+
+class SpecError(ValueError):
+    """A keyframe file that cannot be used: the message names the file and the field."""
+
+
+@dataclass(frozen=True)
+class KeySpec:
+    """One keyframe: time in seconds, the model's translation, per-part angles in degrees."""
+
+    time: float
+    translation: tuple[float, float, float]
+    rotations: dict[str, float]
+
+
+@dataclass(frozen=True)
+class CameraKey:
+    time: float
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """A fixed camera (``eye``, ``target``) or a keyed one (``keys``: eye and target over time)."""
+
+    eye: tuple[float, float, float] | None
+    target: tuple[float, float, float] | None
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov: float = 35.0
+    near: float | None = None
+    far: float | None = None
+    keys: tuple[CameraKey, ...] = ()
+
+
+@dataclass(frozen=True)
+class SequenceSpec:
+    """A checked keyframe file; ``model`` is None for the embedded jeep."""
+
+    source: Path
+    model: Path | None
+    fps: float
+    width: int
+    height: int
+    keys: tuple[KeySpec, ...]
+    camera: CameraSpec | None = None
+    shading: str = "none"
+    ssaa: int = 1
+    background: tuple[int, int, int] | None = None
+    method: str | None = None
+    ends: str | None = None
+    interpolate: str | None = None
+    inbetweens: int | None = None
+    title: str = ""
+    part_names: tuple[str, ...] = field(default=())
+
+    @property
+    def key_times(self) -> np.ndarray:
+        return np.array([key.time for key in self.keys], dtype=np.float64)
+
+    @property
+    def duration(self) -> float:
+        return self.keys[-1].time - self.keys[0].time
+
+
+def load_spec(path: str | Path) -> SequenceSpec:
+    """Read and check a keyframe file (see the module docstring for the format)."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise SpecError(f"{path}: not UTF-8 text ({error.reason} at byte {error.start})") from None
+    return parse_spec(text, path)
+
+
+def parse_spec(text: str, source: str | Path = "<spec>") -> SequenceSpec:
+    """Parse the TOML ``text`` of a keyframe file; ``source`` names it in errors and anchors relative model paths."""
+    source = Path(source)
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise SpecError(f"{source}: TOML syntax error: {error}") from None
+    checker = _Checker(source)
+    checker.unknown(document, TOP_LEVEL_FIELDS, "")
+    model = _model_path(checker, document.get("model", "default"), source)
+    fps = checker.positive_number(document, "fps", "", default=24.0)
+    width = checker.side(document, "width", default=784)
+    height = checker.side(document, "height", default=364)
+    shading = checker.choice(document, "shading", SHADINGS, default="none")
+    ssaa = checker.integer(document, "ssaa", "", default=1, low=1, high=8)
+    background = None
+    if "background" in document:
+        values = checker.vector(document["background"], "background", 3)
+        if any(not 0 <= value <= 255 or value != int(value) for value in values):
+            raise SpecError(f"{source}: background: {document['background']!r} must be three integers 0..255")
+        background = tuple(int(value) for value in values)
+    method = checker.optional_string(document, "method")
+    ends = checker.optional_string(document, "ends")
+    interpolate = checker.optional_string(document, "interpolate")
+    if interpolate is not None and interpolate not in ("vertices", "pose"):
+        raise SpecError(f"{source}: interpolate: {interpolate!r} must be 'vertices' or 'pose'")
+    inbetweens = None
+    if "inbetweens" in document:
+        inbetweens = checker.integer(document, "inbetweens", "", default=None, low=0, high=10_000)
+    title = document.get("title", "")
+    if not isinstance(title, str):
+        raise SpecError(f"{source}: title: must be a string, got {title!r}")
+    keys = _keys(checker, document)
+    camera = _camera(checker, document["camera"]) if "camera" in document else None
+    part_names = tuple(sorted({name for key in keys for name in key.rotations}))
+    return SequenceSpec(source, model, fps, width, height, keys, camera, shading, ssaa, background, method, ends,
+                        interpolate, inbetweens, title, part_names)
+
+
+def check_model_parts(spec: SequenceSpec, mesh) -> None:
+    """Raise ``SpecError`` naming the first key whose rotations name a part the model lacks."""
+    for index, key in enumerate(spec.keys):
+        for name in key.rotations:
+            if name not in mesh.part_names:
+                raise SpecError(
+                    f"{spec.source}: keys[{index}].rotations.{name}: model {mesh.source or 'default jeep'} has no part "
+                    f"{name!r}; its parts are {', '.join(mesh.part_names)}"
+                )
+
+
+def _model_path(checker: "_Checker", value: Any, source: Path) -> Path | None:
+    if not isinstance(value, str) or not value:
+        raise SpecError(f"{source}: model: must be a non-empty string (a path, or 'default'), got {value!r}")
+    if value == "default":
+        return None
+    candidate = Path(value).expanduser()
+    if not candidate.is_absolute():
+        candidate = source.parent / candidate
+    if not candidate.is_file():
+        raise SpecError(f"{source}: model: no file at {candidate}")
+    return candidate
+
+
+def _keys(checker: "_Checker", document: dict) -> tuple[KeySpec, ...]:
+    source = checker.source
+    if "keys" not in document:
+        raise SpecError(f"{source}: keys: missing; give at least two [[keys]] tables")
+    raw_keys = document["keys"]
+    if not isinstance(raw_keys, list) or not all(isinstance(entry, dict) for entry in raw_keys):
+        raise SpecError(f"{source}: keys: must be an array of tables ([[keys]]), got {type(raw_keys).__name__}")
+    if len(raw_keys) < 2:
+        raise SpecError(f"{source}: keys: {len(raw_keys)} key(s) given; a sequence needs at least 2")
+    keys = []
+    for index, entry in enumerate(raw_keys):
+        where = f"keys[{index}]"
+        checker.unknown(entry, KEY_FIELDS, where)
+        time = checker.number(entry, "time", where)
+        if keys and not time > keys[-1].time:
+            raise SpecError(f"{source}: {where}.time: {time} is not after keys[{index - 1}].time = {keys[-1].time}")
+        translation = tuple(checker.vector(entry.get("translation", [0.0, 0.0, 0.0]), f"{where}.translation", 3))
+        rotations_table = entry.get("rotations", {})
+        if not isinstance(rotations_table, dict):
+            raise SpecError(f"{source}: {where}.rotations: must be a table of part = degrees, got {rotations_table!r}")
+        rotations = {}
+        for name, degrees in rotations_table.items():
+            rotations[name] = checker.finite(degrees, f"{where}.rotations.{name}")
+        keys.append(KeySpec(time, translation, rotations))
+    # A part keyed in one key but not another would silently snap to 0 degrees: refuse it.
+    names = [set(key.rotations) for key in keys]
+    every = set().union(*names)
+    for index, present in enumerate(names):
+        absent = sorted(every - present)
+        if absent:
+            raise SpecError(f"{source}: keys[{index}].rotations: missing part(s) {', '.join(absent)} that other keys rotate")
+    return tuple(keys)
+
+
+def _camera(checker: "_Checker", table: Any) -> CameraSpec:
+    source = checker.source
+    if not isinstance(table, dict):
+        raise SpecError(f"{source}: camera: must be a table, got {table!r}")
+    checker.unknown(table, CAMERA_FIELDS, "camera")
+    camera_keys = []
+    if "keys" in table:
+        raw = table["keys"]
+        if not isinstance(raw, list) or not raw or not all(isinstance(entry, dict) for entry in raw):
+            raise SpecError(f"{source}: camera.keys: must be a non-empty array of tables ([[camera.keys]])")
+        for index, entry in enumerate(raw):
+            where = f"camera.keys[{index}]"
+            checker.unknown(entry, CAMERA_KEY_FIELDS, where)
+            time = checker.number(entry, "time", where)
+            if camera_keys and not time > camera_keys[-1].time:
+                raise SpecError(f"{source}: {where}.time: {time} is not after camera.keys[{index - 1}].time")
+            for name in ("eye", "target"):
+                if name not in entry:
+                    raise SpecError(f"{source}: {where}.{name}: missing")
+            eye = tuple(checker.vector(entry["eye"], f"{where}.eye", 3))
+            target = tuple(checker.vector(entry["target"], f"{where}.target", 3))
+            camera_keys.append(CameraKey(time, eye, target))
+    eye = target = None
+    if not camera_keys:
+        for name in ("eye", "target"):
+            if name not in table:
+                raise SpecError(f"{source}: camera.{name}: missing (give eye and target, or [[camera.keys]])")
+        eye = tuple(checker.vector(table["eye"], "camera.eye", 3))
+        target = tuple(checker.vector(table["target"], "camera.target", 3))
+    up = tuple(checker.vector(table.get("up", [0.0, 1.0, 0.0]), "camera.up", 3))
+    fov = checker.positive_number(table, "fov", "camera", default=35.0)
+    if fov >= 180.0:
+        raise SpecError(f"{source}: camera.fov: {fov} must be below 180 degrees")
+    near = checker.positive_number(table, "near", "camera", default=None)
+    far = checker.positive_number(table, "far", "camera", default=None)
+    if near is not None and far is not None and not far > near:
+        raise SpecError(f"{source}: camera.far: {far} must exceed camera.near = {near}")
+    return CameraSpec(eye, target, up, fov, near, far, tuple(camera_keys))
+
+
+@dataclass
+class _Checker:
+    """Small field checks, each raising ``SpecError`` with the file and the field's dotted name."""
+
+    source: Path
+
+    def fail(self, where: str, message: str):
+        raise SpecError(f"{self.source}: {where}: {message}")
+
+    def unknown(self, table: dict, allowed: set[str], where: str) -> None:
+        for name in table:
+            if name not in allowed:
+                dotted = f"{where}.{name}" if where else name
+                self.fail(dotted, f"unknown field; expected one of {', '.join(sorted(allowed))}")
+
+    def finite(self, value: Any, where: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.fail(where, f"must be a finite number, got {value!r}")
+        return float(value)
+
+    def number(self, table: dict, name: str, where: str) -> float:
+        dotted = f"{where}.{name}" if where else name
+        if name not in table:
+            self.fail(dotted, "missing")
+        return self.finite(table[name], dotted)
+
+    def positive_number(self, table: dict, name: str, where: str, default):
+        if name not in table:
+            return default
+        dotted = f"{where}.{name}" if where else name
+        value = self.finite(table[name], dotted)
+        if not value > 0:
+            self.fail(dotted, f"must be positive, got {table[name]!r}")
+        return value
+
+    def integer(self, table: dict, name: str, where: str, default, low: int, high: int):
+        if name not in table:
+            return default
+        dotted = f"{where}.{name}" if where else name
+        value = table[name]
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            self.fail(dotted, f"must be an integer in {low}..{high}, got {value!r}")
+        return int(value)
+
+    def side(self, table: dict, name: str, default: int) -> int:
+        return self.integer(table, name, "", default=default, low=1, high=MAX_SIDE)
+
+    def choice(self, table: dict, name: str, choices, default: str) -> str:
+        value = table.get(name, default)
+        if value not in choices:
+            self.fail(name, f"{value!r} is not one of {', '.join(choices)}")
+        return value
+
+    def optional_string(self, table: dict, name: str) -> str | None:
+        value = table.get(name)
+        if value is not None and not isinstance(value, str):
+            self.fail(name, f"must be a string, got {value!r}")
+        return value
+
+    def vector(self, value: Any, where: str, length: int) -> list[float]:
+        if not isinstance(value, list) or len(value) != length:
+            self.fail(where, f"must be an array of {length} numbers, got {value!r}")
+        return [self.finite(item, f"{where}[{index}]") for index, item in enumerate(value)]
