@@ -272,3 +272,18 @@ def reference_resize(image, size, kernel="catmull-rom", boundary: str = "edge", 
         inside = rows.sum(axis=1)[:, None] * cols.sum(axis=1)[None, :]
         result += cval * (1.0 - inside)[:, :, None]
     return result if data.ndim == 3 else result[:, :, 0]
+
+
+def kernel_from_text(text: str):
+    """A kernel from a command-line word: a name, or ``keys:a=-0.75`` / ``keys:-0.75`` for parameters."""
+    name, _, parameters = text.partition(":")
+    params = {}
+    for item in filter(None, parameters.split(",")):
+        key, equals, value = item.partition("=")
+        if not equals:  # a bare number is the kernel's only parameter (keys' a)
+            key, value = "a", key
+        try:
+            params[key.strip()] = float(value)
+        except ValueError:
+            raise ImageError(f"kernel {text!r}: parameter {item!r} is not a number") from None
+    return interp.kernel(name.strip(), **params)
