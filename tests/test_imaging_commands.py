@@ -10,7 +10,7 @@ import pytest
 
 import imaging
 from imaging.compare import Method, compare_upscale
-from imaging.testimages import test_card
+from imaging.testimages import test_card as make_test_card
 
 
 def run_command(name: str, argv: list[str]) -> int:
@@ -28,7 +28,7 @@ def run_command(name: str, argv: list[str]) -> int:
 @pytest.fixture
 def picture(tmp_path):
     path = tmp_path / "in.png"
-    imaging.save_image(test_card(64, 48), path)
+    imaging.save_image(make_test_card(64, 48), path)
     return path
 
 
@@ -92,7 +92,7 @@ def test_compare_upscale_on_the_generated_card_writes_sorted_tables_and_a_sheet(
 
 
 def test_compare_upscale_scores_agree_with_the_metrics(tmp_path):
-    image = test_card(96, 64)
+    image = make_test_card(96, 64)
     identity = Method("exact", "test", lambda low_res, size: image)  # an oracle that knows the answer
     linear = Method("linear", "tweenlab", lambda low_res, size: imaging.resize(low_res, size=size, kernel="linear"))
     comparison = compare_upscale(image, factor=2, repeats=1, methods=[linear, identity])
