@@ -132,6 +132,9 @@ class MethodResult:
     multiply_adds_per_value: int | None
     setup_seconds: float
     description: str
+    #: Largest jump over all vertices and interior keys of the velocity and acceleration (per key
+    #: interval, per key interval squared): what the eye sees as a jerk.  0 with a single interval.
+    jumps: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -265,11 +268,13 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
                     # for bspline-interp and natural, nothing much for the local methods).
                     "interp_seconds": eval_seconds[index] + setup_share,
                 })
+            jumps = derivative_jumps(track, mesh, motion, name, key_times)
             description = METHOD_DESCRIPTIONS[name]
             if name == "pose":
                 description += f" ({settings.pose_method} over the parameters)"
             methods[name] = MethodResult(name, frames, mean_fields(frames),
-                                         getattr(track, "multiply_adds_per_value", None), setup_seconds, description)
+                                         getattr(track, "multiply_adds_per_value", None), setup_seconds, description,
+                                         jumps)
     finally:
         bar.close()
     sheet_index = mid_interval_index(times, is_key)
@@ -314,6 +319,37 @@ def framing_camera(points_world: np.ndarray, aspect: float, fill: float = 0.9):
         far = float(depths.max()) * 1.5 + near
         camera = dc.replace(camera, eye=tuple((target + direction * distance).tolist()), near=near, far=far)
     return camera
+
+
+def derivative_jumps(track, mesh, motion: RollingMotion, name: str, key_times: np.ndarray) -> dict:
+    """Velocity and acceleration jumps at the interior keys, the largest over all vertices (model units).
+
+    Vertex tracks give the two one-sided derivatives exactly
+    (``Track.one_sided_derivatives``); for ``pose`` the vertices are a
+    nonlinear function of the parameters, so one-sided differences with a
+    small step ``h`` stand in (error O(h) times the next derivative).
+    """
+    jumps = {"velocity_jump": 0.0, "acceleration_jump": 0.0}
+    for key in range(1, len(key_times) - 1):
+        if name != "pose":
+            for order, field_name in ((1, "velocity_jump"), (2, "acceleration_jump")):
+                left, right = track.one_sided_derivatives(key, order)
+                jumps[field_name] = max(jumps[field_name], float(np.max(np.linalg.norm(right - left, axis=-1))))
+            continue
+        step = 1e-4
+
+        def verts_at(t: float) -> np.ndarray:
+            return pose_mesh(mesh, Pose.from_parameters(np.asarray(track(np.array([t])))[0], motion.part_names))
+
+        samples = [verts_at(key_times[key] + offset * step) for offset in (-2, -1, 0, 1, 2)]
+        velocity_left, velocity_right = (samples[2] - samples[1]) / step, (samples[3] - samples[2]) / step
+        accel_left = (samples[2] - 2 * samples[1] + samples[0]) / step**2
+        accel_right = (samples[4] - 2 * samples[3] + samples[2]) / step**2
+        jumps["velocity_jump"] = max(jumps["velocity_jump"],
+                                     float(np.max(np.linalg.norm(velocity_right - velocity_left, axis=-1))))
+        jumps["acceleration_jump"] = max(jumps["acceleration_jump"],
+                                         float(np.max(np.linalg.norm(accel_right - accel_left, axis=-1))))
+    return jumps
 
 
 def mean_fields(frames: Sequence[dict]) -> dict:
@@ -432,6 +468,7 @@ def results_document(result: ExperimentResult) -> dict:
                 "mean": method.mean,
                 "multiply_adds_per_value": method.multiply_adds_per_value,
                 "setup_seconds": method.setup_seconds,
+                "jumps_at_keys": method.jumps,
             }
             for name, method in result.methods.items()
         },
@@ -636,7 +673,13 @@ def contact_sheet(result: ExperimentResult) -> np.ndarray:
 
 
 def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True) -> dict[str, Path]:
-    """Write every output file (each atomically) into ``out_dir``; return their paths by role."""
+    """Write every output file (each atomically) into ``out_dir``; return their paths by role.
+
+    PNG and GIF encoding run on two threads: Pillow's encoders release the GIL
+    while they compress, so the two cores share the work.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
     from imaging import atomic_output, save_image
     from tqdm import tqdm
 
@@ -644,26 +687,23 @@ def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True
 
     out_dir = Path(out_dir)
     paths: dict[str, Path] = {}
-    count = len(result.times) * (1 + len(result.methods))
-    bar = tqdm(total=count, desc="writing", unit="png", file=sys.stderr, disable=not progress)
-    try:
-        for index, image in enumerate(result.reference_images):
-            save_image(image, out_dir / "reference" / FRAME_PATTERN.format(index))
-            bar.update(1)
-        for name, images in result.method_images.items():
-            for index, image in enumerate(images):
-                save_image(image, out_dir / "frames" / name / FRAME_PATTERN.format(index))
-                bar.update(1)
-    finally:
-        bar.close()
     duration_ms = 1000.0 / result.settings.fps
+    work = [(save_image, image, out_dir / "reference" / FRAME_PATTERN.format(index))
+            for index, image in enumerate(result.reference_images)]
     for name, images in result.method_images.items():
+        work += [(save_image, image, out_dir / "frames" / name / FRAME_PATTERN.format(index))
+                 for index, image in enumerate(images)]
+    animations = {"reference": result.reference_images, **result.method_images}
+    for name, images in animations.items():
         paths[f"animation:{name}"] = out_dir / f"{name}.gif"
-        write_animation(images, paths[f"animation:{name}"], duration_ms)
-    paths["animation:reference"] = out_dir / "reference.gif"
-    write_animation(result.reference_images, paths["animation:reference"], duration_ms)
+        work.append((lambda frames, path: write_animation(frames, path, duration_ms), images, paths[f"animation:{name}"]))
     paths["sheet"] = out_dir / "sheet.png"
-    save_image(contact_sheet(result), paths["sheet"])
+    work.append((save_image, contact_sheet(result), paths["sheet"]))
+    with tqdm(total=len(work), desc="writing", unit="file", file=sys.stderr, disable=not progress) as bar:
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            for future in [pool.submit(function, data, path) for function, data, path in work]:
+                future.result()
+                bar.update(1)
     texts = {
         "results": ("results.json", json.dumps(results_document(result), indent=2, allow_nan=False) + "\n"),
         "table_md": ("table.md", table_markdown(result)),

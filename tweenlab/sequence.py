@@ -121,13 +121,31 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, durations_ms
         durations = np.maximum(10.0, np.round(durations / 10.0) * 10.0)
     durations_list = [int(round(value)) for value in durations]
     images = [Image.fromarray(np.ascontiguousarray(frame[..., :3]).astype(np.uint8, copy=False)) for frame in frames]
-    stored = 1 + sum(1 for before, after in zip(frames, frames[1:]) if not np.array_equal(before, after))
+    if image_format == "GIF":
+        images = _shared_palette(images)
+    arrays = [np.asarray(image) for image in images]
+    stored = 1 + sum(1 for before, after in zip(arrays, arrays[1:]) if not np.array_equal(before, after))
     with atomic_output(path) as temporary:
         options = dict(save_all=True, append_images=images[1:], duration=durations_list, loop=loop)
         if image_format == "PNG":
             options["default_image"] = False
         images[0].save(temporary, format=image_format, **options)
     return stored
+
+
+def _shared_palette(images: list) -> list:
+    """Quantise every frame to one 256-colour palette taken from up to four frames, without dithering.
+
+    One palette for the whole animation keeps still regions still (no palette
+    flicker) and is several times faster than Pillow's per-frame adaptive
+    palette; dithering would add noise that differs from frame to frame.
+    """
+    from PIL import Image
+
+    pick = images[:: max(1, len(images) // 4)][:4]
+    mosaic = np.concatenate([np.asarray(image)[::2, ::2] for image in pick], axis=0)
+    palette = Image.fromarray(np.ascontiguousarray(mosaic)).quantize(colors=256, method=Image.Quantize.FASTOCTREE)
+    return [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
 
 
 def read_animation(path: str | Path) -> tuple[int, list[int]]:
