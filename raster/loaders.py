@@ -141,7 +141,8 @@ def resolve_texture_path(model_path: str | os.PathLike, texture_file: str) -> Pa
 
     ``texture_file`` may use Windows separators and drive letters and differ in case from the
     file on disk.  Tried in order: the path relative to the model's folder (absolute POSIX
-    paths as they are), then the bare file name in the model's folder.
+    paths as they are), then the same path with leading components dropped one at a time
+    (``C:\\Users\\art\\maps\\jeep.png`` finds ``maps/jeep.png``, then ``jeep.png`` beside the model).
     """
     text = texture_file.strip().replace("\\", "/")
     if not text:
@@ -156,9 +157,12 @@ def resolve_texture_path(model_path: str | os.PathLike, texture_file: str) -> Pa
             found = _walk(folder, parts)
         if found is not None:
             return found
-    if parts:
-        found = _match_component(folder, parts[-1])
-        if found is not None and found.is_file():
+    # Made on another machine: keep dropping leading components (C:, Users, art, ...) until what
+    # is left exists under the model's folder; the last try is the bare file name.
+    relative = [part for part in parts if part not in ("", ".", "..", "/")]
+    for start in range(len(relative)):
+        found = _walk(folder, relative[start:])
+        if found is not None:
             return found
     return None
 

@@ -128,6 +128,8 @@ def _text(raw: bytes) -> str:
 
 
 def _check_finite(values: np.ndarray, what: str, reader: _Reader, base: int, record_size: int) -> None:
+    if len(values) == 0:
+        return
     bad = ~np.isfinite(values.reshape(len(values), -1)).all(axis=1)
     if bad.any():
         index = int(np.flatnonzero(bad)[0])
@@ -159,9 +161,24 @@ def load_ms3d(path: str | os.PathLike) -> Mesh:
     return parse_ms3d(data, source, model_path)
 
 
-def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLike | None = None) -> Mesh:
-    """Parse MS3D bytes; textures are resolved against ``model_path``'s folder (not loaded when it is None)."""
+def ms3d_sections(data: bytes, source: str = "<bytes>") -> dict[str, int]:
+    """Byte offset where each section present in valid MS3D ``data`` starts (its count field), and "end".
+
+    For tests and for anyone learning the format with a hex viewer; raises like ``parse_ms3d``.
+    """
+    sections: dict[str, int] = {}
+    parse_ms3d(data, source, None, sections=sections)
+    return sections
+
+
+def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLike | None = None, *,
+               sections: dict[str, int] | None = None) -> Mesh:
+    """Parse MS3D bytes; textures are resolved against ``model_path``'s folder (not loaded when it is None).
+
+    ``sections``, when given, is filled with the byte offset where each section starts.
+    """
     reader = _Reader(bytes(data), source)
+    sections = {} if sections is None else sections
     magic = reader.raw(len(MAGIC), 'the magic "MS3D000000"') if len(data) >= len(MAGIC) else None
     if magic != MAGIC:
         raise ModelFormatError(f"{source}: byte 0: expected the magic \"MS3D000000\", found {bytes(data[:10])!r}")
@@ -170,11 +187,13 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
     if version not in VERSIONS:
         raise reader.error(f"version 3 or 4, found {version}", version_offset)
 
+    sections["vertices"] = reader.offset
     vertex_count = reader.count("<H", "vertices", VERTEX_DTYPE.itemsize)
     vertex_base = reader.offset
     vertices = reader.records(VERTEX_DTYPE, vertex_count, "vertices")
     _check_finite(vertices["position"], "vertex coordinates", reader, vertex_base + 1, VERTEX_DTYPE.itemsize)
 
+    sections["triangles"] = reader.offset
     triangle_count = reader.count("<H", "triangles", TRIANGLE_DTYPE.itemsize)
     triangle_base = reader.offset
     triangles = reader.records(TRIANGLE_DTYPE, triangle_count, "triangles")
@@ -188,6 +207,7 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
     _check_finite(np.concatenate([triangles["s"], triangles["t"]], axis=1), "texture coordinates", reader,
                   triangle_base + 44, 70)
 
+    sections["groups"] = reader.offset
     group_count = reader.count("<H", "groups", 1 + NAME_SIZE + 2 + 1)
     triangle_group = np.full(triangle_count, -1, np.int64)
     group_names, group_materials, material_offsets = [], [], []
@@ -213,6 +233,7 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
         material_offsets.append(reader.offset)
         group_materials.append(reader.scalar("<b", f"the material index of group {group}"))
 
+    sections["materials"] = reader.offset
     material_count = reader.count("<H", "materials", MATERIAL_DTYPE.itemsize, MAX_COUNT)
     material_records = reader.records(MATERIAL_DTYPE, material_count, "materials")
     for group, material in enumerate(group_materials):
@@ -228,7 +249,9 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
     group_comments: list[tuple[int, str]] = []
     # A file may end after the materials (no animation) or after the joints (what the Psionic jeep does).
     if reader.remaining:
+        sections["keyframer"] = reader.offset
         reader.raw(12, "the keyframer data (fps, current time, total frames)")
+        sections["joints"] = reader.offset
         joint_count = reader.count("<H", "joints", JOINT_FIXED_SIZE)
         for joint in range(joint_count):
             reader.raw(JOINT_FIXED_SIZE - 4, f"joint {joint}")
@@ -236,7 +259,7 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
             position_keys = reader.scalar("<H", f"the position keyframe count of joint {joint}")
             reader.raw((rotation_keys + position_keys) * KEYFRAME_SIZE, f"the keyframes of joint {joint}")
     if reader.remaining:
-        start = reader.offset
+        start = sections["comments"] = reader.offset
         sub_version = reader.scalar("<i", "the comment sub-version")
         if sub_version != 1:
             raise reader.error(f"comment sub-version 1, found {sub_version}", start)
@@ -245,25 +268,26 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
         _read_comments(reader, "joint")
         _read_comments(reader, "model", limit=1)
     if reader.remaining:
-        start = reader.offset
+        start = sections["vertex_extras"] = reader.offset
         sub_version = reader.scalar("<i", "the vertex extra sub-version")
         if sub_version not in VERTEX_EXTRA_SIZES:
             raise reader.error(f"vertex extra sub-version 1, 2 or 3, found {sub_version}", start)
         reader.raw(vertex_count * VERTEX_EXTRA_SIZES[sub_version], f"{vertex_count} vertex extras")
     if reader.remaining:
-        start = reader.offset
+        start = sections["joint_extras"] = reader.offset
         sub_version = reader.scalar("<i", "the joint extra sub-version")
         if sub_version != 1:
             raise reader.error(f"joint extra sub-version 1, found {sub_version}", start)
         reader.raw(joint_count * 12, f"{joint_count} joint colours")
     if reader.remaining:
-        start = reader.offset
+        start = sections["model_extras"] = reader.offset
         sub_version = reader.scalar("<i", "the model extra sub-version")
         if sub_version not in (1, 2):
             raise reader.error(f"model extra sub-version 1 or 2, found {sub_version}", start)
         reader.raw(MODEL_EXTRA_SIZE, "the model extras (joint size, transparency mode, alpha ref)")
     if reader.remaining:
         raise reader.error(f"the end of the file after the model extras, found {reader.remaining} more bytes")
+    sections["end"] = reader.offset
 
     pivots_from_comments = {}
     for index, text in group_comments:
