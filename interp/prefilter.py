@@ -49,8 +49,12 @@ def bspline_coefficients(samples, axis: int = 0, boundary: str = "mirror", pole:
 
     Applied along ``axis`` of an array of any shape (vectorised over the other
     axes, float64 result).  ``boundary`` names how the samples continue beyond
-    the ends (see ``PAD_MODES``); scipy's ``spline_filter1d(mode=boundary)``
-    computes the same coefficients.
+    the ends (see ``PAD_MODES``); the coefficients are those of the infinitely
+    extended signal, restricted to the samples.  scipy's
+    ``ndimage.spline_filter1d`` computes the same for ``mirror`` (its
+    ``'mirror'``), ``reflect`` (its ``'reflect'``, only approximately below ~10
+    samples) and ``wrap`` (its ``'grid-wrap'``; its ``'wrap'`` prefilters as
+    mirror); its prefilter has no counterpart of ``edge`` or ``constant``.
 
     Cost: O(N) per line, a Python loop over ``axis`` of whole-array steps.
     """

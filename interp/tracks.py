@@ -128,10 +128,11 @@ def _check_times(times) -> np.ndarray:
 
 
 def _check_finite(name: str, array: np.ndarray) -> None:
-    bad = np.argwhere(~np.isfinite(array))
-    if bad.size:
-        index = tuple(int(i) for i in bad[0])
-        raise TrackError(f"{name}[{', '.join(map(str, index))}] = {array[index]} is not finite")
+    finite = np.isfinite(array)
+    if not np.all(finite):
+        index = tuple(int(i) for i in np.argwhere(~finite)[0])
+        where = f"[{', '.join(map(str, index))}]" if index else ""
+        raise TrackError(f"{name}{where} = {array[index]} is not finite")
 
 
 def _check_values(values, key_count: int) -> np.ndarray:
@@ -610,10 +611,7 @@ class Track:
     def _locate(self, t):
         """Interval index, fraction in it, and which times lay outside the range (clamped)."""
         t = np.asarray(t, dtype=np.float64)
-        bad = np.argwhere(~np.isfinite(t))
-        if bad.size:
-            index = tuple(int(i) for i in bad[0])
-            raise TrackError(f"t[{', '.join(map(str, index))}] = {t[index]} is not finite")
+        _check_finite("t", t)
         flat = t.ravel()
         start, stop = self.times[0], self.times[-1]
         if self.ends == "periodic":
