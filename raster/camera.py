@@ -136,27 +136,49 @@ DEFAULT_VIEW_DIRECTION = (-0.62, 0.42, -0.66)
 
 
 def default_camera(points_world: np.ndarray, aspect: float, fov_y_deg: float = 35.0,
-                   direction=DEFAULT_VIEW_DIRECTION, margin: float = 1.08) -> Camera:
-    """A perspective camera that frames ``points_world`` (N, 3) in an image of ``aspect``.
+                   direction=DEFAULT_VIEW_DIRECTION, margin: float = 1.1) -> Camera:
+    """A perspective camera that frames ``points_world`` (N, 3) in an image of ``aspect = width / height``.
 
-    The target is the bounding-box centre; the eye lies along ``direction`` at the
-    distance where the bounding sphere (radius r, times ``margin``) fits both the
-    vertical and the horizontal field of view: ``d = r / sin(fov / 2)``.
-    near/far bracket the sphere.  Non-finite points are ignored.
+    The target ``c`` starts at the bounding-box centre; the eye is ``c + d * direction``.
+    With the view basis ``s`` (right), ``u`` (up), ``f`` (forward) and ``r = p - c``,
+    a point is in view when ``|r.s| <= (d + r.f) tan(fov_x / 2)`` and likewise for
+    ``u``; ``d`` is the smallest distance meeting this for every point with the
+    half-angles' tangents shrunk by ``margin``; ``c`` then slides across the view
+    until the projected extent is centred (three rounds).  near/far bracket the points.
+    Non-finite points are ignored.  Cost: O(N).
     """
     points = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
     points = points[np.all(np.isfinite(points), axis=1)]
     if len(points) == 0:
         raise CameraError("default_camera: no finite points to frame")
+    if not (np.isfinite(aspect) and aspect > 0):
+        raise CameraError(f"default_camera: aspect must be positive, got {aspect!r}")
     low, high = points.min(axis=0), points.max(axis=0)
     centre = (low + high) / 2.0
-    radius = max(float(np.linalg.norm(high - low)) / 2.0, 1e-6) * margin
-    half_fov_y = np.deg2rad(fov_y_deg) / 2.0
-    half_fov_x = np.arctan(np.tan(half_fov_y) * aspect)
-    distance = radius / np.sin(min(half_fov_y, half_fov_x))
     view = np.asarray(direction, dtype=np.float64)
     view = view / np.linalg.norm(view)
+    forward = -view
+    side = np.cross(forward, (0.0, 1.0, 0.0))
+    side /= np.linalg.norm(side)
+    up = np.cross(side, forward)
+    tan_y = np.tan(np.deg2rad(fov_y_deg) / 2.0) / margin
+    tan_x = tan_y * aspect
+    radius = max(float(np.linalg.norm(points - centre, axis=1).max()), 1e-6)
+    for _ in range(3):  # fit the distance, then slide the target so the projection is centred, and again
+        relative = points - centre
+        along = relative @ forward
+        needed = np.maximum(np.abs(relative @ side) / tan_x, np.abs(relative @ up) / tan_y) - along
+        distance = max(float(needed.max()), 1e-3 * radius)
+        depth = np.maximum(distance + along, 1e-9 * radius)
+        x_ndc = (relative @ side) / (depth * tan_x)
+        y_ndc = (relative @ up) / (depth * tan_y)
+        centre = centre + side * (x_ndc.max() + x_ndc.min()) / 2.0 * distance * tan_x \
+            + up * (y_ndc.max() + y_ndc.min()) / 2.0 * distance * tan_y
+    relative = points - centre
+    along = relative @ forward
+    distance = max(float((np.maximum(np.abs(relative @ side) / tan_x, np.abs(relative @ up) / tan_y) - along).max()),
+                   1e-3 * radius)
     eye = centre + view * distance
-    near = max(distance - 2.0 * radius, distance * 1e-3)
-    far = distance + 2.0 * radius
+    near = max(0.5 * (distance + float(along.min())), 1e-3 * distance)
+    far = 2.0 * (distance + float(along.max())) + radius
     return Camera(tuple(eye.tolist()), tuple(centre.tolist()), (0.0, 1.0, 0.0), fov_y_deg, near, far)

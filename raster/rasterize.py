@@ -243,6 +243,19 @@ def _is_top_left(dx, dy):
 
 
 @njit(cache=True)
+def _span(edge_at_first, step, first_k, last_k):
+    """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0`` (floor division is
+    Python's, with and without the JIT); an empty span comes back with ``first_k > last_k``."""
+    if step > 0:
+        first_k = max(first_k, -(edge_at_first // step))
+    elif step < 0:
+        last_k = min(last_k, edge_at_first // (-step))
+    elif edge_at_first < 0:
+        last_k = first_k - 1
+    return first_k, last_k
+
+
+@njit(cache=True)
 def _corner_value(prim_is_extra, extra_bary_row, source, k):
     """Attribute ``source[k']`` of a corner: direct, or mixed by the clip weights (3,) of that corner."""
     if not prim_is_extra:
@@ -403,64 +416,70 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
                         dsu_dy = dla_dy * iwa * ua + dlb_dy * iwb * ub + dlc_dy * iwc * uc
                         dsv_dx = dla_dx * iwa * va_tex + dlb_dx * iwb * vb_tex + dlc_dx * iwc * vc_tex
                         dsv_dy = dla_dy * iwa * va_tex + dlb_dy * iwb * vb_tex + dlc_dy * iwc * vc_tex
+                last = i1 - i0
                 for j in range(j0, j1 + 1):
-                    e_ab = row_ab
-                    e_bc = row_bc
-                    e_ca = row_ca
-                    for i in range(i0, i1 + 1):
-                        if (e_ab + bias_ab) >= 0 and (e_bc + bias_bc) >= 0 and (e_ca + bias_ca) >= 0:
-                            la = e_bc * inv_area
-                            lb = e_ca * inv_area
-                            lc = e_ab * inv_area
-                            z = np.float32(la * za + lb * zb + lc * zc)
-                            if z < depth[j, i]:
-                                depth[j, i] = z
-                                wa = la * iwa
-                                wb = lb * iwb
-                                wc = lc * iwc
-                                q = wa + wb + wc
-                                inv_q = 1.0 / q
-                                ca = wa * inv_q  # bary_clip
-                                cb = wb * inv_q
-                                cc = wc * inv_q
-                                if texture >= 0:
-                                    u = ca * ua + cb * ub + cc * uc
-                                    v = ca * va_tex + cb * vb_tex + cc * vc_tex
-                                    if texture_filter == FILTER_NEAREST:
-                                        red, green, blue = sample_nearest(texels, levels, first_level[texture], u, v,
-                                                                          texture_wrap)
-                                    elif texture_filter == FILTER_BILINEAR:
-                                        red, green, blue = sample_bilinear(texels, levels, first_level[texture], u, v,
-                                                                           texture_wrap)
-                                    else:
-                                        du_dx = (dsu_dx - u * dq_dx) * inv_q
-                                        du_dy = (dsu_dy - u * dq_dy) * inv_q
-                                        dv_dx = (dsv_dx - v * dq_dx) * inv_q
-                                        dv_dy = (dsv_dy - v * dq_dy) * inv_q
-                                        lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, tex_width, tex_height)
-                                        red, green, blue = sample_trilinear(texels, levels, first_level[texture],
-                                                                            level_count[texture], u, v, lod,
-                                                                            texture_wrap)
+                    # the row's span where all three biased edge functions are >= 0, in exact integers:
+                    # e + k step >= 0  <=>  k >= ceil(-e / step) (step > 0)  or  k <= floor(e / -step) (step < 0)
+                    first_k, last_k = 0, last
+                    first_k, last_k = _span(row_ab + bias_ab, step_x_ab, first_k, last_k)
+                    first_k, last_k = _span(row_bc + bias_bc, step_x_bc, first_k, last_k)
+                    first_k, last_k = _span(row_ca + bias_ca, step_x_ca, first_k, last_k)
+                    e_ab = row_ab + first_k * step_x_ab
+                    e_bc = row_bc + first_k * step_x_bc
+                    e_ca = row_ca + first_k * step_x_ca
+                    for i in range(i0 + first_k, i0 + last_k + 1):
+                        la = e_bc * inv_area
+                        lb = e_ca * inv_area
+                        lc = e_ab * inv_area
+                        z = np.float32(la * za + lb * zb + lc * zc)
+                        if z < depth[j, i]:
+                            depth[j, i] = z
+                            wa = la * iwa
+                            wb = lb * iwb
+                            wc = lc * iwc
+                            q = wa + wb + wc
+                            inv_q = 1.0 / q
+                            ca = wa * inv_q  # bary_clip
+                            cb = wb * inv_q
+                            cc = wc * inv_q
+                            if texture >= 0:
+                                u = ca * ua + cb * ub + cc * uc
+                                v = ca * va_tex + cb * vb_tex + cc * vc_tex
+                                if texture_filter == FILTER_NEAREST:
+                                    red, green, blue = sample_nearest(texels, levels, first_level[texture], u, v,
+                                                                      texture_wrap)
+                                elif texture_filter == FILTER_BILINEAR:
+                                    red, green, blue = sample_bilinear(texels, levels, first_level[texture], u, v,
+                                                                       texture_wrap)
                                 else:
-                                    red, green, blue = base_r, base_g, base_b
-                                intensity = 1.0
-                                if shading == SHADE_FLAT:
-                                    intensity = intensity_flat
-                                elif shading == SHADE_GOURAUD:
-                                    intensity = ca * sa + cb * sb + cc * sc
-                                elif shading == SHADE_PHONG:
-                                    nx = ca * nax + cb * nbx + cc * ncx
-                                    ny = ca * nay + cb * nby + cc * ncy
-                                    nz = ca * naz + cb * nbz + cc * ncz
-                                    length = np.sqrt(nx * nx + ny * ny + nz * nz)
-                                    lambert = 0.0
-                                    if length > 0.0:
-                                        lambert = (nx * light_direction[0] + ny * light_direction[1]
-                                                   + nz * light_direction[2]) / length
-                                    intensity = ambient + (1.0 - ambient) * max(lambert, 0.0)
-                                color[j, i, 0] = _clamp_byte(red * intensity)
-                                color[j, i, 1] = _clamp_byte(green * intensity)
-                                color[j, i, 2] = _clamp_byte(blue * intensity)
+                                    du_dx = (dsu_dx - u * dq_dx) * inv_q
+                                    du_dy = (dsu_dy - u * dq_dy) * inv_q
+                                    dv_dx = (dsv_dx - v * dq_dx) * inv_q
+                                    dv_dy = (dsv_dy - v * dq_dy) * inv_q
+                                    lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, tex_width, tex_height)
+                                    red, green, blue = sample_trilinear(texels, levels, first_level[texture],
+                                                                        level_count[texture], u, v, lod,
+                                                                        texture_wrap)
+                            else:
+                                red, green, blue = base_r, base_g, base_b
+                            intensity = 1.0
+                            if shading == SHADE_FLAT:
+                                intensity = intensity_flat
+                            elif shading == SHADE_GOURAUD:
+                                intensity = ca * sa + cb * sb + cc * sc
+                            elif shading == SHADE_PHONG:
+                                nx = ca * nax + cb * nbx + cc * ncx
+                                ny = ca * nay + cb * nby + cc * ncy
+                                nz = ca * naz + cb * nbz + cc * ncz
+                                length = np.sqrt(nx * nx + ny * ny + nz * nz)
+                                lambert = 0.0
+                                if length > 0.0:
+                                    lambert = (nx * light_direction[0] + ny * light_direction[1]
+                                               + nz * light_direction[2]) / length
+                                intensity = ambient + (1.0 - ambient) * max(lambert, 0.0)
+                            color[j, i, 0] = _clamp_byte(red * intensity)
+                            color[j, i, 1] = _clamp_byte(green * intensity)
+                            color[j, i, 2] = _clamp_byte(blue * intensity)
                         e_ab += step_x_ab
                         e_bc += step_x_bc
                         e_ca += step_x_ca

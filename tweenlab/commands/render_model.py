@@ -1,0 +1,146 @@
+"""``tweenlab render-model [MODEL]``: one frame of a model (default: the embedded jeep) to a PNG, timed."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+class RenderModelError(ValueError):
+    """A bad command-line value for render-model: the message names the option and the value."""
+
+
+def _triple(text: str, option: str, kind=float):
+    parts = text.split(",")
+    try:
+        values = tuple(kind(p) for p in parts)
+    except ValueError:
+        raise RenderModelError(f"{option} {text!r}: expected three comma-separated numbers") from None
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise RenderModelError(f"{option} {text!r}: expected three finite comma-separated numbers")
+    return values
+
+
+def _part_rotations(items: list[str]) -> dict[str, float]:
+    rotations: dict[str, float] = {}
+    for item in items or []:
+        name, sep, degrees = item.rpartition(":")
+        try:
+            value = float(degrees)
+        except ValueError:
+            value = float("nan")
+        if not sep or not name or not np.isfinite(value):
+            raise RenderModelError(f"--part-rotate {item!r}: expected NAME:DEGREES, e.g. frw:30")
+        rotations[name] = rotations.get(name, 0.0) + value
+    return rotations
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "render-model",
+        help="render one frame of a model (default: the embedded jeep) to a PNG and time it",
+        description=(
+            "Render a .ms3d or .obj model with the project's CPU rasterizer (numba, both cores). "
+            "Without MODEL it renders the embedded jeep; without --camera a camera that frames the model."
+        ),
+    )
+    parser.add_argument("model", nargs="?", default=None, help="model file (.ms3d or .obj); default: the embedded jeep")
+    parser.add_argument("--out", required=True, help="output PNG")
+    parser.add_argument("--width", type=int, default=784, help="image width in pixels (default 784)")
+    parser.add_argument("--height", type=int, default=364, help="image height in pixels (default 364)")
+    parser.add_argument("--camera", default=None,
+                        help="'eye=X,Y,Z target=X,Y,Z up=0,1,0 fov=35 near=N far=F' (fields not given: the framing camera's)")
+    parser.add_argument("--shading", choices=("none", "flat", "gouraud", "phong"), default="none",
+                        help="lighting (default none: texture only)")
+    parser.add_argument("--texture-filter", choices=("nearest", "bilinear", "trilinear"), default="bilinear",
+                        help="texture sampling (default bilinear)")
+    parser.add_argument("--texture-wrap", choices=("repeat", "clamp"), default="repeat", help="texture wrap (default repeat)")
+    parser.add_argument("--ssaa", type=int, default=1, help="supersampling factor k: render k x k larger, box-filter down")
+    parser.add_argument("--part-rotate", action="append", default=[], metavar="NAME:DEGREES",
+                        help="turn a part about the x axis through its pivot (repeatable)")
+    parser.add_argument("--translate", default="0,0,0", metavar="X,Y,Z", help="move the whole model (world units)")
+    parser.add_argument("--background", default="0,0,0", metavar="R,G,B", help="background colour 0..255 (default black)")
+    parser.add_argument("--cull-backfaces", action="store_true", help="skip triangles facing away from the camera")
+    parser.add_argument("--time", type=int, default=0, metavar="N",
+                        help="render the frame N more times and print median_frame_ms (compilation excluded)")
+    parser.add_argument("--depth-out", default=None, metavar="DEPTH.png",
+                        help="also write the depth buffer as a 16-bit grey PNG (0 near, 65535 far/background)")
+    parser.set_defaults(run=run)
+
+
+def _save_png(array: np.ndarray, path: str) -> None:
+    try:
+        from imaging import save_image
+    except ImportError:
+        save_image = None
+    if save_image is not None:
+        save_image(array, path)
+        return
+    from PIL import Image
+
+    from imaging import atomic_output
+
+    with atomic_output(path) as temporary:
+        Image.fromarray(array).save(temporary)
+
+
+def run(args) -> int:
+    from raster.camera import default_camera, parse_camera
+    from raster.render import Renderer, RenderSettings
+    from raster.transforms import normal_matrices, part_matrices, pose_vertices
+
+    if args.time < 0:
+        raise RenderModelError(f"--time {args.time}: must be 0 or more")
+    if Path(args.out).suffix.lower() != ".png":
+        raise RenderModelError(f"--out {args.out!r}: the output must be a .png file")
+    if args.depth_out is not None and Path(args.depth_out).suffix.lower() != ".png":
+        raise RenderModelError(f"--depth-out {args.depth_out!r}: the depth output must be a .png file")
+    translation = _triple(args.translate, "--translate")
+    background = _triple(args.background, "--background", kind=int)
+    if not all(0 <= c <= 255 for c in background):
+        raise RenderModelError(f"--background {args.background!r}: each channel must be 0..255")
+    rotations = _part_rotations(args.part_rotate)
+
+    if args.model is None:
+        from raster.jeep import default_jeep_path, load_default_jeep
+
+        mesh, model_name = load_default_jeep(), f"embedded jeep ({default_jeep_path().name})"
+    else:
+        from raster.loaders import load_model
+
+        mesh, model_name = load_model(args.model), str(args.model)
+    settings = RenderSettings(width=args.width, height=args.height, shading=args.shading,
+                              texture_filter=args.texture_filter, texture_wrap=args.texture_wrap, ssaa=args.ssaa,
+                              background=background, cull_backfaces=args.cull_backfaces)
+    verts_world = pose_vertices(mesh, rotations, translation)
+    camera = default_camera(verts_world, args.width / args.height)
+    if args.camera:
+        camera = parse_camera(args.camera, base=camera)
+    normals = normal_matrices(part_matrices(mesh, rotations, translation)) if args.shading in ("gouraud", "phong") else None
+
+    renderer = Renderer(mesh, settings)
+    want_depth = args.depth_out is not None
+    started = time.perf_counter()
+    frame = renderer.render(verts_world, camera, want_depth=want_depth, part_normal_matrices=normals)
+    first_ms = (time.perf_counter() - started) * 1e3
+    times_ms = []
+    for _ in range(args.time):
+        started = time.perf_counter()
+        renderer.render(verts_world, camera, want_depth=want_depth, part_normal_matrices=normals)
+        times_ms.append((time.perf_counter() - started) * 1e3)
+
+    _save_png(frame.color, args.out)
+    if want_depth:
+        depth16 = np.clip(np.rint(frame.depth.astype(np.float64) * 65535.0), 0, 65535).astype(np.uint16)
+        _save_png(depth16, args.depth_out)
+    poses = ", ".join(f"{name} {degrees:g} deg" for name, degrees in rotations.items()) or "rest pose"
+    print(f"rendered {model_name}: {mesh.vertex_count} vertices, {mesh.triangle_count} triangles, "
+          f"{len(mesh.part_names)} parts ({poses}); {args.width}x{args.height}, shading {args.shading}, "
+          f"texture {args.texture_filter}, ssaa {args.ssaa} -> {args.out}" + (f" (depth {args.depth_out})" if want_depth else ""))
+    print(f"camera: {camera.describe()}")
+    print(f"first frame {first_ms:.1f} ms (includes numba compilation or cache load)")
+    if times_ms:
+        print(f"{len(times_ms)} more frames: min {min(times_ms):.2f} ms, max {max(times_ms):.2f} ms")
+        print(f"median_frame_ms={float(np.median(times_ms)):.3f}")
+    return 0
