@@ -11,10 +11,13 @@ from numba import njit, prange
 
 
 @njit(cache=True, parallel=True)
-def resample_rows(source, first, weights, target):
+def resample_rows(source, first, weights, target, integer_max):
     """Horizontal pass: ``target[y, i, c] = sum_k weights[i, k] * source[y, first[i] + k, c]``.
 
-    source (H, W_in, C), target (H, W_out, C) float; parallel over rows.
+    source (H, W_in, C) of any dtype (uint8 is read as is, no converted copy),
+    target (H, W_out, C); the sum is in the weights' float type.  With
+    ``integer_max > 0`` the target is an integer image: each sum is rounded to
+    nearest (half up, as Pillow) and clipped to [0, integer_max].  Parallel over rows.
     Cost: H * W_out * C * taps multiply-adds.
     """
     rows = source.shape[0]
@@ -25,32 +28,44 @@ def resample_rows(source, first, weights, target):
         for i in range(width_out):
             start = first[i]
             for c in range(channels):
-                total = 0.0
-                for k in range(taps):
+                total = weights[i, 0] * source[y, start, c]
+                for k in range(1, taps):
                     total += weights[i, k] * source[y, start + k, c]
-                target[y, i, c] = total
+                if integer_max > 0:
+                    target[y, i, c] = min(max(np.floor(total + 0.5), 0.0), integer_max)
+                else:
+                    target[y, i, c] = total
 
 
 @njit(cache=True, parallel=True)
-def resample_columns(source, first, weights, target):
+def resample_columns(source, first, weights, target, integer_max):
     """Vertical pass: ``target[j, n] = sum_k weights[j, k] * source[first[j] + k, n]``.
 
-    source (H_in, N) with N = W * C values per row, target (H_out, N); parallel over
-    output rows, the inner loop runs along a row (contiguous, vectorisable).
-    Cost: H_out * N * taps multiply-adds.
+    source (H_in, N) with N = W * C values per row, target (H_out, N), any dtypes;
+    rounding and clipping as ``resample_rows``.  Parallel over output rows; the
+    inner loop runs along a row (contiguous, vectorised), summing into a row
+    buffer of the weights' float type.  Cost: H_out * N * taps multiply-adds.
     """
     rows_out = target.shape[0]
     values = target.shape[1]
     taps = weights.shape[1]
     for j in prange(rows_out):
         start = first[j]
+        row = np.empty(values, dtype=weights.dtype)
+        weight = weights[j, 0]
         for n in range(values):
-            target[j, n] = 0.0
-        for k in range(taps):
+            row[n] = weight * source[start, n]
+        for k in range(1, taps):
             weight = weights[j, k]
             if weight != 0.0:
                 for n in range(values):
-                    target[j, n] += weight * source[start + k, n]
+                    row[n] += weight * source[start + k, n]
+        if integer_max > 0:
+            for n in range(values):
+                target[j, n] = min(max(np.floor(row[n] + 0.5), 0.0), integer_max)
+        else:
+            for n in range(values):
+                target[j, n] = row[n]
 
 
 @njit(cache=True)

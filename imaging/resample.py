@@ -15,7 +15,7 @@ does not change is skipped when the kernel interpolates (it would return its
 input); the approximating ``bspline`` still smooths it.
 
 Float64 input is resampled in float64, everything else in float32.  Integer
-outputs are rounded to nearest and clipped (cubic kernels and lanczos3
+outputs are rounded to nearest (half up, as Pillow) and clipped (cubic kernels and lanczos3
 overshoot); float outputs are not clipped.
 
 NB: Pillow rounds to 8 bits between its two passes on 8-bit images and we keep
@@ -32,7 +32,8 @@ import interp
 
 from . import _passes
 from .errors import ImageError
-from .tables import PAD_MODES, PREFILTER_BOUNDARY, AxisTable, axis_table, check_boundary, reference_matrix
+from .tables import (PAD_MODES, PREFILTER_BOUNDARY, AxisTable, axis_table, check_boundary, kernel_stretch,
+                     reference_matrix)
 
 #: Largest output side, and largest float32 working image (bytes), unless ``force=True``.
 MAX_SIDE = 20_000
@@ -153,15 +154,45 @@ def resize(image, size=None, scale=None, kernel="catmull-rom", boundary: str = "
     if linear_light and array.dtype not in _INTEGER_MAX:
         raise ImageError(f"linear_light needs 8- or 16-bit sRGB input, got {array.dtype} (float input is taken as linear)")
 
-    work, alpha_scale = _to_working(array, linear_light)
-    if out_width != in_width or not kernel.interpolating:
-        work = resample_axis(work, 1, out_width, kernel, boundary, antialias, cval)
-    if out_height != in_height or not kernel.interpolating:
-        work = resample_axis(work, 0, out_height, kernel, boundary, antialias, cval)
-    result = _from_working(work, array.dtype, alpha_scale, linear_light)
+    data = np.ascontiguousarray(array if array.ndim == 3 else array[:, :, None])
+    float_dtype = np.float64 if array.dtype == np.float64 else np.float32
+    # sRGB decoding and premultiplying need a float copy first and a float result to undo them on.
+    converts = linear_light or _has_alpha(channels)
+    work, full = _to_working(array, linear_light) if converts else (data, _INTEGER_MAX.get(array.dtype, 1.0))
+    axes = pass_order(data.shape, (out_height, out_width), kernel, antialias)
+    for index, axis in enumerate(axes):
+        last = index == len(axes) - 1
+        target_dtype = array.dtype if last and not converts else float_dtype
+        work = resample_axis(work, axis, (out_height, out_width)[axis], kernel, boundary, antialias, cval,
+                             target_dtype=target_dtype, float_dtype=float_dtype)
+    if converts:
+        result = _from_working(np.array(work, dtype=float_dtype, copy=not axes), array.dtype, full, linear_light)
+    else:
+        result = np.array(work, dtype=array.dtype, copy=not axes)
     if array.ndim == 2:
         result = result[:, :, 0]
     return Image.fromarray(result) if was_pil else result
+
+
+def pass_order(shape, out_shape, kernel, antialias: bool) -> tuple[int, ...]:
+    """Which axes to resample, in which order: (1, 0) is horizontal first.
+
+    An axis is skipped when its size does not change and the kernel interpolates.
+    Both orders give the same result (up to float rounding; the tests check it);
+    the cheaper one runs: the vertical pass is vectorised along rows and about
+    three times cheaper per multiply-add than the horizontal one, so the
+    horizontal pass should run on whichever side has fewer rows.
+    """
+    (in_height, in_width), (out_height, out_width) = shape[:2], out_shape
+    axes = [axis for axis in (1, 0) if (in_height, in_width)[axis] != out_shape[axis] or not kernel.interpolating]
+    if len(axes) < 2:
+        return tuple(axes)
+    taps_x = 2 * kernel.support * kernel_stretch(in_width, out_width, antialias) + 1
+    taps_y = 2 * kernel.support * kernel_stretch(in_height, out_height, antialias) + 1
+    horizontal_cost = 3.0
+    rows_first = horizontal_cost * in_height * out_width * taps_x + out_height * out_width * taps_y
+    columns_first = out_height * in_width * taps_y + horizontal_cost * out_height * out_width * taps_x
+    return (1, 0) if rows_first <= columns_first else (0, 1)
 
 
 def _has_alpha(channels: int) -> bool:
@@ -195,24 +226,32 @@ def _from_working(work: np.ndarray, dtype: np.dtype, full: float, linear_light: 
     if _has_alpha(channels):
         alpha = work[:, :, -1:].copy()
         # Where alpha is 0 (rounded to 0 for integers, or overshooting below 0) the colour is 0.
-        opaque = (np.rint(alpha) > 0) if integer else (alpha > 0)
+        opaque = (np.floor(alpha + 0.5) > 0) if integer else (alpha > 0)
         # Divide by the unrounded alpha: colour and alpha were resampled with the same weights.
         work[:, :, colour] = np.where(opaque, work[:, :, colour] * full / np.where(opaque, alpha, 1.0), 0.0)
     if linear_light:
         work[:, :, colour] = linear_to_srgb(work[:, :, colour] / full) * full
     if integer:
-        return np.clip(np.rint(work), 0.0, full).astype(dtype)
+        # Round half up, as the passes (and Pillow) do.
+        return np.clip(np.floor(work + 0.5), 0.0, full).astype(dtype)
     return work.astype(dtype, copy=False)
 
 
-def _prepare_lines(work: np.ndarray, axis: int, table: AxisTable, boundary: str, cval: float) -> np.ndarray:
-    """Pad along ``axis`` by the boundary rule and prefilter, as the table asks; never modifies ``work``."""
+def _prepare_lines(work: np.ndarray, axis: int, table: AxisTable, boundary: str, cval: float,
+                   float_dtype) -> np.ndarray:
+    """Pad along ``axis`` by the boundary rule and prefilter, as the table asks; never modifies ``work``.
+
+    The prefilter and a constant ``cval`` need float samples; otherwise integer
+    images stay integer (the pass reads them directly).
+    """
     source = work
+    if table.prefilter_poles or boundary == "constant":
+        source = work.astype(float_dtype, copy=False)
     if table.pad_before or table.pad_after:
         widths = [(0, 0)] * work.ndim
         widths[axis] = (table.pad_before, table.pad_after)
         extra = {"constant_values": cval} if boundary == "constant" else {}
-        source = np.pad(work, widths, mode=PAD_MODES[boundary], **extra)
+        source = np.pad(source, widths, mode=PAD_MODES[boundary], **extra)
     if table.prefilter_poles:
         if source is work:
             source = work.copy()
@@ -225,19 +264,26 @@ def _prepare_lines(work: np.ndarray, axis: int, table: AxisTable, boundary: str,
 
 
 def resample_axis(work: np.ndarray, axis: int, out_size: int, kernel, boundary: str = "edge",
-                  antialias: bool = True, cval: float = 0.0) -> np.ndarray:
-    """Resample a float (H, W, C) array along axis 1 (horizontal) or 0 (vertical) to ``out_size``."""
+                  antialias: bool = True, cval: float = 0.0, target_dtype=None, float_dtype=None) -> np.ndarray:
+    """Resample an (H, W, C) array along axis 1 (horizontal) or 0 (vertical) to ``out_size``.
+
+    ``float_dtype`` (float32, or float64 for float64 input) is the type of the
+    weights and sums; ``target_dtype`` the result's (integers are rounded and clipped).
+    """
+    float_dtype = np.dtype(float_dtype or (np.float64 if work.dtype == np.float64 else np.float32))
+    target_dtype = np.dtype(target_dtype or float_dtype)
     in_size = work.shape[axis]
     table = axis_table(in_size, out_size, kernel, boundary, antialias)
-    source = _prepare_lines(work, axis, table, boundary, cval)
-    weights = table.weights.astype(work.dtype)
+    source = _prepare_lines(work, axis, table, boundary, cval, float_dtype)
+    weights = table.weights.astype(float_dtype)
+    integer_max = _INTEGER_MAX.get(target_dtype, 0.0)
     if axis == 1:
-        target = np.empty((work.shape[0], out_size, work.shape[2]), dtype=work.dtype)
-        _passes.resample_rows(source, table.first, weights, target)
+        target = np.empty((work.shape[0], out_size, work.shape[2]), dtype=target_dtype)
+        _passes.resample_rows(source, table.first, weights, target, integer_max)
         return target
-    target = np.empty((out_size, work.shape[1], work.shape[2]), dtype=work.dtype)
+    target = np.empty((out_size, work.shape[1], work.shape[2]), dtype=target_dtype)
     _passes.resample_columns(source.reshape(source.shape[0], -1), table.first, weights,
-                             target.reshape(out_size, -1))
+                             target.reshape(out_size, -1), integer_max)
     return target
 
 

@@ -110,9 +110,10 @@ def test_integer_outputs_are_rounded_and_clipped_float_outputs_are_not(dtype):
     step[:, 6:] = top
     result = imaging.resize(step, size=(37, 6), kernel="lanczos3")
     assert result.dtype == dtype and result.min() == 0 and result.max() == top  # overshoot clipped
-    floats = imaging.resize(step.astype(np.float64), size=(37, 6), kernel="lanczos3")
+    # float32: the same arithmetic as the integer path (which sums in float32), so ties round alike.
+    floats = imaging.resize(step.astype(np.float32), size=(37, 6), kernel="lanczos3")
     assert floats.max() > top and floats.min() < 0  # the ringing stays visible in float
-    np.testing.assert_array_equal(result, np.clip(np.rint(floats), 0, top))
+    np.testing.assert_array_equal(result, np.clip(np.floor(floats + 0.5), 0, top))  # half up, as Pillow
 
 
 def test_linear_light_checkerboard_downscales_to_mid_grey_in_light_not_in_code_values():
