@@ -1,0 +1,134 @@
+"""The experiment, render and plot commands through ``tweenlab.cli.main``: outputs, and bad input as one line + exit 2."""
+from __future__ import annotations
+
+import builtins
+import json
+
+import pytest
+
+from tweenlab.cli import main
+
+SMALL = ["--width", "64", "--height", "32", "--quiet"]
+
+SPEC = """
+fps = 4
+width = 32
+height = 16
+[[keys]]
+time = 0.0
+rotations = { frw = 0.0 }
+[[keys]]
+time = 1.0
+translation = [0.0, 0.0, -2.0]
+rotations = { frw = -30.0 }
+"""
+
+
+def one_error_line(capsys, command: str) -> str:
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith(f"tweenlab {command}: ")
+    return lines[0]
+
+
+def test_experiment_writes_its_files_and_prints_the_table(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["experiment", "--out", str(out), "--methods", "linear,pose", *SMALL]) == 0
+    printed = capsys.readouterr().out
+    assert "| linear |" in printed and "| pose |" in printed
+    document = json.loads((out / "results.json").read_text())
+    assert list(document["methods"]) == ["linear", "pose"]
+    assert (out / "sheet.png").is_file() and (out / "linear.gif").is_file()
+
+
+def test_experiment_refuses_a_non_empty_folder_without_force(tmp_path, capsys):
+    out = tmp_path / "full"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    assert main(["experiment", "--out", str(out), "--methods", "linear", *SMALL]) == 2
+    assert "--force" in one_error_line(capsys, "experiment")
+    assert sorted(path.name for path in out.iterdir()) == ["notes.txt"]
+    assert main(["experiment", "--out", str(out), "--methods", "linear", "--force", *SMALL]) == 0
+    assert (out / "notes.txt").read_text() == "keep me" and (out / "results.json").is_file()
+
+
+@pytest.mark.parametrize("arguments, fragment", [
+    (["--methods", "linear,cubic"], "unknown method 'cubic'"),
+    (["--ends", "mirror"], "unknown end condition 'mirror'"),
+    (["--keys", "1"], "--keys"),
+    (["--camera", "eye=1,2"], "eye"),
+    (["--model", "/nonexistent/jeep.ms3d"], "jeep.ms3d"),
+])
+def test_experiment_bad_input(tmp_path, capsys, arguments, fragment):
+    out = tmp_path / "never"
+    assert main(["experiment", "--out", str(out), *arguments, *SMALL]) == 2
+    assert fragment in one_error_line(capsys, "experiment")
+    assert not out.exists(), "nothing may be written on bad input"
+
+
+def test_experiment_on_a_model_without_wheels(tmp_path, capsys):
+    model = tmp_path / "box.obj"
+    model.write_text("o box\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n")
+    out = tmp_path / "never"
+    assert main(["experiment", "--model", str(model), "--out", str(out), *SMALL]) == 2
+    line = one_error_line(capsys, "experiment")
+    assert "box.obj" in line and "frw" in line
+    assert not out.exists()
+
+
+def test_render_command_and_its_errors(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "frames"
+    assert main(["render", str(spec), "--out", str(out), "--method", "linear", "--inbetweens", "1", "--jobs", "1",
+                 "--quiet"]) == 0
+    assert "rendered 3" in capsys.readouterr().out
+    assert main(["render", str(spec), "--out", str(out), "--method", "linear", "--inbetweens", "1", "--jobs", "1",
+                 "--resume", "--quiet"]) == 0
+    assert "rendered 0, kept 3" in capsys.readouterr().out
+
+    broken = tmp_path / "broken.toml"
+    broken.write_text(SPEC.replace("fps = 4", "fps = "))
+    assert main(["render", str(broken), "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert "broken.toml: TOML syntax error" in one_error_line(capsys, "render")
+
+    missing = tmp_path / "missing.toml"
+    missing.write_text(SPEC.replace("time = 1.0\n", ""))
+    assert main(["render", str(missing), "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert "keys[1].time: missing" in one_error_line(capsys, "render")
+
+    parts = tmp_path / "parts.toml"
+    parts.write_text(SPEC.replace("frw", "spare"))
+    assert main(["render", str(parts), "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert "keys[0].rotations.spare" in one_error_line(capsys, "render")
+
+    assert main(["render", str(spec), "--out", str(tmp_path / "x"), "--method", "cubic", "--quiet"]) == 2
+    assert "cubic" in one_error_line(capsys, "render")
+    assert main(["render", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert "nope.toml" in one_error_line(capsys, "render")
+    assert not (tmp_path / "x").exists()
+
+
+def test_plot_writes_pngs(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "plots"
+    assert main(["plot", "--out", str(out), "--keys", "3"]) == 0
+    assert (out / "motion.png").is_file() and (out / "kernels.png").is_file()
+    assert main(["plot", "--out", str(out), "--bounce", "--no-kernels", "--force"]) == 0
+    assert (out / "bounce.png").is_file()
+
+
+def test_plot_without_matplotlib_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    real_import = builtins.__import__
+
+    def no_matplotlib(name, *args, **kwargs):
+        if name == "matplotlib" or name.startswith("matplotlib."):
+            raise ImportError(f"No module named {name!r}")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_matplotlib)
+    assert main(["plot", "--out", str(tmp_path / "p")]) == 2
+    line = one_error_line(capsys, "plot")
+    assert "pip install 'tweenlab[plots]'" in line
+    assert not (tmp_path / "p").exists()

@@ -1,0 +1,191 @@
+"""Sequences: frame schedules, GIF/APNG files, rendering with --resume, in parallel, with no half-written files."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tweenlab.sequence import (OutputError, SequenceError, prepare_output_dir, read_animation, render_sequence,
+                               schedule, write_animation)
+from tweenlab.spec import parse_spec
+
+TINY = """
+model = "default"
+fps = 8
+width = 48
+height = 24
+
+[[keys]]
+time = 0.0
+translation = [0.0, 0.0, 0.0]
+rotations = { frw = 0.0, rrw = 0.0, flw = 0.0, rlw = 0.0 }
+
+[[keys]]
+time = 0.5
+translation = [0.0, 0.0, -2.0]
+rotations = { frw = -30.0, rrw = -30.0, flw = -30.0, rlw = -30.0 }
+
+[[keys]]
+time = 1.0
+translation = [0.0, 0.0, -4.0]
+rotations = { frw = -60.0, rrw = -60.0, flw = -60.0, rlw = -60.0 }
+"""
+
+
+def tiny_spec(tmp_path, text=TINY):
+    path = tmp_path / "tiny.toml"
+    path.write_text(text)
+    return parse_spec(text, path)
+
+
+def test_inbetween_schedule_is_the_seeds():
+    frames = schedule([0.0, 1.0, 2.0], inbetweens=3)
+    assert frames.times.tolist() == [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0]
+    assert frames.is_key.tolist() == [True, False, False, False, True, False, False, False, True]
+    np.testing.assert_allclose(frames.durations_ms, 250.0)
+
+
+def test_fps_schedule_keeps_the_last_key_and_its_durations():
+    frames = schedule([0.0, 0.5, 1.0], fps=8)
+    assert len(frames) == 9  # 0, 1/8, ..., 1: the span is a whole number of frames
+    np.testing.assert_allclose(frames.times, np.arange(9) / 8.0)
+    assert frames.is_key.tolist() == [i in (0, 4, 8) for i in range(9)]
+    np.testing.assert_allclose(frames.durations_ms, 125.0)
+    assert len(schedule([0.0, 1.0], fps=3.5)) == 4  # 0, 2/7, 4/7, 6/7: no frame beyond the last key
+
+
+def test_schedule_needs_exactly_one_of_inbetweens_and_fps():
+    with pytest.raises(SequenceError):
+        schedule([0.0, 1.0])
+    with pytest.raises(SequenceError):
+        schedule([0.0, 1.0], inbetweens=2, fps=10)
+    with pytest.raises(SequenceError, match="fps"):
+        schedule([0.0, 1.0], fps=0)
+
+
+def moving_frames(count, size=(20, 30)):
+    frames = []
+    for index in range(count):
+        frame = np.zeros(size + (3,), np.uint8)
+        frame[:, index % size[1]] = (255, 40 * (index % 6), 0)
+        frames.append(frame)
+    return frames
+
+
+def test_apng_keeps_frame_count_and_millisecond_durations(tmp_path):
+    durations = [40, 83, 125, 250, 1000]
+    stored = write_animation(moving_frames(5), tmp_path / "a.apng", durations)
+    assert stored == 5
+    assert read_animation(tmp_path / "a.apng") == (5, durations)
+
+
+def test_gif_frame_count_and_durations_in_hundredths(tmp_path):
+    stored = write_animation(moving_frames(7), tmp_path / "a.gif", 83.3)
+    count, durations = read_animation(tmp_path / "a.gif")
+    assert stored == count == 7
+    assert durations == [80] * 7  # GIF counts in hundredths of a second: 83.3 ms -> 8 cs
+
+
+def test_gif_merges_identical_frames_and_says_so(tmp_path):
+    frames = moving_frames(3)
+    frames.insert(1, frames[0].copy())
+    stored = write_animation(frames, tmp_path / "still.gif", 100)
+    count, durations = read_animation(tmp_path / "still.gif")
+    assert stored == count == 3
+    assert durations[0] == 200  # the still pair plays as one frame of twice the length
+
+
+def test_animation_needs_a_known_suffix(tmp_path):
+    with pytest.raises(SequenceError, match="gif"):
+        write_animation(moving_frames(2), tmp_path / "a.mp4", 100)
+
+
+def test_output_folder_policy(tmp_path):
+    prepare_output_dir(tmp_path / "new")
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "keep.txt").write_text("mine")
+    with pytest.raises(OutputError, match="--force"):
+        prepare_output_dir(full)
+    prepare_output_dir(full, force=True)
+    assert (full / "keep.txt").read_text() == "mine"
+    (tmp_path / "file").write_text("")
+    with pytest.raises(OutputError, match="not a folder"):
+        prepare_output_dir(tmp_path / "file", force=True)
+
+
+def frame_files(folder):
+    return sorted(folder.glob("frame_*.png"))
+
+
+def test_render_then_resume_renders_nothing_that_exists(tmp_path):
+    spec = tiny_spec(tmp_path)
+    out = tmp_path / "out"
+    first = render_sequence(spec, out, method="catmull-rom", inbetweens=1, workers=1, progress=False)
+    assert first.rendered == 5 and first.skipped == 0
+    files = frame_files(out)
+    assert [path.name for path in files] == [f"frame_{index:04d}.png" for index in range(5)]
+    stamps = {path.name: path.stat().st_mtime_ns for path in files}
+    assert read_animation(first.animation_path)[0] == 5
+
+    again = render_sequence(spec, out, method="catmull-rom", inbetweens=1, resume=True, workers=1, progress=False)
+    assert again.rendered == 0 and again.skipped == 5
+    assert {path.name: path.stat().st_mtime_ns for path in frame_files(out)} == stamps
+
+    (out / "frame_0002.png").unlink()
+    third = render_sequence(spec, out, method="catmull-rom", inbetweens=1, resume=True, workers=1, progress=False)
+    assert third.rendered == 1
+    assert all(path.stat().st_mtime_ns == stamps[path.name] for path in frame_files(out) if path.name != "frame_0002.png")
+    assert not [path for path in out.iterdir() if path.name.startswith(".")], "a temporary file was left behind"
+
+    with pytest.raises(OutputError, match="--force"):
+        render_sequence(spec, out, method="catmull-rom", inbetweens=1, workers=1, progress=False)
+
+
+def test_two_worker_processes_render_the_same_frames_as_one(tmp_path):
+    from imaging import load_image
+
+    spec = tiny_spec(tmp_path)
+    serial = render_sequence(spec, tmp_path / "serial", method="linear", fps=8, workers=1, progress=False)
+    parallel = render_sequence(spec, tmp_path / "parallel", method="linear", fps=8, workers=2, progress=False)
+    assert len(serial.frame_paths) == len(parallel.frame_paths) == 9
+    for one, two in zip(serial.frame_paths, parallel.frame_paths):
+        np.testing.assert_array_equal(load_image(one), load_image(two))
+    count, durations = read_animation(parallel.animation_path)
+    assert count == 9 and durations == [120] * 9  # 125 ms per frame, in GIF hundredths
+
+
+def test_pose_interpolation_passes_the_keys_and_keyed_camera_moves(tmp_path):
+    from imaging import load_image
+
+    text = TINY + """
+[camera]
+[[camera.keys]]
+time = 0.0
+eye = [-30.0, 10.0, -20.0]
+target = [0.0, 2.0, -2.0]
+[[camera.keys]]
+time = 1.0
+eye = [-30.0, 10.0, 20.0]
+target = [0.0, 2.0, -2.0]
+"""
+    spec = tiny_spec(tmp_path, text)
+    result = render_sequence(spec, tmp_path / "pose", method="catmull-rom", interpolate="pose", inbetweens=1,
+                             workers=1, progress=False, animation="apng")
+    assert result.animation_path.suffix == ".apng"
+    first, last = load_image(result.frame_paths[0]), load_image(result.frame_paths[-1])
+    assert not np.array_equal(first, last)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(method="cubic"), "--method 'cubic'"),
+    (dict(ends="mirror"), "--ends 'mirror'"),
+    (dict(ends="explicit"), "auxiliary keys"),
+    (dict(interpolate="angles"), "--interpolate"),
+    (dict(animation="avi"), "--animation"),
+])
+def test_bad_requests_fail_before_any_file(tmp_path, options, message):
+    spec = tiny_spec(tmp_path)
+    out = tmp_path / "never"
+    with pytest.raises(ValueError, match=message):
+        render_sequence(spec, out, **{"method": "linear", "inbetweens": 1, "workers": 1, "progress": False, **options})
+    assert not out.exists()

@@ -1,0 +1,118 @@
+"""Keyframe files: the examples parse, and every kind of bad file names its file and field."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from raster.jeep import load_default_jeep
+from tweenlab.spec import SpecError, check_model_parts, load_spec, parse_spec
+
+EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.toml"))
+
+GOOD = """
+model = "default"
+fps = 10
+width = 64
+height = 32
+
+[[keys]]
+time = 0.0
+translation = [0.0, 0.0, 0.0]
+rotations = { frw = 0.0, rlw = 0.0 }
+
+[[keys]]
+time = 0.5
+translation = [0.0, 0.0, -1.0]
+rotations = { frw = -20.0, rlw = -20.0 }
+"""
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda path: path.name)
+def test_examples_parse_and_fit_the_embedded_jeep(path):
+    spec = load_spec(path)
+    assert len(spec.keys) >= 2
+    assert all(later.time > earlier.time for earlier, later in zip(spec.keys, spec.keys[1:]))
+    check_model_parts(spec, load_default_jeep())
+
+
+def test_examples_exist():
+    assert len(EXAMPLES) >= 3
+
+
+def test_good_spec_fields():
+    spec = parse_spec(GOOD, "good.toml")
+    assert spec.model is None and spec.fps == 10.0 and (spec.width, spec.height) == (64, 32)
+    assert spec.key_times.tolist() == [0.0, 0.5]
+    assert spec.keys[1].translation == (0.0, 0.0, -1.0)
+    assert spec.keys[1].rotations == {"frw": -20.0, "rlw": -20.0}
+    assert spec.part_names == ("frw", "rlw")
+    assert spec.camera is None and spec.duration == 0.5
+
+
+def test_camera_keys_parse():
+    text = GOOD + """
+[camera]
+fov = 40.0
+[[camera.keys]]
+time = 0.0
+eye = [10.0, 5.0, 10.0]
+target = [0.0, 0.0, 0.0]
+[[camera.keys]]
+time = 0.5
+eye = [-10.0, 5.0, 10.0]
+target = [0.0, 1.0, 0.0]
+"""
+    camera = parse_spec(text, "cam.toml").camera
+    assert camera.fov == 40.0 and len(camera.keys) == 2 and camera.keys[1].eye == (-10.0, 5.0, 10.0)
+
+
+BAD = {
+    "syntax": (GOOD.replace("fps = 10", "fps = = 10"), r"bad\.toml: TOML syntax error"),
+    "no keys": ("fps = 10\n", r"bad\.toml: keys: missing"),
+    "one key": ("[[keys]]\ntime = 0.0\n", r"keys: 1 key"),
+    "missing time": (GOOD.replace("time = 0.5\n", ""), r"keys\[1\]\.time: missing"),
+    "time not increasing": (GOOD.replace("time = 0.5", "time = 0.0"), r"keys\[1\]\.time: 0\.0 is not after"),
+    "unknown field": (GOOD.replace("fps = 10", "fsp = 10"), r"bad\.toml: fsp: unknown field"),
+    "unknown key field": (GOOD.replace("time = 0.5", "time = 0.5\nrotation = 3"), r"keys\[1\]\.rotation: unknown"),
+    "short vector": (GOOD.replace("[0.0, 0.0, -1.0]", "[0.0, -1.0]"), r"keys\[1\]\.translation: must be an array of 3"),
+    "text angle": (GOOD.replace("frw = -20.0", 'frw = "a lot"'), r"keys\[1\]\.rotations\.frw: must be a finite number"),
+    "part in one key only": (GOOD.replace("frw = -20.0, ", ""), r"keys\[1\]\.rotations: missing part\(s\) frw"),
+    "negative fps": (GOOD.replace("fps = 10", "fps = -1"), r"fps: must be positive"),
+    "huge width": (GOOD.replace("width = 64", "width = 100000"), r"width: must be an integer"),
+    "bad shading": (GOOD.replace("fps = 10", 'fps = 10\nshading = "toon"'), r"shading: 'toon'"),
+    "missing model": (GOOD.replace('"default"', '"nowhere.ms3d"'), r"model: no file at"),
+    "camera without eye": (GOOD + "\n[camera]\ntarget = [0.0, 0.0, 0.0]\n", r"camera\.eye: missing"),
+    "camera key without target": (GOOD + "\n[camera]\n[[camera.keys]]\ntime = 0.0\neye = [1.0, 2.0, 3.0]\n",
+                                  r"camera\.keys\[0\]\.target: missing"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD))
+def test_bad_specs_name_file_and_field(name, tmp_path):
+    text, message = BAD[name]
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(SpecError, match=message):
+        load_spec(path)
+
+
+def test_not_utf8(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(b"fps = 10\n\xff\xfe")
+    with pytest.raises(SpecError, match="not UTF-8"):
+        load_spec(path)
+
+
+def test_a_part_the_model_lacks_is_named():
+    spec = parse_spec(GOOD.replace("rlw", "spare_wheel"), "parts.toml")
+    with pytest.raises(SpecError, match=r"parts\.toml: keys\[0\]\.rotations\.spare_wheel: model .* no part"):
+        check_model_parts(spec, load_default_jeep())
+
+
+def test_relative_model_path_is_anchored_at_the_spec(tmp_path):
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "thing.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    path = tmp_path / "spec.toml"
+    path.write_text(GOOD.replace('"default"', '"models/thing.obj"'))
+    assert load_spec(path).model == tmp_path / "models" / "thing.obj"
