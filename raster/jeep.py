@@ -236,7 +236,7 @@ def _body_boxes():
     boxes = [
         ((-3.45, 1.0, -8.0), (3.45, 3.9, 7.9), None),  # tub between the wheels
         ((-3.3, 3.9, -8.3), (3.3, 4.7, -2.6), None),  # hood
-        ((-3.0, 1.6, -8.54), (3.0, 4.6, -8.0), None),  # grille block (front face at the front)
+        ((-3.0, 1.6, -8.45), (3.0, 4.6, -8.0), None),  # grille block, just behind the bumper's face
         ((-4.6, 1.1, -8.54), (4.6, 1.7, -8.2), None),  # front bumper
         ((-4.6, 1.1, 7.8), (4.6, 1.7, 8.11), None),  # rear bumper
         ((-3.35, 7.3, -2.7), (3.35, 7.6, -2.45), None),  # windshield top bar
@@ -292,14 +292,32 @@ def _smooth_noise(rng: np.random.Generator, shape: tuple[int, int], cells: int) 
     return top * (1 - row_t) + bottom * row_t
 
 
-def _star_mask(height: int, width: int, centre_row: float, centre_column: float, radius: float) -> np.ndarray:
-    """A five-pointed star (point up) as a boolean mask: inside when the radius is below the star's edge at that angle."""
-    rows, columns = np.mgrid[0:height, 0:width] + 0.5
-    dy, dx = centre_row - rows, columns - centre_column
-    distance, angle = np.hypot(dx, dy), np.arctan2(dx, dy)  # angle 0 = up
-    sector = np.abs((angle % (2 * np.pi / 5)) - np.pi / 5) / (np.pi / 5)
+def _star(across: np.ndarray, up: np.ndarray, radius: float) -> np.ndarray:
+    """A five-pointed star, one point towards +``up``, centred at 0: a mask over coordinate arrays (isotropic units)."""
+    distance, angle = np.hypot(across, up), np.arctan2(across, up)  # angle 0 = towards +up
+    sector = np.abs((angle % (2 * np.pi / 5)) - np.pi / 5) / (np.pi / 5)  # 1 at a point, 0 between points
     inner = radius * 0.382
-    return distance < inner + (radius - inner) * sector  # sector is 1 at a point, 0 between points
+    return distance < inner + (radius - inner) * sector
+
+
+def _region_world(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Model-space coordinates of each texel centre of a body region: the inverse of ``_Builder._body_uv``.
+
+    side -> (z, y), top -> (x, z), front and back -> (x, y); each (height, width), so details
+    are painted where the geometry is, in model units.
+    """
+    column0, row0, column1, row1 = REGIONS[name]
+    columns = (np.arange(column0, column1) + 0.5) / TEXTURE_SIZE
+    rows = (np.arange(row0, row1) + 0.5) / TEXTURE_SIZE
+    u, v = np.meshgrid(columns, 1.0 - rows)
+    u_fraction = (u - (column0 + _INSET_PIXELS) / TEXTURE_SIZE) / ((column1 - column0 - 2 * _INSET_PIXELS) / TEXTURE_SIZE)
+    v_fraction = (v - (1.0 - (row1 - _INSET_PIXELS) / TEXTURE_SIZE)) / ((row1 - row0 - 2 * _INSET_PIXELS) / TEXTURE_SIZE)
+    span = BODY_MAX - BODY_MIN
+    if name == "side":
+        return BODY_MIN[2] + u_fraction * span[2], BODY_MIN[1] + v_fraction * span[1]
+    if name == "top":
+        return BODY_MIN[0] + u_fraction * span[0], BODY_MIN[2] + (1.0 - v_fraction) * span[2]
+    return BODY_MIN[0] + u_fraction * span[0], BODY_MIN[1] + v_fraction * span[1]
 
 
 def paint_texture(size: int = TEXTURE_SIZE, seed: int = 1941) -> np.ndarray:
@@ -326,44 +344,55 @@ def paint_texture(size: int = TEXTURE_SIZE, seed: int = 1941) -> np.ndarray:
             panel = panel * (1 - mud[:, :, None] * 0.5) + np.array([70.0, 55.0, 35.0]) * (mud[:, :, None] * 0.5)
         image[where] = panel
 
-    where, height, width = region("side")
+    paint = (235.0, 235.0, 225.0)
+    seam = 0.045  # half-width of a panel line, model units
+
+    # Sides (z across, y up): cowl and door seams, belt line, rivets, a star in a ring on the tub.
+    where, _, _ = region("side")
     side = image[where]
-    for column in (160, 250, 330, 420):  # door and panel seams (z positions across the side)
-        side[16:170, column - 1:column + 1] *= 0.55
-    for row in (40, 110, 150):
-        side[row - 1:row + 1, 20:492] *= 0.6
-    for column in range(28, 492, 24):  # rivets along the seams
-        for row in (36, 106):
-            side[row - 2:row + 2, column - 2:column + 2] = side[row - 2:row + 2, column - 2:column + 2] * 0.5 + 80
-    star = _star_mask(height, width, 88, 290, 30)
-    ring = np.hypot(*(np.mgrid[0:height, 0:width] + 0.5 - np.array([88, 290])[:, None, None]))
-    side[(ring < 38) & (ring > 33)] = (230, 230, 220)
-    side[star] = (235, 235, 225)
+    z, y = _region_world("side")
+    for seam_z in (-2.6, 1.6, 3.5):
+        side[(np.abs(z - seam_z) < seam) & (y > 1.0) & (y < 3.9)] *= 0.55
+    for seam_y in (1.6, 3.75):
+        side[np.abs(y - seam_y) < seam] *= 0.6
+    rivets = (np.hypot((z + 8.0) % 0.8 - 0.4, y - 1.8) < 0.06) & (z > -8.0) & (z < 7.9)
+    side[rivets] = side[rivets] * 0.5 + 80.0
+    # Centred between the running board (top at y 2.2) and the tub's top (3.9).
+    ring = np.hypot(z - 0.2, y - 3.0)
+    side[(ring > 0.72) & (ring < 0.8)] = paint
+    side[_star(z - 0.2, y - 3.0, 0.66)] = paint
 
-    where, height, width = region("top")
+    # Top (x across, front at the top): hood hinges and centre seam, the cowl line, a star pointing forwards.
+    where, _, _ = region("top")
     top = image[where]
-    top[:, 60:62] *= 0.6  # hood hinges and the centre seam
-    top[:, 194:196] *= 0.6
-    top[:, 127:129] *= 0.7
-    top[24:26, 30:226] *= 0.6
-    top[_star_mask(height, width, 18, 128, 14)] = (235, 235, 225)
+    x, z = _region_world("top")
+    on_hood = (np.abs(x) < 3.3) & (z < -2.6)
+    for seam_x in (-1.65, 0.0, 1.65):
+        top[on_hood & (np.abs(x - seam_x) < seam)] *= 0.65
+    top[(np.abs(z + 2.7) < seam) & (np.abs(x) < 3.45)] *= 0.55
+    top[_star(x, -(z + 5.4), 1.05)] = paint
 
-    where, height, width = region("front")
+    # Front (x, y): nine grille slots between two round headlights; a darker bumper.
+    where, _, _ = region("front")
     front = image[where]
-    rows, columns = np.mgrid[0:height, 0:width] + 0.5
-    for column in range(36, 96, 8):  # grille slots between the headlights
-        front[50:100, column:column + 4] = (25, 28, 20)
-    for centre_column in (24.0, 104.0):
-        distance = np.hypot(rows - 62.0, columns - centre_column)
-        front[distance < 11] = (240, 235, 190)
-        front[(distance >= 11) & (distance < 14)] = (190, 190, 185)
-        front[distance < 4] = (255, 255, 240)
+    x, y = _region_world("front")
+    slots = (np.abs(x) < 1.7) & ((x + 1.7) % 0.4 < 0.2) & (y > 1.9) & (y < 4.25)
+    front[slots] = (25.0, 28.0, 20.0)
+    for lamp_x in (-2.3, 2.3):
+        distance = np.hypot(x - lamp_x, y - 3.45)
+        front[(distance >= 0.42) & (distance < 0.55)] = (190.0, 190.0, 185.0)
+        front[distance < 0.42] = (240.0, 235.0, 190.0)
+        front[distance < 0.15] = (255.0, 255.0, 240.0)
+    front[y < 1.7] *= 0.7
 
-    where, height, width = region("back")
+    # Back (x, y): tailgate seam and two red tail lights.
+    where, _, _ = region("back")
     back = image[where]
-    for column in (14, 102):
-        back[70:84, column:column + 12] = (190, 20, 20)
-    back[60:64, 20:108] *= 0.6  # tailgate seam
+    x, y = _region_world("back")
+    back[(np.abs(y - 3.0) < seam) & (np.abs(x) < 3.2)] *= 0.6
+    for lamp_x in (-2.8, 2.8):
+        back[(np.abs(x - lamp_x) < 0.3) & (np.abs(y - 3.45) < 0.2)] = (190.0, 20.0, 20.0)
+    back[y < 1.7] *= 0.7
 
     # Wheel disc: tyre wall, 5-spoke steel rim, hub with lug nuts, a red valve cap off-centre.
     where, height, width = region("wheel_disc")
