@@ -177,7 +177,8 @@ class _Builder:
         """
         centre, axis = np.asarray(centre, float), np.asarray(axis, float) / np.linalg.norm(axis)
         helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-        # (axis, radial_a, radial_b) right-handed; for an x axle radial_a = +z... chosen so angle 0 points along z.
+        # Two unit vectors across the axis (for an x axle: radial_a = -z, radial_b = +y); the winding
+        # does not depend on this choice, ``triangle`` turns every face outwards.
         radial_b = np.cross(helper, axis)
         radial_b /= np.linalg.norm(radial_b)
         radial_a = np.cross(radial_b, axis)

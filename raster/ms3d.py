@@ -457,6 +457,8 @@ def encode_ms3d(mesh: Mesh, texture_files: list[str] | None = None, comment: str
     chunks.append(struct.pack("<H", len(mesh.materials)))
     material_records = np.zeros(len(mesh.materials), MATERIAL_DTYPE)
     for index, material in enumerate(mesh.materials):
+        if not -128 <= int(material.mode) <= 127:
+            raise ValueError(f"{where}: material {material.name!r} mode {material.mode} does not fit MS3D's signed byte")
         texture_file = material.texture_file if texture_files is None else texture_files[index]
         material_records[index] = (
             _fixed_text(material.name, NAME_SIZE, f"{where}: material name"),

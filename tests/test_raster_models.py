@@ -410,29 +410,28 @@ def test_resolve_texture_path_prefers_exact_match_and_returns_none_when_absent(t
     assert resolve_texture_path(tmp_path / "m.ms3d", "  ") is None
 
 
-@pytest.mark.parametrize("mode", ["P", "PA", "L", "LA", "I;16", "RGBA", "RGB", "CMYK", "1"])
+@pytest.mark.parametrize("mode", ["P", "P+transparency", "L", "LA", "I;16", "RGBA", "RGB", "CMYK", "1"])
 def test_load_texture_converts_every_mode_to_rgb_or_rgba_uint8_top_row_first(tmp_path, mode):
     rgb = np.zeros((6, 10, 3), np.uint8)
     rgb[0] = (250, 250, 250)  # a bright top row in every mode, including 1-bit
     rgb[1:, :5] = (10, 200, 60)
     image = Image.fromarray(rgb)
-    if mode == "PA":
-        image = image.convert("P").convert("PA")
-    elif mode == "I;16":
-        image = Image.fromarray((rgb[:, :, 0].astype(np.uint16) * 257))
+    if mode == "I;16":
+        image = Image.fromarray(rgb[:, :, 0].astype(np.uint16) * 257)
+    elif mode == "P+transparency":
+        image = image.convert("P")
+        image.info["transparency"] = 0  # palette entry 0 transparent: the array gets an alpha channel
     else:
         image = image.convert(mode)
-    suffix = ".tif" if mode in ("CMYK", "I;16", "PA") else ".png"
-    if mode == "PA":
-        suffix = ".png"
-        image = image.convert("RGBA").convert("P")
-        image.info["transparency"] = 0
+    suffix = ".tif" if mode in ("CMYK", "I;16") else ".png"
     path = tmp_path / f"texture{suffix}"
     image.save(path)
     array = load_texture(path)
     assert array.dtype == np.uint8 and array.ndim == 3 and array.shape[:2] == (6, 10) and array.shape[2] in (3, 4)
     # Row 0 is the top of the picture: brighter than the dark rest on the right.
     assert array[0, :, :3].astype(int).mean() > 200 and array[3, 7, :3].astype(int).mean() < 60
+    if mode == "P+transparency":
+        assert array.shape[2] == 4
 
 
 def test_load_texture_of_a_missing_file_warns_and_returns_the_checker(tmp_path):
