@@ -223,10 +223,12 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
                 index = int(np.flatnonzero(bad)[0])
                 raise reader.error(f"triangle indices below {triangle_count} in group {group} ({group_names[-1]!r}), "
                                    f"found {int(members[index])}", members_base + 2 * index)
-            taken = triangle_group[members] >= 0
-            repeated = np.unique(members, return_index=True)[1].size != member_count
-            if taken.any() or repeated:
-                index = int(np.flatnonzero(taken)[0]) if taken.any() else 0
+            # A triangle listed before (by an earlier group, or earlier in this one) would be drawn twice.
+            seen_here = np.zeros(member_count, bool)
+            seen_here[np.unique(members, return_index=True)[1]] = True
+            listed_twice = (triangle_group[members] >= 0) | ~seen_here
+            if listed_twice.any():
+                index = int(np.flatnonzero(listed_twice)[0])
                 raise reader.error(f"each triangle in one group only; triangle {int(members[index])} is listed twice "
                                    f"(group {group}, {group_names[-1]!r})", members_base + 2 * index)
             triangle_group[members] = group

@@ -283,6 +283,8 @@ def bad_cases(data: bytes):
         "negative comment count": (patched(data, sections["comments"] + 4, "<i", -1), f"byte {sections['comments'] + 4}", "0.."),
         "vertex extra sub-version": (patched(data, sections["vertex_extras"], "<i", 9), f"byte {sections['vertex_extras']}",
                                      "1, 2 or 3"),
+        "triangle in two groups": (patched(data, sections["groups"] + 2 + 35 + 2, "<H", 0),
+                                   f"byte {sections['groups'] + 39}", "listed twice"),
         "trailing bytes": (data + b"\0\0\0", f"byte {len(data)}", "end of the file"),
         "cut inside the keyframer": (data[:sections["keyframer"] + 5], f"byte {sections['keyframer']}", "keyframer"),
         "empty file": (b"", "byte 0", "MS3D000000"),
