@@ -557,11 +557,13 @@ def seed_sentence(result: ExperimentResult, comparison: dict | None = None) -> s
     order = " > ".join(comparison["our_ranking"])
     seed_order = " > ".join(comparison["seed_ranking"])
     verdict = "holds" if comparison["ranking_holds"] else "does not hold"
+    same_model = result.model_name.lower() == "jeep1.ms3d" and result.triangle_count == 2032
+    model = "the model is the seed's Psionic jeep, but" if same_model else (
+        f"the model ({result.model_name}, not the seed's Psionic jeep) differs, and so do")
     return (
-        f"Our figures differ from the seed's because the camera, the lighting (the seed lit its jeep with OpenGL), "
-        f"the rasteriser and antialiasing, the background's share of the frame and the model "
-        f"({result.model_name}) differ, and PSNR depends on all of them; the seed's ranking ({seed_order}) "
-        f"{verdict} here ({order})."
+        f"Our figures differ from the seed's because {model} the camera, the lighting and texture filtering "
+        f"(the seed drew with OpenGL on a graphics card), the rasteriser's coverage and the background's share "
+        f"of the frame, and PSNR depends on all of them; the seed's ranking ({seed_order}) {verdict} here ({order})."
     )
 
 

@@ -72,11 +72,6 @@ def _curves_of(track, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return track(times), track.derivative(times, 1), track.derivative(times, 2)
 
 
-def _numerical(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    velocity = np.gradient(values, times, axis=0)
-    return values, velocity, np.gradient(velocity, times, axis=0)
-
-
 def rim_point_curves(mesh=None, keys: int = 5, angle: float = 30.0, step: float = 2.0,
                      methods: Sequence[str] = PLOT_METHODS, wheel: str = "frw", axis: int = 1) -> MotionCurves:
     """The height (``axis=1``; 2 for z) of a point on a wheel's rim under the seed's rolling motion.
@@ -105,7 +100,12 @@ def rim_point_curves(mesh=None, keys: int = 5, angle: float = 30.0, step: float 
     key_values = np.array([exact_point(t)[axis] for t in key_times])
     phantoms = (exact_point(-1.0)[axis], exact_point(float(keys))[axis])
     times = np.linspace(0.0, keys - 1.0, int(DENSITY * (keys - 1)) + 1)
-    exact = _numerical(times, np.array([exact_point(t)[axis] for t in times]))
+    # The exact motion is known at any time, so its derivatives are central differences of step h
+    # around each sample (error O(h^2), 1e-6 here), with no one-sided edge at the ends.
+    h = 1e-3
+    around = np.array([[exact_point(t + offset * h)[axis] for offset in (-1, 0, 1)] for t in times])
+    exact = (around[:, 1], (around[:, 2] - around[:, 0]) / (2 * h),
+             (around[:, 2] - 2 * around[:, 1] + around[:, 0]) / (h * h))
     curves = {name: _curves_of(_make_track(key_times, key_values, name, phantoms), times) for name in methods}
     label = f"{'xyz'[axis]} of a rim point of {wheel} (model units)"
     return MotionCurves(label, times, key_times, key_values, exact, curves)
@@ -121,16 +121,19 @@ def bounce_curves(keys: int = 5, height: float = 1.0, methods: Sequence[str] = P
     if keys < 2:
         raise PlotError(f"--keys {keys}: a bounce needs at least 2 keys")
 
+    def phase_of(t):
+        return np.mod(np.asarray(t, dtype=np.float64), 2.0) - 1.0  # apexes at odd times, contacts at even times
+
     def exact_height(t):
-        t = np.asarray(t, dtype=np.float64)
-        phase = np.mod(t, 2.0) - 1.0  # apexes at odd times, contacts at even times
+        phase = phase_of(t)
         return height * (1.0 - phase * phase)
 
     key_times = np.arange(keys, dtype=np.float64)
     key_values = exact_height(key_times)
     phantoms = (float(exact_height(-1.0)), float(exact_height(float(keys))))
     times = np.linspace(0.0, keys - 1.0, int(DENSITY * (keys - 1)) + 1)
-    exact = _numerical(times, exact_height(times))
+    # Velocity -2 h phase, acceleration -2 h (gravity); the reversal at each contact is an impulse, not drawn.
+    exact = (exact_height(times), -2.0 * height * phase_of(times), np.full_like(times, -2.0 * height))
     curves = {name: _curves_of(_make_track(key_times, key_values, name, phantoms), times) for name in methods}
     return MotionCurves("height of the ball", times, key_times, key_values, exact, curves)
 
