@@ -171,3 +171,12 @@ def test_module_command_writes_a_loadable_jeep(tmp_path, jeep):
     assert result.returncode == 0, result.stderr
     assert "jeep.ms3d" in result.stdout
     assert mesh_differences(jeep, load_ms3d(tmp_path / "jeep.ms3d")) == []
+
+
+def test_load_default_jeep_builds_in_memory_with_a_warning_when_the_asset_is_missing(monkeypatch, tmp_path, jeep):
+    import raster.jeep
+
+    monkeypatch.setattr(raster.jeep, "default_jeep_path", lambda: tmp_path / "absent.ms3d")
+    with pytest.warns(UserWarning, match="python -m raster.jeep"):
+        mesh = raster.jeep.load_default_jeep()
+    assert mesh_differences(jeep, mesh) == []

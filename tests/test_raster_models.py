@@ -596,3 +596,38 @@ def test_writer_refuses_what_ms3d_cannot_hold(tmp_path):
     with pytest.raises(ValueError, match="finite"):
         save_ms3d(mesh, tmp_path / "nan.ms3d")
     assert not (tmp_path / "nan.ms3d").exists()
+
+
+def reference_records(data: bytes):
+    """The slow, obvious reading of an MS3D file's vertices and triangles: struct.unpack_from field by field."""
+    offset = 14
+    (vertex_count,) = struct.unpack_from("<H", data, offset)
+    offset += 2
+    positions = []
+    for _ in range(vertex_count):
+        positions.append(struct.unpack_from("<3f", data, offset + 1))  # skip the flags byte
+        offset += 1 + 12 + 1 + 1
+    (triangle_count,) = struct.unpack_from("<H", data, offset)
+    offset += 2
+    triangles, normals, s, t = [], [], [], []
+    for _ in range(triangle_count):
+        triangles.append(struct.unpack_from("<3H", data, offset + 2))
+        normals.append(np.array(struct.unpack_from("<9f", data, offset + 8)).reshape(3, 3))
+        s.append(struct.unpack_from("<3f", data, offset + 44))
+        t.append(struct.unpack_from("<3f", data, offset + 56))
+        offset += 2 + 6 + 36 + 12 + 12 + 1 + 1
+    return np.array(positions), np.array(triangles), np.array(normals), np.array(s), np.array(t)
+
+
+@pytest.mark.parametrize("which", ["generated", "psionic"])
+def test_numpy_record_reading_agrees_with_a_field_by_field_reference(which, request):
+    path = default_jeep_path() if which == "generated" else request.getfixturevalue("psionic_jeep_path")
+    data = path.read_bytes()
+    positions, triangles, normals, s, t = reference_records(data)
+    mesh = parse_ms3d(data)
+    # Neither file shares a vertex between groups or leaves one unused, so indices are the file's.
+    assert np.array_equal(mesh.positions, positions) and np.array_equal(mesh.triangles, triangles)
+    assert np.array_equal(mesh.corner_normals, normals.astype(np.float32))
+    assert np.array_equal(mesh.corner_uvs[:, :, 0], s.astype(np.float32))
+    # v = 1 - t, rounded once to float32.
+    assert np.array_equal(mesh.corner_uvs[:, :, 1], (1.0 - t).astype(np.float32))
