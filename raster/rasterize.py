@@ -6,9 +6,10 @@ For a triangle ``a, b, c`` and a pixel centre ``p``, the edge function of edge
 
     E_ab(p) = (b.x - a.x) (p.y - a.y) - (b.y - a.y) (p.x - a.x)      (exact int64)
 
-With ``area = E_ab(c) > 0`` (triangles with ``area < 0`` get ``b`` and ``c``
-swapped; in NDC with y up these are the clockwise, back-facing ones), ``p`` is
-inside when all three edge functions are positive.  A pixel centre exactly on an
+With ``area = E_ab(c) > 0``, ``p`` is inside when all three edge functions are
+positive.  Screen y points down, so a triangle counter-clockwise in NDC (front-
+facing, OpenGL's default) has ``area < 0``: it gets ``b`` and ``c`` swapped; back-
+face culling drops ``area > 0``.  A pixel centre exactly on an
 edge belongs to the triangle only when the edge is a *top* edge (horizontal,
 ``b.y == a.y`` and ``b.x > a.x``: the interior lies below it on screen) or a
 *left* edge (``b.y < a.y``: going up the screen, interior to its right).  Two
@@ -90,7 +91,7 @@ def setup_triangles(triangles, vert_fixed, vert_code, width, height, cull_backfa
             cx = vert_fixed[c, 0]
             cy = vert_fixed[c, 1]
             area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-            if area != 0 and not (cull_backfaces and area < 0):
+            if area != 0 and not (cull_backfaces and area > 0):
                 i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
                 if i0 <= i1 and j0 <= j1:
                     bbox[tri, 0] = i0
@@ -149,7 +150,7 @@ def clip_triangles(clip_list, triangles, verts_clip, width, height, guard_x, gua
             cx = extra_fixed[vertex_count + fan + 1, 0]
             cy = extra_fixed[vertex_count + fan + 1, 1]
             area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-            if area == 0 or (cull_backfaces and area < 0):
+            if area == 0 or (cull_backfaces and area > 0):
                 continue
             i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
             if i0 > i1 or j0 > j1:
@@ -324,7 +325,7 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
                 area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
                 if area == 0:
                     continue
-                if area < 0:  # back-facing (culling was decided at setup): swap b and c
+                if area < 0:  # front-facing (culling was decided at setup): swap b and c
                     vb, vc = vc, vb
                     kb, kc = kc, kb
                     bx, cx = cx, bx

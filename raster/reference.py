@@ -161,7 +161,7 @@ def reference_render(mesh: Mesh, verts_world: np.ndarray, camera: Camera, settin
             (ax, ay, za, iwa), (bx, by, zb, iwb), (cx, cy, zc, iwc) = (screen[k] for k in sub)
             weights = [polygon[k][4:7] for k in sub]  # barycentric weights of each corner on the source
             area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-            if area == 0 or (settings.cull_backfaces and area < 0):
+            if area == 0 or (settings.cull_backfaces and area > 0):
                 continue
             if area < 0:
                 bx, cx, by, cy, zb, zc, iwb, iwc = cx, bx, cy, by, zc, zb, iwc, iwb

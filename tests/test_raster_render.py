@@ -1,0 +1,322 @@
+"""Rasterizer properties: coverage, order independence, texel-exact texturing, clipping, bad vertices, fast == reference."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from raster.camera import Camera
+from raster.mesh import Material, Mesh
+from raster.reference import reference_render
+from raster.render import Renderer, RenderSettings
+from raster.texture import build_mipmaps, pack_textures, sample_bilinear, sample_nearest
+
+
+def make_mesh(positions, triangles, uvs=None, colours=None, texture=None):
+    """A mesh with one part per triangle (so each can have its own colour) or one textured part."""
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    triangles = np.asarray(triangles, dtype=np.int32).reshape(-1, 3)
+    count = len(triangles)
+    corner_uvs = np.zeros((count, 3, 2), np.float32) if uvs is None else np.asarray(uvs, np.float32)[triangles]
+    normals = np.tile(np.array([0.0, 0.0, 1.0], np.float32), (count, 3, 1))
+    if colours is None:
+        materials = [Material("m", texture=texture)]
+        return Mesh(positions, triangles, corner_uvs, normals, np.zeros(count, np.int32),
+                    np.zeros(len(positions), np.int32), ["main"], np.zeros((1, 3)), np.zeros(1, np.int32), materials)
+    materials = [Material(f"m{k}", diffuse=np.array([*c, 255.0], np.float32) / 255.0) for k, c in enumerate(colours)]
+    return Mesh(positions, triangles, corner_uvs, normals, np.arange(count, dtype=np.int32),
+                np.zeros(len(positions), np.int32), [f"p{k}" for k in range(count)], np.zeros((count, 3)),
+                np.arange(count, dtype=np.int32), materials)
+
+
+def pixel_camera(width, height):
+    """Orthographic camera where world (x, y) = screen (x, height - y): one world unit per pixel."""
+    return Camera(eye=(width / 2, height / 2, 10.0), target=(width / 2, height / 2, 0.0), near=1.0, far=20.0,
+                  projection="orthographic", ortho_height=float(height))
+
+
+def coverage_counts(mesh, camera, width, height, cull=False):
+    """How many triangles cover each pixel: every triangle rendered on its own, masks summed."""
+    counts = np.zeros((height, width), np.int64)
+    for tri in range(mesh.triangle_count):
+        single = make_mesh(mesh.positions, mesh.triangles[tri:tri + 1])
+        frame = Renderer(single, RenderSettings(width=width, height=height, cull_backfaces=cull)).render(
+            single.positions, camera, want_depth=True)
+        counts += frame.depth < 1.0
+    return counts
+
+
+def jittered_grid(data, columns, rows, x0, y0, x1, y1):
+    """A triangulated grid over [x0, x1] x [y0, y1] (world = screen pixels); interior vertices jittered,
+    each cell split along a random diagonal, random triangles wound clockwise."""
+    xs = np.linspace(x0, x1, columns + 1)
+    ys = np.linspace(y0, y1, rows + 1)
+    grid_x, grid_y = np.meshgrid(xs, ys)
+    jitter = np.array(data.draw(st.lists(st.floats(-0.45, 0.45), min_size=2 * grid_x.size, max_size=2 * grid_x.size)))
+    jitter = jitter.reshape(2, *grid_x.shape)
+    cell_w, cell_h = (x1 - x0) / columns, (y1 - y0) / rows
+    grid_x[1:-1, 1:-1] += jitter[0, 1:-1, 1:-1] * cell_w
+    grid_y[1:-1, 1:-1] += jitter[1, 1:-1, 1:-1] * cell_h
+    positions = np.stack([grid_x.ravel(), grid_y.ravel(), np.zeros(grid_x.size)], axis=1)
+    diagonals = data.draw(st.lists(st.booleans(), min_size=rows * columns, max_size=rows * columns))
+    flips = data.draw(st.lists(st.booleans(), min_size=2 * rows * columns, max_size=2 * rows * columns))
+    triangles = []
+    for r in range(rows):
+        for c in range(columns):
+            a, b = r * (columns + 1) + c, r * (columns + 1) + c + 1
+            d, e = a + columns + 1, b + columns + 1
+            cell = [(a, b, e), (a, e, d)] if diagonals[r * columns + c] else [(a, b, d), (b, e, d)]
+            triangles.extend(cell)
+    triangles = [(t[0], t[2], t[1]) if flip else t for t, flip in zip(triangles, flips)]
+    return positions, np.array(triangles)
+
+
+@given(data=st.data(), columns=st.integers(1, 4), rows=st.integers(1, 4))
+@settings(max_examples=25)
+def test_jittered_grid_covers_every_inside_pixel_exactly_once(data, columns, rows):
+    width, height = 24, 20
+    # outer boundary on pixel edges (integers), never through a pixel centre: inside is unambiguous
+    positions, triangles = jittered_grid(data, columns, rows, 3.0, 2.0, 21.0, 17.0)
+    counts = coverage_counts(make_mesh(positions, triangles), pixel_camera(width, height), width, height)
+    expected = np.zeros((height, width), np.int64)
+    expected[height - 17:height - 2, 3:21] = 1  # world y in (2, 17) -> rows height-17 .. height-3
+    np.testing.assert_array_equal(counts, expected)
+
+
+@given(data=st.data())
+@settings(max_examples=15)
+def test_perspective_grid_has_no_cracks_or_double_hits(data):
+    """Tilted grid under perspective: each pixel at most once, and every pixel whose centre lies clearly
+    inside the projected outline (convex) exactly once."""
+    width, height = 32, 24
+    positions, triangles = jittered_grid(data, 3, 3, -1.0, -1.0, 1.0, 1.0)
+    tilt = data.draw(st.floats(-60, 60))
+    angle = np.deg2rad(tilt)
+    positions = positions @ np.array([[1, 0, 0], [0, np.cos(angle), np.sin(angle)], [0, -np.sin(angle), np.cos(angle)]]).T
+    camera = Camera(eye=(0.2, 0.1, 3.0), target=(0, 0, 0), fov_y_deg=50, near=0.5, far=10)
+    counts = coverage_counts(make_mesh(positions, triangles), camera, width, height)
+    assert counts.max() <= 1
+    corners = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float) @ np.array(
+        [[1, 0, 0], [0, np.cos(angle), np.sin(angle)], [0, -np.sin(angle), np.cos(angle)]]).T
+    clip = np.hstack([corners, np.ones((4, 1))]) @ camera.view_projection(width / height).T
+    screen = np.stack([(clip[:, 0] / clip[:, 3] + 1) / 2 * width, (1 - clip[:, 1] / clip[:, 3]) / 2 * height], axis=1)
+    px, py = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    signed = []
+    for k in range(4):
+        (ax, ay), (bx, by) = screen[k], screen[(k + 1) % 4]
+        length = np.hypot(bx - ax, by - ay)
+        signed.append(((bx - ax) * (py - ay) - (by - ay) * (px - ax)) / length)
+    signed = np.array(signed)
+    margin = 0.02  # pixels: fixed point moves vertices by at most 1/512 px
+    clearly_inside = np.all(signed > margin, axis=0) | np.all(signed < -margin, axis=0)
+    assert np.all(counts[clearly_inside] == 1)
+
+
+@given(data=st.data(), count=st.integers(2, 8))
+def test_shuffled_triangle_order_gives_the_same_image(data, count):
+    width, height = 20, 16
+    coords = st.floats(-4.0, 24.0, allow_nan=False)
+    corners = np.array(data.draw(st.lists(st.tuples(coords, coords), min_size=3 * count, max_size=3 * count)))
+    depths = np.array(data.draw(st.lists(st.integers(-8, 8), min_size=count, max_size=count, unique=True)), float)
+    positions = np.concatenate([corners, np.repeat(depths * 0.5, 3)[:, None]], axis=1)
+    triangles = np.arange(3 * count).reshape(count, 3)
+    colours = [(37 * k % 256, 91 * k % 256, 200 - 20 * k) for k in range(count)]
+    camera = pixel_camera(width, height)
+    order = np.array(data.draw(st.permutations(range(count))))
+    first = make_mesh(positions, triangles, colours=colours)
+    shuffled = make_mesh(positions, triangles[order], colours=[colours[k] for k in order])
+    image_a = Renderer(first, RenderSettings(width=width, height=height)).render(first.positions, camera).color
+    image_b = Renderer(shuffled, RenderSettings(width=width, height=height)).render(shuffled.positions, camera).color
+    np.testing.assert_array_equal(image_a, image_b)
+
+
+def textured_quad(tex_width, tex_height, x0, y0, x1, y1, texture):
+    positions = [[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]]
+    uvs = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    return make_mesh(positions, [[0, 1, 2], [0, 2, 3]], uvs=uvs, texture=texture)
+
+
+@given(tex_width=st.integers(1, 12), tex_height=st.integers(1, 12), scale=st.integers(1, 3),
+       seed=st.integers(0, 2**31), filter_name=st.sampled_from(["nearest", "bilinear"]))
+def test_screen_aligned_quad_reproduces_the_texture_texel_for_texel(tex_width, tex_height, scale, seed, filter_name):
+    texture = np.random.default_rng(seed).integers(0, 256, (tex_height, tex_width, 3), dtype=np.uint8)
+    width, height = tex_width * scale + 4, tex_height * scale + 2
+    mesh = textured_quad(tex_width, tex_height, 2.0, 1.0, 2.0 + tex_width * scale, 1.0 + tex_height * scale, texture)
+    frame = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter="nearest")).render(
+        mesh.positions, pixel_camera(width, height))
+    expected = np.repeat(np.repeat(texture, scale, axis=0), scale, axis=1)
+    np.testing.assert_array_equal(frame.color[1:1 + tex_height * scale, 2:2 + tex_width * scale], expected)
+    if filter_name == "bilinear" and scale == 1:
+        # pixel centres sit on texel centres: bilinear weights are (1, 0, 0, 0)
+        frame = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter="bilinear")).render(
+            mesh.positions, pixel_camera(width, height))
+        np.testing.assert_array_equal(frame.color[1:1 + tex_height, 2:2 + tex_width], texture)
+
+
+@given(tex_width=st.integers(1, 9), tex_height=st.integers(1, 9), data=st.data())
+def test_non_square_textures_sample_the_right_texel(tex_width, tex_height, data):
+    texture = np.arange(tex_width * tex_height * 3, dtype=np.int64).reshape(tex_height, tex_width, 3) % 251
+    atlas = pack_textures([texture.astype(np.uint8)], mipmaps=False)
+    column = data.draw(st.integers(0, tex_width - 1))
+    row = data.draw(st.integers(0, tex_height - 1))
+    u = (column + 0.5) / tex_width
+    v = 1.0 - (row + 0.5) / tex_height  # v grows upwards, row 0 is the top
+    assert sample_nearest(atlas.texels, atlas.levels, 0, u, v, 0) == tuple(float(c) for c in texture[row, column])
+    assert sample_bilinear(atlas.texels, atlas.levels, 0, u, v, 0) == pytest.approx(tuple(texture[row, column]))
+    # repeat: one period away is the same texel; clamp: far outside is the edge texel
+    assert sample_nearest(atlas.texels, atlas.levels, 0, u + 3.0, v - 2.0, 0) == sample_nearest(
+        atlas.texels, atlas.levels, 0, u, v, 0)
+    assert sample_nearest(atlas.texels, atlas.levels, 0, -5.0, 7.0, 1) == tuple(float(c) for c in texture[0, 0])
+    assert sample_nearest(atlas.texels, atlas.levels, 0, 9.0, -4.0, 1) == tuple(float(c) for c in texture[-1, -1])
+
+
+def test_trilinear_minification_reads_the_matching_mip_level():
+    """A 64x64 texture on a 4x4-pixel quad: footprint 16 texels, lod 4, the 4x4 level's texel centres."""
+    texture = np.random.default_rng(3).integers(0, 256, (64, 64, 3), dtype=np.uint8)
+    mesh = textured_quad(64, 64, 2.0, 2.0, 6.0, 6.0, texture)
+    frame = Renderer(mesh, RenderSettings(width=8, height=8, texture_filter="trilinear")).render(
+        mesh.positions, pixel_camera(8, 8))
+    level4 = build_mipmaps(texture)[4]
+    assert level4.shape == (4, 4, 3)
+    assert np.abs(frame.color[2:6, 2:6].astype(int) - level4).max() <= 1  # rounding of the blend only
+
+
+@given(data=st.data())
+@settings(max_examples=30)
+def test_near_plane_clipping_matches_the_unclipped_triangle_where_both_are_visible(data):
+    """The same textured triangle, same camera, two near planes: with the farther one it crosses the
+    near plane (one or two corners behind it).  Its visible part is a subset of the
+    unclipped render, with the same texels there, and nothing clearly in front of the plane is lost."""
+    width, height = 32, 24
+    texture = np.random.default_rng(data.draw(st.integers(0, 1000))).integers(0, 256, (8, 8, 3), dtype=np.uint8)
+    xy = st.floats(-3.0, 3.0)
+    depth_values = st.floats(-12.0, 2.5)  # eye at z = 3 looking down -z: view depth 0.5 .. 15
+    corners = np.array([[data.draw(xy), data.draw(xy), data.draw(depth_values)] for _ in range(3)])
+    uvs = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+    near_clipped = data.draw(st.floats(1.0, 6.0))
+    view_depth = 3.0 - corners[:, 2]
+    assume(np.any(view_depth < near_clipped) and np.any(view_depth > near_clipped + 0.5))
+    mesh = make_mesh(corners, [[0, 1, 2]], uvs=uvs, texture=texture)
+    base = dict(eye=(0, 0, 3.0), target=(0, 0, 0), fov_y_deg=60, far=40.0)
+    render_settings = RenderSettings(width=width, height=height, texture_filter="nearest")
+    clipped = Renderer(mesh, render_settings).render(mesh.positions, Camera(near=near_clipped, **base), want_depth=True)
+    unclipped = Renderer(mesh, render_settings).render(mesh.positions, Camera(near=0.01, **base), want_depth=True)
+    covered_clipped = clipped.depth < 1
+    covered_unclipped = unclipped.depth < 1
+    # the cut edges end at new vertices rounded to 1/256 pixel: a centre right on such an edge may flip
+    assert np.sum(covered_clipped & ~covered_unclipped) <= 2
+    both = covered_clipped & covered_unclipped
+    differing = np.any(clipped.color[both] != unclipped.color[both], axis=1)
+    # nearest sampling may flip at a texel border when u, v come through the clipped vertices' rounding
+    assert differing.sum() <= max(2, 0.05 * both.sum())
+    # eye-space depth of the unclipped pixels (invert the window depth of near=0.01, far=40)
+    near0, far0 = 0.01, 40.0
+    ndc = unclipped.depth.astype(np.float64) * 2 - 1
+    eye_depth = 2 * far0 * near0 / (far0 + near0 - ndc * (far0 - near0))
+    clearly_visible = covered_unclipped & (eye_depth > near_clipped * 1.05 + 0.05)
+    assert np.sum(clearly_visible & ~covered_clipped) <= 2
+
+
+BAD = [np.nan, np.inf, -np.inf, 1e30, -1e30, 1e15, 0.0, 1.0, -1.0, 3.0, 5.0, 1e-30]
+
+
+@given(data=st.data(), count=st.integers(1, 6))
+@settings(max_examples=40)
+def test_degenerate_nan_and_huge_vertices_do_not_crash_and_match_the_reference(data, count):
+    values = st.one_of(st.sampled_from(BAD), st.floats(-20, 20))
+    corners = np.array(data.draw(st.lists(st.tuples(values, values, values), min_size=3 * count, max_size=3 * count)))
+    repeat = data.draw(st.booleans())
+    if repeat:  # degenerate: a corner repeated
+        corners[1] = corners[0]
+    triangles = np.arange(3 * count).reshape(count, 3)
+    texture = np.random.default_rng(0).integers(0, 256, (4, 4, 3), dtype=np.uint8)
+    uvs = np.array(data.draw(st.lists(st.tuples(values, values), min_size=3 * count, max_size=3 * count)))
+    mesh = make_mesh(corners, triangles, uvs=uvs, texture=texture)
+    camera = Camera(eye=(0, 0, 4.0), target=(0, 0, 0), fov_y_deg=70, near=0.5, far=30)
+    render_settings = RenderSettings(width=12, height=10, texture_filter=data.draw(st.sampled_from(
+        ["nearest", "bilinear", "trilinear"])), background=(9, 8, 7))
+    with np.errstate(all="ignore"):
+        fast = Renderer(mesh, render_settings).render(mesh.positions, camera, want_depth=True)
+        slow = reference_render(mesh, mesh.positions, camera, render_settings)
+    assert fast.color.shape == (10, 12, 3) and fast.depth.shape == (10, 12)
+    np.testing.assert_array_equal(fast.depth < 1, slow.depth < 1)
+    np.testing.assert_array_equal(fast.depth, slow.depth)
+    assert np.abs(fast.color.astype(int) - slow.color).max() <= 1
+
+
+@given(data=st.data(), count=st.integers(1, 6),
+       shading=st.sampled_from(["none", "flat", "gouraud", "phong"]),
+       filter_name=st.sampled_from(["nearest", "bilinear", "trilinear"]),
+       wrap=st.sampled_from(["repeat", "clamp"]), cull=st.booleans())
+@settings(max_examples=40)
+def test_fast_rasterizer_matches_the_reference(data, count, shading, filter_name, wrap, cull):
+    """Random triangles around the view (some crossing the near plane), random UVs and normals."""
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**31)))
+    corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
+    triangles = np.arange(3 * count).reshape(count, 3)
+    tex_shape = (int(rng.integers(1, 17)), int(rng.integers(1, 17)), 3)
+    texture = rng.integers(0, 256, tex_shape, dtype=np.uint8)
+    mesh = make_mesh(corners, triangles, uvs=rng.uniform(-1.5, 2.5, (3 * count, 2)), texture=texture)
+    mesh.corner_normals = rng.normal(size=(count, 3, 3)).astype(np.float32)
+    camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
+    render_settings = RenderSettings(width=20, height=14, shading=shading, texture_filter=filter_name,
+                                     texture_wrap=wrap, cull_backfaces=cull)
+    fast = Renderer(mesh, render_settings).render(mesh.positions, camera, want_depth=True)
+    slow = reference_render(mesh, mesh.positions, camera, render_settings)
+    np.testing.assert_array_equal(fast.depth, slow.depth)
+    # colours: identical formulas; a clipped corner's attributes may round differently by one unit
+    assert np.abs(fast.color.astype(int) - slow.color).max() <= 1
+
+
+def test_wholly_outside_and_behind_the_camera_draws_nothing():
+    positions = [[0, 0, 10], [1, 0, 10], [0, 1, 10],  # behind the eye
+                 [50, 0, -2], [51, 0, -2], [50, 1, -2],  # far to the right
+                 [0, 0, -500], [1, 0, -500], [0, 1, -500]]  # beyond far
+    mesh = make_mesh(positions, [[0, 1, 2], [3, 4, 5], [6, 7, 8]], colours=[(255, 0, 0)] * 3)
+    frame = Renderer(mesh, RenderSettings(width=16, height=16, background=(1, 2, 3))).render(
+        mesh.positions, Camera(eye=(0, 0, 4), target=(0, 0, 0), near=0.5, far=50), want_depth=True)
+    assert np.all(frame.color == (1, 2, 3)) and np.all(frame.depth == 1)
+
+
+def test_backface_culling_drops_clockwise_triangles_only():
+    positions = [[2, 2, 0], [8, 2, 0], [2, 8, 0], [10, 10, 0], [10, 15, 0], [15, 10, 0]]
+    mesh = make_mesh(positions, [[0, 1, 2], [3, 4, 5]], colours=[(255, 0, 0), (0, 255, 0)])
+    camera = pixel_camera(16, 16)
+    both = Renderer(mesh, RenderSettings(width=16, height=16)).render(mesh.positions, camera).color
+    culled = Renderer(mesh, RenderSettings(width=16, height=16, cull_backfaces=True)).render(mesh.positions, camera).color
+    assert np.any(np.all(both == (0, 255, 0), axis=2)) and not np.any(np.all(culled == (0, 255, 0), axis=2))
+    np.testing.assert_array_equal(np.all(both == (255, 0, 0), axis=2), np.all(culled == (255, 0, 0), axis=2))
+
+
+def test_ssaa_is_the_box_mean_of_the_large_render():
+    positions = [[1.3, 0.7, 0], [13.1, 3.2, 0], [4.4, 14.6, 0]]
+    mesh = make_mesh(positions, [[0, 1, 2]], colours=[(250, 120, 10)])
+    large = Renderer(mesh, RenderSettings(width=64, height=64)).render(
+        mesh.positions, pixel_camera(16, 16)).color.astype(np.float64)
+    small = Renderer(mesh, RenderSettings(width=16, height=16, ssaa=4)).render(mesh.positions, pixel_camera(16, 16))
+    expected = large.reshape(16, 4, 16, 4, 3).mean(axis=(1, 3))
+    assert np.abs(small.color - expected).max() <= 0.5 + 1e-9
+    edge_values = small.color[..., 0][(small.color[..., 0] > 0) & (small.color[..., 0] < 250)]
+    assert edge_values.size > 0  # antialiased edges: partial coverage shows as intermediate values
+
+
+def test_depth_buffer_is_window_depth_of_the_plane():
+    """An orthographic view of the plane z = 0 from z = 10 with near 1, far 20: window depth (10-1)/(20-1)."""
+    mesh = make_mesh([[0, 0, 0], [16, 0, 0], [0, 16, 0]], [[0, 1, 2]], colours=[(1, 1, 1)])
+    frame = Renderer(mesh, RenderSettings(width=16, height=16)).render(mesh.positions, pixel_camera(16, 16), want_depth=True)
+    drawn = frame.depth < 1
+    assert drawn.sum() > 100
+    np.testing.assert_allclose(frame.depth[drawn], 9.0 / 19.0, rtol=1e-6)
+
+
+def test_render_settings_reject_bad_values():
+    with pytest.raises(ValueError, match="shading"):
+        RenderSettings(shading="toon")
+    with pytest.raises(ValueError, match="width"):
+        RenderSettings(width=0)
+    with pytest.raises(ValueError, match="background"):
+        RenderSettings(background=(0, 0, 300))
+    mesh = make_mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    with pytest.raises(ValueError, match="verts_world"):
+        Renderer(mesh).render(np.zeros((2, 3)), pixel_camera(4, 4))
