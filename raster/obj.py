@@ -1,6 +1,6 @@
 """Wavefront OBJ models with their MTL materials: a checked reader and a writer.
 
-Read: ``v x y z [w]`` (extra vertex colours ignored), ``vt u [v [w]]``, ``vn x y z``, ``f`` with
+Read: ``v x y z [w]`` (w and extra vertex colours ignored), ``vt u [v [w]]``, ``vn x y z``, ``f`` with
 ``v``, ``v/vt``, ``v//vn`` or ``v/vt/vn`` corners (1-based; negative counts back from the latest),
 polygons triangulated as a fan from their first corner (right for the convex polygons exporters
 write), ``o``/``g`` naming the part that following faces belong to, ``usemtl``, ``mtllib``; and in
