@@ -5,6 +5,20 @@ One kernel for time and space: ``interp.kernel`` objects weight the keys of a
 """
 from .kernels import KERNEL_NAMES, Kernel, KernelError, kernel
 from .prefilter import BoundaryError, bspline_coefficients
+from .rotations import (
+    QuaternionError,
+    RotationTrack,
+    angle_between,
+    conjugate,
+    from_axis_angle,
+    multiply,
+    normalize,
+    rotate,
+    slerp,
+    squad,
+    to_matrix,
+)
+from .speed import ArcLength, SpeedError, ease_in_out, ease_times
 from .tracks import ENDS, METHODS, Track, TrackError, inbetween_times, solve_tridiagonal, spline_slopes
 
 __all__ = [
@@ -21,4 +35,19 @@ __all__ = [
     "inbetween_times",
     "solve_tridiagonal",
     "spline_slopes",
+    "QuaternionError",
+    "RotationTrack",
+    "angle_between",
+    "conjugate",
+    "from_axis_angle",
+    "multiply",
+    "normalize",
+    "rotate",
+    "slerp",
+    "squad",
+    "to_matrix",
+    "ArcLength",
+    "SpeedError",
+    "ease_in_out",
+    "ease_times",
 ]
