@@ -90,47 +90,59 @@ def gaussian_taps(sigma: float = SSIM_SIGMA, truncate: float = SSIM_TRUNCATE) ->
 
 
 @njit(cache=True, parallel=True)
-def _ssim_valid(first, second, taps, c1, c2, target):
-    """SSIM map where the whole window fits: target is (H - 2r, W - 2r).
+def _ssim_valid(first, second, channel, taps, c1, c2, target):
+    """SSIM map of one channel where the whole window fits: target is (H - 2r, W - 2r).
 
-    Horizontal pass: the five moments a, b, a^2, b^2, ab filtered along rows in
-    one read of the inputs; vertical pass: filtered down the columns and combined
-    into SSIM on the fly.  Both parallel over rows.
+    first, second: (H, W, C) of any dtype, read as float64.  Horizontal pass: per
+    row, the five signals a, b, a^2, b^2, ab, each filtered by the symmetric
+    Gaussian (``w_r s[x + r] + sum_{k<r} w_k (s[x + k] + s[x + 2r - k])``, so 6
+    multiplies for 11 taps), parallel over rows.  Vertical pass: the same down the
+    columns, combined into SSIM on the fly, parallel over output rows.  The inner
+    loops run along rows (contiguous, vectorised).
     """
     rows = first.shape[0]
     width = first.shape[1]
     size = taps.shape[0]
+    radius = size // 2
     rows_out = target.shape[0]
     width_out = target.shape[1]
-    moments = np.empty((5, rows, width_out))
+    centre = taps[radius]
+    moments = np.empty((rows, 5, width_out))
     for y in prange(rows):
-        for x in range(width_out):
-            mean_a = 0.0
-            mean_b = 0.0
-            power_a = 0.0
-            power_b = 0.0
-            cross = 0.0
-            for k in range(size):
+        signal = np.empty((5, width))
+        for x in range(width):
+            value_a = np.float64(first[y, x, channel])
+            value_b = np.float64(second[y, x, channel])
+            signal[0, x] = value_a
+            signal[1, x] = value_b
+            signal[2, x] = value_a * value_a
+            signal[3, x] = value_b * value_b
+            signal[4, x] = value_a * value_b
+        # Views with offsets folded in: plain loop indices let LLVM vectorise (no negative-index checks).
+        for m in range(5):
+            out = moments[y, m]
+            middle = signal[m, radius:radius + width_out]
+            for x in range(width_out):
+                out[x] = centre * middle[x]
+            for k in range(radius):
                 weight = taps[k]
-                value_a = first[y, x + k]
-                value_b = second[y, x + k]
-                mean_a += weight * value_a
-                mean_b += weight * value_b
-                power_a += weight * value_a * value_a
-                power_b += weight * value_b * value_b
-                cross += weight * value_a * value_b
-            moments[0, y, x] = mean_a
-            moments[1, y, x] = mean_b
-            moments[2, y, x] = power_a
-            moments[3, y, x] = power_b
-            moments[4, y, x] = cross
-    for y in prange(rows_out):
-        sums = np.zeros((5, width_out))
-        for k in range(size):
-            weight = taps[k]
-            for m in range(5):
+                left = signal[m, k:k + width_out]
+                right = signal[m, size - 1 - k:size - 1 - k + width_out]
                 for x in range(width_out):
-                    sums[m, x] += weight * moments[m, y + k, x]
+                    out[x] += weight * (left[x] + right[x])
+    for y in prange(rows_out):
+        sums = np.empty((5, width_out))
+        for m in range(5):
+            total = sums[m]
+            middle = moments[y + radius, m]
+            for x in range(width_out):
+                total[x] = centre * middle[x]
+            for k in range(radius):
+                weight = taps[k]
+                above = moments[y + k, m]
+                below = moments[y + size - 1 - k, m]
+                for x in range(width_out):
+                    total[x] += weight * (above[x] + below[x])
         for x in range(width_out):
             mean_a = sums[0, x]
             mean_b = sums[1, x]
@@ -140,6 +152,11 @@ def _ssim_valid(first, second, taps, c1, c2, target):
             numerator = (2.0 * mean_a * mean_b + c1) * (2.0 * covariance + c2)
             denominator = (mean_a * mean_a + mean_b * mean_b + c1) * (var_a + var_b + c2)
             target[y, x] = numerator / denominator
+
+
+def _as_planes(array: np.ndarray) -> np.ndarray:
+    """(H, W, C) C-contiguous, with C = 1 for a 2-D image (no copy when already so)."""
+    return np.ascontiguousarray(array if array.ndim == 3 else array[:, :, None])
 
 
 def _channels(array: np.ndarray):
@@ -160,11 +177,11 @@ def ssim_per_channel(a, b, data_range=None) -> np.ndarray:
     """Mean SSIM of each channel (shape (C,), or (1,) for a 2-D image)."""
     first, second, taps, c1, c2 = _prepare_ssim(a, b, data_range)
     radius = (taps.shape[0] - 1) // 2
+    first, second = _as_planes(first), _as_planes(second)
     values = []
-    for plane_a, plane_b in zip(_channels(first), _channels(second)):
-        target = np.empty((plane_a.shape[0] - 2 * radius, plane_a.shape[1] - 2 * radius))
-        _ssim_valid(np.ascontiguousarray(plane_a, dtype=np.float64), np.ascontiguousarray(plane_b, dtype=np.float64),
-                    taps, c1, c2, target)
+    for channel in range(first.shape[2]):
+        target = np.empty((first.shape[0] - 2 * radius, first.shape[1] - 2 * radius))
+        _ssim_valid(first, second, channel, taps, c1, c2, target)
         values.append(target.mean())
     return np.array(values)
 
@@ -178,12 +195,13 @@ def ssim_map(a, b, data_range=None) -> np.ndarray:
     """The SSIM of every pixel, shape of the input ((H, W) or (H, W, C)), border extended by scipy's 'reflect'."""
     first, second, taps, c1, c2 = _prepare_ssim(a, b, data_range)
     radius = (taps.shape[0] - 1) // 2
+    widths = ((radius, radius), (radius, radius), (0, 0))
+    padded_a = np.pad(_as_planes(first), widths, mode="symmetric")  # numpy 'symmetric' = scipy 'reflect'
+    padded_b = np.pad(_as_planes(second), widths, mode="symmetric")
     planes = []
-    for plane_a, plane_b in zip(_channels(first), _channels(second)):
-        padded_a = np.pad(plane_a.astype(np.float64), radius, mode="symmetric")
-        padded_b = np.pad(plane_b.astype(np.float64), radius, mode="symmetric")
-        target = np.empty(plane_a.shape)
-        _ssim_valid(padded_a, padded_b, taps, c1, c2, target)
+    for channel in range(padded_a.shape[2]):
+        target = np.empty(first.shape[:2])
+        _ssim_valid(padded_a, padded_b, channel, taps, c1, c2, target)
         planes.append(target)
     return planes[0] if first.ndim == 2 else np.stack(planes, axis=-1)
 
