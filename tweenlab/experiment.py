@@ -179,7 +179,7 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
     from raster.render import Renderer
     from tqdm import tqdm
 
-    from .sequence import key_tracks_pose, key_tracks_vertices, load_mesh, render_settings
+    from .sequence import load_mesh, render_settings
 
     started = time_module.perf_counter()
     settings.validate()
@@ -195,6 +195,10 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
     # The seed's auxiliary keys: exact poses one interval before the first key and after the last.
     phantom_poses = (motion.pose(key_times[0] - 1.0), motion.pose(key_times[-1] + 1.0))
     exact_verts = [pose_mesh(mesh, motion.pose(t)) for t in times]
+    key_verts = np.stack([pose_mesh(mesh, pose) for pose in key_poses])
+    phantom_verts = tuple(pose_mesh(mesh, pose) for pose in phantom_poses)
+    key_params = np.stack([pose.parameters(motion.part_names) for pose in key_poses])
+    phantom_params = tuple(pose.parameters(motion.part_names) for pose in phantom_poses)
 
     aspect = settings.width / settings.height
     path_points = np.concatenate([exact_verts[0], exact_verts[-1]])
@@ -222,17 +226,18 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
         interpolated = np.flatnonzero(~is_key)
         for name in settings.methods:
             explicit = settings.ends == "explicit"
-            setup_start = time_module.perf_counter()
+            # Keys are posed before the clock starts: the cost measured is the interpolation's alone.
             if name == "pose":
-                part_names = motion.part_names
-                track = key_tracks_pose(key_poses, key_times, part_names, settings.pose_method, settings.ends,
-                                        phantom_poses if explicit else None)
+                key_values = key_params
+                phantoms = phantom_params if explicit else None
+                method, ends = settings.pose_method, settings.ends
             elif name in OWN_ENDS:
                 # The natural spline sets its own ends (Q'' = 0 at the first and last key): no phantom keys.
-                track = key_tracks_vertices(mesh, key_poses, key_times, name, "extrapolate", None)
+                key_values, phantoms, method, ends = key_verts, None, name, "extrapolate"
             else:
-                track = key_tracks_vertices(mesh, key_poses, key_times, name, settings.ends,
-                                            phantom_poses if explicit else None)
+                key_values, phantoms, method, ends = key_verts, (phantom_verts if explicit else None), name, settings.ends
+            setup_start = time_module.perf_counter()
+            track = interp.Track(key_times, key_values, method=method, ends=ends, phantoms=phantoms)
             setup_seconds = time_module.perf_counter() - setup_start
             frame_verts, eval_seconds = [], []
             for t in times:
@@ -533,8 +538,8 @@ def table_markdown(result: ExperimentResult) -> str:
     comparison = seed_comparison(result)
     lines += ["", seed_sentence(result, comparison), ""]
     lines += [
-        "Cost: interpolation alone per in-between (its share of building the track included), per vertex, "
-        "beside the median render time of one frame.",
+        "Cost: interpolation alone per in-between (its share of building the track included; for `pose` also "
+        "posing the mesh from the interpolated numbers), per vertex, beside the median render time of one frame.",
         "",
         "| method | interp ms / in-between | interp ns / vertex | render ms / frame | interp / render | multiply-adds / coordinate |",
         "|---|---|---|---|---|---|",
@@ -557,14 +562,17 @@ def seed_sentence(result: ExperimentResult, comparison: dict | None = None) -> s
     order = " > ".join(comparison["our_ranking"])
     seed_order = " > ".join(comparison["seed_ranking"])
     verdict = "holds" if comparison["ranking_holds"] else "does not hold"
+    return (f"Our figures differ from the seed's because {difference_reasons(result)}; "
+            f"the seed's ranking ({seed_order}) {verdict} here ({order}).")
+
+
+def difference_reasons(result: ExperimentResult) -> str:
+    """Why our PSNR cannot equal the seed's: what differs between the two set-ups."""
     same_model = result.model_name.lower() == "jeep1.ms3d" and result.triangle_count == 2032
     model = "the model is the seed's Psionic jeep, but" if same_model else (
         f"the model ({result.model_name}, not the seed's Psionic jeep) differs, and so do")
-    return (
-        f"Our figures differ from the seed's because {model} the camera, the lighting and texture filtering "
-        f"(the seed drew with OpenGL on a graphics card), the rasteriser's coverage and the background's share "
-        f"of the frame, and PSNR depends on all of them; the seed's ranking ({seed_order}) {verdict} here ({order})."
-    )
+    return (f"{model} the camera, the lighting and texture filtering (the seed drew with OpenGL on a graphics "
+            "card), the rasteriser's coverage and the background's share of the frame, and PSNR depends on all of them")
 
 
 def table_csv(result: ExperimentResult) -> str:

@@ -10,7 +10,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .experiment import SEED_MEAN_PSNR, SEED_METHODS, ExperimentResult, ranking, seed_comparison, table_markdown
+from .experiment import (SEED_MEAN_PSNR, SEED_METHODS, ExperimentResult, difference_reasons, ranking, seed_comparison,
+                         table_markdown)
 
 #: Below this |wheel-radius change| (percent) we call a wheel's size kept.
 RADIUS_KEPT_PCT = 0.5
@@ -49,8 +50,8 @@ def reading(result: ExperimentResult) -> list[str]:
         sentence = f"**What we found.** Mean PSNR of the seed's three methods here: {listed}: {holds}."
         gaps = [f"{name} {ours[name] - SEED_MEAN_PSNR[name]:+.1f} dB" for name in ours if math.isfinite(ours[name])]
         if gaps:
-            sentence += (f" Our figures sit apart from the seed's ({', '.join(gaps)}) because the model, camera, lighting, "
-                         "rasteriser and the background's share of the frame differ; only differences within one run compare.")
+            sentence += (f" Our figures sit apart from the seed's ({', '.join(gaps)}) because {difference_reasons(result)}; "
+                         "only differences within one run compare.")
         paragraphs.append(sentence)
     geometric = {name: means[name]["rms_vertex_error"] for name in means}
     order = ranking(geometric, higher_is_better=False)
@@ -111,9 +112,15 @@ def reading(result: ExperimentResult) -> list[str]:
     if "bspline-interp" in methods:
         change = methods["bspline-interp"].mean["wheel_radius_change_pct"]
         kept = abs(change) < RADIUS_KEPT_PCT
-        beyond.append(f"the prefiltered B-spline (`bspline-interp`) passes through every key and stays C2; its wheels change "
-                      f"radius by {_pct(change)}, {'so the shrinking is gone' if kept else 'so some distortion remains'}, "
-                      f"and its PSNR is {_db(methods['bspline-interp'].mean['psnr'])}")
+        text = (f"the prefiltered B-spline (`bspline-interp`) passes through every key and stays C2; its wheels change "
+                f"radius by {_pct(change)}, {'so the shrinking is gone' if kept else 'so some distortion remains'}, "
+                f"and its PSNR is {_db(methods['bspline-interp'].mean['psnr'])}")
+        if "catmull-rom" in methods:
+            better = methods["bspline-interp"].mean["psnr"] > methods["catmull-rom"].mean["psnr"]
+            text += (f", {'above' if better else 'below'} Catmull-Rom's {_db(methods['catmull-rom'].mean['psnr'])}: "
+                     + ("smoother and more accurate here" if better else
+                        "smoother motion (C2) is not the same thing as more accurate frames"))
+        beyond.append(text)
     if "natural" in methods:
         natural = methods["natural"].mean
         frames = methods["natural"].frames
