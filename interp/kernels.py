@@ -73,6 +73,7 @@ class Kernel:
 
     @property
     def has_prefilter(self) -> bool:
+        """True when samples must be prefiltered into coefficients first (``bspline-interp``)."""
         return bool(self.prefilter_poles)
 
     def basis(self) -> np.ndarray:
@@ -149,7 +150,21 @@ KERNEL_NAMES = ("nearest", "linear", "catmull-rom", "keys", "bspline", "bspline-
 def kernel(name: str | Kernel, **params) -> Kernel:
     """Look a kernel up by name; a ``Kernel`` passes through unchanged.
 
+    ============== ============================================ ======= ============= =====
+    name           w(x) on the support                          support passes keys?  C^k
+    ============== ============================================ ======= ============= =====
+    nearest        1 on [-1/2, 1/2)                              1/2     yes           -1
+    linear         1 - |x|                                       1       yes           0
+    catmull-rom    Keys with a = -1/2 (see ``_keys``)            2       yes           1
+    keys           Keys cubic convolution, ``a`` in [-3, 0]      2       yes           1
+    bspline        (4 - 6x^2 + 3|x|^3)/6, (2 - |x|)^3/6          2       no (smooths)  2
+    bspline-interp bspline after the prefilter (pole sqrt3 - 2)  2       yes           2
+    lanczos3       sinc(x) sinc(x/3)                             3       yes           1
+    ============== ============================================ ======= ============= =====
+
     ``keys`` takes ``a`` (default -0.5, i.e. Catmull-Rom; -0.75 is OpenCV's).
+    Cost of a reconstructed point: ``kernel.taps`` multiply-adds per channel
+    (4 for the cubics), plus the prefilter's ~4 per sample for ``bspline-interp``.
     """
     if isinstance(name, Kernel):
         if params:

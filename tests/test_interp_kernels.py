@@ -177,3 +177,17 @@ def test_prefilter_along_an_axis_of_a_vertex_array():
 def test_prefilter_unknown_boundary():
     with pytest.raises(interp.BoundaryError, match="clamp"):
         interp.bspline_coefficients(np.arange(4.0), boundary="clamp")
+
+
+def test_interp_imports_without_numba():
+    # interp depends on numpy only: with numba made unimportable, it still imports and evaluates.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['numba'] = None\n"
+        "import interp\n"
+        "assert interp.Track([0.0, 1.0, 2.0], [0.0, 1.0, 0.0])(0.5) > 0\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
