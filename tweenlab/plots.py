@@ -138,8 +138,14 @@ def bounce_curves(keys: int = 5, height: float = 1.0, methods: Sequence[str] = P
     return MotionCurves("height of the ball", times, key_times, key_values, exact, curves)
 
 
-def motion_figure(curves: MotionCurves, title: str):
-    """Three stacked panels: position, velocity, acceleration of ``curves``, exact in black."""
+ROLLING_CAPTION = ("time (key intervals); dotted lines are keys: linear's velocity jumps there (C0), "
+                   "Catmull-Rom's acceleration jumps (C1), the cubic splines' does not (C2)")
+BOUNCE_CAPTION = ("time (key intervals): at each apex the true velocity is 0; at each contact it reverses, a corner "
+                  "that only linear keeps: the C1 and C2 curves round it off, the B-spline also flattens the bounce")
+
+
+def motion_figure(curves: MotionCurves, title: str, caption: str = ROLLING_CAPTION):
+    """Three stacked panels: position, velocity, acceleration of ``curves``, exact in grey."""
     Figure, _ = require_matplotlib()
     figure = Figure(figsize=(9.0, 8.5), layout="constrained")
     axes = figure.subplots(3, 1, sharex=True)
@@ -156,8 +162,7 @@ def motion_figure(curves: MotionCurves, title: str):
         ax.grid(alpha=0.25)
     axes[0].set_title(f"{title}: {curves.label}")
     axes[0].legend(loc="best", fontsize=8, ncol=4)
-    axes[-1].set_xlabel("time (key intervals); dotted lines are keys: linear's velocity jumps there (C0), "
-                        "Catmull-Rom's acceleration jumps (C1), the cubic splines' does not (C2)", fontsize=8)
+    axes[-1].set_xlabel(caption, fontsize=8)
     return figure
 
 
@@ -253,7 +258,8 @@ def write_plots(out_dir: str | Path, mesh=None, bounce: bool = False, keys: int 
     out_dir = Path(out_dir)
     paths = {}
     if bounce:
-        paths["bounce"] = save_figure(motion_figure(bounce_curves(keys, methods=methods), "bouncing ball"),
+        paths["bounce"] = save_figure(motion_figure(bounce_curves(keys, methods=methods), "bouncing ball",
+                                                    BOUNCE_CAPTION),
                                       out_dir / "bounce.png")
     else:
         rim = rim_point_curves(mesh, keys=keys, angle=angle, step=step, methods=methods)
