@@ -231,6 +231,8 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
                 key_values = key_params
                 phantoms = phantom_params if explicit else None
                 method, ends = settings.pose_method, settings.ends
+                if method in OWN_ENDS:
+                    phantoms, ends = None, "extrapolate"
             elif name in OWN_ENDS:
                 # The natural spline sets its own ends (Q'' = 0 at the first and last key): no phantom keys.
                 key_values, phantoms, method, ends = key_verts, None, name, "extrapolate"
