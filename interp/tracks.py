@@ -169,6 +169,23 @@ def _check_point(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
     return array
 
 
+def _check_track_kernel(kern: Kernel) -> Kernel:
+    """A kernel a track can use directly: no prefilter, piecewise cubic of support <= 2, a partition of unity."""
+    if kern.has_prefilter:
+        raise TrackError(f"method: kernel {kern.name!r} needs a prefilter; use method='bspline-interp'")
+    try:
+        basis = kern.basis()
+    except ValueError:
+        raise TrackError(f"method: kernel {kern.name!r} is not a piecewise cubic of support <= 2") from None
+    probe = np.linspace(0.0, 1.0, 7, endpoint=False) + 1.0 / 14.0
+    powers = probe[:, None] ** np.arange(4)
+    if not np.allclose(powers @ basis, kern.tap_weights(probe), atol=1e-12):
+        raise TrackError(f"method: kernel {kern.name!r} is not a cubic polynomial between its knots")
+    if not np.allclose(kern.tap_weights(probe).sum(axis=1), 1.0, atol=1e-12):
+        raise TrackError(f"method: kernel {kern.name!r} does not reproduce constants")
+    return kern
+
+
 # ----------------------------------------------------------------------------- linear algebra
 
 
@@ -384,8 +401,16 @@ class Track:
       (numbers or one per key); C1 when continuity is 0, C0 otherwise; passes
       the keys.  4 multiply-adds.
 
+    * an ``interp.Kernel`` as ``method`` (for instance ``interp.kernel("keys",
+      a=-0.75)``): on uniform times, the kernel's convolution of the
+      phantom-extended keys, ``Q(t) = sum_k Q_k w((t - t_0) / h - k)``; any
+      piecewise cubic of support <= 2 that reproduces constants.  A kernel named
+      like a method (``catmull-rom``, ``bspline``, ...) is that method.
+
     Cost per evaluated time: a binary search over the keys (O(log K)) and a
     4x4 weight table; then ``multiply_adds_per_value`` per coordinate.
+
+    ``_kernel_path`` (private, for tests) forces or forbids the uniform kernel form.
     """
 
     def __init__(
@@ -402,8 +427,17 @@ class Track:
         slopes=None,
         _kernel_path: bool | None = None,
     ):
-        if method not in METHODS:
-            raise TrackError(f"method: unknown method {method!r}; known: {', '.join(METHODS)}")
+        given_kernel = None
+        if isinstance(method, Kernel):
+            # One kernel for time and space: a Kernel named like a method is that method; any other
+            # piecewise-cubic kernel of support <= 2 (Keys with its own a) convolves uniform keys directly.
+            if method.name in METHODS and method.params in ((), (("a", -0.5),)):
+                method = method.name
+            else:
+                given_kernel = _check_track_kernel(method)
+                method = method.name
+        elif method not in METHODS:
+            raise TrackError(f"method: unknown method {method!r}; known: {', '.join(METHODS)} (or an interp.Kernel)")
         if ends not in ENDS:
             raise TrackError(f"ends: unknown end condition {ends!r}; known: {', '.join(ENDS)}")
         self.method = method
@@ -437,12 +471,19 @@ class Track:
         spread = np.max(np.abs(self.steps - self.steps.mean())) / self.steps.mean()
         self.uniform = bool(spread <= UNIFORM_TOLERANCE)
         kernel_methods = {"catmull-rom": "catmull-rom", "bspline": "bspline", "bspline-interp": "bspline-interp"}
-        if _kernel_path is None:
+        if given_kernel is not None:
+            if not self.uniform:
+                raise TrackError(
+                    f"method: kernel {given_kernel.name!r} {dict(given_kernel.params)} convolves uniformly spaced keys; "
+                    f"times are not uniform (intervals {self.steps.min()} .. {self.steps.max()})"
+                )
+            _kernel_path = True
+        elif _kernel_path is None:
             _kernel_path = self.uniform and method in kernel_methods
-        if _kernel_path and method not in kernel_methods:
+        if _kernel_path and given_kernel is None and method not in kernel_methods:
             raise TrackError(f"method {method!r} has no uniform-kernel form")
         #: The interp.kernel this track convolves its control points with (uniform cubic methods), else None.
-        self.kernel: Kernel | None = _kernel(kernel_methods[method]) if _kernel_path else None
+        self.kernel: Kernel | None = given_kernel or (_kernel(kernel_methods[method]) if _kernel_path else None)
         self.tension = _check_key_param("tension", tension, key_count)
         self.continuity = _check_key_param("continuity", continuity, key_count)
         self.bias = _check_key_param("bias", bias, key_count)
@@ -496,7 +537,7 @@ class Track:
             self.multiply_adds_per_value = 0
             return
         self.multiply_adds_per_value = 4
-        if method == "linear":
+        if method == "linear" and self.kernel is None:
             self.stack = self.values
             self.taps = np.stack([first, first + 1, first + 1, first + 1], axis=1)
             self.bases = np.broadcast_to(LINEAR_BASIS, (intervals, 4, 4))
@@ -513,7 +554,7 @@ class Track:
     def _build_uniform_kernel(self) -> None:
         """Control points for the kernel form: taps i-1 .. i+2 shifted by the phantom row."""
         intervals = self.times.shape[0] - 1
-        if self.method == "bspline-interp":
+        if self.method == "bspline-interp" and self.kernel.has_prefilter:
             if self.ends == "periodic":
                 loop = bspline_coefficients(self.values[:-1], axis=0, boundary="wrap")
                 period = loop.shape[0]
@@ -652,7 +693,10 @@ class Track:
         if rows <= 64 and width >= 16:
             # A dense (T, rows) weight table times the stack: one pass over the output, done by BLAS.
             table = np.zeros((count, rows))
-            np.add.at(table, (np.repeat(np.arange(count), 4), taps.ravel()), weights.ravel())
+            every = np.arange(count)
+            for j in range(4):
+                # One tap per row per pass, so += never meets a repeated (row, tap) pair within a pass.
+                table[every, taps[:, j]] += weights[:, j]
             return table @ flat_stack
         result = weights[:, 0, None] * flat_stack[taps[:, 0]]
         for j in range(1, 4):

@@ -120,6 +120,34 @@ def test_catmull_rom_on_integer_times_is_keys_convolution(values, t):
     assert track(t) == pytest.approx(convolution, abs=1e-12 * scale_of(extended))
 
 
+@given(
+    values=st.lists(st.floats(-10, 10), min_size=2, max_size=9).map(np.array),
+    t=st.floats(0, 8),
+    a=st.floats(-3, 0),
+)
+def test_any_keys_kernel_is_a_track_method(values, t, a):
+    # A Kernel object can be the method itself: the track is the kernel's convolution of the keys.
+    count = values.shape[0]
+    t = min(t, count - 1)
+    keys = interp.kernel("keys", a=a)
+    track = Track(np.arange(count, dtype=float), values, keys)
+    assert track.kernel is keys
+    extended = np.concatenate([[2 * values[0] - values[1]], values, [2 * values[-1] - values[-2]]])
+    assert track(t) == pytest.approx(np.sum(extended * keys(t - np.arange(-1, count + 1))), abs=1e-12 * scale_of(extended))
+    np.testing.assert_allclose(track(np.arange(count, dtype=float)), values, atol=1e-12 * scale_of(values))
+
+
+def test_kernels_a_track_cannot_use():
+    times, values = np.arange(5.0), np.arange(5.0) ** 2
+    for name, match in (("nearest", "not a cubic polynomial"), ("lanczos3", "not a piecewise cubic")):
+        with pytest.raises(TrackError, match=match):
+            Track(times, values, interp.kernel(name))
+    with pytest.raises(TrackError, match="not uniform"):
+        Track(times**1.5, values, interp.kernel("keys", a=-0.75))
+    # A kernel that names a method is that method, on any times.
+    assert Track(times**1.5, values, interp.kernel("catmull-rom")).method == "catmull-rom"
+
+
 @pytest.mark.parametrize("method", ["catmull-rom", "bspline", "bspline-interp"])
 @pytest.mark.parametrize("ends", interp.ENDS)
 def test_uniform_kernel_path_equals_general_path(method, ends):
