@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from tweenlab.sequence import (OutputError, SequenceError, prepare_output_dir, read_animation, render_sequence,
                                schedule, write_animation)
@@ -189,3 +191,27 @@ def test_bad_requests_fail_before_any_file(tmp_path, options, message):
     with pytest.raises(ValueError, match=message):
         render_sequence(spec, out, **{"method": "linear", "inbetweens": 1, "workers": 1, "progress": False, **options})
     assert not out.exists()
+
+
+key_gaps = st.lists(st.floats(0.05, 5.0), min_size=1, max_size=6)
+
+
+@given(key_gaps, st.integers(0, 6))
+def test_inbetween_schedule_counts_and_times(gaps, inbetweens):
+    """(K-1)(n+1)+1 frames, keys where they belong, every frame shown until the next starts."""
+    key_times = np.concatenate([[0.0], np.cumsum(gaps)])
+    frames = schedule(key_times, inbetweens=inbetweens)
+    assert len(frames) == (len(key_times) - 1) * (inbetweens + 1) + 1
+    np.testing.assert_allclose(frames.times[frames.is_key], key_times, rtol=1e-12, atol=1e-12)
+    assert np.all(np.diff(frames.times) > 0)
+    np.testing.assert_allclose(frames.durations_ms[:-1], np.diff(frames.times) * 1000.0)
+
+
+@given(key_gaps, st.floats(1.0, 60.0))
+def test_fps_schedule_spacing_and_end(gaps, fps):
+    key_times = np.concatenate([[0.0], np.cumsum(gaps)])
+    frames = schedule(key_times, fps=fps)
+    np.testing.assert_allclose(np.diff(frames.times), 1.0 / fps, rtol=1e-9)
+    assert frames.times[0] == 0.0 and frames.times[-1] <= key_times[-1] + 1e-9
+    assert key_times[-1] - frames.times[-1] < 1.0 / fps + 1e-9  # no frame missing at the end
+    np.testing.assert_allclose(frames.durations_ms, 1000.0 / fps, rtol=1e-9)
