@@ -50,6 +50,8 @@ SHADINGS = ("none", "flat", "gouraud", "phong")
 FRAME_FIELDS = ("index", "t", "mse", "psnr", "ssim", "max_vertex_error", "rms_vertex_error",
                 "wheel_radius_change_pct", "interp_seconds")
 MEAN_FIELDS = FRAME_FIELDS[2:]
+#: Each in-between is evaluated this many times and the median time kept.
+TIMING_REPEATS = 5
 #: Difference images on the sheet are |reference - frame| times this, so a 1-level error is visible.
 DIFFERENCE_GAIN = 8
 
@@ -243,11 +245,15 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
             setup_seconds = time_module.perf_counter() - setup_start
             frame_verts, eval_seconds = [], []
             for t in times:
-                eval_start = time_module.perf_counter()
-                value = np.asarray(track(np.array([t])))[0]
-                if name == "pose":
-                    value = pose_mesh(mesh, Pose.from_parameters(value, motion.part_names))
-                eval_seconds.append(time_module.perf_counter() - eval_start)
+                # The median of a few evaluations: one alone is too short to time on a busy machine.
+                repeats = []
+                for _ in range(TIMING_REPEATS):
+                    eval_start = time_module.perf_counter()
+                    value = np.asarray(track(np.array([t])))[0]
+                    if name == "pose":
+                        value = pose_mesh(mesh, Pose.from_parameters(value, motion.part_names))
+                    repeats.append(time_module.perf_counter() - eval_start)
+                eval_seconds.append(float(np.median(repeats)))
                 frame_verts.append(value)
             images = []
             for index, verts in enumerate(frame_verts):
