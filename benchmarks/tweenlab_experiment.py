@@ -71,7 +71,7 @@ def main() -> None:
           f"{len(settings.methods)} methods), median of {args.repeats}:")
     print(f"| phase | median s |")
     print(f"|---|---|")
-    print(f"| run (interpolate, render {len(result.times) * (1 + len(settings.methods))} frames, metrics) | "
+    print(f"| run (interpolate, render the reference and every differing frame, metrics) | "
           f"{statistics.median(phases['run']):.2f} |")
     print(f"| write (PNGs, GIFs, sheet, tables) | {statistics.median(phases['write']):.2f} |")
     print(f"| total | {total:.2f} (target {TARGET_SECONDS:.0f} s: ratio {total / TARGET_SECONDS:.2f}) |")
