@@ -577,10 +577,11 @@ def seed_sentence(result: ExperimentResult, comparison: dict | None = None) -> s
 def difference_reasons(result: ExperimentResult) -> str:
     """Why our PSNR cannot equal the seed's: what differs between the two set-ups."""
     same_model = result.model_name.lower() == "jeep1.ms3d" and result.triangle_count == 2032
-    model = "the model is the seed's Psionic jeep, but" if same_model else (
-        f"the model ({result.model_name}, not the seed's Psionic jeep) differs, and so do")
+    model = "the model is the seed's Psionic jeep but" if same_model else (
+        f"the model ({result.model_name}, not the seed's Psionic jeep),")
     return (f"{model} the camera, the lighting and texture filtering (the seed drew with OpenGL on a graphics "
-            "card), the rasteriser's coverage and the background's share of the frame, and PSNR depends on all of them")
+            "card), the rasteriser's coverage and the background's share of the frame differ, and PSNR depends on "
+            "all of them")
 
 
 def table_csv(result: ExperimentResult) -> str:
