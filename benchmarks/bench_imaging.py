@@ -29,14 +29,18 @@ OPENCV_UP = {"nearest": "INTER_NEAREST", "linear": "INTER_LINEAR", "keys(a=-0.75
              "catmull-rom": "INTER_CUBIC", "lanczos3": "INTER_LANCZOS4", "bspline-interp": "INTER_CUBIC"}
 
 
-def median_ms(function, repeats: int) -> float:
-    function()  # warm-up: numba compilation and caches are not what we measure
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
+def median_ms(functions: dict, repeats: int) -> dict:
+    """Median wall time (ms) of each function, run round-robin so that load on the shared machine
+    falls on every contender alike; one untimed warm-up each (numba compilation is not measured)."""
+    for function in functions.values():
         function()
-        times.append(time.perf_counter() - start)
-    return 1e3 * float(np.median(times))
+    times = {name: [] for name in functions}
+    for _ in range(repeats):
+        for name, function in functions.items():
+            start = time.perf_counter()
+            function()
+            times[name].append(time.perf_counter() - start)
+    return {name: 1e3 * float(np.median(values)) for name, values in times.items()}
 
 
 def our_kernel(label: str):
@@ -55,7 +59,7 @@ def scipy_zoom(image: np.ndarray, size, order: int = 3) -> np.ndarray:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
-    parser.add_argument("--scipy-repeats", type=int, default=3)
+    parser.add_argument("--scipy-repeats", type=int, default=5, help="repeats for the rows that include scipy")
     options = parser.parse_args()
     try:
         from PIL import Image
@@ -86,23 +90,25 @@ def main() -> None:
         for label in KERNELS:
             kernel = our_kernel(label)
             antialias = not (downscale and label == "bspline-interp")  # scipy's zoom point-samples
-            ours = median_ms(lambda: imaging.resize(image, size=size, kernel=kernel, antialias=antialias), options.repeats)
-            pillow = opencv = scipy_time = None
+            contenders = {"ours": lambda: imaging.resize(image, size=size, kernel=kernel, antialias=antialias)}
             if Image is not None and label in PILLOW:
-                flag = getattr(Image.Resampling, PILLOW[label])
-                pil_image = Image.fromarray(image)
-                pillow = median_ms(lambda: pil_image.resize(size, flag), options.repeats)
+                pil_image, pil_flag = Image.fromarray(image), getattr(Image.Resampling, PILLOW[label])
+                contenders["pillow"] = lambda: pil_image.resize(size, pil_flag)
             if cv2 is not None:
                 name = "INTER_AREA" if downscale and label in ("linear", "catmull-rom", "lanczos3") else OPENCV_UP.get(label)
                 if name:
-                    flag = getattr(cv2, name)
-                    opencv = median_ms(lambda: cv2.resize(image, size, interpolation=flag), options.repeats)
+                    cv_flag = getattr(cv2, name)
+                    contenders["opencv"] = lambda: cv2.resize(image, size, interpolation=cv_flag)
             note = ""
             if have_scipy and label == "bspline-interp":
-                scipy_time = median_ms(lambda: scipy_zoom(image, size), options.scipy_repeats)
+                contenders["scipy"] = lambda: scipy_zoom(image, size)
                 ours_float = imaging.resize(image.astype(np.float32), size=size, kernel=kernel, boundary="mirror",
                                             antialias=False)
                 note = f"  max |ours - scipy| = {np.abs(ours_float - scipy_zoom(image, size)).max():.2e} (float32, levels)"
+            repeats = options.scipy_repeats if "scipy" in contenders else options.repeats
+            medians = median_ms(contenders, repeats)
+            ours = medians["ours"]
+            pillow, opencv, scipy_time = medians.get("pillow"), medians.get("opencv"), medians.get("scipy")
 
             def cell(value):
                 return f"{value:8.2f}" if value is not None else f"{'-':>8}"
@@ -117,16 +123,18 @@ def main() -> None:
 
     first = np.clip(make_test_card(784, 364).astype(np.float64) + rng.normal(0, 6, (364, 784, 3)), 0, 255).astype(np.uint8)
     second = np.clip(first + rng.normal(0, 10, first.shape), 0, 255).astype(np.uint8)
-    ours = median_ms(lambda: imaging.ssim(first, second), options.repeats)
     print()
-    print(f"ssim, two 784x364 RGB uint8 frames: ours {ours:.2f} ms", end="")
     try:
         from skimage.metrics import structural_similarity
     except ImportError:
-        print(" (scikit-image not installed)")
+        ours = median_ms({"ours": lambda: imaging.ssim(first, second)}, options.repeats)["ours"]
+        print(f"ssim, two 784x364 RGB uint8 frames: ours {ours:.2f} ms (scikit-image not installed)")
         return
     arguments = dict(gaussian_weights=True, sigma=1.5, use_sample_covariance=False, channel_axis=-1, data_range=255)
-    theirs = median_ms(lambda: structural_similarity(first, second, **arguments), options.repeats)
+    medians = median_ms({"ours": lambda: imaging.ssim(first, second),
+                         "skimage": lambda: structural_similarity(first, second, **arguments)}, options.repeats)
+    ours, theirs = medians["ours"], medians["skimage"]
+    print(f"ssim, two 784x364 RGB uint8 frames: ours {ours:.2f} ms", end="")
     difference = abs(imaging.ssim(first, second) - structural_similarity(first, second, **arguments))
     print(f", scikit-image {theirs:.2f} ms, ours / theirs {ours / theirs:.3f} (speed-up {theirs / ours:.1f}x), "
           f"|difference| {difference:.1e}")

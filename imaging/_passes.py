@@ -58,8 +58,9 @@ def resample_columns(source, first, weights, target, integer_max):
         for k in range(1, taps):
             weight = weights[j, k]
             if weight != 0.0:
+                line = source[start + k]  # a row view: plain loop indices let LLVM vectorise
                 for n in range(values):
-                    row[n] += weight * source[start + k, n]
+                    row[n] += weight * line[n]
         if integer_max > 0:
             for n in range(values):
                 target[j, n] = min(max(np.floor(row[n] + 0.5), 0.0), integer_max)
@@ -69,67 +70,148 @@ def resample_columns(source, first, weights, target, integer_max):
 
 
 @njit(cache=True)
-def _prefilter_line(line, poles):
-    """In place: samples -> cubic-spline coefficients along a 1-D line (see interp.prefilter).
+def _spline_coefficients(lines, poles, gains):
+    """In place along axis 0 of ``lines`` (L, M): samples -> cubic-spline coefficients, M lines at once.
 
-    c+[k] = s[k] + z c+[k-1];  c-[k] = z (c-[k+1] - c+[k]);  c = (1 - z)(1 - 1/z) c-
-    started from the steady state of a constant; the caller pads the line so the
-    start is forgotten before the samples that matter.
+    Per pole z, with the gain folded into the causal pass (see interp.prefilter)::
+
+        c+[k] = g s[k] + z c+[k-1],  g = (1 - z)(1 - 1/z)
+        c[k]  = z (c[k+1] - c+[k])
+
+    started from the steady state of a constant (``c+[0] = g s[0] / (1 - z)``,
+    ``c[L-1] = -z / (1 - z) c+[L-1]``); the caller's padding is long enough for the
+    start to be forgotten.  ``poles`` and ``gains`` come in the lines' float type,
+    so float32 stays float32.  The inner loop runs over the M lines (contiguous).
     """
-    length = line.shape[0]
-    for pole in poles:
-        line[0] = line[0] / (1.0 - pole)
+    length = lines.shape[0]
+    count = lines.shape[1]
+    for p in range(poles.shape[0]):
+        pole = poles[p]
+        gain = gains[p]
+        head = lines[0]
+        for n in range(count):
+            head[n] = gain * head[n] / (1.0 - pole)
         for k in range(1, length):
-            line[k] = line[k] + pole * line[k - 1]
-        line[length - 1] = -pole / (1.0 - pole) * line[length - 1]
-        for k in range(length - 2, -1, -1):
-            line[k] = pole * (line[k + 1] - line[k])
-        gain = (1.0 - pole) * (1.0 - 1.0 / pole)
-        for k in range(length):
-            line[k] = gain * line[k]
+            current = lines[k]
+            previous = lines[k - 1]
+            for n in range(count):
+                current[n] = gain * current[n] + pole * previous[n]
+        tail = lines[length - 1]
+        for n in range(count):
+            tail[n] = -pole / (1.0 - pole) * tail[n]
+        for i in range(length - 1):
+            current = lines[length - 2 - i]
+            following = lines[length - 1 - i]
+            for n in range(count):
+                current[n] = pole * (following[n] - current[n])
 
 
 @njit(cache=True, parallel=True)
-def prefilter_rows(data, poles):
-    """In place along axis 1 of (H, W, C): every row and channel independently; parallel over rows."""
-    rows = data.shape[0]
-    width = data.shape[1]
-    channels = data.shape[2]
-    for y in prange(rows):
-        line = np.empty(width, dtype=data.dtype)
-        for c in range(channels):
-            for x in range(width):
-                line[x] = data[y, x, c]
-            _prefilter_line(line, poles)
-            for x in range(width):
-                data[y, x, c] = line[x]
+def spline_rows(source, indices, poles, gains, cval, first, weights, target, integer_max):
+    """Horizontal pass of the prefiltered B-spline, fused: per block of rows, gather, prefilter, resample.
 
-
-@njit(cache=True, parallel=True)
-def prefilter_columns(data, poles):
-    """In place along axis 0 of (H, N): the recursion runs down the rows, vectorised along each row.
-
-    Parallel over blocks of columns, so each thread walks all rows of its own block.
+    source (H, W, C) of any dtype; indices (W_padded,) give the source column
+    each padded column repeats (the boundary rule; -1: the constant ``cval``).
+    A block of 16 rows is gathered *transposed* into a buffer (W_padded, 16 * C)
+    that stays in cache, so the recursion and the weighted sums run along its
+    rows, 16 * C independent lines at once (vectorised), instead of one
+    dependent chain per line; then
+    ``target[y, i, c] = sum_k weights[i, k] * coefficients[first[i] + k, (y, c)]``,
+    rounded and clipped as ``resample_rows``.  Parallel over blocks of rows.
+    Cost per value: ~4 multiply-adds for the prefilter, taps for the resampling.
     """
-    rows = data.shape[0]
-    values = data.shape[1]
-    block = 256
+    rows = source.shape[0]
+    length = indices.shape[0]
+    channels = source.shape[2]
+    width_out = target.shape[1]
+    taps = weights.shape[1]
+    block = 16
+    blocks = (rows + block - 1) // block
+    for b in prange(blocks):
+        first_row = b * block
+        count = min(rows, first_row + block) - first_row
+        lanes = count * channels
+        lines = np.empty((length, lanes), dtype=weights.dtype)
+        for x in range(length):
+            index = indices[x]
+            lane = lines[x]
+            for r in range(count):
+                if index >= 0:
+                    pixel = source[first_row + r, index]
+                    for c in range(channels):
+                        lane[r * channels + c] = pixel[c]
+                else:
+                    for c in range(channels):
+                        lane[r * channels + c] = cval
+        _spline_coefficients(lines, poles, gains)
+        total = np.empty(lanes, dtype=weights.dtype)
+        for i in range(width_out):
+            start = first[i]
+            weight = weights[i, 0]
+            coefficients = lines[start]
+            for n in range(lanes):
+                total[n] = weight * coefficients[n]
+            for k in range(1, taps):
+                weight = weights[i, k]
+                coefficients = lines[start + k]
+                for n in range(lanes):
+                    total[n] += weight * coefficients[n]
+            for r in range(count):
+                out = target[first_row + r, i]
+                for c in range(channels):
+                    value = total[r * channels + c]
+                    if integer_max > 0:
+                        out[c] = min(max(np.floor(value + 0.5), 0.0), integer_max)
+                    else:
+                        out[c] = value
+
+
+@njit(cache=True, parallel=True)
+def spline_columns(source, indices, poles, gains, cval, first, weights, target, integer_max):
+    """Vertical pass of the prefiltered B-spline, fused, on source (H, N) into target (H_out, N).
+
+    Parallel over blocks of 64 columns: each thread gathers its block down the
+    padded column (indices as ``spline_rows``), prefilters it in a buffer that
+    stays in cache, and resamples it; the loops run along the block's row
+    (contiguous, vectorised).
+    """
+    length = indices.shape[0]
+    values = source.shape[1]
+    rows_out = target.shape[0]
+    taps = weights.shape[1]
+    block = 64
     blocks = (values + block - 1) // block
     for b in prange(blocks):
         lo = b * block
-        hi = min(values, lo + block)
-        for pole in poles:
-            for n in range(lo, hi):
-                data[0, n] = data[0, n] / (1.0 - pole)
-            for k in range(1, rows):
-                for n in range(lo, hi):
-                    data[k, n] = data[k, n] + pole * data[k - 1, n]
-            for n in range(lo, hi):
-                data[rows - 1, n] = -pole / (1.0 - pole) * data[rows - 1, n]
-            for k in range(rows - 2, -1, -1):
-                for n in range(lo, hi):
-                    data[k, n] = pole * (data[k + 1, n] - data[k, n])
-            gain = (1.0 - pole) * (1.0 - 1.0 / pole)
-            for k in range(rows):
-                for n in range(lo, hi):
-                    data[k, n] = gain * data[k, n]
+        width = min(values, lo + block) - lo
+        lines = np.empty((length, width), dtype=weights.dtype)
+        for k in range(length):
+            index = indices[k]
+            current = lines[k]
+            if index >= 0:
+                samples = source[index, lo:lo + width]
+                for n in range(width):
+                    current[n] = samples[n]
+            else:
+                for n in range(width):
+                    current[n] = cval
+        _spline_coefficients(lines, poles, gains)
+        total = np.empty(width, dtype=weights.dtype)
+        for j in range(rows_out):
+            start = first[j]
+            weight = weights[j, 0]
+            coefficients = lines[start]
+            for n in range(width):
+                total[n] = weight * coefficients[n]
+            for k in range(1, taps):
+                weight = weights[j, k]
+                coefficients = lines[start + k]
+                for n in range(width):
+                    total[n] += weight * coefficients[n]
+            out = target[j, lo:lo + width]
+            if integer_max > 0:
+                for n in range(width):
+                    out[n] = min(max(np.floor(total[n] + 0.5), 0.0), integer_max)
+            else:
+                for n in range(width):
+                    out[n] = total[n]

@@ -32,8 +32,8 @@ import interp
 
 from . import _passes
 from .errors import ImageError
-from .tables import (PAD_MODES, PREFILTER_BOUNDARY, AxisTable, axis_table, check_boundary, kernel_stretch,
-                     reference_matrix)
+from .tables import (PAD_MODES, PREFILTER_BOUNDARY, AxisTable, axis_table, boundary_indices, check_boundary,
+                     kernel_stretch, reference_matrix)
 
 #: Largest output side, and largest float32 working image (bytes), unless ``force=True``.
 MAX_SIDE = 20_000
@@ -237,29 +237,19 @@ def _from_working(work: np.ndarray, dtype: np.dtype, full: float, linear_light: 
     return work.astype(dtype, copy=False)
 
 
-def _prepare_lines(work: np.ndarray, axis: int, table: AxisTable, boundary: str, cval: float,
-                   float_dtype) -> np.ndarray:
-    """Pad along ``axis`` by the boundary rule and prefilter, as the table asks; never modifies ``work``.
+def _padded_lines(work: np.ndarray, axis: int, table: AxisTable, boundary: str, cval: float,
+                  float_dtype) -> np.ndarray:
+    """Extend the lines along ``axis`` by the boundary rule (numpy.pad), as the table asks; never modifies ``work``.
 
-    The prefilter and a constant ``cval`` need float samples; otherwise integer
-    images stay integer (the pass reads them directly).
+    A constant ``cval`` needs float samples; otherwise integer images stay
+    integer (the pass reads them directly).
     """
-    source = work
-    if table.prefilter_poles or boundary == "constant":
-        source = work.astype(float_dtype, copy=False)
+    source = work.astype(float_dtype, copy=False) if boundary == "constant" else work
     if table.pad_before or table.pad_after:
         widths = [(0, 0)] * work.ndim
         widths[axis] = (table.pad_before, table.pad_after)
         extra = {"constant_values": cval} if boundary == "constant" else {}
         source = np.pad(source, widths, mode=PAD_MODES[boundary], **extra)
-    if table.prefilter_poles:
-        if source is work:
-            source = work.copy()
-        poles = np.array(table.prefilter_poles, dtype=np.float64)
-        if axis == 1:
-            _passes.prefilter_rows(source, poles)
-        else:
-            _passes.prefilter_columns(source.reshape(source.shape[0], -1), poles)
     return np.ascontiguousarray(source)
 
 
@@ -268,22 +258,37 @@ def resample_axis(work: np.ndarray, axis: int, out_size: int, kernel, boundary: 
     """Resample an (H, W, C) array along axis 1 (horizontal) or 0 (vertical) to ``out_size``.
 
     ``float_dtype`` (float32, or float64 for float64 input) is the type of the
-    weights and sums; ``target_dtype`` the result's (integers are rounded and clipped).
+    weights and sums; ``target_dtype`` the result's (integers are rounded and
+    clipped).  Kernels with a prefilter run the fused gather-prefilter-resample
+    passes; the others pad by numpy where the boundary needs it and run the plain passes.
     """
     float_dtype = np.dtype(float_dtype or (np.float64 if work.dtype == np.float64 else np.float32))
     target_dtype = np.dtype(target_dtype or float_dtype)
+    work = np.ascontiguousarray(work)
     in_size = work.shape[axis]
     table = axis_table(in_size, out_size, kernel, boundary, antialias)
-    source = _prepare_lines(work, axis, table, boundary, cval, float_dtype)
     weights = table.weights.astype(float_dtype)
     integer_max = _INTEGER_MAX.get(target_dtype, 0.0)
-    if axis == 1:
-        target = np.empty((work.shape[0], out_size, work.shape[2]), dtype=target_dtype)
-        _passes.resample_rows(source, table.first, weights, target, integer_max)
+    shape = list(work.shape)
+    shape[axis] = out_size
+    target = np.empty(shape, dtype=target_dtype)
+    if table.prefilter_poles:
+        indices = boundary_indices(in_size, table.pad_before, table.pad_after, boundary)
+        poles = np.array(table.prefilter_poles, dtype=np.float64)
+        gains = ((1.0 - poles) * (1.0 - 1.0 / poles)).astype(float_dtype)
+        poles = poles.astype(float_dtype)
+        if axis == 1:
+            _passes.spline_rows(work, indices, poles, gains, float(cval), table.first, weights, target, integer_max)
+        else:
+            _passes.spline_columns(work.reshape(in_size, -1), indices, poles, gains, float(cval), table.first,
+                                   weights, target.reshape(out_size, -1), integer_max)
         return target
-    target = np.empty((out_size, work.shape[1], work.shape[2]), dtype=target_dtype)
-    _passes.resample_columns(source.reshape(source.shape[0], -1), table.first, weights,
-                             target.reshape(out_size, -1), integer_max)
+    source = _padded_lines(work, axis, table, boundary, cval, float_dtype)
+    if axis == 1:
+        _passes.resample_rows(source, table.first, weights, target, integer_max)
+    else:
+        _passes.resample_columns(source.reshape(source.shape[0], -1), table.first, weights,
+                                 target.reshape(out_size, -1), integer_max)
     return target
 
 

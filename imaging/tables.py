@@ -141,6 +141,29 @@ def axis_table(in_size: int, out_size: int, kernel, boundary: str = "edge", anti
                      tuple(kernel.prefilter_poles))
 
 
+def boundary_indices(size: int, before: int, after: int, boundary: str) -> np.ndarray:
+    """Source index of every sample of a line extended by ``before`` and ``after`` samples (-1: the constant).
+
+    Vectorised form of the rules in ``BOUNDARIES`` (``edge`` clamps here: it is
+    only used for the prefilter, which needs samples beyond the border).
+    """
+    check_boundary(boundary)
+    positions = np.arange(-before, size + after, dtype=np.int64)
+    if boundary in ("edge", "nearest"):
+        return np.clip(positions, 0, size - 1)
+    if boundary == "wrap":
+        return positions % size
+    if boundary == "reflect":
+        folded = positions % (2 * size)
+        return np.where(folded < size, folded, 2 * size - 1 - folded)
+    if boundary == "mirror":
+        if size == 1:
+            return np.zeros_like(positions)
+        folded = positions % (2 * size - 2)
+        return np.where(folded < size, folded, 2 * size - 2 - folded)
+    return np.where((positions >= 0) & (positions < size), positions, -1)
+
+
 def reference_matrix(in_size: int, out_size: int, kernel, boundary: str = "edge", antialias: bool = True,
                      line_size: int | None = None, offset: int = 0):
     """The slow, obvious form of the same resampling as a dense matrix.
