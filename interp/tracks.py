@@ -690,8 +690,9 @@ class Track:
         width = flat_stack.shape[1]
         taps = self.taps[segment]
         count = segment.shape[0]
-        if rows <= 64 and width >= 16:
+        if rows <= 64 and width >= 16 and count >= 8:
             # A dense (T, rows) weight table times the stack: one pass over the output, done by BLAS.
+            # For a handful of times BLAS's fixed cost dominates and the four-term sum below wins.
             table = np.zeros((count, rows))
             every = np.arange(count)
             for j in range(4):
