@@ -11,44 +11,86 @@ from numba import njit, prange
 
 
 @njit(cache=True, parallel=True)
-def resample_rows(source, first, weights, target, integer_max):
+def resample_rows(source, first, weights, target, rounding):
     """Horizontal pass: ``target[y, i, c] = sum_k weights[i, k] * source[y, first[i] + k, c]``.
 
     source (H, W_in, C) of any dtype (uint8 is read as is, no converted copy),
-    target (H, W_out, C); the sum is in the weights' float type.  With
-    ``integer_max > 0`` the target is an integer image: each sum is rounded to
-    nearest (half up, as Pillow) and clipped to [0, integer_max].  Parallel over rows.
-    Cost: H * W_out * C * taps multiply-adds.
+    target (H, W_out, C); the sum is in the weights' float type.  ``rounding`` =
+    (half, low, high) in that type: with high > 0 the target is an integer image
+    and each sum is rounded half up (as Pillow) and clipped to [low, high].
+    A block of 16 rows is gathered transposed into a cache-sized buffer
+    (W_in, 16 * C), so each weighted sum runs over 16 * C lanes at once
+    (vectorised) rather than one scalar chain per pixel and channel; the sums
+    go to a transposed output block that is written back row by row.
+    Parallel over blocks of rows.  Cost: H * W_out * C * taps multiply-adds.
     """
     rows = source.shape[0]
-    width_out = target.shape[1]
+    width_in = source.shape[1]
     channels = source.shape[2]
+    width_out = target.shape[1]
     taps = weights.shape[1]
-    for y in prange(rows):
+    half, low, high = rounding[0], rounding[1], rounding[2]
+    block = 16
+    blocks = (rows + block - 1) // block
+    for b in prange(blocks):
+        first_row = b * block
+        count = min(rows, first_row + block) - first_row
+        lanes = count * channels
+        lines = np.empty((width_in, lanes), dtype=weights.dtype)
+        for r in range(count):
+            row = source[first_row + r]
+            for x in range(width_in):
+                pixel = row[x]
+                lane = lines[x]
+                for c in range(channels):
+                    lane[r * channels + c] = pixel[c]
+        sums = np.empty((width_out, lanes), dtype=weights.dtype)
         for i in range(width_out):
             start = first[i]
-            for c in range(channels):
-                total = weights[i, 0] * source[y, start, c]
-                for k in range(1, taps):
-                    total += weights[i, k] * source[y, start + k, c]
-                if integer_max > 0:
-                    target[y, i, c] = min(max(np.floor(total + 0.5), 0.0), integer_max)
-                else:
-                    target[y, i, c] = total
+            total = sums[i]
+            weight = weights[i, 0]
+            samples = lines[start]
+            for n in range(lanes):
+                total[n] = weight * samples[n]
+            for k in range(1, taps):
+                weight = weights[i, k]
+                samples = lines[start + k]
+                for n in range(lanes):
+                    total[n] += weight * samples[n]
+        _write_rows(sums, target, first_row, count, half, low, high)
+
+
+@njit(cache=True)
+def _write_rows(sums, target, first_row, count, half, low, high):
+    """Scatter a transposed block (W_out, count * C) back to rows of target, rounding for integer targets."""
+    width_out = target.shape[1]
+    channels = target.shape[2]
+    for r in range(count):
+        out = target[first_row + r]
+        for i in range(width_out):
+            pixel = out[i]
+            total = sums[i]
+            if high > 0:
+                for c in range(channels):
+                    pixel[c] = min(max(np.floor(total[r * channels + c] + half), low), high)
+            else:
+                for c in range(channels):
+                    pixel[c] = total[r * channels + c]
 
 
 @njit(cache=True, parallel=True)
-def resample_columns(source, first, weights, target, integer_max):
+def resample_columns(source, first, weights, target, rounding):
     """Vertical pass: ``target[j, n] = sum_k weights[j, k] * source[first[j] + k, n]``.
 
     source (H_in, N) with N = W * C values per row, target (H_out, N), any dtypes;
-    rounding and clipping as ``resample_rows``.  Parallel over output rows; the
+    ``rounding`` as ``resample_rows``.  Parallel over output rows; the
     inner loop runs along a row (contiguous, vectorised), summing into a row
     buffer of the weights' float type.  Cost: H_out * N * taps multiply-adds.
     """
     rows_out = target.shape[0]
     values = target.shape[1]
     taps = weights.shape[1]
+    half, low, high = rounding[0], rounding[1], rounding[2]
     for j in prange(rows_out):
         start = first[j]
         row = np.empty(values, dtype=weights.dtype)
@@ -61,12 +103,18 @@ def resample_columns(source, first, weights, target, integer_max):
                 line = source[start + k]  # a row view: plain loop indices let LLVM vectorise
                 for n in range(values):
                     row[n] += weight * line[n]
-        if integer_max > 0:
-            for n in range(values):
-                target[j, n] = min(max(np.floor(row[n] + 0.5), 0.0), integer_max)
-        else:
-            for n in range(values):
-                target[j, n] = row[n]
+        _write_line(row, target[j], half, low, high)
+
+
+@njit(cache=True)
+def _write_line(values, out, half, low, high):
+    """out[n] = values[n], rounded half up and clipped to [low, high] when high > 0 (an integer target)."""
+    if high > 0:
+        for n in range(values.shape[0]):
+            out[n] = min(max(np.floor(values[n] + half), low), high)
+    else:
+        for n in range(values.shape[0]):
+            out[n] = values[n]
 
 
 @njit(cache=True)
@@ -107,7 +155,7 @@ def _spline_coefficients(lines, poles, gains):
 
 
 @njit(cache=True, parallel=True)
-def spline_rows(source, indices, poles, gains, cval, first, weights, target, integer_max):
+def spline_rows(source, indices, poles, gains, cval, first, weights, target, rounding):
     """Horizontal pass of the prefiltered B-spline, fused: per block of rows, gather, prefilter, resample.
 
     source (H, W, C) of any dtype; indices (W_padded,) give the source column
@@ -117,7 +165,7 @@ def spline_rows(source, indices, poles, gains, cval, first, weights, target, int
     rows, 16 * C independent lines at once (vectorised), instead of one
     dependent chain per line; then
     ``target[y, i, c] = sum_k weights[i, k] * coefficients[first[i] + k, (y, c)]``,
-    rounded and clipped as ``resample_rows``.  Parallel over blocks of rows.
+    with ``rounding`` as ``resample_rows``.  Parallel over blocks of rows.
     Cost per value: ~4 multiply-adds for the prefilter, taps for the resampling.
     """
     rows = source.shape[0]
@@ -144,9 +192,10 @@ def spline_rows(source, indices, poles, gains, cval, first, weights, target, int
                     for c in range(channels):
                         lane[r * channels + c] = cval
         _spline_coefficients(lines, poles, gains)
-        total = np.empty(lanes, dtype=weights.dtype)
+        sums = np.empty((width_out, lanes), dtype=weights.dtype)
         for i in range(width_out):
             start = first[i]
+            total = sums[i]
             weight = weights[i, 0]
             coefficients = lines[start]
             for n in range(lanes):
@@ -156,18 +205,11 @@ def spline_rows(source, indices, poles, gains, cval, first, weights, target, int
                 coefficients = lines[start + k]
                 for n in range(lanes):
                     total[n] += weight * coefficients[n]
-            for r in range(count):
-                out = target[first_row + r, i]
-                for c in range(channels):
-                    value = total[r * channels + c]
-                    if integer_max > 0:
-                        out[c] = min(max(np.floor(value + 0.5), 0.0), integer_max)
-                    else:
-                        out[c] = value
+        _write_rows(sums, target, first_row, count, rounding[0], rounding[1], rounding[2])
 
 
 @njit(cache=True, parallel=True)
-def spline_columns(source, indices, poles, gains, cval, first, weights, target, integer_max):
+def spline_columns(source, indices, poles, gains, cval, first, weights, target, rounding):
     """Vertical pass of the prefiltered B-spline, fused, on source (H, N) into target (H_out, N).
 
     Parallel over blocks of 64 columns: each thread gathers its block down the
@@ -179,6 +221,7 @@ def spline_columns(source, indices, poles, gains, cval, first, weights, target, 
     values = source.shape[1]
     rows_out = target.shape[0]
     taps = weights.shape[1]
+    half, low, high = rounding[0], rounding[1], rounding[2]
     block = 64
     blocks = (values + block - 1) // block
     for b in prange(blocks):
@@ -208,10 +251,4 @@ def spline_columns(source, indices, poles, gains, cval, first, weights, target, 
                 coefficients = lines[start + k]
                 for n in range(width):
                     total[n] += weight * coefficients[n]
-            out = target[j, lo:lo + width]
-            if integer_max > 0:
-                for n in range(width):
-                    out[n] = min(max(np.floor(total[n] + 0.5), 0.0), integer_max)
-            else:
-                for n in range(width):
-                    out[n] = total[n]
+            _write_line(total, target[j, lo:lo + width], half, low, high)

@@ -268,7 +268,8 @@ def resample_axis(work: np.ndarray, axis: int, out_size: int, kernel, boundary: 
     in_size = work.shape[axis]
     table = axis_table(in_size, out_size, kernel, boundary, antialias)
     weights = table.weights.astype(float_dtype)
-    integer_max = _INTEGER_MAX.get(target_dtype, 0.0)
+    # (half, low, high) in the sums' type, so rounding needs no conversion; high = 0: a float target.
+    rounding = np.array([0.5, 0.0, _INTEGER_MAX.get(target_dtype, 0.0)], dtype=float_dtype)
     shape = list(work.shape)
     shape[axis] = out_size
     target = np.empty(shape, dtype=target_dtype)
@@ -278,17 +279,17 @@ def resample_axis(work: np.ndarray, axis: int, out_size: int, kernel, boundary: 
         gains = ((1.0 - poles) * (1.0 - 1.0 / poles)).astype(float_dtype)
         poles = poles.astype(float_dtype)
         if axis == 1:
-            _passes.spline_rows(work, indices, poles, gains, float(cval), table.first, weights, target, integer_max)
+            _passes.spline_rows(work, indices, poles, gains, float(cval), table.first, weights, target, rounding)
         else:
             _passes.spline_columns(work.reshape(in_size, -1), indices, poles, gains, float(cval), table.first,
-                                   weights, target.reshape(out_size, -1), integer_max)
+                                   weights, target.reshape(out_size, -1), rounding)
         return target
     source = _padded_lines(work, axis, table, boundary, cval, float_dtype)
     if axis == 1:
-        _passes.resample_rows(source, table.first, weights, target, integer_max)
+        _passes.resample_rows(source, table.first, weights, target, rounding)
     else:
         _passes.resample_columns(source.reshape(source.shape[0], -1), table.first, weights,
-                                 target.reshape(out_size, -1), integer_max)
+                                 target.reshape(out_size, -1), rounding)
     return target
 
 
