@@ -155,8 +155,13 @@ def _ssim_valid(first, second, channel, taps, c1, c2, target):
 
 
 def _as_planes(array: np.ndarray) -> np.ndarray:
-    """(H, W, C) C-contiguous, with C = 1 for a 2-D image (no copy when already so)."""
-    return np.ascontiguousarray(array if array.ndim == 3 else array[:, :, None])
+    """(H, W, C) C-contiguous, with C = 1 for a 2-D image; uint8 as is, anything else as float64.
+
+    (Two compiled variants of the kernel, not one per dtype and flag.)
+    """
+    planes = array if array.ndim == 3 else array[:, :, None]
+    # Writable too: numba compiles a separate variant for read-only arrays (e.g. np.asarray of a Pillow image).
+    return np.require(planes, dtype=np.uint8 if planes.dtype == np.uint8 else np.float64, requirements=["C", "W"])
 
 
 def _channels(array: np.ndarray):

@@ -154,10 +154,12 @@ def resize(image, size=None, scale=None, kernel="catmull-rom", boundary: str = "
     if linear_light and array.dtype not in _INTEGER_MAX:
         raise ImageError(f"linear_light needs 8- or 16-bit sRGB input, got {array.dtype} (float input is taken as linear)")
 
-    data = np.ascontiguousarray(array if array.ndim == 3 else array[:, :, None])
+    # C-contiguous and writable (numba compiles a separate variant for read-only arrays; a copy only then).
+    data = np.require(array if array.ndim == 3 else array[:, :, None], requirements=["C", "W"])
     float_dtype = np.float64 if array.dtype == np.float64 else np.float32
     # sRGB decoding and premultiplying need a float copy first and a float result to undo them on.
-    converts = linear_light or _has_alpha(channels)
+    # uint16 goes through float32 too: rare enough that one fewer compiled variant per pass is worth a copy.
+    converts = linear_light or _has_alpha(channels) or array.dtype == np.uint16
     work, full = _to_working(array, linear_light) if converts else (data, _INTEGER_MAX.get(array.dtype, 1.0))
     axes = pass_order(data.shape, (out_height, out_width), kernel, antialias)
     for index, axis in enumerate(axes):
@@ -264,7 +266,7 @@ def resample_axis(work: np.ndarray, axis: int, out_size: int, kernel, boundary: 
     """
     float_dtype = np.dtype(float_dtype or (np.float64 if work.dtype == np.float64 else np.float32))
     target_dtype = np.dtype(target_dtype or float_dtype)
-    work = np.ascontiguousarray(work)
+    work = np.require(work, requirements=["C", "W"])
     in_size = work.shape[axis]
     table = axis_table(in_size, out_size, kernel, boundary, antialias)
     weights = table.weights.astype(float_dtype)
