@@ -105,12 +105,12 @@ def to_screen(x, y, z, w, width, height):
     return x_fixed, y_fixed, depth, inv_w, True
 
 
-@njit(cache=True, parallel=True)
-def project_vertices(verts_world, world_to_clip, width, height, guard_x, guard_y,
-                     verts_clip, vert_fixed, vert_zw, vert_code):
-    """Per vertex: ``verts_clip = world_to_clip @ [p, 1]``, its outcode, and (inside the guard band) its
-    fixed-point screen position and ``(depth, 1/w)``.  Parallel over vertices; O(V)."""
-    for vertex in prange(verts_world.shape[0]):
+@njit(cache=True)
+def project_vertex_range(start, stop, verts_world, world_to_clip, width, height, guard_x, guard_y,
+                         verts_clip, vert_fixed, vert_zw, vert_code):
+    """For vertices ``start .. stop-1``: ``verts_clip = world_to_clip @ [p, 1]``, the outcode, and (inside
+    the guard band) the fixed-point screen position and ``(depth, 1/w)``.  O(stop - start), serial."""
+    for vertex in range(start, stop):
         px = verts_world[vertex, 0]
         py = verts_world[vertex, 1]
         pz = verts_world[vertex, 2]
@@ -132,6 +132,17 @@ def project_vertices(verts_world, world_to_clip, width, height, guard_x, guard_y
         vert_zw[vertex, 0] = depth
         vert_zw[vertex, 1] = inv_w
         vert_code[vertex] = code
+
+
+@njit(cache=True, parallel=True)
+def project_vertices(chunk_count, verts_world, world_to_clip, width, height, guard_x, guard_y,
+                     verts_clip, vert_fixed, vert_zw, vert_code):
+    """``project_vertex_range`` over all vertices in ``chunk_count`` chunks, in parallel."""
+    total = verts_world.shape[0]
+    for chunk in prange(chunk_count):
+        project_vertex_range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count, verts_world,
+                             world_to_clip, width, height, guard_x, guard_y, verts_clip, vert_fixed, vert_zw,
+                             vert_code)
 
 
 @njit(cache=True)

@@ -38,6 +38,8 @@ from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_b
                       sample_trilinear)
 
 TILE_SIZE = 64
+#: Below this many vertices or triangles the setup passes run on the calling thread.
+PARALLEL_MIN = 16384
 SHADE_NONE, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG = 0, 1, 2, 3
 STATUS_CULLED, STATUS_DRAW, STATUS_CLIP = 0, 1, 2
 HALF = SUBPIXEL_ONE // 2
@@ -64,14 +66,23 @@ def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
 
 
 @njit(cache=True, parallel=True)
-def setup_triangles(triangles, vert_fixed, vert_code, width, height, cull_backfaces, status, bbox):
-    """Classify every triangle (parallel): culled, drawn as is, or sent to the clipper; store its pixel bbox.
+def setup_triangles(chunk_count, triangles, vert_fixed, vert_code, width, height, cull_backfaces, status, bbox):
+    """``setup_triangle_range`` over all triangles in ``chunk_count`` chunks, in parallel."""
+    total = triangles.shape[0]
+    for chunk in prange(chunk_count):
+        setup_triangle_range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count, triangles,
+                             vert_fixed, vert_code, width, height, cull_backfaces, status, bbox)
+
+
+@njit(cache=True)
+def setup_triangle_range(start, stop, triangles, vert_fixed, vert_code, width, height, cull_backfaces, status, bbox):
+    """Classify triangles ``start .. stop-1``: culled, drawn as is, or sent to the clipper; store the pixel bbox.
 
     Culled: a non-finite vertex, all three vertices outside one plane of the view
     volume, zero area in fixed point, back-facing (when culling), or no pixel
-    centre inside its bounding box.  O(T).
+    centre inside its bounding box.  O(stop - start), serial.
     """
-    for tri in prange(triangles.shape[0]):
+    for tri in range(start, stop):
         a = triangles[tri, 0]
         b = triangles[tri, 1]
         c = triangles[tri, 2]
@@ -180,43 +191,57 @@ def _prim_bbox(prim, status, bbox, extra_bbox, triangle_count):
     return True, extra_bbox[extra, 0], extra_bbox[extra, 1], extra_bbox[extra, 2], extra_bbox[extra, 3]
 
 
-@njit(cache=True, parallel=True)
-def bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, tile_count, chunk_count):
-    """``counts[chunk, tile]``: how many primitives of each chunk touch each tile (parallel over chunks)."""
+@njit(cache=True)
+def _count_chunk(chunk, chunk_count, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts):
     triangle_count = status.shape[0]
     total = triangle_count + extra_count
-    counts = np.zeros((chunk_count, tile_count), np.int64)
-    for chunk in prange(chunk_count):
-        start = total * chunk // chunk_count
-        stop = total * (chunk + 1) // chunk_count
-        for prim in range(start, stop):
-            drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
-            if drawn:
-                for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
-                    for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
-                        counts[chunk, tile_y * tiles_x + tile_x] += 1
-    return counts
+    for prim in range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count):
+        drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
+        if drawn:
+            for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
+                for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
+                    counts[chunk, tile_y * tiles_x + tile_x] += 1
+
+
+@njit(cache=True)
+def _fill_chunk(chunk, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims):
+    triangle_count = status.shape[0]
+    total = triangle_count + extra_count
+    chunk_count = offsets.shape[0]
+    cursor = offsets[chunk].copy()
+    for prim in range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count):
+        drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
+        if drawn:
+            for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
+                for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
+                    tile = tile_y * tiles_x + tile_x
+                    tile_prims[cursor[tile]] = prim
+                    cursor[tile] += 1
+
+
+@njit(cache=True, parallel=True)
+def bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts):
+    """``counts[chunk, tile]``: how many primitives of each chunk touch each tile (parallel over chunks)."""
+    for chunk in prange(counts.shape[0]):
+        _count_chunk(chunk, counts.shape[0], status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts)
 
 
 @njit(cache=True, parallel=True)
 def bin_fill(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims):
     """Write each primitive's index into the lists of the tiles it touches; ``offsets[chunk, tile]`` is
     where that chunk's part of the tile's list starts, so the lists keep submission order."""
-    triangle_count = status.shape[0]
-    total = triangle_count + extra_count
-    chunk_count = offsets.shape[0]
-    for chunk in prange(chunk_count):
-        cursor = offsets[chunk].copy()
-        start = total * chunk // chunk_count
-        stop = total * (chunk + 1) // chunk_count
-        for prim in range(start, stop):
-            drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
-            if drawn:
-                for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
-                    for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
-                        tile = tile_y * tiles_x + tile_x
-                        tile_prims[cursor[tile]] = prim
-                        cursor[tile] += 1
+    for chunk in prange(offsets.shape[0]):
+        _fill_chunk(chunk, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
+
+
+@njit(cache=True)
+def bin_serial(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts, pass_number, offsets, tile_prims):
+    """Both passes as one chunk on the calling thread (pass 0: count, pass 1: fill): for small meshes
+    waking the thread pool costs more than the work."""
+    if pass_number == 0:
+        _count_chunk(0, 1, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts)
+    else:
+        _fill_chunk(0, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
 
 
 def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
@@ -225,15 +250,24 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     tiles_x = (width + tile_size - 1) // tile_size
     tiles_y = (height + tile_size - 1) // tile_size
     tile_count = tiles_x * tiles_y
-    chunk_count = max(1, min(4 * get_num_threads(), (status.shape[0] + extra_count) // 1024 + 1))
-    counts = bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, tile_count, chunk_count)
+    total = status.shape[0] + extra_count
+    parallel = total >= PARALLEL_MIN
+    chunk_count = 4 * get_num_threads() if parallel else 1
+    counts = np.zeros((chunk_count, tile_count), np.int64)
+    if parallel:
+        bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts)
+    else:
+        bin_serial(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts, 0, counts, counts[0])
     order = counts.T.ravel()  # tile-major, chunk-minor: chunk 0's primitives first within each tile
     starts = np.zeros(order.size + 1, np.int64)
     np.cumsum(order, out=starts[1:])
     offsets = np.ascontiguousarray(starts[:-1].reshape(tile_count, chunk_count).T)
     tile_start = np.append(starts[:-1:chunk_count], starts[-1]) if tile_count else np.zeros(1, np.int64)
     tile_prims = np.empty(int(starts[-1]), np.int64)
-    bin_fill(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
+    if parallel:
+        bin_fill(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
+    else:
+        bin_serial(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts, 1, offsets, tile_prims)
     return tile_start, tile_prims, tiles_x, tiles_y
 
 
@@ -244,24 +278,48 @@ def _is_top_left(dx, dy):
 
 
 @njit(cache=True)
-def _span(edge_at_first, step, first_k, last_k):
-    """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0`` (floor division is
-    Python's, with and without the JIT); an empty span comes back with ``first_k > last_k``."""
+def _span(edge_at_first, step, inv_step, first_k, last_k):
+    """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
+
+    The bound ``-edge / step`` is estimated in floating point (``inv_step = 1 / step``,
+    no integer division in the row loop) and then corrected with exact integer
+    tests, so the span is the one the per-pixel test would give.  An empty span
+    comes back with ``first_k > last_k``.
+    """
     if step > 0:
-        first_k = max(first_k, -(edge_at_first // step))
+        estimate = -edge_at_first * inv_step
+        k = last_k + 1
+        if estimate < last_k + 1:
+            k = first_k if estimate < first_k else np.int64(np.ceil(estimate))
+        while k > first_k and edge_at_first + (k - 1) * step >= 0:
+            k -= 1
+        while k <= last_k and edge_at_first + k * step < 0:
+            k += 1
+        first_k = k
     elif step < 0:
-        last_k = min(last_k, edge_at_first // (-step))
+        estimate = -edge_at_first * inv_step
+        k = first_k - 1
+        if estimate > first_k - 1:
+            k = last_k if estimate > last_k else np.int64(np.floor(estimate))
+        while k < last_k and edge_at_first + (k + 1) * step >= 0:
+            k += 1
+        while k >= first_k and edge_at_first + k * step < 0:
+            k -= 1
+        last_k = k
     elif edge_at_first < 0:
         last_k = first_k - 1
     return first_k, last_k
 
 
 @njit(cache=True)
-def _corner_value(prim_is_extra, extra_bary_row, source, k):
-    """Attribute ``source[k']`` of a corner: direct, or mixed by the clip weights (3,) of that corner."""
-    if not prim_is_extra:
-        return source[k]
-    return extra_bary_row[0] * source[0] + extra_bary_row[1] * source[1] + extra_bary_row[2] * source[2]
+def _corner_value(values, source, channel, is_extra, extra_bary, extra, corner):
+    """Attribute ``channel`` at ``corner`` of a primitive: the source triangle's own corner, or for a
+    clipped primitive the mix of the source's three corners by that corner's clip weights."""
+    if not is_extra:
+        return np.float64(values[source, corner, channel])
+    return (extra_bary[extra, corner, 0] * values[source, 0, channel]
+            + extra_bary[extra, corner, 1] * values[source, 1, channel]
+            + extra_bary[extra, corner, 2] * values[source, 2, channel])
 
 
 @njit(cache=True)
@@ -273,6 +331,44 @@ def _clamp_byte(value):
     return np.uint8(np.int64(value + 0.5))
 
 
+@njit(cache=True)
+def _prim_corners(prim, triangle_count, triangles, extra_tris, extra_src, vert_fixed):
+    """Vertices of primitive ``prim`` oriented so that ``area > 0``.
+
+    Returns ``(source, extra, va, vb, vc, kb, kc, ax, ay, bx, by, cx, cy, area)``:
+    the source triangle, the extra index (-1 for a mesh triangle), the vertex
+    indices playing a, b, c, which corner of the primitive plays b and c (a is
+    corner 0), their fixed-point positions and the doubled area (0: degenerate).
+    """
+    if prim >= triangle_count:
+        extra = prim - triangle_count
+        source = extra_src[extra]
+        va = extra_tris[extra, 0]
+        vb = extra_tris[extra, 1]
+        vc = extra_tris[extra, 2]
+    else:
+        extra = -1
+        source = prim
+        va = triangles[prim, 0]
+        vb = triangles[prim, 1]
+        vc = triangles[prim, 2]
+    kb, kc = 1, 2
+    ax = vert_fixed[va, 0]
+    ay = vert_fixed[va, 1]
+    bx = vert_fixed[vb, 0]
+    by = vert_fixed[vb, 1]
+    cx = vert_fixed[vc, 0]
+    cy = vert_fixed[vc, 1]
+    area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    if area < 0:  # front-facing (culling was decided at setup): swap b and c
+        vb, vc = vc, vb
+        kb, kc = kc, kb
+        bx, cx = cx, bx
+        by, cy = cy, by
+        area = -area
+    return source, extra, va, vb, vc, kb, kc, ax, ay, bx, by, cx, cy, area
+
+
 @njit(cache=True, parallel=True)
 def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
                  triangles, extra_tris, extra_src, extra_bary,
@@ -280,210 +376,227 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
                  corner_uvs, tri_material, material_texture, material_colour,
                  shading, tri_intensity, corner_shade, light_direction, ambient,
                  texels, levels, first_level, level_count, texture_filter, texture_wrap,
-                 color, depth, worker_count):
-    """Rasterize every tile's primitives into ``color`` (H, W, 3) uint8 and ``depth`` (H, W) float32.
+                 width, height, background, color, depth, visible):
+    """Rasterize every tile's primitives into ``color`` (H * W * 3,) uint8 and ``depth`` (H * W,) float32,
+    flat views of the (H, W, 3) and (H, W) buffers (one index per pixel, no per-axis wraparound checks).
 
-    Worker ``k`` takes tiles ``k, k + workers, ...`` (interleaved); each tile's
-    pixels are written only by the worker that owns it.  Per primitive: the edge
-    functions at the first pixel centre of its bounding box (clipped to the tile),
-    then integer increments per pixel and per row.  Per covered pixel: depth from
-    ``bary_screen``; if it passes, ``bary_clip``, the attributes, the texel and the
-    shading.  Cost: O(pixels in bounding boxes) + O(covered pixels x filter taps).
+    Call it inside ``numba.parallel_chunksize(1)``: tiles are then handed to the
+    threads one at a time (a thread the OS has put aside does not hold the frame
+    up, and a model in the middle of the image is shared); each tile's pixels are
+    written only by the thread that took it.  Per tile, two passes:
+
+    1. visibility: clear the tile (depth 1); for each primitive in submission
+       order, the edge functions at the first pixel centre of its bounding box
+       (clipped to the tile), exact per-row spans, then integer increments; a
+       covered pixel whose depth (from ``bary_screen``) passes less-than records
+       the primitive in ``visible`` (H * W,) int32;
+    2. shading, once per visible pixel (deferred: with 3-4x overdraw on the jeep
+       most fragments never get textured): the edge functions again (exact
+       integers, so the same ``bary_screen``), ``bary_clip``, the attributes, the
+       texel, the light.  Consecutive pixels of one primitive share its setup.
+
+    Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
     """
-    height = color.shape[0]
-    width = color.shape[1]
     triangle_count = triangles.shape[0]
     tile_count = tiles_x * tiles_y
-    for worker in prange(worker_count):
-        for tile in range(worker, tile_count, worker_count):
-            tile_x0 = (tile % tiles_x) * tile_size
-            tile_y0 = (tile // tiles_x) * tile_size
-            tile_x1 = min(tile_x0 + tile_size, width) - 1
-            tile_y1 = min(tile_y0 + tile_size, height) - 1
-            for item in range(tile_start[tile], tile_start[tile + 1]):
-                prim = tile_prims[item]
-                is_extra = prim >= triangle_count
-                if is_extra:
-                    extra = prim - triangle_count
-                    source = extra_src[extra]
-                    va = extra_tris[extra, 0]
-                    vb = extra_tris[extra, 1]
-                    vc = extra_tris[extra, 2]
-                else:
-                    extra = 0
-                    source = prim
-                    va = triangles[prim, 0]
-                    vb = triangles[prim, 1]
-                    vc = triangles[prim, 2]
-                ka, kb, kc = 0, 1, 2  # which corner of the primitive plays a, b, c
-                ax = vert_fixed[va, 0]
-                ay = vert_fixed[va, 1]
-                bx = vert_fixed[vb, 0]
-                by = vert_fixed[vb, 1]
-                cx = vert_fixed[vc, 0]
-                cy = vert_fixed[vc, 1]
-                area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-                if area == 0:
+    for tile in prange(tile_count):
+        tile_x0 = (tile % tiles_x) * tile_size
+        tile_y0 = (tile // tiles_x) * tile_size
+        tile_x1 = min(tile_x0 + tile_size, width) - 1
+        tile_y1 = min(tile_y0 + tile_size, height) - 1
+        # clear the tile here rather than in numpy: in parallel, and while it is in cache
+        for j in range(tile_y0, tile_y1 + 1):
+            for i in range(tile_x0, tile_x1 + 1):
+                pixel = j * width + i
+                depth[pixel] = 1.0
+                visible[pixel] = -1
+        # -- pass 1: visibility -------------------------------------------------------
+        for item in range(tile_start[tile], tile_start[tile + 1]):
+            prim = tile_prims[item]
+            (source, extra, va, vb, vc, kb, kc,
+             ax, ay, bx, by, cx, cy, area) = _prim_corners(prim, triangle_count, triangles, extra_tris,
+                                                          extra_src, vert_fixed)
+            if area == 0:
+                continue
+            i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
+            i0 = max(i0, tile_x0)
+            j0 = max(j0, tile_y0)
+            i1 = min(i1, tile_x1)
+            j1 = min(j1, tile_y1)
+            if i0 > i1 or j0 > j1:
+                continue
+            # edge a->b weighs c, b->c weighs a, c->a weighs b
+            bias_ab = 0 if _is_top_left(bx - ax, by - ay) else -1
+            bias_bc = 0 if _is_top_left(cx - bx, cy - by) else -1
+            bias_ca = 0 if _is_top_left(ax - cx, ay - cy) else -1
+            px0 = (np.int64(i0) << SUBPIXEL_BITS) + HALF
+            py0 = (np.int64(j0) << SUBPIXEL_BITS) + HALF
+            row_ab = (bx - ax) * (py0 - ay) - (by - ay) * (px0 - ax)
+            row_bc = (cx - bx) * (py0 - by) - (cy - by) * (px0 - bx)
+            row_ca = (ax - cx) * (py0 - cy) - (ay - cy) * (px0 - cx)
+            step_x_ab = -(by - ay) << SUBPIXEL_BITS
+            step_x_bc = -(cy - by) << SUBPIXEL_BITS
+            step_x_ca = -(ay - cy) << SUBPIXEL_BITS
+            step_y_ab = (bx - ax) << SUBPIXEL_BITS
+            step_y_bc = (cx - bx) << SUBPIXEL_BITS
+            step_y_ca = (ax - cx) << SUBPIXEL_BITS
+            inv_area = 1.0 / np.float64(area)
+            za = vert_zw[va, 0]
+            zb = vert_zw[vb, 0]
+            zc = vert_zw[vc, 0]
+            last = i1 - i0
+            inv_step_ab = 1.0 / step_x_ab if step_x_ab != 0 else 0.0
+            inv_step_bc = 1.0 / step_x_bc if step_x_bc != 0 else 0.0
+            inv_step_ca = 1.0 / step_x_ca if step_x_ca != 0 else 0.0
+            for j in range(j0, j1 + 1):
+                # the row's span where all three biased edge functions are >= 0, in exact integers
+                first_k, last_k = 0, last
+                first_k, last_k = _span(row_ab + bias_ab, step_x_ab, inv_step_ab, first_k, last_k)
+                first_k, last_k = _span(row_bc + bias_bc, step_x_bc, inv_step_bc, first_k, last_k)
+                first_k, last_k = _span(row_ca + bias_ca, step_x_ca, inv_step_ca, first_k, last_k)
+                e_ab = row_ab + first_k * step_x_ab
+                e_bc = row_bc + first_k * step_x_bc
+                e_ca = row_ca + first_k * step_x_ca
+                row_pixel = j * width
+                for i in range(i0 + first_k, i0 + last_k + 1):
+                    pixel = row_pixel + i
+                    la = e_bc * inv_area  # bary_screen
+                    lb = e_ca * inv_area
+                    lc = e_ab * inv_area
+                    z = np.float32(la * za + lb * zb + lc * zc)
+                    if z < depth[pixel]:
+                        depth[pixel] = z
+                        visible[pixel] = prim
+                    e_ab += step_x_ab
+                    e_bc += step_x_bc
+                    e_ca += step_x_ca
+                row_ab += step_y_ab
+                row_bc += step_y_bc
+                row_ca += step_y_ca
+        # -- pass 2: shade each visible pixel once ---------------------------------------
+        current = -1
+        is_extra = False
+        inv_area = 0.0
+        ax = ay = bx = by = cx = cy = np.int64(0)
+        extra = 0
+        source = 0
+        iwa = iwb = iwc = 0.0
+        ua = ub = uc = va_tex = vb_tex = vc_tex = 0.0
+        texture = -1
+        base_r = base_g = base_b = 0.0
+        intensity_flat = 1.0
+        sa = sb = sc = 1.0
+        nax = nay = naz = nbx = nby = nbz = ncx = ncy = ncz = 0.0
+        tex_width = tex_height = 1.0
+        dq_dx = dq_dy = dsu_dx = dsu_dy = dsv_dx = dsv_dy = 0.0
+        for j in range(tile_y0, tile_y1 + 1):
+            for i in range(tile_x0, tile_x1 + 1):
+                pixel = j * width + i
+                prim = visible[pixel]
+                if prim < 0:
+                    color[3 * pixel] = background[0]
+                    color[3 * pixel + 1] = background[1]
+                    color[3 * pixel + 2] = background[2]
                     continue
-                if area < 0:  # front-facing (culling was decided at setup): swap b and c
-                    vb, vc = vc, vb
-                    kb, kc = kc, kb
-                    bx, cx = cx, bx
-                    by, cy = cy, by
-                    area = -area
-                i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
-                i0 = max(i0, tile_x0)
-                j0 = max(j0, tile_y0)
-                i1 = min(i1, tile_x1)
-                j1 = min(j1, tile_y1)
-                if i0 > i1 or j0 > j1:
-                    continue
-                # edge a->b weighs c, b->c weighs a, c->a weighs b
-                bias_ab = 0 if _is_top_left(bx - ax, by - ay) else -1
-                bias_bc = 0 if _is_top_left(cx - bx, cy - by) else -1
-                bias_ca = 0 if _is_top_left(ax - cx, ay - cy) else -1
-                px0 = (np.int64(i0) << SUBPIXEL_BITS) + HALF
-                py0 = (np.int64(j0) << SUBPIXEL_BITS) + HALF
-                row_ab = (bx - ax) * (py0 - ay) - (by - ay) * (px0 - ax)
-                row_bc = (cx - bx) * (py0 - by) - (cy - by) * (px0 - bx)
-                row_ca = (ax - cx) * (py0 - cy) - (ay - cy) * (px0 - cx)
-                step_x_ab = -(by - ay) << SUBPIXEL_BITS
-                step_x_bc = -(cy - by) << SUBPIXEL_BITS
-                step_x_ca = -(ay - cy) << SUBPIXEL_BITS
-                step_y_ab = (bx - ax) << SUBPIXEL_BITS
-                step_y_bc = (cx - bx) << SUBPIXEL_BITS
-                step_y_ca = (ax - cx) << SUBPIXEL_BITS
-                inv_area = 1.0 / np.float64(area)
-                za = vert_zw[va, 0]
-                zb = vert_zw[vb, 0]
-                zc = vert_zw[vc, 0]
-                iwa = vert_zw[va, 1]
-                iwb = vert_zw[vb, 1]
-                iwc = vert_zw[vc, 1]
-                # per-primitive attributes at corners a, b, c
-                bary_a = extra_bary[extra, ka]
-                bary_b = extra_bary[extra, kb]
-                bary_c = extra_bary[extra, kc]
-                uvs = corner_uvs[source]
-                ua = _corner_value(is_extra, bary_a, uvs[:, 0], ka)
-                ub = _corner_value(is_extra, bary_b, uvs[:, 0], kb)
-                uc = _corner_value(is_extra, bary_c, uvs[:, 0], kc)
-                va_tex = _corner_value(is_extra, bary_a, uvs[:, 1], ka)
-                vb_tex = _corner_value(is_extra, bary_b, uvs[:, 1], kb)
-                vc_tex = _corner_value(is_extra, bary_c, uvs[:, 1], kc)
-                material = tri_material[source]
-                texture = material_texture[material] if material >= 0 else -1
-                base_r = material_colour[material, 0] if material >= 0 else 204.0
-                base_g = material_colour[material, 1] if material >= 0 else 204.0
-                base_b = material_colour[material, 2] if material >= 0 else 204.0
-                intensity_flat = 1.0
-                sa, sb, sc = 1.0, 1.0, 1.0
-                nax, nay, naz, nbx, nby, nbz, ncx, ncy, ncz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-                if shading == SHADE_FLAT:
-                    intensity_flat = tri_intensity[source]
-                elif shading == SHADE_GOURAUD:
-                    shade = corner_shade[source]
-                    sa = _corner_value(is_extra, bary_a, shade[:, 0], ka)
-                    sb = _corner_value(is_extra, bary_b, shade[:, 0], kb)
-                    sc = _corner_value(is_extra, bary_c, shade[:, 0], kc)
-                elif shading == SHADE_PHONG:
-                    shade = corner_shade[source]
-                    nax = _corner_value(is_extra, bary_a, shade[:, 0], ka)
-                    nay = _corner_value(is_extra, bary_a, shade[:, 1], ka)
-                    naz = _corner_value(is_extra, bary_a, shade[:, 2], ka)
-                    nbx = _corner_value(is_extra, bary_b, shade[:, 0], kb)
-                    nby = _corner_value(is_extra, bary_b, shade[:, 1], kb)
-                    nbz = _corner_value(is_extra, bary_b, shade[:, 2], kb)
-                    ncx = _corner_value(is_extra, bary_c, shade[:, 0], kc)
-                    ncy = _corner_value(is_extra, bary_c, shade[:, 1], kc)
-                    ncz = _corner_value(is_extra, bary_c, shade[:, 2], kc)
-                # screen derivatives of u/w, v/w, 1/w (for the trilinear footprint)
-                tex_width = 1.0
-                tex_height = 1.0
-                dq_dx = dq_dy = dsu_dx = dsu_dy = dsv_dx = dsv_dy = 0.0
+                if prim != current:  # this primitive's attributes at its corners a, b, c
+                    current = prim
+                    (source, extra, va, vb, vc, kb, kc,
+                     ax, ay, bx, by, cx, cy, area) = _prim_corners(prim, triangle_count, triangles, extra_tris,
+                                                                  extra_src, vert_fixed)
+                    is_extra = extra >= 0
+                    inv_area = 1.0 / np.float64(area)
+                    iwa = vert_zw[va, 1]
+                    iwb = vert_zw[vb, 1]
+                    iwc = vert_zw[vc, 1]
+                    ua = _corner_value(corner_uvs, source, 0, is_extra, extra_bary, extra, 0)
+                    ub = _corner_value(corner_uvs, source, 0, is_extra, extra_bary, extra, kb)
+                    uc = _corner_value(corner_uvs, source, 0, is_extra, extra_bary, extra, kc)
+                    va_tex = _corner_value(corner_uvs, source, 1, is_extra, extra_bary, extra, 0)
+                    vb_tex = _corner_value(corner_uvs, source, 1, is_extra, extra_bary, extra, kb)
+                    vc_tex = _corner_value(corner_uvs, source, 1, is_extra, extra_bary, extra, kc)
+                    material = tri_material[source]
+                    texture = material_texture[material] if material >= 0 else -1
+                    base_r = material_colour[material, 0] if material >= 0 else 204.0
+                    base_g = material_colour[material, 1] if material >= 0 else 204.0
+                    base_b = material_colour[material, 2] if material >= 0 else 204.0
+                    if shading == SHADE_FLAT:
+                        intensity_flat = tri_intensity[source]
+                    elif shading == SHADE_GOURAUD:
+                        sa = _corner_value(corner_shade, source, 0, is_extra, extra_bary, extra, 0)
+                        sb = _corner_value(corner_shade, source, 0, is_extra, extra_bary, extra, kb)
+                        sc = _corner_value(corner_shade, source, 0, is_extra, extra_bary, extra, kc)
+                    elif shading == SHADE_PHONG:
+                        nax = _corner_value(corner_shade, source, 0, is_extra, extra_bary, extra, 0)
+                        nay = _corner_value(corner_shade, source, 1, is_extra, extra_bary, extra, 0)
+                        naz = _corner_value(corner_shade, source, 2, is_extra, extra_bary, extra, 0)
+                        nbx = _corner_value(corner_shade, source, 0, is_extra, extra_bary, extra, kb)
+                        nby = _corner_value(corner_shade, source, 1, is_extra, extra_bary, extra, kb)
+                        nbz = _corner_value(corner_shade, source, 2, is_extra, extra_bary, extra, kb)
+                        ncx = _corner_value(corner_shade, source, 0, is_extra, extra_bary, extra, kc)
+                        ncy = _corner_value(corner_shade, source, 1, is_extra, extra_bary, extra, kc)
+                        ncz = _corner_value(corner_shade, source, 2, is_extra, extra_bary, extra, kc)
+                    if texture >= 0:
+                        tex_width = np.float64(levels[first_level[texture], 1])
+                        tex_height = np.float64(levels[first_level[texture], 2])
+                        if texture_filter > FILTER_BILINEAR:
+                            # screen derivatives of u/w, v/w, 1/w for the trilinear footprint
+                            dla_dx = (-(cy - by) << SUBPIXEL_BITS) * inv_area
+                            dlb_dx = (-(ay - cy) << SUBPIXEL_BITS) * inv_area
+                            dlc_dx = (-(by - ay) << SUBPIXEL_BITS) * inv_area
+                            dla_dy = ((cx - bx) << SUBPIXEL_BITS) * inv_area
+                            dlb_dy = ((ax - cx) << SUBPIXEL_BITS) * inv_area
+                            dlc_dy = ((bx - ax) << SUBPIXEL_BITS) * inv_area
+                            dq_dx = dla_dx * iwa + dlb_dx * iwb + dlc_dx * iwc
+                            dq_dy = dla_dy * iwa + dlb_dy * iwb + dlc_dy * iwc
+                            dsu_dx = dla_dx * iwa * ua + dlb_dx * iwb * ub + dlc_dx * iwc * uc
+                            dsu_dy = dla_dy * iwa * ua + dlb_dy * iwb * ub + dlc_dy * iwc * uc
+                            dsv_dx = dla_dx * iwa * va_tex + dlb_dx * iwb * vb_tex + dlc_dx * iwc * vc_tex
+                            dsv_dy = dla_dy * iwa * va_tex + dlb_dy * iwb * vb_tex + dlc_dy * iwc * vc_tex
+                px = (np.int64(i) << SUBPIXEL_BITS) + HALF
+                py = (np.int64(j) << SUBPIXEL_BITS) + HALF
+                la = ((cx - bx) * (py - by) - (cy - by) * (px - bx)) * inv_area  # bary_screen, as in pass 1
+                lb = ((ax - cx) * (py - cy) - (ay - cy) * (px - cx)) * inv_area
+                lc = ((bx - ax) * (py - ay) - (by - ay) * (px - ax)) * inv_area
+                wa = la * iwa
+                wb = lb * iwb
+                wc = lc * iwc
+                q = wa + wb + wc
+                inv_q = 1.0 / q
+                ca = wa * inv_q  # bary_clip
+                cb = wb * inv_q
+                cc = wc * inv_q
                 if texture >= 0:
-                    tex_width = np.float64(levels[first_level[texture], 1])
-                    tex_height = np.float64(levels[first_level[texture], 2])
-                    if texture_filter > FILTER_BILINEAR:
-                        dla_dx = step_x_bc * inv_area
-                        dlb_dx = step_x_ca * inv_area
-                        dlc_dx = step_x_ab * inv_area
-                        dla_dy = step_y_bc * inv_area
-                        dlb_dy = step_y_ca * inv_area
-                        dlc_dy = step_y_ab * inv_area
-                        dq_dx = dla_dx * iwa + dlb_dx * iwb + dlc_dx * iwc
-                        dq_dy = dla_dy * iwa + dlb_dy * iwb + dlc_dy * iwc
-                        dsu_dx = dla_dx * iwa * ua + dlb_dx * iwb * ub + dlc_dx * iwc * uc
-                        dsu_dy = dla_dy * iwa * ua + dlb_dy * iwb * ub + dlc_dy * iwc * uc
-                        dsv_dx = dla_dx * iwa * va_tex + dlb_dx * iwb * vb_tex + dlc_dx * iwc * vc_tex
-                        dsv_dy = dla_dy * iwa * va_tex + dlb_dy * iwb * vb_tex + dlc_dy * iwc * vc_tex
-                last = i1 - i0
-                for j in range(j0, j1 + 1):
-                    # the row's span where all three biased edge functions are >= 0, in exact integers:
-                    # e + k step >= 0  <=>  k >= ceil(-e / step) (step > 0)  or  k <= floor(e / -step) (step < 0)
-                    first_k, last_k = 0, last
-                    first_k, last_k = _span(row_ab + bias_ab, step_x_ab, first_k, last_k)
-                    first_k, last_k = _span(row_bc + bias_bc, step_x_bc, first_k, last_k)
-                    first_k, last_k = _span(row_ca + bias_ca, step_x_ca, first_k, last_k)
-                    e_ab = row_ab + first_k * step_x_ab
-                    e_bc = row_bc + first_k * step_x_bc
-                    e_ca = row_ca + first_k * step_x_ca
-                    for i in range(i0 + first_k, i0 + last_k + 1):
-                        la = e_bc * inv_area
-                        lb = e_ca * inv_area
-                        lc = e_ab * inv_area
-                        z = np.float32(la * za + lb * zb + lc * zc)
-                        if z < depth[j, i]:
-                            depth[j, i] = z
-                            wa = la * iwa
-                            wb = lb * iwb
-                            wc = lc * iwc
-                            q = wa + wb + wc
-                            inv_q = 1.0 / q
-                            ca = wa * inv_q  # bary_clip
-                            cb = wb * inv_q
-                            cc = wc * inv_q
-                            if texture >= 0:
-                                u = ca * ua + cb * ub + cc * uc
-                                v = ca * va_tex + cb * vb_tex + cc * vc_tex
-                                if texture_filter == FILTER_NEAREST:
-                                    red, green, blue = sample_nearest(texels, levels, first_level[texture], u, v,
-                                                                      texture_wrap)
-                                elif texture_filter == FILTER_BILINEAR:
-                                    red, green, blue = sample_bilinear(texels, levels, first_level[texture], u, v,
-                                                                       texture_wrap)
-                                else:
-                                    du_dx = (dsu_dx - u * dq_dx) * inv_q
-                                    du_dy = (dsu_dy - u * dq_dy) * inv_q
-                                    dv_dx = (dsv_dx - v * dq_dx) * inv_q
-                                    dv_dy = (dsv_dy - v * dq_dy) * inv_q
-                                    lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, tex_width, tex_height)
-                                    red, green, blue = sample_trilinear(texels, levels, first_level[texture],
-                                                                        level_count[texture], u, v, lod,
-                                                                        texture_wrap)
-                            else:
-                                red, green, blue = base_r, base_g, base_b
-                            intensity = 1.0
-                            if shading == SHADE_FLAT:
-                                intensity = intensity_flat
-                            elif shading == SHADE_GOURAUD:
-                                intensity = ca * sa + cb * sb + cc * sc
-                            elif shading == SHADE_PHONG:
-                                nx = ca * nax + cb * nbx + cc * ncx
-                                ny = ca * nay + cb * nby + cc * ncy
-                                nz = ca * naz + cb * nbz + cc * ncz
-                                length = np.sqrt(nx * nx + ny * ny + nz * nz)
-                                lambert = 0.0
-                                if length > 0.0:
-                                    lambert = (nx * light_direction[0] + ny * light_direction[1]
-                                               + nz * light_direction[2]) / length
-                                intensity = ambient + (1.0 - ambient) * max(lambert, 0.0)
-                            color[j, i, 0] = _clamp_byte(red * intensity)
-                            color[j, i, 1] = _clamp_byte(green * intensity)
-                            color[j, i, 2] = _clamp_byte(blue * intensity)
-                        e_ab += step_x_ab
-                        e_bc += step_x_bc
-                        e_ca += step_x_ca
-                    row_ab += step_y_ab
-                    row_bc += step_y_bc
-                    row_ca += step_y_ca
+                    u = ca * ua + cb * ub + cc * uc
+                    v = ca * va_tex + cb * vb_tex + cc * vc_tex
+                    if texture_filter == FILTER_NEAREST:
+                        red, green, blue = sample_nearest(texels, levels, first_level[texture], u, v, texture_wrap)
+                    elif texture_filter == FILTER_BILINEAR:
+                        red, green, blue = sample_bilinear(texels, levels, first_level[texture], u, v, texture_wrap)
+                    else:
+                        du_dx = (dsu_dx - u * dq_dx) * inv_q
+                        du_dy = (dsu_dy - u * dq_dy) * inv_q
+                        dv_dx = (dsv_dx - v * dq_dx) * inv_q
+                        dv_dy = (dsv_dy - v * dq_dy) * inv_q
+                        lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, tex_width, tex_height)
+                        red, green, blue = sample_trilinear(texels, levels, first_level[texture],
+                                                            level_count[texture], u, v, lod, texture_wrap)
+                else:
+                    red, green, blue = base_r, base_g, base_b
+                intensity = 1.0
+                if shading == SHADE_FLAT:
+                    intensity = intensity_flat
+                elif shading == SHADE_GOURAUD:
+                    intensity = ca * sa + cb * sb + cc * sc
+                elif shading == SHADE_PHONG:
+                    nx = ca * nax + cb * nbx + cc * ncx
+                    ny = ca * nay + cb * nby + cc * ncy
+                    nz = ca * naz + cb * nbz + cc * ncz
+                    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+                    lambert = 0.0
+                    if length > 0.0:
+                        lambert = (nx * light_direction[0] + ny * light_direction[1]
+                                   + nz * light_direction[2]) / length
+                    intensity = ambient + (1.0 - ambient) * max(lambert, 0.0)
+                color[3 * pixel] = _clamp_byte(red * intensity)
+                color[3 * pixel + 1] = _clamp_byte(green * intensity)
+                color[3 * pixel + 2] = _clamp_byte(blue * intensity)

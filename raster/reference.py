@@ -84,6 +84,8 @@ def _sample(levels: list[np.ndarray], level: np.ndarray, u, v, filter_name, wrap
     """Texels for arrays of (u, v) on per-pixel levels: nearest or bilinear, repeat or clamp."""
     u = np.clip(np.nan_to_num(u, nan=0.0), -UV_LIMIT, UV_LIMIT)
     v = np.clip(np.nan_to_num(v, nan=0.0), -UV_LIMIT, UV_LIMIT)
+    if wrap == "repeat":  # the fractional part; indices then reach at most one texel past an edge
+        u, v = u - np.floor(u), v - np.floor(v)
     result = np.zeros(u.shape + (3,))
     for index in np.unique(level):
         image = levels[index].astype(np.float64)
@@ -91,7 +93,7 @@ def _sample(levels: list[np.ndarray], level: np.ndarray, u, v, filter_name, wrap
         here = level == index
 
         def fix(k, size):
-            return k % size if wrap == "repeat" else np.clip(k, 0, size - 1)
+            return np.where(k < 0, k + size, np.where(k >= size, k - size, k)) if wrap == "repeat" else np.clip(k, 0, size - 1)
 
         if filter_name == "nearest":
             column = fix(np.floor(u[here] * width).astype(np.int64), width)

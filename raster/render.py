@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import get_num_threads
+from numba import get_num_threads, parallel_chunksize
 
 from . import clip as clip_module
 from . import rasterize
@@ -154,6 +154,9 @@ class Renderer:
         colours = [np.asarray(m.diffuse, dtype=np.float64)[:3] * 255.0 for m in mesh.materials]
         self.material_colour = np.asarray(colours + [[204.0, 204.0, 204.0]], dtype=np.float64).reshape(-1, 3)
         self._scratch: _Scratch | None = None
+        self._background = np.asarray(self.settings.background, dtype=np.uint8)
+        self._camera_key = None
+        self._camera_matrix = None
 
     # -- one frame -------------------------------------------------------------------------
 
@@ -169,6 +172,14 @@ class Renderer:
                 bbox=np.empty((triangle_count, 4), np.int32),
             )
         return self._scratch
+
+    def _world_to_clip(self, camera: Camera, width: int, height: int) -> np.ndarray:
+        """``camera.view_projection``, kept while the same camera is rendered again (a look-at costs ~0.3 ms)."""
+        key = (camera, width, height)
+        if self._camera_key != key:
+            self._camera_matrix = np.ascontiguousarray(camera.view_projection(width / height))
+            self._camera_key = key
+        return self._camera_matrix
 
     def _shading_inputs(self, verts_world, part_normal_matrices, light):
         shading = self.settings.shading
@@ -206,14 +217,24 @@ class Renderer:
             raise RenderError(f"verts_world must have shape ({self.mesh.vertex_count}, 3), got {verts_world.shape}")
         factor = settings.ssaa
         width, height = settings.width * factor, settings.height * factor
-        world_to_clip = np.ascontiguousarray(camera.view_projection(width / height))
+        world_to_clip = self._world_to_clip(camera, width, height)
         guard_x, guard_y = clip_module.guard_factors(width, height)
         scratch = self._scratch_arrays()
-        clip_module.project_vertices(verts_world, world_to_clip, width, height, guard_x, guard_y,
-                                     scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
+        vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
+        chunks = 4 * get_num_threads()
+        projected = (verts_world, world_to_clip, width, height, guard_x, guard_y,
+                     scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
+        if vertex_count >= rasterize.PARALLEL_MIN:
+            clip_module.project_vertices(chunks, *projected)
+        else:
+            clip_module.project_vertex_range(0, vertex_count, *projected)
         cull = bool(settings.cull_backfaces)
-        rasterize.setup_triangles(self.triangles, scratch.vert_fixed, scratch.vert_code, width, height, cull,
-                                  scratch.status, scratch.bbox)
+        classified = (self.triangles, scratch.vert_fixed, scratch.vert_code, width, height, cull,
+                      scratch.status, scratch.bbox)
+        if triangle_count >= rasterize.PARALLEL_MIN:
+            rasterize.setup_triangles(chunks, *classified)
+        else:
+            rasterize.setup_triangle_range(0, triangle_count, *classified)
         vert_fixed, vert_zw = scratch.vert_fixed, scratch.vert_zw
         clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
         capacity = clip_list.size
@@ -237,18 +258,18 @@ class Renderer:
         light = np.asarray(settings.light_direction, dtype=np.float64)
         light = light / np.linalg.norm(light)
         shading, tri_intensity, corner_shade = self._shading_inputs(verts_world, part_normal_matrices, light)
-        color = np.empty((height, width, 3), np.uint8)
-        color[:] = np.asarray(settings.background, dtype=np.uint8)
-        depth = np.ones((height, width), np.float32)
+        color = np.empty((height, width, 3), np.uint8)  # cleared tile by tile in raster_tiles
+        depth = np.empty((height, width), np.float32)
         atlas = self.atlas
-        rasterize.raster_tiles(
-            tile_start, tile_prims, tiles_x, tiles_y, tile_size,
-            self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw,
-            self.corner_uvs, self.tri_material, self.material_texture, self.material_colour,
-            shading, tri_intensity, corner_shade, light, float(settings.ambient),
-            atlas.texels, atlas.levels, atlas.first_level, atlas.level_count,
-            FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
-            color, depth, get_num_threads())
+        with parallel_chunksize(1):  # tiles go to whichever thread is free (see raster_tiles)
+            rasterize.raster_tiles(
+                tile_start, tile_prims, tiles_x, tiles_y, tile_size,
+                self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw,
+                self.corner_uvs, self.tri_material, self.material_texture, self.material_colour,
+                shading, tri_intensity, corner_shade, light, float(settings.ambient),
+                atlas.texels, atlas.levels, atlas.first_level, atlas.level_count,
+                FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
+                width, height, self._background, color.reshape(-1), depth.reshape(-1), np.empty(width * height, np.int32))
         if factor > 1:
             color = downsample_ssaa(color, factor, settings.width, settings.height)
             if want_depth:

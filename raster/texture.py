@@ -8,9 +8,10 @@ is at the top.  A level of ``width x height`` texels has texel centres at::
     t = (1 - v) * height - 0.5 (row, continuous)
 
 so nearest sampling reads column ``floor(u * width)``, row ``floor((1 - v) * height)``,
-and bilinear blends the four texels around ``(s, t)``.  Wrap modes act on texel
-indices: ``repeat`` takes them modulo the size, ``clamp`` clamps them to the edge
-(GL_CLAMP_TO_EDGE).  Out-of-range reads are never silently black.
+and bilinear blends the four texels around ``(s, t)``.  ``repeat`` first takes the
+fractional part of ``u`` and ``v`` (then a neighbour index one past an edge wraps
+to the other edge), ``clamp`` clamps texel indices to the edge (GL_CLAMP_TO_EDGE).
+Out-of-range reads are never silently black.
 
 Trilinear (GL_LINEAR_MIPMAP_LINEAR): level of detail ``lod = log2(rho)`` with
 ``rho`` the longer screen-space footprint of one pixel in level-0 texels; for
@@ -128,9 +129,25 @@ def _safe_coordinate(value):
 
 
 @njit(cache=True)
-def _wrap_index(index, size, wrap):
+def _wrap_coordinate(value, wrap):
+    """``repeat``: the fractional part ``value - floor(value)`` in [0, 1] (1 only by rounding, for a tiny
+    negative value); ``clamp``: the value as is (the indices are clamped).  No integer modulo: it is
+    by far the slowest instruction of a texel fetch."""
+    value = _safe_coordinate(value)
     if wrap == WRAP_REPEAT:
-        return index % size  # numba and Python: result in [0, size) for size > 0
+        return value - np.floor(value)
+    return value
+
+
+@njit(cache=True)
+def _fix_index(index, size, wrap):
+    """An index at most one period outside ``[0, size)`` (repeat), or anywhere (clamp), brought inside."""
+    if wrap == WRAP_REPEAT:
+        if index < 0:
+            return index + size
+        if index >= size:
+            return index - size
+        return index
     if index < 0:
         return 0
     if index >= size:
@@ -140,34 +157,38 @@ def _wrap_index(index, size, wrap):
 
 @njit(cache=True)
 def sample_nearest(texels, levels, level, u, v, wrap):
-    """The texel containing ``(u, v)`` on one level: (r, g, b) floats 0..255."""
+    """The texel containing ``(u, v)`` on one level: (r, g, b) floats 0..255.
+
+    ``column = floor(u' width)``, ``row = floor((1 - v') height)`` with ``u', v'`` the
+    wrapped coordinates, then brought inside the level (a coordinate of exactly 1
+    after wrapping reads the first texel, as repeat should)."""
     offset = levels[level, 0]
     width = levels[level, 1]
     height = levels[level, 2]
-    column = _wrap_index(np.int64(np.floor(_safe_coordinate(u) * width)), width, wrap)
-    row = _wrap_index(np.int64(np.floor((1.0 - _safe_coordinate(v)) * height)), height, wrap)
+    column = _fix_index(np.int64(np.floor(_wrap_coordinate(u, wrap) * width)), width, wrap)
+    row = _fix_index(np.int64(np.floor((1.0 - _wrap_coordinate(v, wrap)) * height)), height, wrap)
     index = offset + row * width + column
     return np.float64(texels[index, 0]), np.float64(texels[index, 1]), np.float64(texels[index, 2])
 
 
 @njit(cache=True)
 def sample_bilinear(texels, levels, level, u, v, wrap):
-    """Bilinear blend of the 4 texel centres around ``(s, t) = (u W - 1/2, (1 - v) H - 1/2)``."""
+    """Bilinear blend of the 4 texel centres around ``(s, t) = (u' W - 1/2, (1 - v') H - 1/2)``."""
     offset = levels[level, 0]
     width = levels[level, 1]
     height = levels[level, 2]
-    s = _safe_coordinate(u) * width - 0.5
-    t = (1.0 - _safe_coordinate(v)) * height - 0.5
+    s = _wrap_coordinate(u, wrap) * width - 0.5
+    t = (1.0 - _wrap_coordinate(v, wrap)) * height - 0.5
     s_floor = np.floor(s)
     t_floor = np.floor(t)
     fs = s - s_floor
     ft = t - t_floor
     column0 = np.int64(s_floor)
     row0 = np.int64(t_floor)
-    column1 = _wrap_index(column0 + 1, width, wrap)
-    row1 = _wrap_index(row0 + 1, height, wrap)
-    column0 = _wrap_index(column0, width, wrap)
-    row0 = _wrap_index(row0, height, wrap)
+    column1 = _fix_index(column0 + 1, width, wrap)
+    row1 = _fix_index(row0 + 1, height, wrap)
+    column0 = _fix_index(column0, width, wrap)
+    row0 = _fix_index(row0, height, wrap)
     i00 = offset + row0 * width + column0
     i01 = offset + row0 * width + column1
     i10 = offset + row1 * width + column0
