@@ -27,6 +27,7 @@ Gaussian, the five moments in one fused pass), float64.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -89,69 +90,104 @@ def gaussian_taps(sigma: float = SSIM_SIGMA, truncate: float = SSIM_TRUNCATE) ->
     return taps / taps.sum()
 
 
-@njit(cache=True, parallel=True)
-def _ssim_valid(first, second, channel, taps, c1, c2, target):
-    """SSIM map of one channel where the whole window fits: target is (H - 2r, W - 2r).
+@njit(cache=True)
+def _row_moments(first, second, y, channel, taps, signal, out):
+    """Horizontal Gaussian of a, b, a^2, b^2, ab along input row ``y`` into out (5, W - 2r).
 
-    first, second: (H, W, C) of any dtype, read as float64.  Horizontal pass: per
-    row, the five signals a, b, a^2, b^2, ab, each filtered by the symmetric
-    Gaussian (``w_r s[x + r] + sum_{k<r} w_k (s[x + k] + s[x + 2r - k])``, so 6
-    multiplies for 11 taps), parallel over rows.  Vertical pass: the same down the
-    columns, combined into SSIM on the fly, parallel over output rows.  The inner
-    loops run along rows (contiguous, vectorised).
+    The symmetric window costs 6 multiplies for 11 taps:
+    ``w_r s[x + r] + sum_{k<r} w_k (s[x + k] + s[x + 2r - k])``.  Views with the
+    offsets folded in keep the loop indices plain, so LLVM vectorises them.
     """
-    rows = first.shape[0]
     width = first.shape[1]
     size = taps.shape[0]
     radius = size // 2
-    rows_out = target.shape[0]
-    width_out = target.shape[1]
+    width_out = out.shape[1]
     centre = taps[radius]
-    moments = np.empty((rows, 5, width_out))
-    for y in prange(rows):
-        signal = np.empty((5, width))
-        for x in range(width):
-            value_a = np.float64(first[y, x, channel])
-            value_b = np.float64(second[y, x, channel])
-            signal[0, x] = value_a
-            signal[1, x] = value_b
-            signal[2, x] = value_a * value_a
-            signal[3, x] = value_b * value_b
-            signal[4, x] = value_a * value_b
-        # Views with offsets folded in: plain loop indices let LLVM vectorise (no negative-index checks).
-        for m in range(5):
-            out = moments[y, m]
-            middle = signal[m, radius:radius + width_out]
-            for x in range(width_out):
-                out[x] = centre * middle[x]
-            for k in range(radius):
-                weight = taps[k]
-                left = signal[m, k:k + width_out]
-                right = signal[m, size - 1 - k:size - 1 - k + width_out]
-                for x in range(width_out):
-                    out[x] += weight * (left[x] + right[x])
-    for y in prange(rows_out):
-        sums = np.empty((5, width_out))
-        for m in range(5):
-            total = sums[m]
-            middle = moments[y + radius, m]
-            for x in range(width_out):
-                total[x] = centre * middle[x]
-            for k in range(radius):
-                weight = taps[k]
-                above = moments[y + k, m]
-                below = moments[y + size - 1 - k, m]
-                for x in range(width_out):
-                    total[x] += weight * (above[x] + below[x])
+    row_a = first[y]
+    row_b = second[y]
+    for x in range(width):
+        value_a = np.float64(row_a[x, channel])
+        value_b = np.float64(row_b[x, channel])
+        signal[0, x] = value_a
+        signal[1, x] = value_b
+        signal[2, x] = value_a * value_a
+        signal[3, x] = value_b * value_b
+        signal[4, x] = value_a * value_b
+    for m in range(5):
+        moments = out[m]
+        middle = signal[m, radius:radius + width_out]
         for x in range(width_out):
-            mean_a = sums[0, x]
-            mean_b = sums[1, x]
-            var_a = sums[2, x] - mean_a * mean_a
-            var_b = sums[3, x] - mean_b * mean_b
-            covariance = sums[4, x] - mean_a * mean_b
-            numerator = (2.0 * mean_a * mean_b + c1) * (2.0 * covariance + c2)
-            denominator = (mean_a * mean_a + mean_b * mean_b + c1) * (var_a + var_b + c2)
-            target[y, x] = numerator / denominator
+            moments[x] = centre * middle[x]
+        for k in range(radius):
+            weight = taps[k]
+            left = signal[m, k:k + width_out]
+            right = signal[m, size - 1 - k:size - 1 - k + width_out]
+            for x in range(width_out):
+                moments[x] += weight * (left[x] + right[x])
+
+
+@njit(cache=True, parallel=True)
+def _ssim_valid(first, second, taps, c1, c2, target, chunks):
+    """SSIM map where the whole window fits: first, second (H, W, C) -> target (C, H - 2r, W - 2r).
+
+    Each of ``chunks`` threads takes a band of output rows and walks down it with
+    a ring of the last 2r + 1 rows' horizontal moments (``_row_moments``), which
+    stays in cache; each new input row adds one row of moments and yields one
+    output row: the vertical Gaussian of the ring, combined into SSIM at once.
+    One parallel region for all channels.  Cost: ~2 * 5 * 6 multiply-adds per
+    pixel and channel, plus 2r rows of moments recomputed per band.
+    """
+    channels = first.shape[2]
+    width = first.shape[1]
+    size = taps.shape[0]
+    radius = size // 2
+    rows_out = target.shape[1]
+    width_out = target.shape[2]
+    centre = taps[radius]
+    band = (rows_out + chunks - 1) // chunks
+    for chunk in prange(chunks):
+        lo = chunk * band
+        hi = min(rows_out, lo + band)
+        ring = np.empty((size, 5, width_out))
+        signal = np.empty((5, width))
+        sums = np.empty((5, width_out))
+        for channel in range(channels):
+            for y in range(lo, hi + size - 1):  # input rows; output row y - 2r once the ring is full
+                _row_moments(first, second, y, channel, taps, signal, ring[y % size])
+                row = y - (size - 1)
+                if row < lo:
+                    continue
+                for m in range(5):
+                    total = sums[m]
+                    middle = ring[(row + radius) % size, m]
+                    for x in range(width_out):
+                        total[x] = centre * middle[x]
+                    for k in range(radius):
+                        weight = taps[k]
+                        above = ring[(row + k) % size, m]
+                        below = ring[(row + size - 1 - k) % size, m]
+                        for x in range(width_out):
+                            total[x] += weight * (above[x] + below[x])
+                out = target[channel, row]
+                for x in range(width_out):
+                    mean_a = sums[0, x]
+                    mean_b = sums[1, x]
+                    var_a = sums[2, x] - mean_a * mean_a
+                    var_b = sums[3, x] - mean_b * mean_b
+                    covariance = sums[4, x] - mean_a * mean_b
+                    numerator = (2.0 * mean_a * mean_b + c1) * (2.0 * covariance + c2)
+                    denominator = (mean_a * mean_a + mean_b * mean_b + c1) * (var_a + var_b + c2)
+                    out[x] = numerator / denominator
+
+
+def _ssim_planes(first: np.ndarray, second: np.ndarray, taps, c1, c2) -> np.ndarray:
+    """(C, H - 2r, W - 2r) SSIM of the valid region of (H, W, C) inputs."""
+    radius = (taps.shape[0] - 1) // 2
+    target = np.empty((first.shape[2], first.shape[0] - 2 * radius, first.shape[1] - 2 * radius))
+    # One band per thread; tiny images get fewer bands than threads.
+    chunks = max(1, min(numba.get_num_threads(), target.shape[1] // (4 * radius + 1)))
+    _ssim_valid(first, second, taps, c1, c2, target, chunks)
+    return target
 
 
 def _as_planes(array: np.ndarray) -> np.ndarray:
@@ -181,14 +217,8 @@ def _prepare_ssim(a, b, data_range):
 def ssim_per_channel(a, b, data_range=None) -> np.ndarray:
     """Mean SSIM of each channel (shape (C,), or (1,) for a 2-D image)."""
     first, second, taps, c1, c2 = _prepare_ssim(a, b, data_range)
-    radius = (taps.shape[0] - 1) // 2
-    first, second = _as_planes(first), _as_planes(second)
-    values = []
-    for channel in range(first.shape[2]):
-        target = np.empty((first.shape[0] - 2 * radius, first.shape[1] - 2 * radius))
-        _ssim_valid(first, second, channel, taps, c1, c2, target)
-        values.append(target.mean())
-    return np.array(values)
+    planes = _ssim_planes(_as_planes(first), _as_planes(second), taps, c1, c2)
+    return planes.reshape(planes.shape[0], -1).mean(axis=1)
 
 
 def ssim(a, b, data_range=None) -> float:
@@ -203,12 +233,8 @@ def ssim_map(a, b, data_range=None) -> np.ndarray:
     widths = ((radius, radius), (radius, radius), (0, 0))
     padded_a = np.pad(_as_planes(first), widths, mode="symmetric")  # numpy 'symmetric' = scipy 'reflect'
     padded_b = np.pad(_as_planes(second), widths, mode="symmetric")
-    planes = []
-    for channel in range(padded_a.shape[2]):
-        target = np.empty(first.shape[:2])
-        _ssim_valid(padded_a, padded_b, channel, taps, c1, c2, target)
-        planes.append(target)
-    return planes[0] if first.ndim == 2 else np.stack(planes, axis=-1)
+    planes = _ssim_planes(padded_a, padded_b, taps, c1, c2)
+    return planes[0] if first.ndim == 2 else np.moveaxis(planes, 0, -1)
 
 
 def reference_ssim(a, b, data_range=None) -> float:
