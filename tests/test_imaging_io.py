@@ -82,6 +82,11 @@ def test_numba_functions_run_as_plain_python(tmp_path):
             fast = imaging.resize(image, size=(9, 4), kernel=kernel, boundary="reflect")
             slow = imaging.reference_resize(image, (9, 4), kernel, "reflect")
             assert np.abs(fast - slow).max() < 1e-5, kernel
+        pixels = rng.integers(0, 256, (6, 7, 3)).astype(np.uint8)
+        for kernel, size in (("catmull-rom", (9, 4)), ("bspline-interp", (3, 11))):
+            fast = imaging.resize(pixels, size=size, kernel=kernel).astype(float)
+            slow = np.clip(imaging.reference_resize(pixels, size, kernel), 0, 255)
+            assert np.abs(fast - slow).max() <= 0.5 + 1e-3, kernel  # rounded to the nearest level
         first = rng.integers(0, 256, (12, 13, 2)).astype(np.uint8)
         second = rng.integers(0, 256, (12, 13, 2)).astype(np.uint8)
         assert abs(imaging.ssim(first, second) - imaging.reference_ssim(first, second)) < 1e-10

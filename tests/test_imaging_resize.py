@@ -173,3 +173,27 @@ def test_force_lifts_the_size_limit_and_nan_is_refused():
         imaging.resize(np.zeros((4, 4), np.float32), scale=2, linear_light=True)
     with pytest.raises(ValueError, match="gauss"):
         imaging.resize(np.zeros((4, 4), np.float32), scale=2, kernel="gauss")
+
+
+@given(size=st.integers(1, 9), before=st.integers(0, 30), after=st.integers(0, 30), boundary=boundaries)
+def test_vectorised_boundary_indices_follow_the_rule_sample_by_sample(size, before, after, boundary):
+    from imaging.tables import _map_index, boundary_indices
+
+    indices = boundary_indices(size, before, after, boundary)
+    rule = "nearest" if boundary == "edge" else boundary  # the prefilter clamps for 'edge'
+    expected = [_map_index(k, size, rule) for k in range(-before, size + after)]
+    assert indices.tolist() == [-1 if index is None else index for index in expected]
+
+
+def test_boundary_rules_extend_a_line_as_documented():
+    from imaging.tables import _map_index, boundary_indices
+
+    line = [1, 2, 3, 4]  # a b c d, extended by three samples on each side; 9 stands for cval
+    expected = {"nearest": [1, 1, 1, 1, 2, 3, 4, 4, 4, 4], "reflect": [3, 2, 1, 1, 2, 3, 4, 4, 3, 2],
+                "mirror": [4, 3, 2, 1, 2, 3, 4, 3, 2, 1], "wrap": [2, 3, 4, 1, 2, 3, 4, 1, 2, 3],
+                "constant": [9, 9, 9, 1, 2, 3, 4, 9, 9, 9]}
+    for boundary, values in expected.items():
+        read = [_map_index(k, 4, boundary) for k in range(-3, 7)]
+        assert [9 if index is None else line[index] for index in read] == values, boundary
+        fast = boundary_indices(4, 3, 3, boundary)
+        assert [9 if index < 0 else line[index] for index in fast] == values, boundary
