@@ -107,3 +107,21 @@ def test_compare_upscale_scores_agree_with_the_metrics(tmp_path):
 def test_compare_upscale_bad_factor_exits_2(tmp_path, picture, factor):
     assert run_command("compare_upscale", ["compare-upscale", str(picture), "--factor", str(factor),
                                            "--out", str(tmp_path / "r"), "--quiet"]) == 2
+
+
+def test_through_the_tweenlab_command_errors_are_one_line_and_exit_2(tmp_path, picture):
+    """The real entry point (a subprocess, as a user runs it): success, then bad input as one stderr line."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "via_cli.png"
+    done = subprocess.run([sys.executable, "-m", "tweenlab", "resize", str(picture), str(out), "--scale", "1.5"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert imaging.load_image(out).shape == (72, 96, 3)
+    bogus = tmp_path / "bogus.jpg"
+    bogus.write_text("no pixels here")
+    done = subprocess.run([sys.executable, "-m", "tweenlab", "compare-upscale", str(bogus), "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0 and "bogus.jpg" in done.stderr and "Traceback" not in done.stderr
