@@ -20,7 +20,7 @@ of an untextured material.
 """
 from __future__ import annotations
 
-import math
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -135,7 +135,6 @@ class Renderer:
             raise RenderError(f"{mesh.source or 'mesh'}: triangle indices outside 0..{mesh.vertex_count - 1}")
         self.triangles = triangles
         self.corner_uvs = np.ascontiguousarray(mesh.corner_uvs, dtype=np.float64).reshape(-1, 3, 2)
-        self.corner_normals = np.ascontiguousarray(mesh.corner_normals, dtype=np.float64).reshape(-1, 3, 3)
         part_materials = np.asarray(mesh.part_materials, dtype=np.int64)
         triangle_parts = np.asarray(mesh.triangle_parts, dtype=np.int64)
         material_count = len(mesh.materials)
@@ -172,6 +171,11 @@ class Renderer:
                 bbox=np.empty((triangle_count, 4), np.int32),
             )
         return self._scratch
+
+    @functools.cached_property
+    def corner_normals(self) -> np.ndarray:
+        """(T, 3, 3) float64 model-space corner normals, made on first use (gouraud, phong)."""
+        return np.ascontiguousarray(self.mesh.corner_normals, dtype=np.float64).reshape(-1, 3, 3)
 
     def _world_to_clip(self, camera: Camera, width: int, height: int) -> np.ndarray:
         """``camera.view_projection``, kept while the same camera is rendered again (a look-at costs ~0.3 ms)."""
@@ -267,7 +271,7 @@ class Renderer:
                 self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw,
                 self.corner_uvs, self.tri_material, self.material_texture, self.material_colour,
                 shading, tri_intensity, corner_shade, light, float(settings.ambient),
-                atlas.texels, atlas.levels, atlas.first_level, atlas.level_count,
+                atlas.packed, atlas.levels, atlas.first_level, atlas.level_count,
                 FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
                 width, height, self._background, color.reshape(-1), depth.reshape(-1), np.empty(width * height, np.int32))
         if factor > 1:

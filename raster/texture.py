@@ -78,12 +78,14 @@ class TextureAtlas:
     """Every texture's mip levels in one flat texel array, for numba.
 
     texels       (N, 3) uint8     all levels of all textures, row-major per level
+    packed       (N,) uint32      the same texels as ``r | g << 8 | b << 16``: one load per texel
     levels       (L, 3) int64     (first texel, width, height) of each level
     first_level  (K,) int64       level index of texture k's level 0
     level_count  (K,) int64       number of levels of texture k
     """
 
     texels: np.ndarray
+    packed: np.ndarray
     levels: np.ndarray
     first_level: np.ndarray
     level_count: np.ndarray
@@ -108,8 +110,11 @@ def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtla
             offset += width * height
     if not chunks:  # numba wants arrays of the right type even when nothing is textured
         chunks, levels = [np.zeros((1, 3), np.uint8)], [(0, 1, 1)]
+    texels = np.ascontiguousarray(np.concatenate(chunks))
+    channels = texels.astype(np.uint32)
     return TextureAtlas(
-        texels=np.ascontiguousarray(np.concatenate(chunks)),
+        texels=texels,
+        packed=channels[:, 0] | (channels[:, 1] << 8) | (channels[:, 2] << 16),
         levels=np.asarray(levels, dtype=np.int64).reshape(-1, 3),
         first_level=np.asarray(first_level, dtype=np.int64),
         level_count=np.asarray(level_count, dtype=np.int64),
@@ -156,8 +161,15 @@ def _fix_index(index, size, wrap):
 
 
 @njit(cache=True)
+def _unpack(texel):
+    """(r, g, b) floats of a packed ``r | g << 8 | b << 16`` texel."""
+    value = np.int64(texel)
+    return np.float64(value & 255), np.float64((value >> 8) & 255), np.float64((value >> 16) & 255)
+
+
+@njit(cache=True)
 def sample_nearest(texels, levels, level, u, v, wrap):
-    """The texel containing ``(u, v)`` on one level: (r, g, b) floats 0..255.
+    """The texel containing ``(u, v)`` on one level of ``texels`` (the atlas's ``packed``): (r, g, b) floats 0..255.
 
     ``column = floor(u' width)``, ``row = floor((1 - v') height)`` with ``u', v'`` the
     wrapped coordinates, then brought inside the level (a coordinate of exactly 1
@@ -167,8 +179,7 @@ def sample_nearest(texels, levels, level, u, v, wrap):
     height = levels[level, 2]
     column = _fix_index(np.int64(np.floor(_wrap_coordinate(u, wrap) * width)), width, wrap)
     row = _fix_index(np.int64(np.floor((1.0 - _wrap_coordinate(v, wrap)) * height)), height, wrap)
-    index = offset + row * width + column
-    return np.float64(texels[index, 0]), np.float64(texels[index, 1]), np.float64(texels[index, 2])
+    return _unpack(texels[offset + row * width + column])
 
 
 @njit(cache=True)
@@ -189,17 +200,17 @@ def sample_bilinear(texels, levels, level, u, v, wrap):
     row1 = _fix_index(row0 + 1, height, wrap)
     column0 = _fix_index(column0, width, wrap)
     row0 = _fix_index(row0, height, wrap)
-    i00 = offset + row0 * width + column0
-    i01 = offset + row0 * width + column1
-    i10 = offset + row1 * width + column0
-    i11 = offset + row1 * width + column1
+    r00, g00, b00 = _unpack(texels[offset + row0 * width + column0])
+    r01, g01, b01 = _unpack(texels[offset + row0 * width + column1])
+    r10, g10, b10 = _unpack(texels[offset + row1 * width + column0])
+    r11, g11, b11 = _unpack(texels[offset + row1 * width + column1])
     w00 = (1.0 - fs) * (1.0 - ft)
     w01 = fs * (1.0 - ft)
     w10 = (1.0 - fs) * ft
     w11 = fs * ft
-    red = w00 * texels[i00, 0] + w01 * texels[i01, 0] + w10 * texels[i10, 0] + w11 * texels[i11, 0]
-    green = w00 * texels[i00, 1] + w01 * texels[i01, 1] + w10 * texels[i10, 1] + w11 * texels[i11, 1]
-    blue = w00 * texels[i00, 2] + w01 * texels[i01, 2] + w10 * texels[i10, 2] + w11 * texels[i11, 2]
+    red = w00 * r00 + w01 * r01 + w10 * r10 + w11 * r11
+    green = w00 * g00 + w01 * g01 + w10 * g10 + w11 * g11
+    blue = w00 * b00 + w01 * b01 + w10 * b10 + w11 * b11
     return red, green, blue
 
 
