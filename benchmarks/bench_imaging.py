@@ -90,12 +90,18 @@ def main() -> None:
         for label in KERNELS:
             kernel = our_kernel(label)
             antialias = not (downscale and label == "bspline-interp")  # scipy's zoom point-samples
-            contenders = {"ours": lambda: imaging.resize(image, size=size, kernel=kernel, antialias=antialias)}
+            # bspline-interp: the same boundary rule as the scipy call it is compared with.
+            boundary = "mirror" if label == "bspline-interp" else "edge"
+            contenders = {"ours": lambda: imaging.resize(image, size=size, kernel=kernel, boundary=boundary,
+                                                         antialias=antialias)}
             if Image is not None and label in PILLOW:
-                pil_image, pil_flag = Image.fromarray(image), getattr(Image.Resampling, PILLOW[label])
+                # Antialiased, our nearest is the box average: Pillow's BOX, not its point-sampling NEAREST.
+                pillow_name = "BOX" if downscale and label == "nearest" else PILLOW[label]
+                pil_image, pil_flag = Image.fromarray(image), getattr(Image.Resampling, pillow_name)
                 contenders["pillow"] = lambda: pil_image.resize(size, pil_flag)
             if cv2 is not None:
-                name = "INTER_AREA" if downscale and label in ("linear", "catmull-rom", "lanczos3") else OPENCV_UP.get(label)
+                antialiased = ("nearest", "linear", "catmull-rom", "lanczos3")
+                name = "INTER_AREA" if downscale and label in antialiased else OPENCV_UP.get(label)
                 if name:
                     cv_flag = getattr(cv2, name)
                     contenders["opencv"] = lambda: cv2.resize(image, size, interpolation=cv_flag)
@@ -118,8 +124,10 @@ def main() -> None:
 
             print(f"{case:<15} {label:<15} {ours:8.2f} {cell(pillow)} {ratio(pillow)} {cell(opencv)} {ratio(opencv)} "
                   f"{cell(scipy_time)} {ratio(scipy_time)}{note}")
-    print("OpenCV column: INTER_AREA for the antialiased downscales (OpenCV's only antialiasing filter), else the "
-          "named INTER_*; bspline-interp downscale is point-sampled (antialias=False) to match scipy.")
+    print("Peers: Pillow NEAREST/BILINEAR/BICUBIC/LANCZOS (BOX for the nearest downscale, our box average); OpenCV "
+          "INTER_AREA for the antialiased downscales (its only antialiasing filter), else INTER_NEAREST/LINEAR/CUBIC/"
+          "LANCZOS4; scipy.ndimage.zoom(order=3, grid_mode=True, mode='mirror') per channel. bspline-interp runs "
+          "with boundary='mirror' and, downscaling, antialias=False, to be the same work as scipy's.")
 
     first = np.clip(make_test_card(784, 364).astype(np.float64) + rng.normal(0, 6, (364, 784, 3)), 0, 255).astype(np.uint8)
     second = np.clip(first + rng.normal(0, 10, first.shape), 0, 255).astype(np.uint8)
