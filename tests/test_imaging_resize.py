@@ -197,3 +197,16 @@ def test_boundary_rules_extend_a_line_as_documented():
         assert [9 if index is None else line[index] for index in read] == values, boundary
         fast = boundary_indices(4, 3, 3, boundary)
         assert [9 if index < 0 else line[index] for index in fast] == values, boundary
+
+
+def test_pass_order_skips_unchanged_axes_only_for_interpolating_kernels_and_picks_the_cheaper_order():
+    from imaging.resample import pass_order
+
+    catmull_rom, smoothing = interp.kernel("catmull-rom"), interp.kernel("bspline")
+    assert pass_order((10, 20, 3), (10, 20), catmull_rom, True) == ()
+    assert pass_order((10, 20, 3), (10, 40), catmull_rom, True) == (1,)
+    assert pass_order((10, 20, 3), (30, 20), catmull_rom, True) == (0,)
+    assert sorted(pass_order((10, 20, 3), (10, 20), smoothing, True)) == [0, 1]  # it blurs even at scale 1
+    # Downscaling: the vertical pass first, so the horizontal one runs on 4x fewer rows; upscaling: the reverse.
+    assert pass_order((2048, 2048, 3), (512, 512), catmull_rom, True) == (0, 1)
+    assert pass_order((512, 512, 3), (2048, 2048), catmull_rom, True) == (1, 0)
