@@ -87,8 +87,9 @@ def check_boundary(boundary: str) -> str:
 
 def sample_positions(in_size: int, out_size: int) -> np.ndarray:
     """``x_in(i) = (i + 0.5) / scale - 0.5`` for every output pixel, ``scale = out_size / in_size``."""
-    scale = out_size / in_size
-    return (np.arange(out_size, dtype=np.float64) + 0.5) / scale - 0.5
+    # Written as ((i + 0.5) * n_in) / n_out so that the reference computes bit-identical positions:
+    # the box kernel's ties (a tap exactly half a stretched pixel away) must break the same way in both.
+    return (np.arange(out_size, dtype=np.float64) + 0.5) * in_size / out_size - 0.5
 
 
 def kernel_stretch(in_size: int, out_size: int, antialias: bool) -> float:
@@ -183,7 +184,7 @@ def reference_matrix(in_size: int, out_size: int, kernel, boundary: str = "edge"
     stretch = kernel_stretch(in_size, out_size, antialias)
     radius = kernel.support * stretch
     for i in range(out_size):
-        x_in = (i + 0.5) * in_size / out_size - 0.5 + offset
+        x_in = (i + 0.5) * in_size / out_size - 0.5 + offset  # as sample_positions, bit for bit
         taps = range(int(np.ceil(x_in - radius - 1e-9)), int(np.floor(x_in + radius + 1e-9)) + 1)
         pairs = []
         for k in taps:
