@@ -85,3 +85,23 @@ def test_bspline_interp_equals_scipy_zoom_order_3(boundary, scipy_mode, size):
     ours32 = imaging.resize(plane.astype(np.float32), size=size, kernel="bspline-interp", boundary=boundary,
                             antialias=False)
     np.testing.assert_allclose(ours32, theirs, atol=1e-5)
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_nearest_point_sampling_equals_pillow_nearest_and_opencv_nearest_exact(size):
+    image = generated_rgb(29, 31)
+    ours = imaging.resize(image, size=size, kernel="nearest", antialias=False)
+    # Both pick the input pixel under the output centre, floor((i + 0.5) * n_in / n_out): identical, not close.
+    np.testing.assert_array_equal(ours, np.asarray(Image.fromarray(image).resize(size, Image.Resampling.NEAREST)))
+    cv2 = pytest.importorskip("cv2", reason="OpenCV's INTER_NEAREST_EXACT uses the same centres")
+    np.testing.assert_array_equal(ours, cv2.resize(image, size, interpolation=cv2.INTER_NEAREST_EXACT))
+
+
+@pytest.mark.parametrize("size", [(9, 7), (15, 11), (7, 5)])
+def test_antialiased_nearest_downscale_is_pillow_box_average(size):
+    # Sizes where no input centre lies exactly on an output pixel's edge: there interp's box, [-1/2, 1/2),
+    # gives the pixel to the right-hand output and Pillow's, (-1/2, 1/2], to the left-hand one.
+    plane = random_plane(4)
+    ours = imaging.resize(plane, size=size, kernel="nearest")
+    theirs = np.asarray(Image.fromarray(plane, mode="F").resize(size, Image.Resampling.BOX))
+    np.testing.assert_allclose(ours, theirs, atol=1e-4)
