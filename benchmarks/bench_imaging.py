@@ -89,7 +89,8 @@ def main() -> None:
         downscale = size[0] < image.shape[1]
         for label in KERNELS:
             kernel = our_kernel(label)
-            antialias = not (downscale and label == "bspline-interp")  # scipy's zoom point-samples
+            # scipy's zoom and OpenCV's INTER_CUBIC point-sample: the rows compared with them do too.
+            antialias = not (downscale and label in ("bspline-interp", "keys(a=-0.75)"))
             # bspline-interp: the same boundary rule as the scipy call it is compared with.
             boundary = "mirror" if label == "bspline-interp" else "edge"
             contenders = {"ours": lambda: imaging.resize(image, size=size, kernel=kernel, boundary=boundary,
@@ -127,7 +128,8 @@ def main() -> None:
     print("Peers: Pillow NEAREST/BILINEAR/BICUBIC/LANCZOS (BOX for the nearest downscale, our box average); OpenCV "
           "INTER_AREA for the antialiased downscales (its only antialiasing filter), else INTER_NEAREST/LINEAR/CUBIC/"
           "LANCZOS4; scipy.ndimage.zoom(order=3, grid_mode=True, mode='mirror') per channel. bspline-interp runs "
-          "with boundary='mirror' and, downscaling, antialias=False, to be the same work as scipy's.")
+          "with boundary='mirror' and, downscaling, antialias=False, to be the same work as scipy's; keys(a=-0.75) "
+          "downscales with antialias=False, as INTER_CUBIC does.")
 
     first = np.clip(make_test_card(784, 364).astype(np.float64) + rng.normal(0, 6, (364, 784, 3)), 0, 255).astype(np.uint8)
     second = np.clip(first + rng.normal(0, 10, first.shape), 0, 255).astype(np.uint8)
