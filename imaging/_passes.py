@@ -95,12 +95,13 @@ def resample_columns(source, first, weights, target, rounding):
         start = first[j]
         row = np.empty(values, dtype=weights.dtype)
         weight = weights[j, 0]
+        line = source[start]  # row views: plain loop indices let LLVM vectorise (no negative-index checks)
         for n in range(values):
-            row[n] = weight * source[start, n]
+            row[n] = weight * line[n]
         for k in range(1, taps):
             weight = weights[j, k]
             if weight != 0.0:
-                line = source[start + k]  # a row view: plain loop indices let LLVM vectorise
+                line = source[start + k]
                 for n in range(values):
                     row[n] += weight * line[n]
         _write_line(row, target[j], half, low, high)
