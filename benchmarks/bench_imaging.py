@@ -15,7 +15,13 @@ import os
 import sys
 import time
 
-import numpy as np
+# OpenMP's default wait policy spins idle threads; on a shared 2-core machine a spinning worker steals the
+# core its own master needs and every parallel region waits a scheduler tick (~15 ms floors). PASSIVE
+# puts them to sleep at once. It must be set before numba starts its thread pool; export
+# OMP_WAIT_POLICY=ACTIVE to measure the default instead.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
@@ -81,7 +87,10 @@ def main() -> None:
     large = np.rint(np.clip(imaging.resize(small.astype(np.float32), size=(2048, 2048)), 0, 255)).astype(np.uint8)
     cases = (("up 512->2048", small, (2048, 2048)), ("down 2048->512", large, (512, 512)))
 
-    print(f"imaging.resize, RGB uint8, median of {options.repeats} (ms); ratio = ours / peer (< 1: we are faster)")
+    import numba
+
+    print(f"imaging.resize, RGB uint8, median of {options.repeats} (ms); ratio = ours / peer (< 1: we are faster); "
+          f"numba {numba.get_num_threads()} threads, OMP_WAIT_POLICY={os.environ['OMP_WAIT_POLICY']}")
     header = f"{'case':<15} {'kernel':<15} {'ours':>8} {'Pillow':>8} {'/Pil':>6} {'OpenCV':>8} {'/CV':>6} {'scipy':>8} {'/sci':>6}"
     print(header)
     print("-" * len(header))
