@@ -89,6 +89,19 @@ def test_fast_path_equals_the_slow_reference(height, width, out_width, out_heigh
     np.testing.assert_allclose(fast, slow, atol=1e-5)
 
 
+@settings(max_examples=30)
+@given(height=sizes, width=sizes, out_width=st.integers(1, 30), out_height=st.integers(1, 30), kernel=kernels,
+       boundary=boundaries, antialias=st.booleans(), seed=st.integers(0, 99))
+def test_uint8_fast_path_is_the_reference_rounded_and_clipped(height, width, out_width, out_height, kernel, boundary,
+                                                             antialias, seed):
+    pixels = np.random.default_rng(seed).integers(0, 256, (height, width, 3)).astype(np.uint8)
+    fast = imaging.resize(pixels, size=(out_width, out_height), kernel=kernel, boundary=boundary, antialias=antialias)
+    slow = np.clip(imaging.reference_resize(pixels, (out_width, out_height), kernel, boundary, antialias), 0, 255)
+    # Read as uint8 and written rounded by the passes themselves: within half a level of the exact value
+    # (plus float32's ~1e-4 levels, which can tip a value lying on a half to the other side).
+    assert np.abs(fast.astype(np.float64) - slow).max() <= 0.5 + 1e-3
+
+
 def test_keys_parameter_passes_through_as_a_kernel_object():
     image = random_image(1, 9, 11)
     opencv_cubic = interp.kernel("keys", a=-0.75)
@@ -210,3 +223,18 @@ def test_pass_order_skips_unchanged_axes_only_for_interpolating_kernels_and_pick
     # Downscaling: the vertical pass first, so the horizontal one runs on 4x fewer rows; upscaling: the reverse.
     assert pass_order((2048, 2048, 3), (512, 512), catmull_rom, True) == (0, 1)
     assert pass_order((512, 512, 3), (2048, 2048), catmull_rom, True) == (1, 0)
+
+
+def test_float_rgba_and_grey_alpha_are_premultiplied_too():
+    image = np.zeros((3, 6, 4), np.float32)
+    image[:, :3] = (0.2, 0.4, 0.6, 1.0)  # opaque colour
+    image[:, 3:] = (5.0, 5.0, 5.0, 0.0)  # transparent: its (absurd) colour must not leak
+    result = imaging.resize(image, size=(13, 3), kernel="lanczos3")
+    visible = result[:, :, 3] > 1e-6
+    np.testing.assert_allclose(result[visible][:, :3], np.broadcast_to([0.2, 0.4, 0.6], (visible.sum(), 3)), atol=1e-5)
+    assert np.all(result[~visible][:, :3] == 0)
+    grey_alpha = np.zeros((2, 4, 2), np.uint8)
+    grey_alpha[:, :2] = (200, 255)
+    grey_alpha[:, 2:] = (0, 0)
+    resized = imaging.resize(grey_alpha, size=(9, 2), kernel="catmull-rom")
+    assert np.all(resized[resized[:, :, 1] > 0][:, 0] == 200)
