@@ -161,26 +161,31 @@ def csv_table(comparison: Comparison) -> str:
     return buffer.getvalue()
 
 
-def busiest_crop(image: np.ndarray, size: int) -> tuple[int, int]:
-    """Top-left (row, col) of the ``size`` square with the most gradient energy (on a half-size stride)."""
-    grey = image.astype(np.float64).mean(axis=2)
-    energy = np.abs(np.diff(grey, axis=0))[:, :-1] + np.abs(np.diff(grey, axis=1))[:-1, :]
+def telling_crop(original: np.ndarray, results, size: int) -> tuple[int, int]:
+    """Top-left (row, col) of the ``size`` square where the methods disagree most (on a half-size stride).
+
+    Disagreement is the spread (standard deviation across methods) of each pixel's error, summed over
+    the square: where every method is equally right or equally wrong there is nothing to see.
+    """
+    errors = np.stack([np.abs(result.astype(np.float32) - original).mean(axis=2) for result in results])
+    spread = errors.std(axis=0)
     best, where = -1.0, (0, 0)
     stride = max(1, size // 2)
-    for row in range(0, max(1, grey.shape[0] - size + 1), stride):
-        for col in range(0, max(1, grey.shape[1] - size + 1), stride):
-            total = energy[row:row + size, col:col + size].sum()
+    for row in range(0, max(1, spread.shape[0] - size + 1), stride):
+        for col in range(0, max(1, spread.shape[1] - size + 1), stride):
+            total = float(spread[row:row + size, col:col + size].sum())
             if total > best:
                 best, where = total, (row, col)
     return where
 
 
 def contact_sheet(comparison: Comparison, crop: int = 96, zoom: int = 2, columns: int = 4) -> np.ndarray:
-    """The same crop from the original and from every method, magnified by ``zoom``, PSNR written under each."""
+    """The same crop (``telling_crop``) from the original and from every method, magnified by ``zoom``
+    (nearest, so the pixels stay visible), the method's name and PSNR written under each."""
     from PIL import Image, ImageDraw, ImageFont
 
     crop = min(crop, comparison.original.shape[0], comparison.original.shape[1])
-    row, col = busiest_crop(comparison.original, crop)
+    row, col = telling_crop(comparison.original, [score.image for score in comparison.scores], crop)
     tiles = [("original", "reference", comparison.original)]
     tiles += [(score.method, f"PSNR {score.psnr_db:.2f} dB", score.image) for score in comparison.scores]
     tile = crop * zoom
