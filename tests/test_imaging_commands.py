@@ -125,3 +125,14 @@ def test_through_the_tweenlab_command_errors_are_one_line_and_exit_2(tmp_path, p
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     assert done.stderr.strip().count("\n") == 0 and "bogus.jpg" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_the_contact_sheet_crop_is_where_the_methods_disagree():
+    from imaging.compare import telling_crop
+
+    original = np.zeros((64, 96, 3), np.uint8)
+    same = original.copy()
+    different = original.copy()
+    different[40:56, 60:76] = 200  # only here do the two "methods" differ
+    row, col = telling_crop(original, [same, different], 32)
+    assert row <= 40 and row + 32 >= 56 and col <= 60 and col + 32 >= 76
