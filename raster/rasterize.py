@@ -271,13 +271,13 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     return tile_start, tile_prims, tiles_x, tiles_y
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _is_top_left(dx, dy):
     """Top edge (horizontal, going right) or left edge (going up the screen), with y pointing down."""
     return dy < 0 or (dy == 0 and dx > 0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _span(edge_at_first, step, inv_step, first_k, last_k):
     """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
 
@@ -322,7 +322,7 @@ def _corner_value(values, source, channel, is_extra, extra_bary, extra, corner):
             + extra_bary[extra, corner, 2] * values[source, 2, channel])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _clamp_byte(value):
     if not (value > 0.0):
         return np.uint8(0)

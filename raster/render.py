@@ -271,7 +271,7 @@ class Renderer:
                 self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw,
                 self.corner_uvs, self.tri_material, self.material_texture, self.material_colour,
                 shading, tri_intensity, corner_shade, light, float(settings.ambient),
-                atlas.packed, atlas.levels, atlas.first_level, atlas.level_count,
+                atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
                 FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
                 width, height, self._background, color.reshape(-1), depth.reshape(-1), np.empty(width * height, np.int32))
         if factor > 1:

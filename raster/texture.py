@@ -78,8 +78,10 @@ class TextureAtlas:
     """Every texture's mip levels in one flat texel array, for numba.
 
     texels       (N, 3) uint8     all levels of all textures, row-major per level
-    packed       (N,) uint32      the same texels as ``r | g << 8 | b << 16``: one load per texel
-    levels       (L, 3) int64     (first texel, width, height) of each level
+    packed       (M,) uint32      the same texels as ``r | g << 8 | b << 16`` (one load per texel),
+                                  each level in 4x4 blocks, padded to multiples of 4
+    levels       (L, 3) int64     (first texel, width, height) of each level in ``texels``
+    packed_levels (L, 4) int64    (first texel, width, height, blocks per row) in ``packed``
     first_level  (K,) int64       level index of texture k's level 0
     level_count  (K,) int64       number of levels of texture k
     """
@@ -87,6 +89,7 @@ class TextureAtlas:
     texels: np.ndarray
     packed: np.ndarray
     levels: np.ndarray
+    packed_levels: np.ndarray
     first_level: np.ndarray
     level_count: np.ndarray
 
@@ -95,10 +98,28 @@ class TextureAtlas:
         return int(self.first_level.shape[0])
 
 
+#: Side of the square texel blocks of the packed layout: 4 x 4 uint32 texels = one 64-byte cache line.
+BLOCK = 4
+
+
+def _blocked(packed_level: np.ndarray) -> np.ndarray:
+    """(H, W) uint32 -> flat, in 4x4 blocks (row-major blocks, row-major inside), padded to multiples of 4."""
+    height, width = packed_level.shape
+    padded = np.zeros((-(-height // BLOCK) * BLOCK, -(-width // BLOCK) * BLOCK), np.uint32)
+    padded[:height, :width] = packed_level
+    rows, columns = padded.shape[0] // BLOCK, padded.shape[1] // BLOCK
+    return padded.reshape(rows, BLOCK, columns, BLOCK).transpose(0, 2, 1, 3).reshape(-1)
+
+
 def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtlas:
-    """Pack images (each (H, W[, C])) and, with ``mipmaps``, their mip chains."""
-    chunks, levels, first_level, level_count = [], [], [], []
-    offset = 0
+    """Pack images (each (H, W[, C])) and, with ``mipmaps``, their mip chains.
+
+    Two layouts of the same texels: ``texels``/``levels`` row-major (for reading),
+    ``packed``/``packed_levels`` as uint32 in 4x4 blocks (for the rasterizer: the
+    2x2 footprint of a bilinear sample usually sits in one cache line).
+    """
+    chunks, blocks, levels, packed_levels, first_level, level_count = [], [], [], [], [], []
+    offset = packed_offset = 0
     for image in images:
         chain = build_mipmaps(image) if mipmaps else [as_rgb8(image)]
         first_level.append(len(levels))
@@ -108,20 +129,32 @@ def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtla
             levels.append((offset, width, height))
             chunks.append(level.reshape(-1, 3))
             offset += width * height
+            channels = level.astype(np.uint32)
+            block = _blocked(channels[:, :, 0] | (channels[:, :, 1] << 8) | (channels[:, :, 2] << 16))
+            packed_levels.append((packed_offset, width, height, -(-width // BLOCK)))
+            blocks.append(block)
+            packed_offset += block.size
     if not chunks:  # numba wants arrays of the right type even when nothing is textured
         chunks, levels = [np.zeros((1, 3), np.uint8)], [(0, 1, 1)]
-    texels = np.ascontiguousarray(np.concatenate(chunks))
-    channels = texels.astype(np.uint32)
+        blocks, packed_levels = [np.zeros(BLOCK * BLOCK, np.uint32)], [(0, 1, 1, 1)]
     return TextureAtlas(
-        texels=texels,
-        packed=channels[:, 0] | (channels[:, 1] << 8) | (channels[:, 2] << 16),
+        texels=np.ascontiguousarray(np.concatenate(chunks)),
+        packed=np.ascontiguousarray(np.concatenate(blocks)),
         levels=np.asarray(levels, dtype=np.int64).reshape(-1, 3),
+        packed_levels=np.asarray(packed_levels, dtype=np.int64).reshape(-1, 4),
         first_level=np.asarray(first_level, dtype=np.int64),
         level_count=np.asarray(level_count, dtype=np.int64),
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _texel(packed, levels, level, row, column):
+    """Texel (row, column) of a level of the blocked layout (see ``pack_textures``)."""
+    block = (row >> 2) * levels[level, 3] + (column >> 2)
+    return packed[levels[level, 0] + (block << 4) + ((row & 3) << 2) + (column & 3)]
+
+
+@njit(cache=True, inline="always")
 def _safe_coordinate(value):
     """NaN -> 0 and clamp to +-UV_LIMIT, so flooring is defined."""
     if not (value == value):
@@ -133,7 +166,7 @@ def _safe_coordinate(value):
     return value
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wrap_coordinate(value, wrap):
     """``repeat``: the fractional part ``value - floor(value)`` in [0, 1] (1 only by rounding, for a tiny
     negative value); ``clamp``: the value as is (the indices are clamped).  No integer modulo: it is
@@ -144,7 +177,7 @@ def _wrap_coordinate(value, wrap):
     return value
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fix_index(index, size, wrap):
     """An index at most one period outside ``[0, size)`` (repeat), or anywhere (clamp), brought inside."""
     if wrap == WRAP_REPEAT:
@@ -160,7 +193,7 @@ def _fix_index(index, size, wrap):
     return index
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _unpack(texel):
     """(r, g, b) floats of a packed ``r | g << 8 | b << 16`` texel."""
     value = np.int64(texel)
@@ -169,23 +202,22 @@ def _unpack(texel):
 
 @njit(cache=True)
 def sample_nearest(texels, levels, level, u, v, wrap):
-    """The texel containing ``(u, v)`` on one level of ``texels`` (the atlas's ``packed``): (r, g, b) floats 0..255.
+    """The texel containing ``(u, v)`` on one level (``texels, levels`` = the atlas's ``packed,
+    packed_levels``): (r, g, b) floats 0..255.
 
     ``column = floor(u' width)``, ``row = floor((1 - v') height)`` with ``u', v'`` the
     wrapped coordinates, then brought inside the level (a coordinate of exactly 1
     after wrapping reads the first texel, as repeat should)."""
-    offset = levels[level, 0]
     width = levels[level, 1]
     height = levels[level, 2]
     column = _fix_index(np.int64(np.floor(_wrap_coordinate(u, wrap) * width)), width, wrap)
     row = _fix_index(np.int64(np.floor((1.0 - _wrap_coordinate(v, wrap)) * height)), height, wrap)
-    return _unpack(texels[offset + row * width + column])
+    return _unpack(_texel(texels, levels, level, row, column))
 
 
 @njit(cache=True)
 def sample_bilinear(texels, levels, level, u, v, wrap):
     """Bilinear blend of the 4 texel centres around ``(s, t) = (u' W - 1/2, (1 - v') H - 1/2)``."""
-    offset = levels[level, 0]
     width = levels[level, 1]
     height = levels[level, 2]
     s = _wrap_coordinate(u, wrap) * width - 0.5
@@ -200,10 +232,10 @@ def sample_bilinear(texels, levels, level, u, v, wrap):
     row1 = _fix_index(row0 + 1, height, wrap)
     column0 = _fix_index(column0, width, wrap)
     row0 = _fix_index(row0, height, wrap)
-    r00, g00, b00 = _unpack(texels[offset + row0 * width + column0])
-    r01, g01, b01 = _unpack(texels[offset + row0 * width + column1])
-    r10, g10, b10 = _unpack(texels[offset + row1 * width + column0])
-    r11, g11, b11 = _unpack(texels[offset + row1 * width + column1])
+    r00, g00, b00 = _unpack(_texel(texels, levels, level, row0, column0))
+    r01, g01, b01 = _unpack(_texel(texels, levels, level, row0, column1))
+    r10, g10, b10 = _unpack(_texel(texels, levels, level, row1, column0))
+    r11, g11, b11 = _unpack(_texel(texels, levels, level, row1, column1))
     w00 = (1.0 - fs) * (1.0 - ft)
     w01 = fs * (1.0 - ft)
     w10 = (1.0 - fs) * ft

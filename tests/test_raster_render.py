@@ -162,13 +162,13 @@ def test_non_square_textures_sample_the_right_texel(tex_width, tex_height, data)
     row = data.draw(st.integers(0, tex_height - 1))
     u = (column + 0.5) / tex_width
     v = 1.0 - (row + 0.5) / tex_height  # v grows upwards, row 0 is the top
-    assert sample_nearest(atlas.packed, atlas.levels, 0, u, v, 0) == tuple(float(c) for c in texture[row, column])
-    assert sample_bilinear(atlas.packed, atlas.levels, 0, u, v, 0) == pytest.approx(tuple(texture[row, column]))
+    assert sample_nearest(atlas.packed, atlas.packed_levels, 0, u, v, 0) == tuple(float(c) for c in texture[row, column])
+    assert sample_bilinear(atlas.packed, atlas.packed_levels, 0, u, v, 0) == pytest.approx(tuple(texture[row, column]))
     # repeat: one period away is the same texel; clamp: far outside is the edge texel
-    assert sample_nearest(atlas.packed, atlas.levels, 0, u + 3.0, v - 2.0, 0) == sample_nearest(
-        atlas.packed, atlas.levels, 0, u, v, 0)
-    assert sample_nearest(atlas.packed, atlas.levels, 0, -5.0, 7.0, 1) == tuple(float(c) for c in texture[0, 0])
-    assert sample_nearest(atlas.packed, atlas.levels, 0, 9.0, -4.0, 1) == tuple(float(c) for c in texture[-1, -1])
+    assert sample_nearest(atlas.packed, atlas.packed_levels, 0, u + 3.0, v - 2.0, 0) == sample_nearest(
+        atlas.packed, atlas.packed_levels, 0, u, v, 0)
+    assert sample_nearest(atlas.packed, atlas.packed_levels, 0, -5.0, 7.0, 1) == tuple(float(c) for c in texture[0, 0])
+    assert sample_nearest(atlas.packed, atlas.packed_levels, 0, 9.0, -4.0, 1) == tuple(float(c) for c in texture[-1, -1])
 
 
 def test_trilinear_minification_reads_the_matching_mip_level():
