@@ -4,7 +4,7 @@ One kernel for time and space: ``interp.kernel`` objects weight the keys of a
 ``Track`` exactly as they weight the pixels of an image row in ``imaging``.
 """
 from .kernels import KERNEL_NAMES, Kernel, KernelError, kernel
-from .prefilter import BoundaryError, bspline_coefficients
+from .prefilter import BoundaryError, bspline_coefficients, horizon_for
 from .rotations import (
     QuaternionError,
     RotationTrack,
@@ -28,6 +28,7 @@ __all__ = [
     "kernel",
     "BoundaryError",
     "bspline_coefficients",
+    "horizon_for",
     "ENDS",
     "METHODS",
     "Track",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from . import __version__
@@ -17,6 +18,11 @@ from . import __version__
 COMMANDS = ("experiment", "render", "render_model", "resize", "compare_upscale", "plot")
 
 EXIT_BAD_INPUT = 2
+
+# numba's OpenMP workers spin while idle by default; on a 2-core laptop a spinning worker takes the core
+# its own master needs, and every parallel region then waits for a scheduler tick. The command line owns
+# its process, so it asks for sleeping workers before numba starts them (a user's setting wins).
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 def build_parser() -> argparse.ArgumentParser:
