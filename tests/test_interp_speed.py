@@ -81,10 +81,15 @@ def test_arc_length_gives_constant_speed(track):
     times = arc.time_at(lengths)
     assert np.all(np.diff(times) >= 0)
     np.testing.assert_allclose(arc.length_at(times), lengths, atol=1e-6 * arc.total)
-    # The speed of s -> Q(t(s)), measured by differences over a short step (chord = arc up to
-    # step^2 curvature^2 / 24, < 1e-6 here).  Forward and backward: where the path doubles back on
-    # itself (P0 = P2) a chord straddling the turn is short, and at most one of the two can straddle it.
-    step = 1e-4 * arc.total
+    # The speed of s -> Q(t(s)), measured by differences over a short step: a chord is shorter than its
+    # arc by step^2 curvature^2 / 24, so the step is kept under 1% of the tightest radius of curvature
+    # (chord error < 5e-6); the positions' rounding (1e-16 x 5 / step) stays far below 1e-3 too.
+    # Forward and backward: where the path doubles back on itself (P0 = P2) a chord straddling the turn
+    # is short, and at most one of the two can straddle it.
+    samples = np.linspace(*track.times[[0, -1]], 2001)
+    velocity, acceleration = track.derivative(samples), track.derivative(samples, 2)
+    curvature = np.linalg.norm(np.cross(velocity, acceleration), axis=-1) / np.linalg.norm(velocity, axis=-1) ** 3
+    step = min(1e-4 * arc.total, 0.01 / np.max(curvature))
     inside = lengths[1:-1]
     here = arc(inside)
     forward = np.linalg.norm(arc(inside + step) - here, axis=-1) / step
