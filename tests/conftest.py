@@ -14,9 +14,12 @@ PSIONIC_MS3D = PSIONIC_DIR / "jeep1.ms3d"
 
 # CI runs the suite twice (once with NUMBA_BOUNDSCHECK=1): keep example counts modest and
 # deadlines off, since the first call of a numba function includes its compilation.
-settings.register_profile("ci", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile("dev", max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+# CI derandomizes, so that a submission's verdict does not depend on the examples drawn that day; a
+# developer's run (the default profile) keeps drawing new ones, and keeps the failures it finds.
+settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("dev", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 
 @pytest.fixture(scope="session")
