@@ -331,6 +331,27 @@ def _clamp_byte(value):
     return np.uint8(np.int64(value + 0.5))
 
 
+@njit(cache=True, inline="always")
+def _visibility_span(e_ab, e_bc, e_ca, step_ab, step_bc, step_ca, inv_area, za, zb, zc, first_pixel, count,
+                     prim, depth, visible):
+    """Depth-test ``count`` covered pixels of one row from ``first_pixel``; the closer ones record ``prim``.
+
+    Edge functions from the pixel number (``e + k step``, exact integers, as the
+    incremental sums would give) and the update as selects, without branches:
+    LLVM can vectorise this loop.
+    """
+    for k in range(count):
+        la = (e_bc + k * step_bc) * inv_area  # bary_screen
+        lb = (e_ca + k * step_ca) * inv_area
+        lc = (e_ab + k * step_ab) * inv_area
+        z = np.float32(la * za + lb * zb + lc * zc)
+        pixel = first_pixel + k
+        stored = depth[pixel]
+        closer = z < stored
+        depth[pixel] = z if closer else stored
+        visible[pixel] = prim if closer else visible[pixel]
+
+
 @njit(cache=True)
 def _prim_corners(prim, triangle_count, triangles, extra_tris, extra_src, vert_fixed):
     """Vertices of primitive ``prim`` oriented so that ``area > 0``.
@@ -454,22 +475,10 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
                 first_k, last_k = _span(row_ab + bias_ab, step_x_ab, inv_step_ab, first_k, last_k)
                 first_k, last_k = _span(row_bc + bias_bc, step_x_bc, inv_step_bc, first_k, last_k)
                 first_k, last_k = _span(row_ca + bias_ca, step_x_ca, inv_step_ca, first_k, last_k)
-                e_ab = row_ab + first_k * step_x_ab
-                e_bc = row_bc + first_k * step_x_bc
-                e_ca = row_ca + first_k * step_x_ca
-                row_pixel = j * width
-                for i in range(i0 + first_k, i0 + last_k + 1):
-                    pixel = row_pixel + i
-                    la = e_bc * inv_area  # bary_screen
-                    lb = e_ca * inv_area
-                    lc = e_ab * inv_area
-                    z = np.float32(la * za + lb * zb + lc * zc)
-                    if z < depth[pixel]:
-                        depth[pixel] = z
-                        visible[pixel] = prim
-                    e_ab += step_x_ab
-                    e_bc += step_x_bc
-                    e_ca += step_x_ca
+                _visibility_span(row_ab + first_k * step_x_ab, row_bc + first_k * step_x_bc,
+                                 row_ca + first_k * step_x_ca, step_x_ab, step_x_bc, step_x_ca, inv_area,
+                                 za, zb, zc, j * width + i0 + first_k, last_k - first_k + 1, np.int32(prim),
+                                 depth, visible)
                 row_ab += step_y_ab
                 row_bc += step_y_bc
                 row_ca += step_y_ca
