@@ -42,8 +42,11 @@ def ease_in_out(s, ease_in: float = 0.25, ease_out: float = 0.25) -> np.ndarray:
     _check_finite("s", s)
     s = np.clip(s, 0.0, 1.0)
     cruise = 2.0 / (2.0 - ease_in - ease_out)
-    accelerating = cruise * s * s / (2.0 * ease_in) if ease_in > 0 else np.zeros_like(s)
-    decelerating = 1.0 - cruise * (1.0 - s) ** 2 / (2.0 * ease_out) if ease_out > 0 else np.ones_like(s)
+    # Each phase's formula is evaluated only over its own range (np.where computes both branches, and
+    # s^2 / (2 a) overflows for a tiny a far from the start).
+    into, left = np.minimum(s, ease_in), np.minimum(1.0 - s, ease_out)
+    accelerating = cruise * into * into / (2.0 * ease_in) if ease_in > 0 else np.zeros_like(s)
+    decelerating = 1.0 - cruise * left * left / (2.0 * ease_out) if ease_out > 0 else np.ones_like(s)
     cruising = cruise * (s - ease_in / 2.0)
     return np.where(s < ease_in, accelerating, np.where(s > 1.0 - ease_out, decelerating, cruising))
 
