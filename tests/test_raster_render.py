@@ -53,7 +53,7 @@ def jittered_grid(data, columns, rows, x0, y0, x1, y1):
     xs = np.linspace(x0, x1, columns + 1)
     ys = np.linspace(y0, y1, rows + 1)
     grid_x, grid_y = np.meshgrid(xs, ys)
-    jitter = np.array(data.draw(st.lists(st.floats(-0.45, 0.45), min_size=2 * grid_x.size, max_size=2 * grid_x.size)))
+    jitter = np.array(data.draw(st.lists(st.floats(-0.3, 0.3), min_size=2 * grid_x.size, max_size=2 * grid_x.size)))
     jitter = jitter.reshape(2, *grid_x.shape)
     cell_w, cell_h = (x1 - x0) / columns, (y1 - y0) / rows
     grid_x[1:-1, 1:-1] += jitter[0, 1:-1, 1:-1] * cell_w
@@ -68,6 +68,12 @@ def jittered_grid(data, columns, rows, x0, y0, x1, y1):
             d, e = a + columns + 1, b + columns + 1
             cell = [(a, b, e), (a, e, d)] if diagonals[r * columns + c] else [(a, b, d), (b, e, d)]
             triangles.extend(cell)
+    # a fold (a vertex pushed across its neighbours' edge) would overlap triangles for real: keep the
+    # jittered grid a proper tiling, every cell triangle wound as before the jitter
+    corners = positions[np.array(triangles)][:, :, :2]
+    edge_1, edge_2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    signed_area = edge_1[:, 0] * edge_2[:, 1] - edge_1[:, 1] * edge_2[:, 0]
+    assume(np.all(signed_area > 0.05 * cell_w * cell_h))
     triangles = [(t[0], t[2], t[1]) if flip else t for t, flip in zip(triangles, flips)]
     return positions, np.array(triangles)
 
