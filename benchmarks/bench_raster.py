@@ -33,7 +33,7 @@ from raster.mesh import Mesh  # noqa: E402
 from raster.render import Renderer, RenderSettings  # noqa: E402
 
 PSIONIC = REPO.parent / "shared" / "assets" / "psionic-jeep" / "jeep1.ms3d"
-FILTER = "bilinear"  # the same filter on both sides (GL_LINEAR, no mipmaps)
+FILTERS = {"bilinear": "LINEAR", "nearest": "NEAREST"}  # the same filter on both sides, no mipmaps
 
 
 def load_jeep(path: str | None):
@@ -103,7 +103,7 @@ class Llvmpipe:
         self.renderer = self.context.info.get("GL_RENDERER", "?")
         self.program = self.context.program(vertex_shader=self.VERTEX, fragment_shader=self.FRAGMENT)
 
-    def prepare(self, mesh: Mesh, camera, width: int, height: int):
+    def prepare(self, mesh: Mesh, camera, width: int, height: int, filter_name: str):
         ctx = self.context
         corners = mesh.positions[mesh.triangles].reshape(-1, 3).astype("f4")
         uvs = np.asarray(mesh.corner_uvs, dtype="f4").reshape(-1, 2)
@@ -115,7 +115,8 @@ class Llvmpipe:
             texture_image = np.full((1, 1, 3), 200, np.uint8)
         texture_image = np.ascontiguousarray(np.asarray(texture_image)[::-1, :, :3])  # GL row 0 is the bottom
         texture = ctx.texture((texture_image.shape[1], texture_image.shape[0]), 3, texture_image.tobytes())
-        texture.filter = (self.moderngl.LINEAR, self.moderngl.LINEAR)
+        gl_filter = getattr(self.moderngl, FILTERS[filter_name])
+        texture.filter = (gl_filter, gl_filter)
         fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 3)],
                               depth_attachment=ctx.depth_renderbuffer((width, height)))
         matrix = camera.view_projection(width / height).T.astype("f4")  # column-major for GLSL
@@ -156,9 +157,9 @@ FIRST_FRAME_SCRIPT = textwrap.dedent("""
 """)
 
 
-def first_frame_ms(model_path: str, cache_dir: str) -> tuple[float, float]:
+def first_frame_ms(model_path: str, cache_dir: str, filter_name: str) -> tuple[float, float]:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
-    script = FIRST_FRAME_SCRIPT.format(repo=str(REPO), model=model_path, filter=FILTER)
+    script = FIRST_FRAME_SCRIPT.format(repo=str(REPO), model=model_path, filter=filter_name)
     result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True)
     frame, total = (float(v) for v in result.stdout.split())
     return frame, total
@@ -169,6 +170,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--quick", action="store_true", help="skip the 2M-triangle and 4K scenes")
     parser.add_argument("--model", default=None, help="an .ms3d jeep (default: the Psionic jeep if present, else ours)")
+    parser.add_argument("--filter", choices=sorted(FILTERS), default="bilinear", help="texture filter on both sides")
     args = parser.parse_args(argv)
 
     jeep, jeep_name = load_jeep(args.model)
@@ -181,7 +183,7 @@ def main(argv=None) -> int:
         gl_note = f"llvmpipe skipped: {type(error).__name__}: {error}"
     import numba
 
-    print(f"# {jeep_name}: {jeep.triangle_count} triangles; texture filter {FILTER}, depth test, no lighting")
+    print(f"# {jeep_name}: {jeep.triangle_count} triangles; texture filter {args.filter}, depth test, no lighting")
     print(f"# numba {numba.__version__}, {numba.get_num_threads()} threads, layer {numba.config.THREADING_LAYER}; {gl_note}")
 
     scenes = [("jeep", jeep, 784, 364)]
@@ -195,13 +197,13 @@ def main(argv=None) -> int:
     for name, mesh, width, height in scenes:
         camera = default_camera(mesh.positions, width / height,
                                 direction=(-0.62, 0.42, -0.66) if name == "jeep" else (-0.2, 0.3, -1.0))
-        renderer = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter=FILTER))
+        renderer = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter=args.filter))
         repeats = args.repeats if mesh.triangle_count < 1_000_000 and width < 3000 else max(5, args.repeats // 3)
         ours = median_ms(lambda: renderer.render(mesh.positions, camera), repeats)
         ours_image = renderer.render(mesh.positions, camera).color
         theirs, agreement = None, ""
         if gl is not None:
-            frame, release = gl.prepare(mesh, camera, width, height)
+            frame, release = gl.prepare(mesh, camera, width, height, args.filter)
             theirs = median_ms(frame, repeats)
             their_image = frame()
             release()
@@ -219,8 +221,8 @@ def main(argv=None) -> int:
 
     if model_path:
         with tempfile.TemporaryDirectory() as cache_dir:
-            cold_frame, cold_total = first_frame_ms(model_path, cache_dir)
-            warm_frame, warm_total = first_frame_ms(model_path, cache_dir)
+            cold_frame, cold_total = first_frame_ms(model_path, cache_dir, args.filter)
+            warm_frame, warm_total = first_frame_ms(model_path, cache_dir, args.filter)
         print()
         print("| first frame in a new process | first render() ms | process start to frame ms |")
         print("|---|---:|---:|")
