@@ -123,7 +123,8 @@ class Renderer:
     ``render(verts_world, camera)`` takes the posed vertices (V, 3) (see
     ``transforms.pose_vertices``) and returns a ``FrameBuffer``.  With
     ``part_normal_matrices`` (P, 3, 3) the corner normals follow the parts (gouraud,
-    phong); by default they are taken as the model's.
+    phong); by default they are taken as the model's.  A Renderer reuses per-vertex scratch
+    arrays between frames: use one Renderer per thread (processes each have their own).
     """
 
     def __init__(self, mesh: Mesh, settings: RenderSettings | None = None):

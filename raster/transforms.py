@@ -28,7 +28,7 @@ def _vector3(value, name: str) -> np.ndarray:
     return vector
 
 
-def translation(offset) -> np.ndarray:
+def translate(offset) -> np.ndarray:
     """``T(d)``: ``p -> p + d``."""
     matrix = np.eye(4)
     matrix[:3, 3] = _vector3(offset, "translation")
@@ -143,7 +143,7 @@ def orthographic(left: float, right: float, bottom: float, top: float, near: flo
 
 
 def part_matrices(
-    mesh: Mesh, part_angles_deg: Mapping[str, float] | None = None, translation_world: Sequence[float] = (0.0, 0.0, 0.0)
+    mesh: Mesh, part_angles_deg: Mapping[str, float] | None = None, translation: Sequence[float] = (0.0, 0.0, 0.0)
 ) -> np.ndarray:
     """Model matrix of every part, (P, 4, 4).
 
@@ -152,25 +152,25 @@ def part_matrices(
     model moves.  Parts not named in ``part_angles_deg`` keep angle 0.  An unknown
     name raises the mesh's ``ModelFormatError`` listing the known parts.
     """
-    offset = translation(translation_world)
+    offset = translate(translation)
     matrices = np.repeat(offset[None], len(mesh.part_names), axis=0)
     for name, degrees in (part_angles_deg or {}).items():
         part = mesh.part_index(name)
         pivot = np.asarray(mesh.part_pivots[part], dtype=np.float64)
-        matrices[part] = offset @ translation(pivot) @ rotation_x(float(degrees)) @ translation(-pivot)
+        matrices[part] = offset @ translate(pivot) @ rotation_x(float(degrees)) @ translate(-pivot)
     return matrices
 
 
 def pose_vertices(
-    mesh: Mesh, part_angles_deg: Mapping[str, float] | None = None, translation_world: Sequence[float] = (0.0, 0.0, 0.0)
+    mesh: Mesh, part_angles_deg: Mapping[str, float] | None = None, translation: Sequence[float] = (0.0, 0.0, 0.0)
 ) -> np.ndarray:
     """``verts_world`` (V, 3) float64: each vertex moved by its part's matrix (see ``part_matrices``).
 
     Cost: one 3x3 product per vertex of a turned part, one addition per vertex otherwise.
     """
-    matrices = part_matrices(mesh, part_angles_deg, translation_world)
+    matrices = part_matrices(mesh, part_angles_deg, translation)
     verts_model = np.asarray(mesh.positions, dtype=np.float64)
-    verts_world = verts_model + translation(translation_world)[:3, 3]
+    verts_world = verts_model + translate(translation)[:3, 3]
     for name in part_angles_deg or {}:
         part = mesh.part_index(name)
         members = mesh.vertex_parts == part
