@@ -38,6 +38,12 @@ from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_b
                       sample_trilinear)
 
 TILE_SIZE = 64
+
+
+def tile_size_for(width: int, height: int) -> int:
+    """64-pixel tiles up to a megapixel (enough tiles to share between threads), 128 above (fewer
+    triangles set up twice at tile borders); measured on the jeep at 784x364 and 1920x1080."""
+    return TILE_SIZE if width * height <= 1 << 20 else 2 * TILE_SIZE
 #: Below this many vertices or triangles the setup passes run on the calling thread.
 PARALLEL_MIN = 16384
 SHADE_NONE, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG = 0, 1, 2, 3

@@ -257,7 +257,7 @@ class Renderer:
             if vertex_count:
                 vert_fixed = np.concatenate([vert_fixed, extra_fixed[:vertex_count]])
                 vert_zw = np.concatenate([vert_zw, extra_zw[:vertex_count]])
-        tile_size = rasterize.TILE_SIZE
+        tile_size = rasterize.tile_size_for(width, height)
         tile_start, tile_prims, tiles_x, tiles_y = rasterize.bin_primitives(
             scratch.status, scratch.bbox, extra_bbox, extra_count, width, height, tile_size)
         light = np.asarray(settings.light_direction, dtype=np.float64)
