@@ -326,3 +326,31 @@ def test_render_settings_reject_bad_values():
     mesh = make_mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
     with pytest.raises(ValueError, match="verts_world"):
         Renderer(mesh).render(np.zeros((2, 3)), pixel_camera(4, 4))
+
+
+def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
+    """Tiles are independent and keep submission order: 8-pixel tiles on one thread give the 64-pixel,
+    all-threads image bit for bit (clipped and textured triangles included)."""
+    import numba
+
+    from raster import rasterize
+
+    rng = np.random.default_rng(11)
+    count = 40
+    corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
+    texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
+    mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
+                     texture=texture)
+    camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
+    render_settings = RenderSettings(width=70, height=45, texture_filter="trilinear")
+    wide = Renderer(mesh, render_settings).render(mesh.positions, camera, want_depth=True)
+    monkeypatch.setattr(rasterize, "tile_size_for", lambda width, height: 8)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        narrow = Renderer(mesh, render_settings).render(mesh.positions, camera, want_depth=True)
+    finally:
+        numba.set_num_threads(threads)
+    assert np.any(wide.depth < 1)
+    np.testing.assert_array_equal(wide.color, narrow.color)
+    np.testing.assert_array_equal(wide.depth, narrow.depth)
