@@ -156,6 +156,7 @@ class Renderer:
         self._scratch: _Scratch | None = None
         self._background = np.asarray(self.settings.background, dtype=np.uint8)
         self._camera_key = None
+        self._visible: np.ndarray | None = None
         self._camera_matrix = None
 
     # -- one frame -------------------------------------------------------------------------
@@ -177,6 +178,12 @@ class Renderer:
     def corner_normals(self) -> np.ndarray:
         """(T, 3, 3) float64 model-space corner normals, made on first use (gouraud, phong)."""
         return np.ascontiguousarray(self.mesh.corner_normals, dtype=np.float64).reshape(-1, 3, 3)
+
+    def _visible_buffer(self, pixel_count: int) -> np.ndarray:
+        """The per-pixel primitive buffer of the visibility pass, kept between frames (no page faults)."""
+        if self._visible is None or self._visible.size != pixel_count:
+            self._visible = np.empty(pixel_count, np.int32)
+        return self._visible
 
     def _world_to_clip(self, camera: Camera, width: int, height: int) -> np.ndarray:
         """``camera.view_projection``, kept while the same camera is rendered again (a look-at costs ~0.3 ms)."""
@@ -274,7 +281,7 @@ class Renderer:
                 shading, tri_intensity, corner_shade, light, float(settings.ambient),
                 atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
                 FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
-                width, height, self._background, color.reshape(-1), depth.reshape(-1), np.empty(width * height, np.int32))
+                width, height, self._background, color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height))
         if factor > 1:
             color = downsample_ssaa(color, factor, settings.width, settings.height)
             if want_depth:
