@@ -403,7 +403,7 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
                  corner_uvs, tri_material, material_texture, material_colour,
                  shading, tri_intensity, corner_shade, light_direction, ambient,
                  texels, levels, first_level, level_count, texture_filter, texture_wrap,
-                 width, height, background, color, depth, visible):
+                 width, height, background_row, color, depth, visible):
     """Rasterize every tile's primitives into ``color`` (H * W * 3,) uint8 and ``depth`` (H * W,) float32,
     flat views of the (H, W, 3) and (H, W) buffers (one index per pixel, no per-axis wraparound checks).
 
@@ -412,7 +412,8 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
     up, and a model in the middle of the image is shared); each tile's pixels are
     written only by the thread that took it.  Per tile, two passes:
 
-    1. visibility: clear the tile (depth 1); for each primitive in submission
+    1. visibility: clear the tile (depth 1, ``background_row`` (3 * tile_size,) uint8
+       = the background colour repeated); for each primitive in submission
        order, the edge functions at the first pixel centre of its bounding box
        (clipped to the tile), exact per-row spans, then integer increments; a
        covered pixel whose depth (from ``bary_screen``) passes less-than records
@@ -431,12 +432,14 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
         tile_y0 = (tile // tiles_x) * tile_size
         tile_x1 = min(tile_x0 + tile_size, width) - 1
         tile_y1 = min(tile_y0 + tile_size, height) - 1
-        # clear the tile here rather than in numpy: in parallel, and while it is in cache
+        # clear the tile here rather than in numpy: in parallel, and while it is in cache; row slices
+        # (depth 1, no primitive, the background colour copied from a ready-made row) vectorise
+        span = tile_x1 - tile_x0 + 1
         for j in range(tile_y0, tile_y1 + 1):
-            for i in range(tile_x0, tile_x1 + 1):
-                pixel = j * width + i
-                depth[pixel] = 1.0
-                visible[pixel] = -1
+            first = j * width + tile_x0
+            depth[first:first + span] = 1.0
+            visible[first:first + span] = -1
+            color[3 * first:3 * (first + span)] = background_row[:3 * span]
         # -- pass 1: visibility -------------------------------------------------------
         for item in range(tile_start[tile], tile_start[tile + 1]):
             prim = tile_prims[item]
@@ -508,10 +511,7 @@ def raster_tiles(tile_start, tile_prims, tiles_x, tiles_y, tile_size,
             for i in range(tile_x0, tile_x1 + 1):
                 pixel = j * width + i
                 prim = visible[pixel]
-                if prim < 0:
-                    color[3 * pixel] = background[0]
-                    color[3 * pixel + 1] = background[1]
-                    color[3 * pixel + 2] = background[2]
+                if prim < 0:  # background, already cleared
                     continue
                 if prim != current:  # this primitive's attributes at its corners a, b, c
                     current = prim

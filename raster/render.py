@@ -281,7 +281,7 @@ class Renderer:
                 shading, tri_intensity, corner_shade, light, float(settings.ambient),
                 atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
                 FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
-                width, height, self._background, color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height))
+                width, height, np.tile(self._background, tile_size), color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height))
         if factor > 1:
             color = downsample_ssaa(color, factor, settings.width, settings.height)
             if want_depth:
