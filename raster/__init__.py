@@ -14,7 +14,8 @@ from .loaders import MissingTextureWarning, ModelWarning, load_model, load_textu
 from .mesh import Material, Mesh, ModelFormatError, mesh_differences
 from .ms3d import load_ms3d, save_ms3d
 from .obj import load_obj, save_obj
-from .render import FrameBuffer, Renderer, RenderError, RenderSettings, render
+# NB: the one-call function ``raster.render.render`` is not re-exported: its name would hide the module.
+from .render import FrameBuffer, Renderer, RenderError, RenderSettings
 from .transforms import TransformError, look_at, orthographic, part_matrices, perspective, pose_vertices
 
 __all__ = [
@@ -23,6 +24,6 @@ __all__ = [
     "MissingTextureWarning", "ModelWarning", "load_model", "load_texture",
     "Material", "Mesh", "ModelFormatError", "mesh_differences",
     "load_ms3d", "save_ms3d", "load_obj", "save_obj",
-    "FrameBuffer", "Renderer", "RenderError", "RenderSettings", "render",
+    "FrameBuffer", "Renderer", "RenderError", "RenderSettings",
     "TransformError", "look_at", "orthographic", "part_matrices", "perspective", "pose_vertices",
 ]
