@@ -699,6 +699,21 @@ class Track:
                 # One tap per row per pass, so += never meets a repeated (row, tap) pair within a pass.
                 table[every, taps[:, j]] += weights[:, j]
             return table @ flat_stack
+        if count < 8:
+            # A few times over wide rows (one frame of a vertex track): index rows one at a time, which
+            # gives views, so no (T, 4, width) gather is copied; one scratch row carries each product.
+            result = np.empty((count, width))
+            scratch = np.empty(width)
+            for k in range(count):
+                # Taps of weight 0 (linear's outer two; every tap but one at a key) cost nothing.
+                live = [j for j in range(4) if weights[k, j] != 0.0]
+                if not live:
+                    result[k] = 0.0
+                    continue
+                np.multiply(flat_stack[taps[k, live[0]]], weights[k, live[0]], out=result[k])
+                for j in live[1:]:
+                    result[k] += np.multiply(flat_stack[taps[k, j]], weights[k, j], out=scratch)
+            return result
         result = weights[:, 0, None] * flat_stack[taps[:, 0]]
         for j in range(1, 4):
             result += weights[:, j, None] * flat_stack[taps[:, j]]

@@ -548,6 +548,10 @@ def test_vertex_arrays_equal_per_vertex_tracks(method):
         single = make(method, times, verts[:, vertex], **per_extra)
         np.testing.assert_allclose(result[:, vertex], single(t), atol=1e-12)
         np.testing.assert_allclose(velocity[:, vertex], single.derivative(t), atol=1e-11)
+    # One frame at a time (the experiment's use) takes the row-by-row sum, not the table product.
+    for k in (0, 6, 12, 24):
+        np.testing.assert_allclose(track(t[k : k + 1])[0], result[k], atol=1e-12)
+        np.testing.assert_allclose(track.derivative(t[k]), velocity[k], atol=1e-11)
 
 
 @given(frames=keyframes(min_keys=2), method=st.sampled_from([m for m in interp.METHODS if m != "step"]), u=st.floats(0.05, 0.95))
