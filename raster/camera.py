@@ -83,6 +83,22 @@ class Camera:
         return " ".join(fields)
 
 
+def parse_triple(text: str, field: str, kind=float, error: type[ValueError] = CameraError) -> tuple:
+    """Read ``'X,Y,Z'`` as three finite ``kind`` values (``float`` or ``int``).
+
+    ``field`` names the value in the message of ``error`` (a ``ValueError`` subclass,
+    default ``CameraError``), e.g. ``"--translate"`` or ``"camera field eye"``.
+    The one reader of such triples: the camera text and the command line's options.  Cost: O(len(text)).
+    """
+    try:
+        values = tuple(kind(part) for part in text.split(","))
+    except ValueError:
+        raise error(f"{field} {text!r}: expected three comma-separated numbers X,Y,Z") from None
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise error(f"{field} {text!r}: expected three finite comma-separated numbers X,Y,Z")
+    return values
+
+
 _VECTOR_FIELDS = {"eye": "eye", "target": "target", "up": "up"}
 _NUMBER_FIELDS = {"fov": "fov_y_deg", "near": "near", "far": "far", "ortho_height": "ortho_height", "ortho": "ortho_height"}
 
@@ -102,14 +118,7 @@ def parse_camera(text: str, base: Camera | None = None) -> Camera:
         if not sep:
             raise CameraError(f"camera field {token!r} is not of the form key=value")
         if key in _VECTOR_FIELDS:
-            parts = value.split(",")
-            try:
-                vector = tuple(float(p) for p in parts)
-            except ValueError:
-                raise CameraError(f"camera field {key}={value!r}: expected three numbers X,Y,Z") from None
-            if len(vector) != 3 or not all(np.isfinite(vector)):
-                raise CameraError(f"camera field {key}={value!r}: expected three finite numbers X,Y,Z")
-            changes[_VECTOR_FIELDS[key]] = vector
+            changes[_VECTOR_FIELDS[key]] = parse_triple(value, f"camera field {key}")
         elif key in _NUMBER_FIELDS:
             try:
                 number = float(value)

@@ -112,7 +112,7 @@ def test_parse_camera_round_trips_and_names_bad_fields():
     assert ortho.projection == "orthographic" and ortho.ortho_height == 3
     assert parse_camera(ortho.describe()) == ortho
     assert parse_camera("fov=20", base=camera).eye == camera.eye
-    for bad, field in [("eye=1,2", "eye"), ("fov=wide", "fov"), ("zoom=2", "zoom"), ("near", "near"),
+    for bad, field in [("eye=1,2", "eye"), ("up=0,nan,0", "up"), ("target=1,2,3,4", "target"), ("fov=wide", "fov"), ("zoom=2", "zoom"), ("near", "near"),
                        ("near=5 far=1", "near"), ("eye=0,0,0 target=0,0,0", "eye")]:
         with pytest.raises(CameraError, match=field):
             parse_camera(bad)

@@ -11,17 +11,6 @@ class RenderModelError(ValueError):
     """A bad command-line value for render-model: the message names the option and the value."""
 
 
-def _triple(text: str, option: str, kind=float):
-    parts = text.split(",")
-    try:
-        values = tuple(kind(p) for p in parts)
-    except ValueError:
-        raise RenderModelError(f"{option} {text!r}: expected three comma-separated numbers") from None
-    if len(values) != 3 or not all(np.isfinite(values)):
-        raise RenderModelError(f"{option} {text!r}: expected three finite comma-separated numbers")
-    return values
-
-
 def _part_rotations(items: list[str]) -> dict[str, float]:
     rotations: dict[str, float] = {}
     for item in items or []:
@@ -86,7 +75,7 @@ def _save_png(array: np.ndarray, path: str) -> None:
 
 
 def run(args) -> int:
-    from raster.camera import default_camera, parse_camera
+    from raster.camera import default_camera, parse_camera, parse_triple
     from raster.render import Renderer, RenderSettings
     from raster.transforms import normal_matrices, part_matrices, pose_vertices
 
@@ -96,8 +85,8 @@ def run(args) -> int:
         raise RenderModelError(f"--out {args.out!r}: the output must be a .png file")
     if args.depth_out is not None and Path(args.depth_out).suffix.lower() != ".png":
         raise RenderModelError(f"--depth-out {args.depth_out!r}: the depth output must be a .png file")
-    translation = _triple(args.translate, "--translate")
-    background = _triple(args.background, "--background", kind=int)
+    translation = parse_triple(args.translate, "--translate", error=RenderModelError)
+    background = parse_triple(args.background, "--background", kind=int, error=RenderModelError)
     if not all(0 <= c <= 255 for c in background):
         raise RenderModelError(f"--background {args.background!r}: each channel must be 0..255")
     rotations = _part_rotations(args.part_rotate)
