@@ -76,23 +76,6 @@ METHODS = (
 )
 ENDS = ("extrapolate", "repeat", "explicit", "periodic")
 
-#: Does the method pass through its keys, and its continuity order in time (with c = 0 for KB).
-#: The centripetal and chordal variants are C1 in their own distance parameter (G1 in space); in time
-#: they are C0 because each interval is traversed at its own pace.
-METHOD_CONTINUITY = {
-    "step": -1,
-    "linear": 0,
-    "catmull-rom": 1,
-    "catmull-rom-centripetal": 0,
-    "catmull-rom-chordal": 0,
-    "bspline": 2,
-    "bspline-interp": 2,
-    "natural": 2,
-    "clamped": 2,
-    "kochanek-bartels": 1,
-}
-METHOD_INTERPOLATES = {name: name != "bspline" for name in METHODS}
-
 #: Space exponent alpha of the Catmull-Rom parameter intervals |P_{i+1} - P_i|^alpha.
 _SPACE_ALPHA = {"catmull-rom-centripetal": 0.5, "catmull-rom-chordal": 1.0}
 _STEP_BASIS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0] * 4, [0.0] * 4, [0.0] * 4])
@@ -470,7 +453,7 @@ class Track:
         self.steps = np.diff(self.times)
         spread = np.max(np.abs(self.steps - self.steps.mean())) / self.steps.mean()
         self.uniform = bool(spread <= UNIFORM_TOLERANCE)
-        kernel_methods = {"catmull-rom": "catmull-rom", "bspline": "bspline", "bspline-interp": "bspline-interp"}
+        kernel_methods = ("catmull-rom", "bspline", "bspline-interp")  # the methods that are an interp.kernel
         if given_kernel is not None:
             if not self.uniform:
                 raise TrackError(
@@ -483,7 +466,7 @@ class Track:
         if _kernel_path and given_kernel is None and method not in kernel_methods:
             raise TrackError(f"method {method!r} has no uniform-kernel form")
         #: The interp.kernel this track convolves its control points with (uniform cubic methods), else None.
-        self.kernel: Kernel | None = given_kernel or (_kernel(kernel_methods[method]) if _kernel_path else None)
+        self.kernel: Kernel | None = given_kernel or (_kernel(method) if _kernel_path else None)
         self.tension = _check_key_param("tension", tension, key_count)
         self.continuity = _check_key_param("continuity", continuity, key_count)
         self.bias = _check_key_param("bias", bias, key_count)
