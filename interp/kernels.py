@@ -84,17 +84,29 @@ class Kernel:
         sampling the weights at four fractions and solving the Vandermonde
         system, which is exact for cubic pieces (up to rounding).
         """
-        if self.support > 2 or self.name == "lanczos3":
+        if self.support > 2:
             raise KernelError(f"kernel {self.name!r} is not a piecewise cubic of support <= 2: no 4x4 basis")
-        fractions = np.array([0.125, 0.375, 0.625, 0.875])
-        vandermonde = fractions[:, None] ** np.arange(4)[None, :]
-        weights = self(fractions[:, None] - np.arange(-1, 3)[None, :])
-        return np.linalg.solve(vandermonde, weights)
+        return fit_power_basis(self.tap_weights(BASIS_FRACTIONS))
 
     def tap_weights(self, fractions) -> np.ndarray:
         """Weights of the four taps ``i-1 .. i+2`` at fractions ``u`` (shape ``u.shape + (4,)``)."""
         fractions = np.asarray(fractions, dtype=np.float64)
         return self(fractions[..., None] - np.arange(-1, 3))
+
+
+#: Four fractions inside (0, 1) at which a cubic piece is sampled to recover it (any four distinct ones would do).
+BASIS_FRACTIONS = np.array([0.125, 0.375, 0.625, 0.875])
+
+
+def fit_power_basis(weights_at_fractions: np.ndarray) -> np.ndarray:
+    """The matrix ``B`` with ``[1 u u^2 u^3] @ B = weights(u)``, from the weights at ``BASIS_FRACTIONS``.
+
+    ``weights_at_fractions[..., f, j]`` is tap ``j``'s weight at ``BASIS_FRACTIONS[f]`` (leading axes:
+    one matrix per interval).  Solving the Vandermonde system ``V B = weights``, ``V[f, p] = u_f^p``,
+    is exact for cubic pieces (up to rounding).  Cost: one 4x4 solve per matrix.
+    """
+    vandermonde = BASIS_FRACTIONS[:, None] ** np.arange(4)[None, :]
+    return np.linalg.solve(vandermonde, np.asarray(weights_at_fractions, dtype=np.float64))
 
 
 def _box(x: np.ndarray) -> np.ndarray:
@@ -141,7 +153,7 @@ def _lanczos(lobes: int) -> Callable[[np.ndarray], np.ndarray]:
     return weight
 
 
-#: The pole of the cubic B-spline's interpolation prefilter, 1 / (4 + 1/z) + ... = 0.
+#: The pole of the cubic B-spline's interpolation prefilter: the root of z^2 + 4 z + 1 = 0 inside the unit circle.
 BSPLINE3_POLE = float(np.sqrt(3.0) - 2.0)
 
 KERNEL_NAMES = ("nearest", "linear", "catmull-rom", "keys", "bspline", "bspline-interp", "lanczos3")

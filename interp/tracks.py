@@ -59,7 +59,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import Kernel, kernel as _kernel
+from .kernels import BASIS_FRACTIONS, Kernel, fit_power_basis, kernel as _kernel
 from .prefilter import bspline_coefficients
 
 METHODS = (
@@ -574,12 +574,10 @@ class Track:
                     self.times[np.clip(knot_index, 0, key_count - 1)],
                 ),
             )
-        fractions = np.array([0.125, 0.375, 0.625, 0.875])
-        vandermonde = fractions[:, None] ** np.arange(4)[None, :]
         spans = np.repeat(np.arange(intervals) + 3, 4)  # knots[span] = times[i]
-        sample_times = (self.times[:-1, None] + np.diff(self.times)[:, None] * fractions[None, :]).ravel()
+        sample_times = (self.times[:-1, None] + np.diff(self.times)[:, None] * BASIS_FRACTIONS[None, :]).ravel()
         weights = _bspline_basis_functions(knots, spans, sample_times).reshape(intervals, 4, 4)
-        self.bases = np.linalg.solve(vandermonde[None], weights)
+        self.bases = fit_power_basis(weights)
         self.stack = self._extended_values()
         first = np.arange(intervals)
         self.taps = np.stack([first, first + 1, first + 2, first + 3], axis=1)
