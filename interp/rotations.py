@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tracks import TrackError, _check_finite, _check_times
+from .tracks import TrackError, _check_finite, _check_times, _interval_index
 
 
 class QuaternionError(TrackError):
@@ -228,7 +228,7 @@ class RotationTrack:
         t = np.asarray(t, dtype=np.float64)
         _check_finite("t", t)
         flat = np.clip(t.ravel(), self.times[0], self.times[-1])
-        segment = np.clip(np.searchsorted(self.times, flat, side="right") - 1, 0, self.times.shape[0] - 2)
+        segment = _interval_index(self.times, flat)
         fraction = np.clip((flat - self.times[segment]) / np.diff(self.times)[segment], 0.0, 1.0)
         # Fractions broadcast against the parts axis of (T, P, 4) key arrays.
         shaped = fraction.reshape((-1,) + (1,) * (self.keys.ndim - 2))

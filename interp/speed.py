@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tracks import Track, TrackError, _check_finite
+from .tracks import Track, TrackError, _check_finite, _interval_index
 
 
 class SpeedError(TrackError):
@@ -107,7 +107,7 @@ class ArcLength:
         t = np.asarray(t, dtype=np.float64)
         _check_finite("t", t)
         flat = np.clip(t.ravel(), self.table_times[0], self.table_times[-1])
-        piece = np.clip(np.searchsorted(self.table_times, flat, side="right") - 1, 0, self.table_times.shape[0] - 2)
+        piece = _interval_index(self.table_times, flat)
         start = self.table_times[piece]
         return (self.table_lengths[piece] + self._integrate(start, flat - start)).reshape(t.shape)
 
@@ -116,7 +116,7 @@ class ArcLength:
         length = np.asarray(length, dtype=np.float64)
         _check_finite("length", length)
         target = np.clip(length.ravel(), 0.0, self.total)
-        piece = np.clip(np.searchsorted(self.table_lengths, target, side="right") - 1, 0, self.table_times.shape[0] - 2)
+        piece = _interval_index(self.table_lengths, target)
         low, high = self.table_times[piece], self.table_times[piece + 1]
         span = self.table_lengths[piece + 1] - self.table_lengths[piece]
         guess = low + (high - low) * np.where(span > 0, (target - self.table_lengths[piece]) / np.where(span > 0, span, 1.0), 0.0)

@@ -118,6 +118,15 @@ def _check_finite(name: str, array: np.ndarray) -> None:
         raise TrackError(f"{name}{where} = {array[index]} is not finite")
 
 
+def _interval_index(knots: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Index ``i`` with ``knots[i] <= x < knots[i+1]``, clipped to ``0 .. len(knots) - 2``.
+
+    The clip is what keeps every evaluation inside the arrays: the last knot and anything beyond it
+    belong to the last interval, anything before the first to the first, so ``i + 1`` is always valid.
+    """
+    return np.clip(np.searchsorted(knots, x, side="right") - 1, 0, knots.shape[0] - 2)
+
+
 def _check_values(values, key_count: int) -> np.ndarray:
     try:
         values = np.asarray(values, dtype=np.float64)
@@ -642,7 +651,7 @@ class Track:
         else:
             outside = (flat < start) | (flat > stop)
             flat = np.clip(flat, start, stop)
-        segment = np.clip(np.searchsorted(self.times, flat, side="right") - 1, 0, self.times.shape[0] - 2)
+        segment = _interval_index(self.times, flat)
         fraction = np.clip((flat - self.times[segment]) / self.steps[segment], 0.0, 1.0)
         return t.shape, flat, segment, fraction, outside
 
