@@ -165,6 +165,29 @@ def test_report_reads_the_numbers(written, result):
     assert positions == sorted(positions), "the reading must list the methods in the measured order"
 
 
+def test_reading_follows_the_numbers_not_the_seed(result):
+    """Numbers made to contradict the seed (linear's mid-interval error smallest; a prefiltered wheel that
+    shrinks and grows by 1 % in turn, averaging 0) must not be read as the seed's findings."""
+    import dataclasses
+
+    from tweenlab.report import reading
+
+    linear = result.methods["linear"]
+    flipped = [dict(frame, max_vertex_error=0.01 if frame["t"] % 1 == 0.5 else 0.05) for frame in linear.frames]
+    prefiltered = result.methods["bspline-interp"]
+    wobbling = [dict(frame, wheel_radius_change_pct=(-1.0) ** row) for row, frame in enumerate(prefiltered.frames)]
+    methods = dict(result.methods)
+    methods["linear"] = dataclasses.replace(linear, frames=flipped)
+    methods["bspline-interp"] = dataclasses.replace(prefiltered, frames=wobbling,
+                                                    mean=dict(prefiltered.mean, wheel_radius_change_pct=0.0))
+    text = "\n".join(reading(dataclasses.replace(result, methods=methods)))
+    assert "Linear's error is not largest mid-interval, unlike what the seed saw" in text
+    assert "farthest from the arc" not in text
+    assert "so some distortion remains" in text and "the shrinking is gone" not in text
+    honest = "\n".join(reading(result))
+    assert "as the seed saw" in honest and "the shrinking is gone" in honest  # the real run agrees with the seed
+
+
 @pytest.mark.parametrize("options, message", [
     (dict(methods=("linear", "cubic")), "unknown method 'cubic'"),
     (dict(ends="mirror"), "unknown end condition 'mirror'"),

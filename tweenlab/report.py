@@ -68,12 +68,17 @@ def reading(result: ExperimentResult) -> list[str]:
         middle = [frame["max_vertex_error"] for frame, u in zip(frames, fractions) if abs(u - 0.5) < 1e-9]
         near_keys = [frame["max_vertex_error"] for frame, u in zip(frames, fractions) if abs(u - 0.5) > 1e-9]
         if middle and near_keys:
-            where = "largest mid-interval and smaller next to the keys" if min(middle) > max(near_keys) else (
-                "not simply largest mid-interval")
+            elsewhere = (f"{min(near_keys):.4g}" if f"{min(near_keys):.4g}" == f"{max(near_keys):.4g}"
+                         else f"{min(near_keys):.4g}..{max(near_keys):.4g}")
+            figures = f"max vertex error {max(middle):.4g} mid-interval, {elsewhere} elsewhere"
+            if min(middle) > max(near_keys):
+                where = (f"largest mid-interval and smaller next to the keys, as the seed saw ({figures}): the chord is "
+                         "farthest from the arc at its middle")
+            else:
+                where = f"not largest mid-interval, unlike what the seed saw ({figures})"
             paragraphs.append(
-                f"Linear's error is {where}, as the seed saw (max vertex error {max(middle):.4g} mid-interval, "
-                f"{min(near_keys):.4g}..{max(near_keys):.4g} elsewhere): the chord is farthest from the arc at its middle; "
-                f"its wheels change radius by {_pct(means['linear']['wheel_radius_change_pct'])} on average."
+                f"Linear's error is {where}; its wheels change radius by "
+                f"{_pct(means['linear']['wheel_radius_change_pct'])} on average."
             )
 
     # Where PSNR and the eye disagree: per-frame accuracy against smoothness of motion.
@@ -82,25 +87,29 @@ def reading(result: ExperimentResult) -> list[str]:
         lower = spline.mean["psnr"] < linear.mean["psnr"]
         jump_linear = linear.jumps.get("velocity_jump", 0.0)
         jump_spline = spline.jumps.get("velocity_jump", 0.0)
+        change = spline.mean["wheel_radius_change_pct"]
+        verb = "shrinks" if change < 0 else "grows"
         text = (f"**Where PSNR and the eye disagree.** The B-spline scores {'below' if lower else 'above'} linear in PSNR "
-                f"({_db(spline.mean['psnr'])} against {_db(linear.mean['psnr'])}) and shrinks the wheels by "
-                f"{_pct(spline.mean['wheel_radius_change_pct'])}")
-        if len(result.times) and jump_linear > JUMP_NONE and jump_spline < JUMP_NONE:
+                f"({_db(spline.mean['psnr'])} against {_db(linear.mean['psnr'])}) and {verb} the wheels by {_pct(change)}")
+        if jump_linear > JUMP_NONE and jump_spline < JUMP_NONE:
             text += (f", but it moves without jerks: at the interior keys linear's vertex velocity jumps by up to "
                      f"{jump_linear:.3g} units per key interval (and its acceleration is an impulse there), the "
                      f"B-spline's by {jump_spline:.1g}. PSNR compares each frame with its reference one at a time and "
-                     "cannot see a change of speed between frames; the eye follows the motion and sees exactly that.")
+                     "cannot see a change of speed between frames; the seed's viewers, following the motion, judged "
+                     "the B-spline the smoothest.")
             changes = [frame["wheel_radius_change_pct"] for frame in spline.frames]
             if max(changes) - min(changes) < 0.1:
-                text += (f" Its shrink is the same in every frame (from {min(changes):+.3f} to {max(changes):+.3f} %), "
-                         "so it reads as a slightly smaller wheel, not as motion.")
+                text += (f" Its radius change is the same in every frame (from {min(changes):+.3f} to "
+                         f"{max(changes):+.3f} %), so it reads as a slightly {'smaller' if change < 0 else 'larger'} "
+                         "wheel, not as motion.")
         elif result.settings.keys < 3:
             text += "; with only two keys there is no interior key where the velocities could jump."
         else:
             text += "."
         if "catmull-rom" in methods:
-            jump_cr = methods["catmull-rom"].jumps.get("acceleration_jump", 0.0)
-            if jump_cr > JUMP_NONE:
+            jumps_cr = methods["catmull-rom"].jumps
+            jump_cr = jumps_cr.get("acceleration_jump", 0.0)
+            if jump_cr > JUMP_NONE and jumps_cr.get("velocity_jump", 1.0) < JUMP_NONE:
                 text += (f" Catmull-Rom keeps the velocity continuous (C1) but its acceleration jumps by up to "
                          f"{jump_cr:.3g} at the keys")
                 if spline.jumps.get("acceleration_jump", 1.0) < JUMP_NONE:
@@ -110,16 +119,21 @@ def reading(result: ExperimentResult) -> list[str]:
 
     beyond = []
     if "bspline-interp" in methods:
-        change = methods["bspline-interp"].mean["wheel_radius_change_pct"]
-        kept = abs(change) < RADIUS_KEPT_PCT
-        text = (f"the prefiltered B-spline (`bspline-interp`) passes through every key and stays C2; its wheels change "
-                f"radius by {_pct(change)}, {'so the shrinking is gone' if kept else 'so some distortion remains'}, "
-                f"and its PSNR is {_db(methods['bspline-interp'].mean['psnr'])}")
+        prefiltered = methods["bspline-interp"]
+        change = prefiltered.mean["wheel_radius_change_pct"]
+        # Every frame, not the mean: a wheel that shrinks in one frame and grows in the next averages to 0.
+        kept = max(abs(frame["wheel_radius_change_pct"]) for frame in prefiltered.frames) < RADIUS_KEPT_PCT
+        smooth = max(prefiltered.jumps.get("velocity_jump", 1.0), prefiltered.jumps.get("acceleration_jump", 1.0)) < JUMP_NONE
+        text = (f"the prefiltered B-spline (`bspline-interp`) passes through every key"
+                f"{' and stays C2' if smooth else ''}; its wheels change radius by {_pct(change)} on average, "
+                f"{'so the shrinking is gone' if kept else 'so some distortion remains'}, "
+                f"and its PSNR is {_db(prefiltered.mean['psnr'])}")
         if "catmull-rom" in methods:
-            better = methods["bspline-interp"].mean["psnr"] > methods["catmull-rom"].mean["psnr"]
-            text += (f", {'above' if better else 'below'} Catmull-Rom's {_db(methods['catmull-rom'].mean['psnr'])}: "
-                     + ("smoother and more accurate here" if better else
-                        "smoother motion (C2) is not the same thing as more accurate frames"))
+            better = prefiltered.mean["psnr"] > methods["catmull-rom"].mean["psnr"]
+            text += f", {'above' if better else 'below'} Catmull-Rom's {_db(methods['catmull-rom'].mean['psnr'])}"
+            if smooth:
+                text += (": smoother and more accurate here" if better else
+                         ": smoother motion (C2) is not the same thing as more accurate frames")
         beyond.append(text)
     if "natural" in methods:
         natural = methods["natural"].mean
