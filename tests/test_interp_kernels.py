@@ -113,6 +113,21 @@ def test_kernel_continuity_order(name):
     if kern.continuity == 0:
         # The tent's slope jumps by 2 at its peak: the check above would have failed for it.
         assert abs((kern(0.0) - kern(-step)) / step - (kern(step) - kern(0.0)) / step) == pytest.approx(2.0)
+    # Every order up to `continuity` is continuous at every knot, and the next order jumps at one of them
+    # (so `continuity` is the exact order, not a lower bound).  One-sided differences of order k over
+    # samples 1 .. k+1 steps away: error ~ step x the next derivative (< 10 here), rounding ~ 1e-16 / step^k.
+    wide_step = 1e-4
+
+    def one_sided(knot, order, side):
+        samples = kern(knot + side * wide_step * np.arange(1, order + 2))
+        return np.diff(samples, order)[0] / (side * wide_step) ** order
+
+    knots = np.arange(-kern.support, kern.support + 1)
+    for order in range(kern.continuity + 1):
+        for knot in knots:
+            assert abs(one_sided(knot, order, 1.0) - one_sided(knot, order, -1.0)) < 1e-2, (order, knot)
+    next_order = kern.continuity + 1
+    assert max(abs(one_sided(knot, next_order, 1.0) - one_sided(knot, next_order, -1.0)) for knot in knots) > 0.5
 
 
 def test_unknown_kernel_and_bad_parameter():
