@@ -21,10 +21,12 @@ of an untextured material.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numba import get_num_threads, parallel_chunksize
+
+from imaging import resize  # raster may import imaging (never tweenlab)
 
 from . import clip as clip_module
 from . import rasterize
@@ -98,23 +100,13 @@ class _Scratch:
     bbox: np.ndarray
 
 
-def _box_downsample(image: np.ndarray, factor: int) -> np.ndarray:
-    """Mean over ``factor x factor`` blocks (the box kernel of width ``factor``)."""
-    height, width = image.shape[0] // factor, image.shape[1] // factor
-    blocks = image.reshape(height, factor, width, factor, *image.shape[2:]).astype(np.float64)
-    return blocks.mean(axis=(1, 3))
-
-
 def downsample_ssaa(color_hi: np.ndarray, factor: int, width: int, height: int) -> np.ndarray:
-    """SSAA resolve: ``imaging.resize`` with the box kernel (antialias) when it exists, else the same box mean."""
-    try:
-        from imaging import resize  # helper C's resampler; raster may import imaging
-    except ImportError:
-        resize = None
-    if resize is not None:
-        result = resize(color_hi, size=(width, height), kernel="nearest", antialias=True)
-        return np.asarray(result, dtype=np.uint8)
-    return np.clip(np.rint(_box_downsample(color_hi, factor)), 0, 255).astype(np.uint8)
+    """SSAA resolve: the mean over ``factor x factor`` blocks, as ``imaging.resize`` with the box kernel.
+
+    ``nearest`` with ``antialias`` is the box stretched to ``factor`` input pixels, so each
+    output pixel is its block's mean, rounded.  Cost: O(width * height * factor**2).
+    """
+    return np.asarray(resize(color_hi, size=(width, height), kernel="nearest", antialias=True), dtype=np.uint8)
 
 
 class Renderer:

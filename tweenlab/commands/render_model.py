@@ -58,23 +58,8 @@ def register(subparsers) -> None:
     parser.set_defaults(run=run)
 
 
-def _save_png(array: np.ndarray, path: str) -> None:
-    try:
-        from imaging import save_image
-    except ImportError:
-        save_image = None
-    if save_image is not None:
-        save_image(array, path)
-        return
-    from PIL import Image
-
-    from imaging import atomic_output
-
-    with atomic_output(path) as temporary:
-        Image.fromarray(array).save(temporary)
-
-
 def run(args) -> int:
+    from imaging import save_image
     from raster.camera import default_camera, parse_camera, parse_triple
     from raster.render import Renderer, RenderSettings
     from raster.transforms import normal_matrices, part_matrices, pose_vertices
@@ -119,10 +104,10 @@ def run(args) -> int:
         renderer.render(verts_world, camera, want_depth=want_depth, part_normal_matrices=normals)
         times_ms.append((time.perf_counter() - started) * 1e3)
 
-    _save_png(frame.color, args.out)
+    save_image(frame.color, args.out)
     if want_depth:
         depth16 = np.clip(np.rint(frame.depth.astype(np.float64) * 65535.0), 0, 65535).astype(np.uint16)
-        _save_png(depth16, args.depth_out)
+        save_image(depth16, args.depth_out)
     poses = ", ".join(f"{name} {degrees:g} deg" for name, degrees in rotations.items()) or "rest pose"
     print(f"rendered {model_name}: {mesh.vertex_count} vertices, {mesh.triangle_count} triangles, "
           f"{len(mesh.part_names)} parts ({poses}); {args.width}x{args.height}, shading {args.shading}, "
