@@ -195,14 +195,19 @@ def test_prefilter_unknown_boundary():
 
 
 def test_interp_imports_without_numba():
-    # interp depends on numpy only: with numba made unimportable, it still imports and evaluates.
+    # interp depends on numpy only: with numba made unimportable, it still imports and evaluates, and
+    # nothing it loaded on the way (scipy, PIL, imaging, ...) lies outside numpy and the standard library.
     import subprocess
     import sys
 
     code = (
         "import sys; sys.modules['numba'] = None\n"
+        "before = set(sys.modules)\n"
         "import interp\n"
         "assert interp.Track([0.0, 1.0, 2.0], [0.0, 1.0, 0.0])(0.5) > 0\n"
+        "loaded = {name.split('.')[0] for name in set(sys.modules) - before}\n"
+        "foreign = sorted(loaded - set(sys.stdlib_module_names) - {'numpy', 'interp'})\n"
+        "assert not foreign, foreign\n"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
