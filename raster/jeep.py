@@ -333,6 +333,14 @@ def paint_texture(size: int = TEXTURE_SIZE, seed: int = 1941) -> np.ndarray:
         column0, row0, column1, row1 = REGIONS[name]
         return (slice(row0, row1), slice(column0, column1)), row1 - row0, column1 - column0
 
+    def round_region(name):
+        """A disc's region: its slice and height, then per texel centre the offset (dx, dy) from
+        the middle in texels, the radius (1 at the top and bottom edges) and the angle."""
+        where, height, width = region(name)
+        rows, columns = np.mgrid[0:height, 0:width] + 0.5
+        dy, dx = rows - height / 2, columns - width / 2
+        return where, height, dx, dy, np.hypot(dx, dy) / (height / 2), np.arctan2(dy, dx)
+
     # Body panels: olive drab with a top-lit gradient, dirt that thickens near the ground, panel lines, rivets.
     for name in ("side", "top", "front", "back"):
         where, height, width = region(name)
@@ -396,12 +404,8 @@ def paint_texture(size: int = TEXTURE_SIZE, seed: int = 1941) -> np.ndarray:
     back[y < 1.7] *= 0.7
 
     # Wheel disc: tyre wall, 5-spoke steel rim, hub with lug nuts, a red valve cap off-centre.
-    where, height, width = region("wheel_disc")
-    rows, columns = np.mgrid[0:height, 0:width] + 0.5
-    dy, dx = rows - height / 2, columns - width / 2
-    radius = np.hypot(dx, dy) / (height / 2)
-    angle = np.arctan2(dy, dx)
-    disc = np.full((height, width, 3), 28.0)
+    where, height, dx, dy, radius, angle = round_region("wheel_disc")
+    disc = np.full((*radius.shape, 3), 28.0)
     disc[(radius > 0.80) & (radius < 0.83)] = (55, 55, 55)  # bead line on the tyre wall
     rim = radius < 0.62
     disc[rim] = (175, 175, 168)
@@ -418,12 +422,8 @@ def paint_texture(size: int = TEXTURE_SIZE, seed: int = 1941) -> np.ndarray:
     image[where] = disc
 
     # Steering wheel: black ring, three spokes, grey boss.
-    where, height, width = region("steering_disc")
-    rows, columns = np.mgrid[0:height, 0:width] + 0.5
-    dy, dx = rows - height / 2, columns - width / 2
-    radius = np.hypot(dx, dy) / (height / 2)
-    angle = np.arctan2(dy, dx)
-    wheel = np.full((height, width, 3), 60.0)
+    where, _, _, _, radius, angle = round_region("steering_disc")
+    wheel = np.full((*radius.shape, 3), 60.0)
     wheel[radius > 0.75] = (20, 20, 20)
     spoke = (np.abs(((angle + np.pi / 2) % (2 * np.pi / 3)) - np.pi / 3) > np.pi / 3 - 0.18) & (radius < 0.75)
     wheel[spoke] = (30, 30, 30)
