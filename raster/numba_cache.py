@@ -17,8 +17,9 @@ import hashlib
 import os
 from pathlib import Path
 
-#: The modules whose numba functions call each other across files.
-KERNEL_MODULES = ("clip.py", "rasterize.py", "texture.py", "render.py")
+#: The modules that define numba functions (they call each other across files).  NB: render.py
+#: only calls kernels, so an edit there cannot make cached machine code stale.
+KERNEL_MODULES = ("clip.py", "rasterize.py", "texture.py")
 FINGERPRINT_FILE = "numba-sources.sha256"
 
 

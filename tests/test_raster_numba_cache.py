@@ -1,6 +1,7 @@
 """The stale-cache guard: an edit to any kernel module drops raster's numba cache, and only then."""
 from pathlib import Path
 
+import raster
 from raster import numba_cache
 
 
@@ -41,3 +42,9 @@ def test_a_cache_folder_of_the_callers_is_left_alone(tmp_path, monkeypatch):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "elsewhere"))
     assert numba_cache.drop_stale_cache(tmp_path) is False
     assert all(path.exists() for path in files)
+
+
+def test_the_fingerprint_covers_exactly_the_modules_that_define_numba_functions():
+    package = Path(raster.__file__).parent
+    defining = {path.name for path in package.glob("*.py") if "@njit" in path.read_text()}
+    assert defining == set(numba_cache.KERNEL_MODULES)
