@@ -31,13 +31,18 @@ def median_seconds(function, repeats: int) -> float:
 
 
 def floor_weighted_sum(stack: np.ndarray, first_tap: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """The memory-bound floor: per time, four scaled neighbour arrays summed into the output."""
+    """The memory-bound floor: per time, four scaled neighbour arrays summed into the output.
+
+    Each product goes into one reused scratch array: a fresh temporary per tap and time would time the
+    allocator, not the memory traffic, and make the floor easy to beat.
+    """
     out = np.empty((first_tap.shape[0],) + stack.shape[1:])
+    scratch = np.empty(stack.shape[1:])
     for k, tap in enumerate(first_tap):
         row = out[k]
         np.multiply(stack[tap], weights[k, 0], out=row)
         for j in range(1, 4):
-            row += weights[k, j] * stack[tap + j]
+            row += np.multiply(stack[tap + j], weights[k, j], out=scratch)
     return out
 
 
