@@ -60,8 +60,9 @@ def checker_texture(size: int = 64, squares: int = 8) -> np.ndarray:
 def image_to_array(image: Image.Image) -> np.ndarray:
     """A Pillow image as (H, W, 3) or (H, W, 4) uint8, row 0 at the top.
 
-    Palette images keep their transparency as alpha; greyscale becomes grey RGB; 16-bit and
-    float greyscale are scaled to 0..255 by their own maximum range (16-bit: / 257).
+    Palette images keep their transparency as alpha; greyscale becomes grey RGB; integer
+    greyscale (16-bit, and 32-bit read as 16-bit) is divided by 257 (65535 -> 255) and float
+    greyscale (0..1) multiplied by 255, then rounded and clipped to 0..255.
     """
     mode = image.mode
     if mode == "P":
@@ -70,7 +71,7 @@ def image_to_array(image: Image.Image) -> np.ndarray:
         image = image.convert("RGBA")
     elif mode in ("I;16", "I;16B", "I;16L", "I;16N", "I", "F"):
         values = np.asarray(image, dtype=np.float64)
-        scale = 1.0 / 257.0 if mode.startswith("I;16") else (255.0 if mode == "F" else 1.0 / 257.0)
+        scale = 255.0 if mode == "F" else 1.0 / 257.0
         grey = np.clip(np.rint(values * scale), 0, 255).astype(np.uint8)
         return np.ascontiguousarray(np.repeat(grey[:, :, None], 3, axis=2))
     elif mode != "RGBA" and mode != "RGB":
