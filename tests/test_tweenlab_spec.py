@@ -67,6 +67,8 @@ target = [0.0, 1.0, 0.0]
     assert camera.fov == 40.0 and len(camera.keys) == 2 and camera.keys[1].eye == (-10.0, 5.0, 10.0)
 
 
+CAMERA_KEY_AT_1 = "[[camera.keys]]\ntime = 1.0\neye = [1.0, 2.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n"
+
 BAD = {
     "syntax": (GOOD.replace("fps = 10", "fps = = 10"), r"bad\.toml: TOML syntax error"),
     "no keys": ("fps = 10\n", r"bad\.toml: keys: missing"),
@@ -85,6 +87,8 @@ BAD = {
     "camera without eye": (GOOD + "\n[camera]\ntarget = [0.0, 0.0, 0.0]\n", r"camera\.eye: missing"),
     "camera key without target": (GOOD + "\n[camera]\n[[camera.keys]]\ntime = 0.0\neye = [1.0, 2.0, 3.0]\n",
                                   r"camera\.keys\[0\]\.target: missing"),
+    "camera time not increasing": (GOOD + "\n[camera]\n" + 2 * CAMERA_KEY_AT_1,
+                                   r"camera\.keys\[1\]\.time: 1\.0 is not after camera\.keys\[0\]\.time = 1\.0"),
 }
 
 

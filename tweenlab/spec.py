@@ -203,12 +203,7 @@ def _keys(checker: "_Checker", document: dict) -> tuple[KeySpec, ...]:
     if len(raw_keys) < 2:
         raise SpecError(f"{source}: keys: {len(raw_keys)} key(s) given; a sequence needs at least 2")
     keys = []
-    for index, entry in enumerate(raw_keys):
-        where = f"keys[{index}]"
-        checker.unknown(entry, KEY_FIELDS, where)
-        time = checker.number(entry, "time", where)
-        if keys and not time > keys[-1].time:
-            raise SpecError(f"{source}: {where}.time: {time} is not after keys[{index - 1}].time = {keys[-1].time}")
+    for where, entry, time in checker.timed_entries(raw_keys, KEY_FIELDS, "keys"):
         translation = tuple(checker.vector(entry.get("translation", [0.0, 0.0, 0.0]), f"{where}.translation", 3))
         rotations_table = entry.get("rotations", {})
         if not isinstance(rotations_table, dict):
@@ -237,12 +232,7 @@ def _camera(checker: "_Checker", table: Any) -> CameraSpec:
         raw = table["keys"]
         if not isinstance(raw, list) or not raw or not all(isinstance(entry, dict) for entry in raw):
             raise SpecError(f"{source}: camera.keys: must be a non-empty array of tables ([[camera.keys]])")
-        for index, entry in enumerate(raw):
-            where = f"camera.keys[{index}]"
-            checker.unknown(entry, CAMERA_KEY_FIELDS, where)
-            time = checker.number(entry, "time", where)
-            if camera_keys and not time > camera_keys[-1].time:
-                raise SpecError(f"{source}: {where}.time: {time} is not after camera.keys[{index - 1}].time")
+        for where, entry, time in checker.timed_entries(raw, CAMERA_KEY_FIELDS, "camera.keys"):
             for name in ("eye", "target"):
                 if name not in entry:
                     raise SpecError(f"{source}: {where}.{name}: missing")
@@ -292,6 +282,19 @@ class _Checker:
         if name not in table:
             self.fail(dotted, "missing")
         return self.finite(table[name], dotted)
+
+    def timed_entries(self, entries: list[dict], allowed: set[str], name: str):
+        """Yield ``(where, entry, time)`` over the array of tables ``name``, each checked for unknown fields
+        and for a ``time`` strictly after the one before."""
+        previous = None
+        for index, entry in enumerate(entries):
+            where = f"{name}[{index}]"
+            self.unknown(entry, allowed, where)
+            time = self.number(entry, "time", where)
+            if previous is not None and not time > previous:
+                self.fail(f"{where}.time", f"{time} is not after {name}[{index - 1}].time = {previous}")
+            previous = time
+            yield where, entry, time
 
     def positive_number(self, table: dict, name: str, where: str, default):
         if name not in table:
