@@ -354,8 +354,8 @@ class Track:
     *, tension=0, continuity=0, bias=0, slopes=None)``
 
     ``track(t)`` evaluates at an array of times and returns ``t.shape +
-    values.shape[1:]``; ``track.derivative(t, order=1)`` the first or second
-    time derivative.  See the module docstring for the shared representation and
+    values.shape[1:]``; ``track.derivative(t, order=1)`` the first, second or
+    third time derivative.  See the module docstring for the shared representation and
     the ends; per method (``h_i`` the interval, ``u`` the fraction in it):
 
     * ``step``: ``Q(t) = Q_i`` for ``t_i <= t < t_{i+1}``.  Discontinuous, passes
