@@ -40,7 +40,11 @@ class BoundaryError(ValueError):
 
 
 def horizon_for(pole: float, tolerance: float = 1e-14) -> int:
-    """Samples after which a recursion with this pole has forgotten its start to ``tolerance``."""
+    """Samples after which a recursion with this pole has forgotten its start to ``tolerance``.
+
+    ``horizon = ceil(log(tolerance) / log|pole|)``, since a start's influence decays as ``|pole|^k``
+    (25 samples for the cubic B-spline's pole at 1e-14).  Cost: O(1).
+    """
     return int(np.ceil(np.log(tolerance) / np.log(abs(pole))))
 
 

@@ -76,7 +76,8 @@ class ArcLength:
     ``track(time_at(s))`` moves at unit speed: constant-speed traversal.
 
     Cost: ``5 pieces (K - 1)`` derivative evaluations to build; per inverted
-    point, about 4 Newton steps of 6 derivative evaluations.
+    point, 6 Newton steps of 6 derivative evaluations each (a fixed count: no
+    per-point convergence test, so the arrays stay whole).
     """
 
     def __init__(self, track: Track, pieces: int = 32):

@@ -379,8 +379,10 @@ class Track:
       are control points.  C2 but *approximating*: at a key it gives
       ``(P_{i-1} + 4 P_i + P_{i+1}) / 6`` (the seed's shrunken wheel).  Non-uniform
       times: the cubic B-spline with knots at the key times.  4 multiply-adds.
-    * ``bspline-interp``: the same B-spline on prefiltered control points
-      (``interp.bspline_coefficients``), so it passes through every key, C2.  Ends:
+    * ``bspline-interp``: the same B-spline on prefiltered control points (the
+      inverse of the ``(1, 4, 1) / 6`` filter: ``interp.bspline_coefficients``'s
+      recursion for periodic ends, a tridiagonal solve with natural end rows,
+      ``natural_bspline_coefficients``, otherwise), so it passes through every key, C2.  Ends:
       extrapolate = natural (``Q'' = 0`` at the ends); repeat/explicit = natural
       spline through the keys and the two phantom keys (one interval beyond);
       periodic = periodic spline.  Non-uniform times: the same spline through
