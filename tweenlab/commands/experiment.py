@@ -52,9 +52,12 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    import time
+
     from ..experiment import ExperimentSettings, run_experiment, table_markdown, write_outputs
     from ..sequence import prepare_output_dir
 
+    started = time.perf_counter()
     settings = ExperimentSettings(
         model=args.model, keys=args.keys, inbetweens=args.inbetweens, angle=args.angle, step=args.step,
         width=args.width, height=args.height, ssaa=args.ssaa, shading=args.shading, camera=args.camera,
@@ -72,7 +75,9 @@ def run(args) -> int:
 
         paths["report"] = write_report(result, out_dir, progress=not args.quiet)
     print(table_markdown(result))
+    # The whole command's time (run, then every file written), not only the run's results.json records.
     print(f"wrote {out_dir}/ (results.json, table.md, table.csv, sheet.png, reference/, frames/, *.gif"
-          + (", report.md" if args.report else "") + f") in {result.elapsed_seconds:.1f} s")
+          + (", report.md" if args.report else "") + f") in {time.perf_counter() - started:.1f} s "
+          f"(experiment {result.elapsed_seconds:.1f} s)")
     return 0
 
