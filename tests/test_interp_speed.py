@@ -22,13 +22,15 @@ def test_ease_in_out_is_a_monotone_c1_retiming(ease_in, ease_out):
     cruise = 2 / (2 - ease_in - ease_out)
     phases = [phase for phase in (ease_in, ease_out) if phase > 0]
     # C1: the speed never jumps, it changes by at most the largest acceleration (v / phase) per sample.
-    acceleration = cruise / min(phases) if phases else 0.0
-    assert np.max(np.abs(np.diff(speed))) <= acceleration * (s[1] - s[0]) * (1 + 1e-6) + 1e-9
+    # The bounds are multiplied through by the phase: v / phase overflows for the tiniest phases drawn.
+    shortest = min(phases) if phases else 1.0
+    acceleration_step = cruise * (s[1] - s[0]) if phases else 0.0
+    assert np.max(np.abs(np.diff(speed))) * shortest <= acceleration_step * (1 + 1e-6) + 1e-9 * shortest
     # Eases from rest and to rest, cruises at v in between.
     if ease_in > 0:
-        assert speed[0] <= cruise * (s[1] - s[0]) / ease_in + 1e-9
+        assert speed[0] * ease_in <= cruise * (s[1] - s[0]) + 1e-9 * ease_in
     if ease_out > 0:
-        assert speed[-1] <= cruise * (s[1] - s[0]) / ease_out + 1e-9
+        assert speed[-1] * ease_out <= cruise * (s[1] - s[0]) + 1e-9 * ease_out
     middle = (s[:-1] >= ease_in) & (s[1:] <= 1 - ease_out)
     np.testing.assert_allclose(speed[middle], cruise, rtol=1e-9)
 
