@@ -321,12 +321,13 @@ def _region_world(name: str) -> tuple[np.ndarray, np.ndarray]:
     return BODY_MIN[0] + u_fraction * span[0], BODY_MIN[1] + v_fraction * span[1]
 
 
-def paint_texture(size: int = TEXTURE_SIZE, seed: int = 1941) -> np.ndarray:
-    """The jeep's texture, (size, size, 3) uint8, row 0 at the top; deterministic for a given seed."""
-    if size != TEXTURE_SIZE:
-        raise ValueError(f"the jeep's texture regions are laid out for {TEXTURE_SIZE} pixels, not {size}")
+def paint_texture(seed: int = 1941) -> np.ndarray:
+    """The jeep's texture, (TEXTURE_SIZE, TEXTURE_SIZE, 3) uint8, row 0 at the top; deterministic for a given seed.
+
+    The size is fixed: ``REGIONS`` lays the texture out in texels.  ``seed`` drives the dirt and mud noise.
+    """
     rng = np.random.default_rng(seed)
-    image = np.zeros((size, size, 3), np.float64)
+    image = np.zeros((TEXTURE_SIZE, TEXTURE_SIZE, 3), np.float64)
     olive = np.array([92.0, 101.0, 54.0])
 
     def region(name):

@@ -152,8 +152,9 @@ def test_body_panels_are_not_a_flat_colour(jeep):
     assert len(np.unique(side.reshape(-1, 3), axis=0)) > 100  # a flat panel would have 1
 
 
-def test_texture_is_deterministic():
+def test_texture_is_deterministic_and_its_noise_follows_the_seed():
     assert np.array_equal(paint_texture(), paint_texture())
+    assert not np.array_equal(paint_texture(seed=7), paint_texture())
 
 
 def test_committed_asset_is_what_the_code_builds(jeep):
