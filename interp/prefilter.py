@@ -13,7 +13,7 @@ first-order recursion with the pole ``z1 = sqrt(3) - 2`` (Unser, 1999)::
 Both recursions forget their start at the rate ``|z1|^k``, so instead of the
 closed-form initial values of each boundary rule we extend the signal by
 ``horizon`` samples on each side with that rule, start both recursions
-anywhere, and crop: the error left is ``|z1|^horizon`` (1e-14 for 24 samples).
+anywhere, and crop: the error left is ``|z1|^horizon`` (below 1e-14 for the 25 samples ``horizon_for`` picks).
 NB: the closed forms are faster for very short signals but need one formula
 per boundary; the padding serves every rule with one code path.
 
