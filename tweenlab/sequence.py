@@ -300,17 +300,17 @@ def spec_cameras(spec, times: np.ndarray, method: str, ends: str, points_world: 
     import interp
     from raster.camera import Camera, default_camera
 
-    framing = default_camera(points_world, aspect)
     camera_spec = spec.camera
     if camera_spec is None:
-        return [framing] * len(times)
+        return [default_camera(points_world, aspect)] * len(times)
     fov = camera_spec.fov
+    # near/far from the spec, or bracketing the model's bounding sphere (10 % margin) from each eye.
+    low, high = points_world.min(axis=0), points_world.max(axis=0)
+    centre = (low + high) / 2.0
+    radius = float(np.linalg.norm(high - low)) / 2.0 * 1.1
 
     def make(eye, target) -> Camera:
         eye = np.asarray(eye, float)
-        # near/far from the spec, or bracketing the model's bounding sphere from this eye.
-        centre = (points_world.min(axis=0) + points_world.max(axis=0)) / 2.0
-        radius = float(np.linalg.norm(points_world.max(axis=0) - points_world.min(axis=0))) / 2.0 * 1.1
         distance = float(np.linalg.norm(centre - eye))
         near = camera_spec.near or max(distance - radius, distance * 1e-3, 1e-3)
         far = camera_spec.far or max(distance + radius, near * 2.0)
