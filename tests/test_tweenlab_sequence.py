@@ -6,8 +6,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tweenlab.sequence import (OutputError, SequenceError, prepare_output_dir, read_animation, render_sequence,
-                               schedule, write_animation)
+from tweenlab.motion import pose_mesh
+from tweenlab.sequence import (OutputError, SequenceError, frame_vertices, key_tracks_pose, load_mesh,
+                               prepare_output_dir, read_animation, render_sequence, schedule, spec_cameras, spec_poses,
+                               write_animation)
 from tweenlab.spec import parse_spec
 
 TINY = """
@@ -176,6 +178,18 @@ target = [0.0, 2.0, -2.0]
     assert result.animation_path.suffix == ".apng"
     first, last = load_image(result.frame_paths[0]), load_image(result.frame_paths[-1])
     assert not np.array_equal(first, last)
+    # The frames' inputs, not only their pixels: at each key time the pose track gives that key's mesh,
+    # and the camera is at that camera key's eye (the jeep moving would change the pixels on its own).
+    mesh = load_mesh(spec.model)
+    poses = spec_poses(spec)
+    track = key_tracks_pose(poses, spec.key_times, spec.part_names, "catmull-rom", "extrapolate")
+    for key_time, pose in zip(spec.key_times, poses):
+        np.testing.assert_allclose(frame_vertices(mesh, track, key_time, "pose", spec.part_names),
+                                   pose_mesh(mesh, pose), atol=1e-9)
+    key_points = np.concatenate([pose_mesh(mesh, pose) for pose in poses])
+    cameras = spec_cameras(spec, result.schedule.times, "catmull-rom", "extrapolate", key_points, 2.0)
+    assert cameras[0].eye == spec.camera.keys[0].eye and cameras[-1].eye == spec.camera.keys[-1].eye
+    assert cameras[1].eye != cameras[0].eye
 
 
 @pytest.mark.parametrize("options, message", [
