@@ -3,6 +3,14 @@
 Every function here runs as plain Python too (``NUMBA_DISABLE_JIT=1``); the
 tests check that.  Arrays arrive C-contiguous; the tables come from
 ``imaging.tables.axis_table`` (first tap index, normalised weights).
+
+NB: the four passes share one multiply-add loop, ``total[n] = sum_k w[k] *
+lines[start + k, n]``, yet each one keeps its own copy on purpose. We tried one
+shared ``@njit`` helper (with and without ``inline="always"``, with and without
+skipping zero weights). With one thread, on the benchmark's 512 <-> 2048 work,
+the plain passes ran just as fast, but the fused spline passes ran 1.2-1.6x
+slower. Their lanes are short (64 columns, 16 rows * C), so any overhead per
+output sample shows.
 """
 from __future__ import annotations
 
