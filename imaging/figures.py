@@ -15,7 +15,7 @@ import numpy as np
 import interp
 
 from .atomic import atomic_output
-from .tables import axis_table, sample_positions
+from .tables import axis_table, kernel_stretch, sample_positions
 
 
 def pixel_area_figure(path) -> None:
@@ -28,6 +28,8 @@ def pixel_area_figure(path) -> None:
     for axis, (n_in, n_out, title) in zip(axes, ((4, 6, "upscale 4 -> 6 (scale 1.5)"),
                                                    (8, 3, "downscale 8 -> 3 (scale 0.375), antialiased"))):
         scale = n_out / n_in
+        # The arrows and the footprint come from the resampler's own functions, so the picture cannot drift from it.
+        positions = sample_positions(n_in, n_out)
         # Both rows span the same width: the image's extent, in input pixel units.
         for k in range(n_in):
             axis.add_patch(plt.Rectangle((k, 1.0), 1.0, 0.6, fill=False, lw=1.2))
@@ -39,16 +41,16 @@ def pixel_area_figure(path) -> None:
             centre = (i + 0.5) * width_out
             axis.plot(centre, 0.3, "o", color="tab:blue", ms=4)
             axis.text(centre, -0.3, f"out {i}", ha="center", fontsize=8, color="tab:blue")
-            x_in = (i + 0.5) / scale - 0.5  # index coordinate: sample k sits at x = k (drawn at k + 0.5)
-            axis.annotate("", xy=(x_in + 0.5, 1.0), xytext=(centre, 0.6),
+            # positions[i] = (i + 0.5) / scale - 0.5 is an index coordinate: sample k sits at x = k (drawn at k + 0.5).
+            axis.annotate("", xy=(positions[i] + 0.5, 1.0), xytext=(centre, 0.6),
                           arrowprops=dict(arrowstyle="->", color="tab:blue", lw=0.8))
         # The catmull-rom footprint of the middle output pixel (stretched by 1/scale when downscaling).
         middle = n_out // 2
         table = axis_table(n_in, n_out, "catmull-rom", boundary="edge", antialias=True)
         kernel = interp.kernel("catmull-rom")
-        stretch = max(1.0, 1.0 / scale)
+        stretch = kernel_stretch(n_in, n_out, antialias=True)
         offsets = np.linspace(-kernel.support * stretch, kernel.support * stretch, 200)
-        x_in = sample_positions(n_in, n_out)[middle]
+        x_in = positions[middle]
         curve = kernel(offsets / stretch)
         axis.plot(x_in + 0.5 + offsets, 1.95 + 0.5 * curve / curve.max(), color="tab:red", lw=1.0)
         axis.axhline(1.95, color="tab:red", lw=0.4, ls=":")
