@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tracks import TrackError, _check_finite, _check_times, _interval_index
+from .tracks import TrackError, _check_finite, _check_times, _first_index, _interval_index
 
 
 class QuaternionError(TrackError):
@@ -41,9 +41,7 @@ def normalize(q, name: str = "q") -> np.ndarray:
     norms = np.linalg.norm(q, axis=-1, keepdims=True)
     tiny = norms[..., 0] < 1e-300
     if np.any(tiny):
-        index = tuple(int(i) for i in np.argwhere(tiny)[0])
-        where = f"[{', '.join(map(str, index))}]" if index else ""
-        raise QuaternionError(f"{name}{where} has zero length: no rotation")
+        raise QuaternionError(f"{name}{_first_index(tiny)[1]} has zero length: no rotation")
     return q / norms
 
 
@@ -77,8 +75,9 @@ def from_axis_angle(axis, angle) -> np.ndarray:
         raise QuaternionError(f"axis must have 3 components, got shape {axis.shape}")
     _check_finite("axis", axis)
     length = np.linalg.norm(axis, axis=-1, keepdims=True)
-    if np.any(length < 1e-300):
-        raise QuaternionError("axis has zero length")
+    tiny = length[..., 0] < 1e-300
+    if np.any(tiny):
+        raise QuaternionError(f"axis{_first_index(tiny)[1]} has zero length")
     angle = np.asarray(angle, dtype=np.float64)
     _check_finite("angle", angle)
     half = angle[..., None] / 2.0

@@ -110,11 +110,16 @@ def _check_times(times) -> np.ndarray:
     return times
 
 
+def _first_index(mask: np.ndarray) -> tuple[tuple[int, ...], str]:
+    """The first True entry of a boolean array, as an index tuple and as text ``"[i, j]"`` (``""`` if 0-d)."""
+    index = tuple(int(i) for i in np.argwhere(mask)[0])
+    return index, f"[{', '.join(map(str, index))}]" if index else ""
+
+
 def _check_finite(name: str, array: np.ndarray) -> None:
     finite = np.isfinite(array)
     if not np.all(finite):
-        index = tuple(int(i) for i in np.argwhere(~finite)[0])
-        where = f"[{', '.join(map(str, index))}]" if index else ""
+        index, where = _first_index(~finite)
         raise TrackError(f"{name}{where} = {array[index]} is not finite")
 
 

@@ -82,6 +82,8 @@ def test_zero_length_quaternion_names_its_index():
         interp.slerp([1, 0, 0, 0], [0, 0, 0, 0], 0.5)
     with pytest.raises(QuaternionError, match=r"quaternions\[2\]"):
         RotationTrack([0, 1, 2], [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
+    with pytest.raises(QuaternionError, match=r"axis\[1\] has zero length"):
+        interp.from_axis_angle([[1, 0, 0], [0, 0, 0]], 0.5)
     with pytest.raises(QuaternionError, match=r"4 components"):
         interp.normalize([1, 0, 0])
     with pytest.raises(QuaternionError, match=r"method"):
