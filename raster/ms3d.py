@@ -127,7 +127,13 @@ def _text(raw: bytes) -> str:
     return raw.split(b"\0", 1)[0].decode("latin-1")
 
 
+def _field_offset(dtype: np.dtype, name: str) -> int:
+    """Byte offset of field ``name`` inside one record of ``dtype`` (for error messages)."""
+    return int(dtype.fields[name][1])
+
+
 def _check_finite(values: np.ndarray, what: str, reader: _Reader, base: int, record_size: int) -> None:
+    """Raise naming the first record whose ``values`` are not all finite, at ``base + index * record_size``."""
     if len(values) == 0:
         return
     bad = ~np.isfinite(values.reshape(len(values), -1)).all(axis=1)
@@ -191,7 +197,8 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
     vertex_count = reader.count("<H", "vertices", VERTEX_DTYPE.itemsize)
     vertex_base = reader.offset
     vertices = reader.records(VERTEX_DTYPE, vertex_count, "vertices")
-    _check_finite(vertices["position"], "vertex coordinates", reader, vertex_base + 1, VERTEX_DTYPE.itemsize)
+    _check_finite(vertices["position"], "vertex coordinates", reader, vertex_base + _field_offset(VERTEX_DTYPE, "position"),
+                  VERTEX_DTYPE.itemsize)
 
     sections["triangles"] = reader.offset
     triangle_count = reader.count("<H", "triangles", TRIANGLE_DTYPE.itemsize)
@@ -202,10 +209,12 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
         if out_of_range.any():
             index = int(np.flatnonzero(out_of_range.any(axis=1))[0])
             raise reader.error(f"vertex indices below {vertex_count} in triangle {index}, "
-                               f"found {triangles['vertices'][index].tolist()}", triangle_base + index * 70 + 2)
-    _check_finite(triangles["normals"], "normals", reader, triangle_base + 8, 70)
+                               f"found {triangles['vertices'][index].tolist()}",
+                               triangle_base + index * TRIANGLE_DTYPE.itemsize + _field_offset(TRIANGLE_DTYPE, "vertices"))
+    _check_finite(triangles["normals"], "normals", reader, triangle_base + _field_offset(TRIANGLE_DTYPE, "normals"),
+                  TRIANGLE_DTYPE.itemsize)
     _check_finite(np.concatenate([triangles["s"], triangles["t"]], axis=1), "texture coordinates", reader,
-                  triangle_base + 44, 70)
+                  triangle_base + _field_offset(TRIANGLE_DTYPE, "s"), TRIANGLE_DTYPE.itemsize)
 
     sections["groups"] = reader.offset
     group_count = reader.count("<H", "groups", 1 + NAME_SIZE + 2 + 1)
@@ -237,15 +246,15 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
 
     sections["materials"] = reader.offset
     material_count = reader.count("<H", "materials", MATERIAL_DTYPE.itemsize, MAX_COUNT)
+    material_base = reader.offset
     material_records = reader.records(MATERIAL_DTYPE, material_count, "materials")
     for group, material in enumerate(group_materials):
         if material < -1 or material >= material_count:
             raise reader.error(f"a material index in -1..{material_count - 1} for group {group}, found {material}",
                                material_offsets[group])
     for field in ("ambient", "diffuse", "specular", "emissive", "shininess", "transparency"):
-        if material_count and not np.isfinite(material_records[field]).all():
-            index = int(np.flatnonzero(~np.isfinite(material_records[field].reshape(material_count, -1)).all(1))[0])
-            raise reader.error(f"a finite {field} in material {index}", reader.offset - (material_count - index) * 361)
+        _check_finite(material_records[field], field, reader, material_base + _field_offset(MATERIAL_DTYPE, field),
+                      MATERIAL_DTYPE.itemsize)
 
     joint_count = 0
     group_comments: list[tuple[int, str]] = []

@@ -277,6 +277,9 @@ def bad_cases(data: bytes):
         "group triangle index": (patched(data, sections["groups"] + 2 + 35, "<H", 65000), f"byte {sections['groups'] + 37}",
                                  "triangle indices below"),
         "material index": (patched(data, first_group_material, "<b", 9), f"byte {first_group_material}", "material index in -1..0"),
+        # The first material's diffuse colour: after the count (2 bytes), the name (32) and ambient (16).
+        "NaN diffuse": (patched(data, sections["materials"] + 2 + 48, "<f", float("nan")),
+                        f"byte {sections['materials'] + 2 + 48}", "finite diffuse"),
         "comment sub-version": (patched(data, sections["comments"], "<i", 7), f"byte {sections['comments']}", "sub-version 1"),
         "comment count": (patched(data, sections["comments"] + 4, "<i", 2 ** 30), f"byte {sections['comments'] + 4}",
                           "group comments"),
