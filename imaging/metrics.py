@@ -32,13 +32,12 @@ import numpy as np
 from numba import njit, prange
 
 from .errors import ImageError
-from .resample import check_array
+from .resample import INTEGER_MAX, check_array
 
 SSIM_SIGMA = 1.5
 SSIM_TRUNCATE = 3.5
 SSIM_K1 = 0.01
 SSIM_K2 = 0.03
-_INTEGER_RANGE = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}
 
 
 def _pair(a, b):
@@ -51,10 +50,10 @@ def _pair(a, b):
 
 def _data_range(first: np.ndarray, second: np.ndarray, data_range) -> float:
     if data_range is None:
-        if first.dtype != second.dtype or first.dtype not in _INTEGER_RANGE:
+        if first.dtype != second.dtype or first.dtype not in INTEGER_MAX:
             raise ImageError(f"data_range is required for {first.dtype}/{second.dtype} images "
                              "(it defaults to the dtype's range only for two uint8 or two uint16 images)")
-        return _INTEGER_RANGE[first.dtype]
+        return INTEGER_MAX[first.dtype]
     value = float(data_range)
     if not np.isfinite(value) or value <= 0:
         raise ImageError(f"data_range must be a positive finite number, got {data_range!r}")

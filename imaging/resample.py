@@ -39,7 +39,8 @@ from .tables import (PAD_MODES, PREFILTER_BOUNDARY, AxisTable, axis_table, bound
 MAX_SIDE = 20_000
 MAX_WORKING_BYTES = int(1.5 * 2**30)
 
-_INTEGER_MAX = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}
+#: The full-scale value of each integer dtype: what the rounding clips to, and the metrics' default data range.
+INTEGER_MAX = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}
 _FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 _PIL_MODES = {"L": np.uint8, "LA": np.uint8, "RGB": np.uint8, "RGBA": np.uint8, "I;16": np.uint16, "F": np.float32}
 
@@ -100,7 +101,7 @@ def check_array(image, name: str = "image") -> np.ndarray:
         raise ImageError(f"{name} must be (H, W) or (H, W, C) with H, W >= 1, got shape {array.shape}")
     if array.ndim == 3 and not 1 <= array.shape[2] <= 4:
         raise ImageError(f"{name} must have 1 to 4 channels, got {array.shape[2]} (shape {array.shape})")
-    if array.dtype not in _INTEGER_MAX and array.dtype not in _FLOATS:
+    if array.dtype not in INTEGER_MAX and array.dtype not in _FLOATS:
         raise ImageError(f"{name} dtype {array.dtype} is not supported (uint8, uint16, float32, float64)")
     if array.dtype in _FLOATS and not np.isfinite(array).all():
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
@@ -151,7 +152,7 @@ def resize(image, size=None, scale=None, kernel="catmull-rom", boundary: str = "
     out_width, out_height = output_size(in_width, in_height, size, scale)
     channels = 1 if array.ndim == 2 else array.shape[2]
     check_output_limit(out_width, out_height, channels, force)
-    if linear_light and array.dtype not in _INTEGER_MAX:
+    if linear_light and array.dtype not in INTEGER_MAX:
         raise ImageError(f"linear_light needs 8- or 16-bit sRGB input, got {array.dtype} (float input is taken as linear)")
 
     # C-contiguous and writable (numba compiles a separate variant for read-only arrays; a copy only then).
@@ -160,7 +161,7 @@ def resize(image, size=None, scale=None, kernel="catmull-rom", boundary: str = "
     # sRGB decoding and premultiplying need a float copy first and a float result to undo them on.
     # uint16 goes through float32 too: rare enough that one fewer compiled variant per pass is worth a copy.
     converts = linear_light or _has_alpha(channels) or array.dtype == np.uint16
-    work, full = _to_working(array, linear_light) if converts else (data, _INTEGER_MAX.get(array.dtype, 1.0))
+    work, full = _to_working(array, linear_light) if converts else (data, INTEGER_MAX.get(array.dtype, 1.0))
     axes = pass_order(data.shape, (out_height, out_width), kernel, antialias)
     for index, axis in enumerate(axes):
         last = index == len(axes) - 1
@@ -208,7 +209,7 @@ def _to_working(array: np.ndarray, linear_light: bool):
     work_dtype = np.float64 if array.dtype == np.float64 else np.float32
     data = array if array.ndim == 3 else array[:, :, None]
     channels = data.shape[2]
-    full = _INTEGER_MAX.get(array.dtype, 1.0)
+    full = INTEGER_MAX.get(array.dtype, 1.0)
     work = np.ascontiguousarray(data, dtype=work_dtype)
     colour = slice(0, channels - 1) if _has_alpha(channels) else slice(0, channels)
     if linear_light:
@@ -226,7 +227,7 @@ def _to_working(array: np.ndarray, linear_light: bool):
 def _from_working(work: np.ndarray, dtype: np.dtype, full: float, linear_light: bool) -> np.ndarray:
     channels = work.shape[2]
     colour = slice(0, channels - 1) if _has_alpha(channels) else slice(0, channels)
-    integer = dtype in _INTEGER_MAX
+    integer = dtype in INTEGER_MAX
     if _has_alpha(channels):
         alpha = work[:, :, -1:].copy()
         # Where alpha is 0 (rounded to 0 for integers, or overshooting below 0) the colour is 0.
@@ -273,7 +274,7 @@ def resample_axis(work: np.ndarray, axis: int, out_size: int, kernel, boundary: 
     table = axis_table(in_size, out_size, kernel, boundary, antialias)
     weights = table.weights.astype(float_dtype)
     # (half, low, high) in the sums' type, so rounding needs no conversion; high = 0: a float target.
-    rounding = np.array([0.5, 0.0, _INTEGER_MAX.get(target_dtype, 0.0)], dtype=float_dtype)
+    rounding = np.array([0.5, 0.0, INTEGER_MAX.get(target_dtype, 0.0)], dtype=float_dtype)
     shape = list(work.shape)
     shape[axis] = out_size
     target = np.empty(shape, dtype=target_dtype)
