@@ -224,6 +224,12 @@ class RotationTrack:
         self.inner = inner
 
     def __call__(self, t) -> np.ndarray:
+        """Orientations at an array of times: shape ``t.shape + quaternions.shape[1:]``, unit length.
+
+        On ``[t_i, t_{i+1}]`` at ``u = (t - t_i) / h_i``: ``slerp(q_i, q_{i+1}, u)`` or
+        ``squad(q_i, q_{i+1}, s_i, s_{i+1}, u)``; times outside the keys are clamped.
+        Cost per point: a binary search over the keys, then one or three slerps.
+        """
         t = np.asarray(t, dtype=np.float64)
         _check_finite("t", t)
         flat = np.clip(t.ravel(), self.times[0], self.times[-1])

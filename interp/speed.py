@@ -52,17 +52,26 @@ def ease_in_out(s, ease_in: float = 0.25, ease_out: float = 0.25) -> np.ndarray:
 
 
 def ease_times(t, start: float, stop: float, ease_in: float = 0.25, ease_out: float = 0.25) -> np.ndarray:
-    """``start + (stop - start) ease_in_out((t - start) / (stop - start))``: eased frame times for a track."""
+    """``start + (stop - start) ease_in_out((t - start) / (stop - start))``: eased frame times for a track.
+
+    Same profile, continuity (C1) and clamping as ``ease_in_out``, on ``[start, stop]`` instead of
+    ``[0, 1]``; the retimed track still passes its keys at ``start`` and ``stop``.  Cost: a few
+    multiply-adds per point.
+    """
     if not stop > start:
         raise SpeedError(f"stop must be greater than start, got start={start!r}, stop={stop!r}")
     t = np.asarray(t, dtype=np.float64)
     return start + (stop - start) * ease_in_out((t - start) / (stop - start), ease_in, ease_out)
 
 
+def _gauss_legendre_unit(count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights moved from [-1, 1] to [0, 1] (exact for degree 2 count - 1)."""
+    nodes, weights = np.polynomial.legendre.leggauss(count)
+    return (nodes + 1.0) / 2.0, weights / 2.0
+
+
 #: 5-point Gauss-Legendre nodes on [0, 1] and their weights (exact for polynomials of degree 9).
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(5)
-_NODES = (_NODES + 1.0) / 2.0
-_WEIGHTS = _WEIGHTS / 2.0
+_NODES, _WEIGHTS = _gauss_legendre_unit(5)
 
 
 class ArcLength:
