@@ -118,11 +118,13 @@ def wheel_radius(verts_world: np.ndarray, mesh, part: str) -> float:
     The axle is taken as the line parallel to x through the mean of the
     wheel's own vertices, so a wheel that is merely misplaced measures its true
     size; only a change of shape changes the figure.  Why this measures the
-    seed's effect: any convex blend of rotations of the same wheel,
-    ``sum_k w_k R(theta_k)`` (what linear, B-spline and Catmull-Rom in-betweens
-    of a turning wheel are), is a rotation scaled by ``|sum_k w_k e^(i theta_k)|``
-    in the y-z plane, so every vertex's distance from the axle shrinks or grows
-    by that same factor; the RMS distance changes by it exactly.
+    seed's effect: any blend of rotations of the same wheel,
+    ``sum_k w_k R(theta_k)`` with ``sum_k w_k = 1`` (what every vertex
+    in-between of a turning wheel is; the weights need not be positive, and
+    Catmull-Rom's are not), is a rotation scaled by ``|sum_k w_k e^(i theta_k)|``
+    in the y-z plane about the blended axle, so every vertex's distance from
+    the axle shrinks or grows by that same factor; the RMS distance changes by
+    it exactly.  Cost O(V).
     """
     members = np.asarray(verts_world)[mesh.vertex_parts == mesh.part_index(part)]
     if members.shape[0] == 0:
