@@ -310,8 +310,6 @@ def framing_camera(points_world: np.ndarray, aspect: float, fill: float = 0.9):
     fixed-point steps: the projected size is nearly inversely proportional to
     the distance).  near/far are re-bracketed around the points.
     """
-    import dataclasses as dc
-
     from raster.camera import default_camera
 
     camera = default_camera(points_world, aspect)
@@ -330,7 +328,7 @@ def framing_camera(points_world: np.ndarray, aspect: float, fill: float = 0.9):
         depths = (target + direction * distance - points_world) @ direction
         near = max(float(depths.min()) * 0.5, distance * 1e-3)
         far = float(depths.max()) * 1.5 + near
-        camera = dc.replace(camera, eye=tuple((target + direction * distance).tolist()), near=near, far=far)
+        camera = dataclasses.replace(camera, eye=tuple((target + direction * distance).tolist()), near=near, far=far)
     return camera
 
 
