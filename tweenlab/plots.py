@@ -62,8 +62,8 @@ class MotionCurves:
 def _make_track(key_times, values, method, phantoms):
     import interp
 
-    if method in ("natural", "clamped"):
-        # These set their own end conditions (natural: zero second derivative): no phantom keys.
+    if method == "natural":
+        # It sets its own end conditions (zero second derivative): no phantom keys.
         return interp.Track(key_times, values, method=method)
     return interp.Track(key_times, values, method=method, ends="explicit", phantoms=phantoms)
 
@@ -249,10 +249,14 @@ def save_figure(figure, path: str | Path, dpi: int = 110) -> Path:
 def write_plots(out_dir: str | Path, mesh=None, bounce: bool = False, keys: int = 5, angle: float = 30.0,
                 step: float = 2.0, methods: Sequence[str] = PLOT_METHODS, kernels: bool = True) -> dict[str, Path]:
     """Write ``motion.png`` (a rim point; with ``bounce`` instead ``bounce.png``, the ball) and ``kernels.png``."""
+    import interp
+
     require_matplotlib()
+    # Every track method but clamped, which needs end slopes that a plot has no source for.
+    known = tuple(name for name in interp.METHODS if name != "clamped")
     for name in methods:
-        if name not in PLOT_METHODS + ("step", "kochanek-bartels", "catmull-rom-centripetal", "catmull-rom-chordal"):
-            raise PlotError(f"--methods: unknown method {name!r}; known: {', '.join(PLOT_METHODS)}")
+        if name not in known:
+            raise PlotError(f"--methods: unknown method {name!r}; known: {', '.join(known)}")
     if keys < 2:
         raise PlotError(f"--keys {keys}: at least 2 keys")
     out_dir = Path(out_dir)
