@@ -26,7 +26,7 @@ def result():
 def written(result, tmp_path_factory):
     out = tmp_path_factory.mktemp("experiment")
     paths = write_outputs(result, out, progress=False)
-    paths["report"] = write_report(result, out, progress=False)
+    paths["report"] = write_report(result, out)
     return out, paths
 
 

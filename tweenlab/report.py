@@ -164,7 +164,7 @@ def reading(result: ExperimentResult) -> list[str]:
     return paragraphs
 
 
-def write_report(result: ExperimentResult, out_dir: str | Path, progress: bool = True) -> Path:
+def write_report(result: ExperimentResult, out_dir: str | Path) -> Path:
     """Write ``out_dir/report.md`` (and ``out_dir/plots/*.png`` when matplotlib is installed)."""
     from imaging import atomic_output
 

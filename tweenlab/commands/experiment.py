@@ -73,7 +73,7 @@ def run(args) -> int:
     if args.report:
         from ..report import write_report
 
-        paths["report"] = write_report(result, out_dir, progress=not args.quiet)
+        paths["report"] = write_report(result, out_dir)
     print(table_markdown(result))
     # The whole command's time (run, then every file written), not only the run's results.json records.
     print(f"wrote {out_dir}/ (results.json, table.md, table.csv, sheet.png, reference/, frames/, *.gif"
