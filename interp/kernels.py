@@ -68,7 +68,10 @@ class Kernel:
 
     @property
     def taps(self) -> int:
-        """Samples that contribute to one point at unit scale: ``2 * ceil(support)``."""
+        """Width of the sample window around one point at unit scale: ``2 * ceil(support)``.
+
+        An upper bound on the samples with a nonzero weight: the box's window has 2 slots, one of them 0.
+        """
         return 2 * int(np.ceil(self.support))
 
     @property
@@ -175,8 +178,9 @@ def kernel(name: str | Kernel, **params) -> Kernel:
     ============== ============================================ ======= ============= =====
 
     ``keys`` takes ``a`` (default -0.5, i.e. Catmull-Rom; -0.75 is OpenCV's).
-    Cost of a reconstructed point: ``kernel.taps`` multiply-adds per channel
-    (4 for the cubics), plus the prefilter's ~4 per sample for ``bspline-interp``.
+    Cost of a reconstructed point: at most ``kernel.taps`` multiply-adds per channel
+    (4 for the cubics, 6 for lanczos3, 1 for the box), plus the prefilter's ~4 per
+    sample for ``bspline-interp``.
     """
     if isinstance(name, Kernel):
         if params:
