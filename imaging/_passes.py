@@ -7,10 +7,11 @@ tests check that.  Arrays arrive C-contiguous; the tables come from
 NB: the four passes share one multiply-add loop, ``total[n] = sum_k w[k] *
 lines[start + k, n]``, yet each one keeps its own copy on purpose. We tried one
 shared ``@njit`` helper (with and without ``inline="always"``, with and without
-skipping zero weights). With one thread, on the benchmark's 512 <-> 2048 work,
-the plain passes ran just as fast, but the fused spline passes ran 1.2-1.6x
-slower. Their lanes are short (64 columns, 16 rows * C), so any overhead per
-output sample shows.
+skipping zero weights), timed with one thread on the benchmark's 512 <-> 2048
+work. The best variant (``inline="always"``, no skip) kept the plain passes
+just as fast, but the fused spline passes still ran 1.2-1.6x slower; with the
+skip, the horizontal passes lost 1.2-1.3x as well. Their lanes are short (64
+columns, or 16 rows * C), so any overhead per output sample shows.
 """
 from __future__ import annotations
 
