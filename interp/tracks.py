@@ -487,9 +487,14 @@ class Track:
         self.continuity = _check_key_param("continuity", continuity, key_count)
         self.bias = _check_key_param("bias", bias, key_count)
         if method == "clamped":
-            if len(slopes) != 2:
-                raise TrackError(f"slopes: must be (start, end), got {len(slopes)} entries")
-            self.slopes = tuple(_check_point(f"slopes[{k}]", s, self.value_shape) for k, s in enumerate(slopes))
+            try:
+                start_slope, end_slope = slopes
+            except (TypeError, ValueError):
+                raise TrackError(f"slopes: must be a pair (start, end), got {slopes!r}") from None
+            self.slopes = (
+                _check_point("slopes[0]", start_slope, self.value_shape),
+                _check_point("slopes[1]", end_slope, self.value_shape),
+            )
         else:
             self.slopes = None
         self._build()
