@@ -196,6 +196,7 @@ def test_reading_follows_the_numbers_not_the_seed(result):
     (dict(width=3), "--width"),
     (dict(shading="toon"), "--shading"),
     (dict(methods=()), "at least one"),
+    (dict(pose_method="clamped"), "--pose-method: 'clamped'"),
 ])
 def test_bad_settings(options, message):
     with pytest.raises(ExperimentError, match=message):

@@ -45,7 +45,7 @@ VERTEX_METHODS = ("linear", "catmull-rom", "bspline", "bspline-interp", "natural
 DEFAULT_METHODS = VERTEX_METHODS + ("pose",)
 EXPERIMENT_ENDS = ("explicit", "extrapolate", "repeat")
 #: Methods that set their own end conditions and take no phantom keys.
-OWN_ENDS = ("natural", "clamped")
+OWN_ENDS = ("natural",)
 SHADINGS = ("none", "flat", "gouraud", "phong")
 FRAME_FIELDS = ("index", "t", "mse", "psnr", "ssim", "max_vertex_error", "rms_vertex_error",
                 "wheel_radius_change_pct", "interp_seconds")
@@ -96,8 +96,10 @@ class ExperimentSettings:
             raise ExperimentError(f"--methods: a method is named twice in {','.join(self.methods)}")
         if self.ends not in EXPERIMENT_ENDS:
             raise ExperimentError(f"--ends: unknown end condition {self.ends!r}; known: {', '.join(EXPERIMENT_ENDS)}")
-        if self.pose_method not in interp.METHODS:
-            raise ExperimentError(f"pose method {self.pose_method!r} is not one of {', '.join(interp.METHODS)}")
+        # clamped needs the end slopes, which the experiment does not give.
+        pose_methods = tuple(name for name in interp.METHODS if name != "clamped")
+        if self.pose_method not in pose_methods:
+            raise ExperimentError(f"--pose-method: {self.pose_method!r} is not one of {', '.join(pose_methods)}")
         if not isinstance(self.keys, int) or self.keys < 2:
             raise ExperimentError(f"--keys: {self.keys!r} keys; in-betweening needs at least 2")
         if not isinstance(self.inbetweens, int) or self.inbetweens < 1:
