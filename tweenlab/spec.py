@@ -72,6 +72,8 @@ class KeySpec:
 
 @dataclass(frozen=True)
 class CameraKey:
+    """One camera keyframe: time in seconds, the eye and the point it looks at (world space)."""
+
     time: float
     eye: tuple[float, float, float]
     target: tuple[float, float, float]
@@ -113,10 +115,12 @@ class SequenceSpec:
 
     @property
     def key_times(self) -> np.ndarray:
+        """The keys' times (seconds), strictly increasing."""
         return np.array([key.time for key in self.keys], dtype=np.float64)
 
     @property
     def duration(self) -> float:
+        """Seconds from the first key to the last."""
         return self.keys[-1].time - self.keys[0].time
 
 
