@@ -140,7 +140,7 @@ def test_squad_reproduces_constant_rotation_about_an_axis(rate, axis):
     times = np.arange(5.0)
     track = RotationTrack(times, interp.from_axis_angle(axis, rate * times), "squad")
     t = np.linspace(0, 4, 33)
-    np.testing.assert_allclose(track.matrices(t), reference_matrix(axis, 0) @ np.stack([reference_matrix(axis, rate * x) for x in t]), atol=1e-9)
+    np.testing.assert_allclose(track.matrices(t), np.stack([reference_matrix(axis, rate * x) for x in t]), atol=1e-9)
 
 
 def test_rotation_track_over_parts_and_clamping():
