@@ -518,7 +518,7 @@ class Track:
 
     def _extended_times(self) -> np.ndarray:
         """Key times with one phantom time on each side (one end interval away; periodic: wrapped)."""
-        times, steps = self.times, np.diff(self.times)
+        times, steps = self.times, self.steps
         if self.ends == "periodic":
             before, after = times[0] - steps[-1], times[-1] + steps[0]
         else:
@@ -585,7 +585,7 @@ class Track:
             wraps, inner = np.divmod(knot_index, intervals)
             knots = self.times[inner] + wraps * period
         else:
-            steps = np.diff(self.times)
+            steps = self.steps
             knots = np.where(
                 knot_index < 0,
                 self.times[0] + knot_index * steps[0],
@@ -596,7 +596,7 @@ class Track:
                 ),
             )
         spans = np.repeat(np.arange(intervals) + 3, 4)  # knots[span] = times[i]
-        sample_times = (self.times[:-1, None] + np.diff(self.times)[:, None] * BASIS_FRACTIONS[None, :]).ravel()
+        sample_times = (self.times[:-1, None] + self.steps[:, None] * BASIS_FRACTIONS[None, :]).ravel()
         weights = _bspline_basis_functions(knots, spans, sample_times).reshape(intervals, 4, 4)
         self.bases = fit_power_basis(weights)
         self.stack = self._extended_values()
@@ -608,7 +608,7 @@ class Track:
         key_count = self.times.shape[0]
         intervals = key_count - 1
         values = self.values
-        steps = np.diff(self.times)
+        steps = self.steps
         shape = (-1,) + (1,) * (values.ndim - 1)
         method = self.method
         if method in ("natural", "clamped", "bspline-interp"):
