@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import interp
+from interp.prefilter import PAD_MODES as PREFILTER_PAD_MODES
 from interp.prefilter import horizon_for
 
 from .errors import ImageError
@@ -44,12 +45,11 @@ from .errors import ImageError
 #:   constant k k k | a b c d | k k k   the value ``cval`` (scipy 'grid-constant', OpenCV BORDER_CONSTANT)
 BOUNDARIES = ("edge", "nearest", "reflect", "mirror", "wrap", "constant")
 
-#: numpy.pad mode realising each padded boundary.
-PAD_MODES = {"nearest": "edge", "edge": "edge", "reflect": "symmetric", "mirror": "reflect", "wrap": "wrap",
-             "constant": "constant"}
-#: interp.bspline_coefficients' name for the same extension.
-PREFILTER_BOUNDARY = {"nearest": "edge", "edge": "edge", "reflect": "reflect", "mirror": "mirror", "wrap": "wrap",
-                      "constant": "constant"}
+#: numpy.pad mode realising each padded boundary: interp's rules, whose names these are, and Pillow's
+#: ``edge``, which renormalises the weights instead of extending the samples and so pads as a clamp.
+PAD_MODES = {**PREFILTER_PAD_MODES, "edge": PREFILTER_PAD_MODES["nearest"]}
+#: The boundary interp.bspline_coefficients runs the prefilter with: the same rule, ``edge`` as a clamp.
+PREFILTER_BOUNDARY = {**{name: name for name in PREFILTER_PAD_MODES}, "edge": "nearest"}
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ PAD_MODES = {
     "mirror": "reflect",  # d c b | a b c d | c b a   (whole-sample symmetric)
     "reflect": "symmetric",  # c b a | a b c d | d c b   (half-sample symmetric)
     "wrap": "wrap",  # b c d | a b c d | a b c   (periodic)
-    "edge": "edge",  # a a a | a b c d | d d d   (clamp)
+    "nearest": "edge",  # a a a | a b c d | d d d   (clamp; numpy calls it 'edge')
     "constant": "constant",  # 0 0 0 | a b c d | 0 0 0
 }
 
@@ -58,7 +58,7 @@ def bspline_coefficients(samples, axis: int = 0, boundary: str = "mirror", pole:
     ``ndimage.spline_filter1d`` computes the same for ``mirror`` (its
     ``'mirror'``), ``reflect`` (its ``'reflect'``, only approximately below ~10
     samples) and ``wrap`` (its ``'grid-wrap'``; its ``'wrap'`` prefilters as
-    mirror); its prefilter has no counterpart of ``edge`` or ``constant``.
+    mirror); its prefilter has no counterpart of ``nearest`` (clamp) or ``constant``.
 
     Cost: O(N) per line, a Python loop over ``axis`` of whole-array steps.
     """
