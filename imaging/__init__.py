@@ -6,10 +6,10 @@ Public names: ``resize`` (and its slow ``reference_resize``), ``mse``, ``psnr``,
 from .atomic import atomic_output
 from .errors import ImageError
 from .io import ImageConversionWarning, load_image, save_image
-from .metrics import difference_image, mse, psnr, reference_ssim, ssim, ssim_image, ssim_map, ssim_per_channel
+from .metrics import difference_image, mse, psnr, psnr_from_mse, reference_ssim, ssim, ssim_image, ssim_map, ssim_per_channel
 from .resample import MAX_SIDE, MAX_WORKING_BYTES, kernel_from_text, reference_resize, resize
 from .tables import BOUNDARIES
 
 __all__ = ["atomic_output", "ImageError", "resize", "reference_resize", "BOUNDARIES", "MAX_SIDE",
-           "MAX_WORKING_BYTES", "kernel_from_text", "load_image", "save_image", "ImageConversionWarning", "mse", "psnr", "ssim",
+           "MAX_WORKING_BYTES", "kernel_from_text", "load_image", "save_image", "ImageConversionWarning", "mse", "psnr", "psnr_from_mse", "ssim",
            "ssim_per_channel", "ssim_map", "reference_ssim", "difference_image", "ssim_image"]

@@ -74,8 +74,17 @@ def psnr(a, b, data_range=None) -> float:
     required for float images.
     """
     first, second = _pair(a, b)
-    peak = _data_range(first, second, data_range)
-    error = mse(first, second)
+    return psnr_from_mse(mse(first, second), _data_range(first, second, data_range))
+
+
+def psnr_from_mse(error: float, data_range: float) -> float:
+    """``10 log10(R^2 / mse)`` for an MSE already measured (``+inf`` when it is 0), so a caller that
+    reports both does not compute the squared differences twice.  Cost: one logarithm."""
+    error, peak = float(error), float(data_range)
+    if not np.isfinite(error) or error < 0:
+        raise ImageError(f"mse must be a finite number >= 0, got {error!r}")
+    if not np.isfinite(peak) or peak <= 0:
+        raise ImageError(f"data_range must be a positive finite number, got {data_range!r}")
     if error == 0.0:
         return float("inf")
     return float(10.0 * np.log10(peak * peak / error))

@@ -94,3 +94,13 @@ def test_error_images_are_uint8_and_black_where_the_images_agree():
 def test_bad_metric_inputs_raise_image_errors(call, match):
     with pytest.raises(imaging.ImageError, match=match):
         call()
+
+
+def test_psnr_from_a_measured_mse_is_psnr():
+    rng = np.random.default_rng(5)
+    first = rng.integers(0, 256, (9, 7, 3), dtype=np.uint8)
+    second = np.clip(first.astype(int) + rng.integers(-3, 4, first.shape), 0, 255).astype(np.uint8)
+    assert imaging.psnr_from_mse(imaging.mse(first, second), 255) == imaging.psnr(first, second)
+    assert imaging.psnr_from_mse(0.0, 255) == float("inf")
+    with pytest.raises(imaging.ImageError, match="mse"):
+        imaging.psnr_from_mse(-1.0, 255)

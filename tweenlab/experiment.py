@@ -178,7 +178,7 @@ METHOD_DESCRIPTIONS = {
 def run_experiment(settings: ExperimentSettings, progress: bool = True) -> ExperimentResult:
     """Run the experiment (nothing is written; see ``write_outputs``)."""
     import interp
-    from imaging import mse, psnr, ssim
+    from imaging import mse, psnr_from_mse, ssim
     from raster.camera import parse_camera
     from raster.render import Renderer
     from tqdm import tqdm
@@ -269,11 +269,12 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
             setup_share = setup_seconds / max(len(interpolated), 1)
             for index in interpolated:
                 max_error, rms_error = vertex_errors(frame_verts[index], exact_verts[index])
+                frame_mse = mse(images[index], reference_images[index])
                 frames.append({
                     "index": int(index),
                     "t": float(times[index]),
-                    "mse": float(mse(images[index], reference_images[index])),
-                    "psnr": float(psnr(images[index], reference_images[index])),
+                    "mse": frame_mse,
+                    "psnr": psnr_from_mse(frame_mse, 255.0),  # 8-bit frames
                     "ssim": float(ssim(images[index], reference_images[index])),
                     "max_vertex_error": max_error,
                     "rms_vertex_error": rms_error,
