@@ -160,26 +160,23 @@ def read_animation(path: str | Path) -> tuple[int, list[int]]:
 # --------------------------------------------------------------------------- posing
 
 
-def key_tracks_vertices(mesh, poses: Sequence[Pose], key_times, method: str, ends: str, phantoms=None):
-    """A ``Track`` over whole posed meshes ``(K, V, 3)``: the seed's vertex interpolation."""
+def key_tracks_vertices(mesh, poses: Sequence[Pose], key_times, method: str, ends: str):
+    """A ``Track`` over whole posed meshes ``(K, V, 3)``: the seed's vertex interpolation.
+
+    No ``explicit`` phantoms here: a spec gives no poses beyond its keys (``render`` refuses that end rule).
+    """
     import interp
 
     key_verts = np.stack([pose_mesh(mesh, pose) for pose in poses])
-    phantom_verts = None
-    if phantoms is not None:
-        phantom_verts = tuple(pose_mesh(mesh, pose) for pose in phantoms)
-    return interp.Track(np.asarray(key_times, float), key_verts, method=method, ends=ends, phantoms=phantom_verts)
+    return interp.Track(np.asarray(key_times, float), key_verts, method=method, ends=ends)
 
 
-def key_tracks_pose(poses: Sequence[Pose], key_times, part_names, method: str, ends: str, phantoms=None):
+def key_tracks_pose(poses: Sequence[Pose], key_times, part_names, method: str, ends: str):
     """A ``Track`` over pose parameter vectors ``(K, 3 + P)``: translation and each part's angle."""
     import interp
 
     key_params = np.stack([pose.parameters(part_names) for pose in poses])
-    phantom_params = None
-    if phantoms is not None:
-        phantom_params = tuple(pose.parameters(part_names) for pose in phantoms)
-    return interp.Track(np.asarray(key_times, float), key_params, method=method, ends=ends, phantoms=phantom_params)
+    return interp.Track(np.asarray(key_times, float), key_params, method=method, ends=ends)
 
 
 def frame_vertices(mesh, track, time: float, interpolate: str, part_names) -> np.ndarray:
