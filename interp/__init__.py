@@ -2,8 +2,11 @@
 
 One kernel for time and space: ``interp.kernel`` objects weight the keys of a
 ``Track`` exactly as they weight the pixels of an image row in ``imaging``.
+``interp.register_kernel`` adds a student's own 4x4 basis or ``w(x)`` by name;
+``interp.testing`` (imported explicitly: it needs hypothesis) holds the strategies
+and checkers to test it.
 """
-from .kernels import KERNEL_NAMES, Kernel, KernelError, kernel
+from .kernels import KERNEL_NAMES, Kernel, KernelError, kernel, register_kernel
 from .prefilter import BoundaryError, bspline_coefficients, horizon_for
 from .rotations import (
     QuaternionError,
@@ -26,6 +29,7 @@ __all__ = [
     "Kernel",
     "KernelError",
     "kernel",
+    "register_kernel",
     "BoundaryError",
     "bspline_coefficients",
     "horizon_for",

@@ -24,6 +24,7 @@ its rows reversed, over 6.
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -209,4 +210,144 @@ def kernel(name: str | Kernel, **params) -> Kernel:
         return Kernel("bspline-interp", 2.0, _cubic_bspline, True, 2, prefilter_poles=(BSPLINE3_POLE,))
     if name == "lanczos3":
         return Kernel("lanczos3", 3.0, _lanczos(3), True, 1)
-    raise KernelError(f"unknown kernel {name!r}; known: {', '.join(KERNEL_NAMES)}")
+    registered = registered_kernel(name)
+    if registered is not None:
+        return registered
+    known = ", ".join(KERNEL_NAMES + tuple(REGISTRY.kernels))
+    raise KernelError(f"unknown kernel {name!r}; known: {known} (or 'module:attribute' naming a basis or w(x))")
+
+
+# ----------------------------------------------------------------------------- bring your own kernel
+
+
+@dataclass
+class KernelRegistry:
+    """Kernels registered by name with ``register_kernel``: the one place a student's kernel is kept.
+
+    ``interp.kernel(name)``, ``interp.Track(..., method=name)`` and ``tweenlab experiment
+    --methods name`` all look names up here after the built-in ones.
+    """
+
+    kernels: dict[str, Kernel] = field(default_factory=dict)
+
+
+#: The process's registry (a name lookup needs one place to look; tests may ``clear()`` its dict).
+REGISTRY = KernelRegistry()
+
+
+def kernel_from_basis(name: str, basis) -> Kernel:
+    """A ``Kernel`` from a 4x4 matrix ``B`` with ``[w(u+1), w(u), w(u-1), w(u-2)] = [1 u u^2 u^3] @ B``.
+
+    Rows are powers of ``u``, columns the taps ``i-1 .. i+2`` (the layout of ``Kernel.basis()``).
+    The weight at offset ``x`` in [-2, 2) is column ``j = 1 - floor(x)`` at ``u = x - floor(x)``;
+    ``interpolating`` and ``continuity`` are measured from the pieces (``basis_continuity``).
+    """
+    matrix = np.asarray(basis, dtype=np.float64)
+    if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
+        raise KernelError(f"kernel {name!r}: a basis must be a finite 4x4 matrix, got shape {matrix.shape}")
+    matrix = matrix.copy()
+    matrix.setflags(write=False)
+
+    def weight(x: np.ndarray) -> np.ndarray:
+        floor = np.floor(x)
+        column = (1 - floor).astype(np.int64)
+        u = x - floor
+        inside = (column >= 0) & (column <= 3)
+        powers = u[..., None] ** np.arange(4)
+        values = np.einsum("...p,p...->...", powers, matrix[:, np.clip(column, 0, 3)])
+        return np.where(inside, values, 0.0)
+
+    at_integers = weight(np.arange(-2.0, 3.0))
+    interpolating = bool(np.allclose(at_integers, [0, 0, 1, 0, 0], atol=1e-12))
+    return Kernel(name, 2.0, weight, interpolating, basis_continuity(matrix))
+
+
+def basis_continuity(basis: np.ndarray, atol: float = 1e-9) -> int:
+    """Largest ``k`` (-1 .. 2) such that the kernel of this 4x4 basis is C^k at its knots -2, -1, 0, 1, 2.
+
+    Piece ``j`` covers ``x = u + 1 - j``, u in [0, 1); at each knot the k-th derivatives of the two
+    pieces that meet (0 beyond the support) are compared.
+    """
+    def derivative(j: int, u: float, order: int) -> float:
+        if not 0 <= j <= 3:
+            return 0.0
+        total = 0.0
+        for power in range(order, 4):
+            falling = float(np.prod(np.arange(power - order + 1, power + 1))) if order else 1.0
+            total += basis[power, j] * falling * u ** (power - order)
+        return total
+
+    for order in range(3):
+        # At knot x = 1 - j the piece j starts (u = 0) and piece j + 1 ends (u = 1).
+        for j in range(-1, 4):
+            if abs(derivative(j, 0.0, order) - derivative(j + 1, 1.0, order)) > atol:
+                return order - 1
+    return 2
+
+
+def register_kernel(name: str, kernel_or_basis, *, support: float = 2.0, interpolating: bool | None = None,
+                    continuity: int | None = None) -> Kernel:
+    """Register a student's kernel under ``name`` and return it as a ``Kernel``.
+
+    ``kernel_or_basis`` is a ``Kernel``, a 4x4 basis (see ``kernel_from_basis``) or a weight
+    function ``w(x)`` on an array of offsets.  For a function of ``support`` <= 2 the basis is
+    fitted from it (exact when it is a piecewise cubic) and continuity measured from that; for a
+    wider one give ``continuity``.  ``interpolating`` is measured (``w(0) = 1``, 0 at the other
+    integers) unless given.  A built-in name cannot be replaced; registering a name again replaces
+    the student's earlier kernel.  The kernel then runs through ``interp.Track`` (uniform times),
+    ``interp.testing``'s checkers, ``imaging.resize`` and ``tweenlab experiment --methods NAME``.
+    """
+    from .tracks import METHODS  # late: tracks imports this module
+
+    if not isinstance(name, str) or not name or name in KERNEL_NAMES or name in METHODS:
+        raise KernelError(f"register_kernel: name {name!r} must be a new non-empty string, not a built-in kernel or method")
+    if isinstance(kernel_or_basis, Kernel):
+        built = Kernel(name, kernel_or_basis.support, kernel_or_basis.weight, kernel_or_basis.interpolating,
+                       kernel_or_basis.continuity, kernel_or_basis.prefilter_poles, kernel_or_basis.params)
+    elif callable(kernel_or_basis):
+        function = kernel_or_basis
+        if not (np.isfinite(support) and 0 < support):
+            raise KernelError(f"register_kernel {name!r}: support={support!r} must be positive")
+
+        def weight(x: np.ndarray) -> np.ndarray:
+            return np.where(np.abs(x) < support, np.asarray(function(x), dtype=np.float64), 0.0)
+
+        measured = None
+        if support <= 2:
+            probe = Kernel(name, support, weight, False, 0)
+            measured = basis_continuity(probe.basis())
+        if continuity is None and measured is None:
+            raise KernelError(f"register_kernel {name!r}: support {support} > 2; give continuity=")
+        at_integers = weight(np.arange(-np.ceil(support), np.ceil(support) + 1))
+        centre = int(np.ceil(support))
+        expected = np.zeros_like(at_integers)
+        expected[centre] = 1.0
+        built = Kernel(name, float(support), weight, bool(np.allclose(at_integers, expected, atol=1e-12)),
+                       measured if continuity is None else int(continuity))
+    else:
+        built = kernel_from_basis(name, kernel_or_basis)
+    if interpolating is not None or continuity is not None:
+        built = Kernel(name, built.support, built.weight,
+                       built.interpolating if interpolating is None else bool(interpolating),
+                       built.continuity if continuity is None else int(continuity), built.prefilter_poles, built.params)
+    REGISTRY.kernels[name] = built
+    return built
+
+
+def registered_kernel(name: str) -> Kernel | None:
+    """The kernel registered as ``name``, or for ``"module:attribute"`` the imported basis, ``w(x)`` or
+    ``Kernel`` registered under that name on first use; ``None`` for an unknown plain name."""
+    if not isinstance(name, str):
+        return None
+    if name in REGISTRY.kernels:
+        return REGISTRY.kernels[name]
+    if ":" not in name:
+        return None
+    module_name, _, attribute = name.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise KernelError(f"kernel {name!r}: cannot import module {module_name!r} ({error})") from None
+    if not hasattr(module, attribute):
+        raise KernelError(f"kernel {name!r}: module {module_name!r} has no attribute {attribute!r}")
+    return register_kernel(name, getattr(module, attribute))

@@ -57,9 +57,11 @@ No evaluation ever reads outside the arrays: the segment index is clipped.
 """
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
-from .kernels import BASIS_FRACTIONS, Kernel, fit_power_basis, kernel as _kernel
+from .kernels import BASIS_FRACTIONS, Kernel, fit_power_basis, kernel as _kernel, registered_kernel
 from .prefilter import bspline_coefficients
 
 METHODS = (
@@ -427,6 +429,8 @@ class Track:
         _kernel_path: bool | None = None,
     ):
         given_kernel = None
+        if isinstance(method, str) and method not in METHODS:
+            method = registered_kernel(method) or method  # a student's kernel, by its registered name
         if isinstance(method, Kernel):
             # One kernel for time and space: a Kernel named like a method is that method; any other
             # piecewise-cubic kernel of support <= 2 (Keys with its own a) convolves uniform keys directly.
@@ -759,7 +763,9 @@ class Track:
             zero = np.zeros(self.value_shape)
             return zero, zero.copy()
         sides = []
-        for segment, fraction in ((key - 1, 1.0), (key, 0.0)):
+        # A kernel's own w(x) at u = 1 is the next piece's (half-open pieces): take the left limit just below.
+        left_end = np.nextafter(1.0, 0.0) if order == 0 and self.kernel is not None else 1.0
+        for segment, fraction in ((key - 1, left_end), (key, 0.0)):
             segment = np.array([segment])
             weights = self._weights(segment, np.array([fraction]), order)
             sides.append(self._combine(segment, weights).reshape(self.value_shape))
@@ -771,6 +777,11 @@ class Track:
             f"value_shape={self.value_shape}, uniform={self.uniform})"
         )
 
+
+# help(Track) and inspect.signature show the public arguments only (``_kernel_path`` is for tests).
+_INIT_SIGNATURE = inspect.signature(Track.__init__)
+Track.__signature__ = _INIT_SIGNATURE.replace(
+    parameters=[p for name, p in _INIT_SIGNATURE.parameters.items() if name not in ("self", "_kernel_path")])
 
 
 def inbetween_times(key_times, n: int) -> tuple[np.ndarray, np.ndarray]:

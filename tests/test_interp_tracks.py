@@ -8,6 +8,8 @@ from hypothesis import strategies as st
 
 import interp
 from interp import Track, TrackError
+from interp.testing import derivative_tolerance, jumps, keyframes, scale_of
+from interp.testing import make_track as make
 
 INTERPOLATING = [
     "linear",
@@ -23,36 +25,6 @@ CUBIC = ["catmull-rom", "bspline", "bspline-interp", "natural", "clamped", "koch
 C2 = ["bspline", "bspline-interp", "natural", "clamped"]
 SEED_CATMULL_ROM = 0.5 * np.array([[0, 2, 0, 0], [-1, 0, 1, 0], [2, -5, 4, -1], [-1, 3, -3, 1]], dtype=float)
 SEED_BSPLINE = np.array([[-1, 3, -3, 1], [3, -6, 3, 0], [-3, 0, 3, 0], [1, 4, 1, 0]], dtype=float) / 6.0
-
-
-@st.composite
-def keyframes(draw, min_keys=2, max_keys=8, dims=3, uniform=None):
-    """Strictly increasing times (intervals 0.25 .. 3, or all equal) and values in [-10, 10]."""
-    count = draw(st.integers(min_keys, max_keys))
-    start = draw(st.floats(-5, 5))
-    if uniform is None:
-        uniform = draw(st.booleans())
-    if uniform:
-        steps = np.full(count - 1, draw(st.floats(0.25, 3.0)))
-    else:
-        steps = np.array(draw(st.lists(st.floats(0.25, 3.0), min_size=count - 1, max_size=count - 1)))
-    times = start + np.concatenate([[0.0], np.cumsum(steps)])
-    values = np.array(draw(st.lists(st.floats(-10, 10), min_size=count * dims, max_size=count * dims))).reshape(count, dims)
-    return times, values
-
-
-def make(method, times, values, ends="extrapolate", **extra):
-    """A track with the arguments a method needs (clamped: end slopes from the end chords)."""
-    if method == "clamped" and "slopes" not in extra:
-        extra["slopes"] = (values[1] - values[0], values[-1] - values[-2])
-    if method == "kochanek-bartels":
-        extra.setdefault("tension", 0.3)
-        extra.setdefault("bias", -0.2)
-    return Track(times, values, method, ends, **extra)
-
-
-def scale_of(values):
-    return 1.0 + float(np.max(np.abs(values)))
 
 
 def seed_catmull_rom(points, u):
@@ -168,19 +140,6 @@ def test_uniform_kernel_path_equals_general_path(method, ends):
 
 
 # ----------------------------------------------------------------------------- continuity
-
-
-def jumps(track, order):
-    """Largest jump of the order-th derivative over the interior keys, from the two one-sided values."""
-    return max(
-        float(np.max(np.abs(np.subtract(*track.one_sided_derivatives(key, order)))))
-        for key in range(1, len(track.times) - 1)
-    )
-
-
-def derivative_tolerance(times, values, order):
-    # A derivative of order k carries 1 / h^k; rounding in the values is ~1e-15 of their scale.
-    return 1e-10 * scale_of(values) / np.min(np.diff(times)) ** order
 
 
 @given(frames=keyframes(min_keys=3))
