@@ -90,8 +90,10 @@ class ExperimentSettings:
         if not self.methods:
             raise ExperimentError("--methods: give at least one method")
         for name in self.methods:
-            if name not in DEFAULT_METHODS:
-                raise ExperimentError(f"--methods: unknown method {name!r}; known: {', '.join(DEFAULT_METHODS)}")
+            # A student's kernel: registered with interp.register_kernel, or 'module:attribute' (imported here).
+            if name not in DEFAULT_METHODS and interp.kernels.registered_kernel(name) is None:
+                raise ExperimentError(f"--methods: unknown method {name!r}; known: {', '.join(DEFAULT_METHODS)}, "
+                                      "a name given to interp.register_kernel, or module:attribute")
         if len(set(self.methods)) != len(self.methods):
             raise ExperimentError(f"--methods: a method is named twice in {','.join(self.methods)}")
         if self.ends not in EXPERIMENT_ENDS:
@@ -173,6 +175,15 @@ METHOD_DESCRIPTIONS = {
     "natural": "vertex positions, natural cubic spline (global solve, Q'' = 0 at the ends, no phantoms): C2, passes through the keys",
     "pose": "pose parameters (translation, wheel angle) interpolated, then the mesh posed from them",
 }
+
+
+def student_description(name: str) -> str:
+    """The description of a kernel registered by a student (``interp.register_kernel`` or module:attribute)."""
+    import interp
+
+    kern = interp.kernels.registered_kernel(name)
+    passes = "passes through the keys" if kern.interpolating else "approximates"
+    return f"vertex positions, the student's kernel {name!r}: C{kern.continuity}, {passes}"
 
 
 def run_experiment(settings: ExperimentSettings, progress: bool = True) -> ExperimentResult:
@@ -285,7 +296,7 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
                     "interp_seconds": eval_seconds[index] + setup_share,
                 })
             jumps = derivative_jumps(track, mesh, motion, name, key_times)
-            description = METHOD_DESCRIPTIONS[name]
+            description = METHOD_DESCRIPTIONS.get(name) or student_description(name)
             if name == "pose":
                 description += f" ({settings.pose_method} over the parameters)"
             methods[name] = MethodResult(name, frames, mean_fields(frames),
@@ -520,7 +531,10 @@ def table_markdown(result: ExperimentResult) -> str:
         f"{settings.keys} keys, {settings.inbetweens} in-betweens per interval, {settings.width}x{settings.height}, "
         f"ends={settings.ends}, shading={settings.shading}, ssaa={settings.ssaa}.",
         "",
-        "| method | PSNR dB (mean) | seed PSNR dB | SSIM | MSE | max vertex error | RMS vertex error | wheel radius % |",
+        "Means over the interpolated frames (the seed's column: its Table 1's mean).",
+        "",
+        "| method | mean PSNR dB | seed mean PSNR dB | mean SSIM | mean MSE | mean max vertex error | "
+        "mean RMS vertex error | mean wheel radius % |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for name, method in result.methods.items():

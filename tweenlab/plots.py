@@ -111,6 +111,76 @@ def rim_point_curves(mesh=None, keys: int = 5, angle: float = 30.0, step: float 
     return MotionCurves(label, times, key_times, key_values, exact, curves)
 
 
+@dataclass(frozen=True)
+class RimPaths:
+    """A rim point's (y, z) about the exact axle, exact and per method, over ``times`` (the shrink made visible)."""
+
+    radius: float
+    times: np.ndarray
+    key_times: np.ndarray
+    exact: np.ndarray
+    methods: dict[str, np.ndarray]
+
+
+def rim_paths(mesh=None, keys: int = 13, angle: float = 30.0, step: float = 2.0,
+              methods: Sequence[str] = PLOT_METHODS, wheel: str = "frw") -> RimPaths:
+    """The tread point of ``rim_point_curves`` in the y-z plane, minus the exact axle position at each time.
+
+    The exact path is then a circle of the point's radius; an interpolated one shows what the frames hide:
+    linear's chords (sagitta ``r (1 - cos(theta/2))``), the B-spline's smaller circle (``(4 + 2 cos theta)/6``
+    at the keys).  Keys are the exact positions, phantoms exact (the seed's explicit ends).
+    """
+    if mesh is None:
+        from .sequence import load_mesh
+
+        mesh = load_mesh(None)
+    motion = RollingMotion(angle, step)
+    check_parts(mesh, motion.part_names, "the plot's motion")
+    members = np.flatnonzero(mesh.vertex_parts == mesh.part_index(wheel))
+    pivot = np.asarray(mesh.part_pivots[mesh.part_index(wheel)], dtype=np.float64)
+    radial = np.linalg.norm(mesh.positions[members, 1:] - pivot[1:], axis=1)
+    rim = members[radial >= radial.max() * (1 - 1e-6)]
+    vertex = int(rim[np.argmax(mesh.positions[rim, 1])])
+
+    def axle(t):
+        return pivot[1:] + np.asarray(motion.pose(float(t)).translation, dtype=np.float64)[1:]
+
+    def exact_point(t: float) -> np.ndarray:
+        return pose_mesh(mesh, motion.pose(t))[vertex, 1:]
+
+    key_times = np.arange(keys, dtype=np.float64)
+    key_values = np.stack([exact_point(t) for t in key_times])
+    phantoms = (exact_point(-1.0), exact_point(float(keys)))
+    times = np.linspace(0.0, keys - 1.0, int(DENSITY * (keys - 1)) + 1)
+    axles = np.stack([axle(t) for t in times])
+    exact = np.stack([exact_point(t) for t in times]) - axles
+    paths = {name: _make_track(key_times, key_values, name, phantoms)(times) - axles for name in methods}
+    return RimPaths(float(radial.max()), times, key_times, exact, paths)
+
+
+def rim_circle_figure(paths: RimPaths, magnify: float = 10.0):
+    """One small panel per method: its rim path against the true circle, radial error magnified ``magnify`` times."""
+    Figure, _ = require_matplotlib()
+    names = list(paths.methods)
+    figure = Figure(figsize=(2.6 * max(len(names), 1), 3.0), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, max(len(names), 1)))
+    circle = np.linspace(0, 2 * np.pi, 361)
+    r = paths.radius
+    for ax, name in zip(axes, names):
+        yz = paths.methods[name]
+        rho = np.linalg.norm(yz, axis=1)
+        shown = yz * ((r + magnify * (rho - r)) / np.where(rho > 0, rho, 1.0))[:, None]
+        ax.plot(r * np.cos(circle), r * np.sin(circle), color="black", linewidth=2.0, alpha=0.3)
+        ax.plot(shown[:, 1], shown[:, 0], linewidth=1.2)
+        ax.set_title(f"{name}: {100 * (rho.min() / r - 1):+.2f} .. {100 * (rho.max() / r - 1):+.2f} %", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    figure.suptitle(f"a rim point about the exact axle (z across, y up), radial error x{magnify:g}; grey: the true "
+                    "circle", fontsize=9)
+    return figure
+
+
 def bounce_curves(keys: int = 5, height: float = 1.0, methods: Sequence[str] = PLOT_METHODS) -> MotionCurves:
     """The seed's bouncing ball: keys alternate ground (y = 0) and apex (y = height), one time unit apart.
 
@@ -255,7 +325,7 @@ def write_plots(out_dir: str | Path, mesh=None, bounce: bool = False, keys: int 
     # Every track method but clamped, which needs end slopes that a plot has no source for.
     known = tuple(name for name in interp.METHODS if name != "clamped")
     for name in methods:
-        if name not in known:
+        if name not in known and interp.kernels.registered_kernel(name) is None:
             raise PlotError(f"--methods: unknown method {name!r}; known: {', '.join(known)}")
     if keys < 2:
         raise PlotError(f"--keys {keys}: at least 2 keys")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from .explain import key_frame_psnr, method_explanations
 from .experiment import (SEED_MEAN_PSNR, SEED_METHODS, ExperimentResult, difference_reasons, ranking, seed_comparison,
                          table_markdown)
 
@@ -164,6 +165,19 @@ def reading(result: ExperimentResult) -> list[str]:
     return paragraphs
 
 
+def key_frame_lines(result: ExperimentResult) -> list[str]:
+    """A table of each method's key frames scored against the reference (the seed scored only in-betweens)."""
+    scores = key_frame_psnr(result)
+    keys = [int(index) for index in result.is_key.nonzero()[0]]
+    lines = ["PSNR (dB) of the key frames, which the table above leaves out: a method that passes through its keys "
+             "scores infinite there; the approximating B-spline does not.", "",
+             "| method | " + " | ".join(f"key frame {k} (t = {result.times[k]:.3g})" for k in keys) + " |",
+             "|---|" + "---|" * len(keys)]
+    for name, values in scores.items():
+        lines.append(f"| {name} | " + " | ".join(_db(value) for value in values) + " |")
+    return lines + [""]
+
+
 def write_report(result: ExperimentResult, out_dir: str | Path) -> Path:
     """Write ``out_dir/report.md`` (and ``out_dir/plots/*.png`` when matplotlib is installed)."""
     from imaging import atomic_output
@@ -174,14 +188,25 @@ def write_report(result: ExperimentResult, out_dir: str | Path) -> Path:
     out_dir = Path(out_dir)
     settings = result.settings
     plot_lines = []
+    mesh = load_mesh(settings.model)
     try:
-        mesh = load_mesh(settings.model)
         keys = max(settings.keys, 5)
         methods = [name for name in result.methods if name != "pose"]
         paths = write_plots(out_dir / "plots", mesh=mesh, keys=keys, angle=settings.angle, step=settings.step,
                             methods=methods)
         paths.update(write_plots(out_dir / "plots", bounce=True, keys=keys, methods=methods, kernels=False))
+        from .plots import rim_circle_figure, rim_paths, save_figure
+
+        # A full turn of keys so the whole circle shows (at most 50 keys).
+        circle_keys = int(min(max(settings.keys, math.ceil(360.0 / max(abs(settings.angle), 1e-9)) + 1), 50))
+        save_figure(rim_circle_figure(rim_paths(mesh, keys=circle_keys, angle=settings.angle, step=settings.step,
+                                                methods=methods)), out_dir / "plots" / "rim.png")
         plot_lines += [
+            "![a rim point in the y-z plane against the true circle](plots/rim.png)",
+            "",
+            f"The shrink you cannot see in the frames: a tread point about the exact axle over {circle_keys} keys, per "
+            "method, its radial error magnified ten times, against the true circle (grey).",
+            "",
             "![a rim point: position, velocity, acceleration](plots/motion.png)",
             "",
             f"A point on the front right wheel's tread under the same motion ({keys} keys), per method: linear's velocity "
@@ -207,6 +232,7 @@ def write_report(result: ExperimentResult, out_dir: str | Path) -> Path:
         "## Table",
         "",
         table_markdown(result),
+        *key_frame_lines(result),
         "## Sheet",
         "",
         "![sheet](sheet.png)",
@@ -222,6 +248,9 @@ def write_report(result: ExperimentResult, out_dir: str | Path) -> Path:
         "",
     ]
     for paragraph in reading(result):
+        lines += [paragraph, ""]
+    lines += ["## Why: formulas, predicted beside measured", ""]
+    for paragraph in method_explanations(result, mesh):
         lines += [paragraph, ""]
     if not all(name in result.methods for name in SEED_METHODS):
         lines += ["(Not every one of the seed's methods was run, so part of the comparison is missing.)", ""]
