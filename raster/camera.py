@@ -145,7 +145,7 @@ DEFAULT_VIEW_DIRECTION = (-0.62, 0.42, -0.66)
 
 
 def default_camera(points_world: np.ndarray, aspect: float, fov_y_deg: float = 35.0,
-                   direction=DEFAULT_VIEW_DIRECTION, margin: float = 1.1) -> Camera:
+                   direction=DEFAULT_VIEW_DIRECTION, margin: float = 1.1, source: str = "") -> Camera:
     """A perspective camera that frames ``points_world`` (N, 3) in an image of ``aspect = width / height``.
 
     The target ``c`` starts at the bounding-box centre; the eye is ``c + d * direction``.
@@ -154,12 +154,14 @@ def default_camera(points_world: np.ndarray, aspect: float, fov_y_deg: float = 3
     ``u``; ``d`` is the smallest distance meeting this for every point with the
     half-angles' tangents shrunk by ``margin``; ``c`` then slides across the view
     until the projected extent is centred (three rounds).  near/far bracket the points.
-    Non-finite points are ignored.  Cost: O(N).
+    Non-finite points are ignored; ``source`` (the model's file) starts the error message when there
+    are none.  Cost: O(N).
     """
     points = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
     points = points[np.all(np.isfinite(points), axis=1)]
     if len(points) == 0:
-        raise CameraError("default_camera: no finite points to frame")
+        where = f"{source}: " if source else ""
+        raise CameraError(f"{where}default_camera: no finite points to frame (a model without triangles has none)")
     if not (np.isfinite(aspect) and aspect > 0):
         raise CameraError(f"default_camera: aspect must be positive, got {aspect!r}")
     low, high = points.min(axis=0), points.max(axis=0)

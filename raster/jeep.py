@@ -459,10 +459,16 @@ def paint_texture(seed: int = 1941) -> np.ndarray:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m raster.jeep [FOLDER]``: write jeep.ms3d and jeep.png (default: the repository's assets/)."""
+    import argparse
+
     from .ms3d import save_ms3d
 
-    arguments = sys.argv[1:] if argv is None else argv
-    target = Path(arguments[0]) / "jeep.ms3d" if arguments else default_jeep_path()
+    parser = argparse.ArgumentParser(prog="python -m raster.jeep",
+                                     description="Build tweenlab's own jeep from boxes and cylinders and write "
+                                                 "jeep.ms3d and its texture jeep.png.")
+    parser.add_argument("folder", nargs="?", help="where to write (default: the repository's assets/)")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    target = Path(args.folder) / "jeep.ms3d" if args.folder else default_jeep_path()
     mesh = build_jeep()
     save_ms3d(mesh, target, comment="tweenlab's own jeep, built by raster/jeep.py from boxes and cylinders")
     print(f"wrote {target} ({mesh.vertex_count} vertices, {mesh.triangle_count} triangles, "

@@ -34,11 +34,15 @@ class MissingTextureWarning(ModelWarning):
 
 
 def load_model(path: str | os.PathLike) -> Mesh:
-    """Read a model file, choosing the loader by its suffix (``.ms3d`` or ``.obj``, any case)."""
+    """Read a model file, choosing the loader by its suffix (``.ms3d`` or ``.obj``, any case); ``"default"``
+    is the embedded jeep."""
     # NB: imported here, not at the top, because both loaders import this module's texture helpers.
     from .ms3d import load_ms3d
     from .obj import load_obj
 
+    if isinstance(path, str) and path == "default":  # the embedded jeep, as spec files name it
+        from .jeep import load_default_jeep
+        return load_default_jeep()
     model_path = Path(path)
     suffix = model_path.suffix.lower()
     if suffix == ".ms3d":

@@ -87,6 +87,25 @@ class FrameBuffer:
     color: np.ndarray
     depth: np.ndarray | None = None
 
+    def __repr__(self) -> str:
+        height, width = self.color.shape[:2]
+        depth = "none" if self.depth is None else f"{int(np.count_nonzero(self.depth < 1.0))} pixels drawn"
+        return f"FrameBuffer({width}x{height}, depth: {depth})"
+
+    def to_image(self):
+        """The colour as a Pillow RGB image."""
+        from PIL import Image
+
+        return Image.fromarray(np.ascontiguousarray(self.color), "RGB")
+
+    def _repr_png_(self) -> bytes:
+        """PNG bytes, so that a notebook shows the frame."""
+        import io
+
+        buffer = io.BytesIO()
+        self.to_image().save(buffer, format="PNG")
+        return buffer.getvalue()
+
 
 @dataclass
 class _Scratch:

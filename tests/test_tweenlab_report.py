@@ -87,3 +87,15 @@ def test_a_student_kernel_runs_through_the_experiment_and_report(tmp_path):
     finally:
         REGISTRY.kernels.clear()
         REGISTRY.kernels.update(saved)
+
+
+def test_experiment_result_shows_itself_briefly(run):
+    import io
+
+    from PIL import Image
+
+    from tweenlab.experiment import contact_sheet
+
+    text = repr(run)
+    assert text.startswith("ExperimentResult(") and len(text) < 300 and "linear" in text
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(run._repr_png_())).convert("RGB")), contact_sheet(run))

@@ -11,6 +11,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 
 from . import __version__
 
@@ -44,7 +45,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        return int(args.run(args) or 0)
+        with warnings.catch_warnings():
+            # A warning is for the user: one plain line naming the command, not our source line.
+            warnings.showwarning = lambda message, category, *_, **__: print(
+                f"tweenlab {args.command}: warning: {message}", file=sys.stderr)
+            return int(args.run(args) or 0)
     except (ValueError, OSError) as error:
         print(f"tweenlab {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -166,6 +166,25 @@ class ExperimentResult:
     def interpolated_indices(self) -> list[int]:
         return [int(index) for index in np.flatnonzero(~self.is_key)]
 
+    def __repr__(self) -> str:
+        psnr = ", ".join(f"{name} {method.mean['psnr']:.2f} dB" for name, method in self.methods.items())
+        return (f"ExperimentResult({self.model_name}, {len(self.times)} frames at "
+                f"{self.settings.width}x{self.settings.height}; mean PSNR: {psnr})")
+
+    def to_image(self):
+        """The contact sheet (``sheet.png``) as a Pillow image."""
+        from PIL import Image
+
+        return Image.fromarray(contact_sheet(self))
+
+    def _repr_png_(self) -> bytes:
+        """PNG bytes of the contact sheet, so that a notebook shows it."""
+        import io
+
+        buffer = io.BytesIO()
+        self.to_image().save(buffer, format="PNG")
+        return buffer.getvalue()
+
 
 METHOD_DESCRIPTIONS = {
     "linear": "vertex positions, linear: C0, passes through the keys",

@@ -88,7 +88,7 @@ def run(args) -> int:
                               texture_filter=args.texture_filter, texture_wrap=args.texture_wrap, ssaa=args.ssaa,
                               background=background, cull_backfaces=args.cull_backfaces)
     verts_world = pose_vertices(mesh, rotations, translation)
-    camera = default_camera(verts_world, args.width / args.height)
+    camera = default_camera(verts_world, args.width / args.height, source=mesh.source or str(args.model))
     if args.camera:
         camera = parse_camera(args.camera, base=camera)
     normals = normal_matrices(part_matrices(mesh, rotations, translation)) if args.shading in ("gouraud", "phong") else None
