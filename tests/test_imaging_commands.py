@@ -68,6 +68,7 @@ def test_resize_refuses_a_file_that_is_not_an_image(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bogus.png"]
 
 
+@pytest.mark.slow  # > 5 s on the shared 2-core machine, warm caches
 def test_compare_upscale_on_the_generated_card_writes_sorted_tables_and_a_sheet(tmp_path, capsys):
     out = tmp_path / "report"
     assert run_command("compare_upscale", ["compare-upscale", "--factor", "4", "--out", str(out), "--repeats", "1",
@@ -109,6 +110,7 @@ def test_compare_upscale_bad_factor_exits_2(tmp_path, picture, factor):
                                            "--out", str(tmp_path / "r"), "--quiet"]) == 2
 
 
+@pytest.mark.slow  # > 5 s on the shared 2-core machine, warm caches
 def test_through_the_tweenlab_command_errors_are_one_line_and_exit_2(tmp_path, picture):
     """The real entry point (a subprocess, as a user runs it): success, then bad input as one stderr line."""
     import subprocess

@@ -64,6 +64,7 @@ def test_integer_upscale_then_sampling_the_old_centres_returns_the_input(height,
     np.testing.assert_allclose(upscaled[centre::factor, centre::factor], image, atol=1e-9)
 
 
+@pytest.mark.slow  # > 5 s on the shared 2-core machine, warm caches
 @given(height=sizes, width=sizes, out_width=st.integers(1, 30), out_height=st.integers(1, 30), kernel=kernels,
        boundary=boundaries, antialias=st.booleans(), seed=st.integers(0, 99))
 def test_the_horizontal_and_vertical_passes_commute(height, width, out_width, out_height, kernel, boundary,

@@ -145,6 +145,7 @@ def test_render_then_resume_renders_nothing_that_exists(tmp_path):
         render_sequence(spec, out, method="catmull-rom", inbetweens=1, workers=1, progress=False)
 
 
+@pytest.mark.slow  # > 5 s on the shared 2-core machine, warm caches
 def test_two_worker_processes_render_the_same_frames_as_one(tmp_path):
     from imaging import load_image
 
