@@ -341,8 +341,9 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
 
     if interpolate not in INTERPOLATE:
         raise SequenceError(f"--interpolate {interpolate!r}: expected one of {', '.join(INTERPOLATE)}")
-    if method not in interp.METHODS:
-        raise SequenceError(f"--method {method!r}: unknown; known: {', '.join(interp.METHODS)}")
+    if method not in interp.METHODS and interp.kernels.registered_kernel(method) is None:
+        raise SequenceError(f"--method {method!r}: unknown; known: {', '.join(interp.METHODS)}, "
+                            "a name given to interp.register_kernel, or module:attribute")
     if ends not in interp.ENDS:
         raise SequenceError(f"--ends {ends!r}: unknown; known: {', '.join(interp.ENDS)}")
     if ends == "explicit":
