@@ -93,6 +93,7 @@ def method_explanations(result: ExperimentResult, mesh) -> list[str]:
     rho = tread_radius(mesh, RollingMotion(settings.angle, settings.step).wheels)
     frame_times = [frame["t"] for frame in next(iter(result.methods.values())).frames]
     fractions = np.array([t - math.floor(t) for t in frame_times])
+    interior = settings.keys >= 3  # jumps happen at interior keys only
     paragraphs = [
         f"**Why, method by method.** Every wheel vertex turns about its axle; a method blends the keys' rotations "
         f"into a complex factor z(u) = sum_j w_j(u) e^(i k_j theta) that turns *and scales* the wheel (theta = "
@@ -118,18 +119,21 @@ def method_explanations(result: ExperimentResult, mesh) -> list[str]:
             text = (f"**linear** blends two keys, (1 - u) Q_i + u Q_i+1: every rim point moves on the chord, inside the "
                     f"arc by up to the sagitta r (1 - cos(theta/2)) = {sagitta:.4g} mid-interval"
                     + (f" (measured: {max(middle):.4g})" if middle else "")
-                    + f", so the wheel shrinks by up to {100 * (math.cos(theta / 2) - 1):+.2f} % at u = 1/2. {common} "
-                    f"Its velocity is the chord's slope and turns by theta at each key: it jumps by "
-                    f"2 r (1 - cos theta) = {jump:.4g} per key interval (measured {velocity:.4g}).")
+                    + f", so the wheel shrinks by up to {100 * (math.cos(theta / 2) - 1):+.2f} % at u = 1/2. {common}")
+            if interior:
+                text += (f" Its velocity is the chord's slope and turns by theta at each key: it jumps by "
+                         f"2 r (1 - cos theta) = {jump:.4g} per key interval (measured {velocity:.4g}).")
         elif name == "catmull-rom":
             jump = 4.0 * rho * math.sin(theta) * (1.0 - math.cos(theta))
             ratio = 2.0 * math.sin(theta)
             text = (f"**catmull-rom** weights four keys so that every quadratic is reproduced exactly "
                     "(`interp.testing.assert_reproduces_polynomial('catmull-rom', 2)`): on an arc only the third-order "
-                    f"term is left, which is why its error is about two orders below linear's. {common} Its velocity "
-                    f"is continuous (C1); its acceleration jumps by r |e^(-2i theta) - 2 e^(-i theta) + 2 e^(i theta) - "
-                    f"e^(2i theta)| = 4 r sin theta (1 - cos theta) = {jump:.4g} (measured {acceleration:.4g}).")
-            if "linear" in result.methods:
+                    f"term is left, which is why its error is about two orders below linear's. {common}")
+            if interior:
+                text += (f" Its velocity is continuous (C1); its acceleration jumps by r |e^(-2i theta) - 2 e^(-i theta) "
+                         f"+ 2 e^(i theta) - e^(2i theta)| = 4 r sin theta (1 - cos theta) = {jump:.4g} (measured "
+                         f"{acceleration:.4g}).")
+            if interior and "linear" in result.methods:
                 text += (f" Linear's velocity jump over this acceleration jump is 1 / (2 sin theta) = {1 / ratio:.3g}"
                          + (": at 30 degrees 2 sin theta = 1, so the two figures coincide, a coincidence of the angle, "
                             f"not one number printed twice (at 20 degrees they would be {_jumps_at(rho, 20.0)})."

@@ -135,13 +135,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", help="working folder (kept); default: a temporary one")
     args = parser.parse_args(argv)
     for name in args.files:
-        blocks = code_blocks(name)
-        if args.out:
-            Path(args.out).mkdir(parents=True, exist_ok=True)
-            run_blocks(blocks, Path(args.out).resolve())
-        else:
-            with tempfile.TemporaryDirectory() as folder:
-                run_blocks(blocks, folder)
+        try:
+            blocks = code_blocks(name)
+            if args.out:
+                Path(args.out).mkdir(parents=True, exist_ok=True)
+                run_blocks(blocks, Path(args.out).resolve())
+            else:
+                with tempfile.TemporaryDirectory() as folder:
+                    run_blocks(blocks, folder)
+        except (LessonError, OSError, AssertionError) as error:
+            print(f"python -m tweenlab.lessons: {error}", file=sys.stderr)
+            return 1
         print(f"{name}: {sum(block.runs for block in blocks)} blocks ran, "
               f"{sum(block.skip_reason is not None for block in blocks)} marked not run")
     return 0
