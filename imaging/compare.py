@@ -1,16 +1,23 @@
-"""Upscaling compared: downscale a picture, upscale it back with every method, measure.
+"""Upscaling compared the way the super-resolution field does: datasets, scales, a protocol.
 
-The picture is cropped to a multiple of the factor, downscaled by it with the
-antialiased catmull-rom (what Pillow's BICUBIC ``resize`` does), and upscaled
-back to the original size by each of our kernels and by Pillow's, OpenCV's and
-scipy's own upscalers where they are installed.  Each result is scored against
-the original (PSNR, SSIM on uint8 RGB) and timed (median of ``repeats`` runs
-after one untimed warm-up, so numba's compilation is not counted).
+For every image of every dataset and every scale ``s``: mod-crop the image to a
+multiple of ``s``, shrink it with the protocol's downscaler (MATLAB's bicubic for
+``sr``), enlarge it back with each method (our kernels, then Pillow's, OpenCV's and
+scipy's upscalers when installed and asked for), and score by the protocol
+(``imaging.protocol``).  Each method is timed (median of ``repeats`` runs; its first
+call ever is an untimed warm-up, so numba's compilation is not counted) and the
+time is given per output megapixel.  Beside PSNR and SSIM two measures say *how*
+a method fails:
+
+- ``overshoot``: ringing, the largest excursion (Y levels) of the result beyond the
+  reference's range in a ``max(16, 4 s)`` square centred on the image's strongest edge;
+- ``high_band``: blur, the share of the reference's spectral energy above half the
+  new Nyquist (|f| > 1/4 cycle per output pixel) that the result keeps (1 = all).
+
+The sheet and the crops are drawn by ``imaging.sheet``; the files by ``write_report``.
 """
 from __future__ import annotations
 
-import csv
-import io
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,18 +27,25 @@ import numpy as np
 
 import interp
 
-from .atomic import atomic_output
+from .color import y_channel
 from .errors import ImageError
-from .io import save_image
-from .metrics import psnr, ssim
+from .io import load_image
+from .protocol import (DEFAULT_DOWNSCALER, check_downscaler, check_protocol, check_scale, downscale, mod_crop, score,
+                       score_piece, shave_for)
 from .resample import resize
 
-#: Our kernels in the comparison: (label, kernel).
-OUR_KERNELS = (
-    ("nearest", "nearest"), ("linear", "linear"), ("catmull-rom", "catmull-rom"),
-    ("keys(a=-0.75)", interp.kernel("keys", a=-0.75)), ("bspline (smoothing)", "bspline"),
-    ("bspline-interp", "bspline-interp"), ("lanczos3", "lanczos3"),
+#: Our methods: (label, resize keyword arguments).  ``bicubic (matlab)`` is the field's baseline row.
+OUR_METHODS = (
+    ("bicubic (matlab)", {"convention": "matlab"}),
+    ("nearest", {"kernel": "nearest"}), ("linear", {"kernel": "linear"}),
+    ("catmull-rom", {"kernel": "catmull-rom"}), ("keys(a=-0.75)", {"kernel": interp.kernel("keys", a=-0.75)}),
+    ("bspline (smoothing)", {"kernel": "bspline"}), ("bspline-interp", {"kernel": "bspline-interp"}),
+    ("lanczos3", {"kernel": "lanczos3"}),
 )
+#: Peer libraries by their ``--peers`` name.
+PEERS = ("pillow", "opencv", "scipy")
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm")
+TEST_CARD = "test card"
 
 
 @dataclass(frozen=True)
@@ -44,180 +58,265 @@ class Method:
 
 
 @dataclass(frozen=True)
-class Score:
-    method: str
-    library: str
-    psnr_db: float
-    ssim: float
-    seconds: float
-    image: np.ndarray = field(repr=False)
+class Picture:
+    """One input: its name, dataset, pixels (uint8 RGB) and named regions (x, y, w, h) to score apart."""
+
+    name: str
+    dataset: str
+    pixels: np.ndarray = field(repr=False)
+    regions: dict = field(default_factory=dict)
 
 
-@dataclass(frozen=True)
-class Comparison:
-    original: np.ndarray
+@dataclass
+class Run:
+    """One (picture, scale): the mod-cropped reference, the LR input, and each method's result."""
+
+    picture: Picture
+    scale: int
+    high_res: np.ndarray
     low_res: np.ndarray
-    factor: int
-    scores: tuple[Score, ...]  # best first
+    results: dict = field(default_factory=dict)  # method name -> uint8 result (kept for the sheet only)
 
 
-def _ours(kernel) -> Callable:
-    return lambda low_res, size: resize(low_res, size=size, kernel=kernel)
+def _ours(options: dict) -> Callable:
+    return lambda low_res, size: resize(low_res, size=size, **options)
 
 
-def available_methods() -> list[Method]:
-    """Our kernels, then every peer upscaler that is installed."""
-    methods = [Method(label, "tweenlab", _ours(kernel)) for label, kernel in OUR_KERNELS]
-    try:
-        from PIL import Image
-    except ImportError:
-        Image = None
-    if Image is not None:
-        for name in ("NEAREST", "BILINEAR", "BICUBIC", "LANCZOS"):
-            flag = getattr(Image.Resampling, name)
-            methods.append(Method(f"Pillow {name}", "Pillow",
-                                  lambda low_res, size, flag=flag: np.asarray(Image.fromarray(low_res).resize(size, flag))))
-    try:
-        import cv2
-    except ImportError:
-        cv2 = None
-    if cv2 is not None:
-        for name in ("INTER_NEAREST", "INTER_LINEAR", "INTER_CUBIC", "INTER_LANCZOS4"):
-            flag = getattr(cv2, name)
-            methods.append(Method(f"OpenCV {name}", "OpenCV",
-                                  lambda low_res, size, flag=flag: cv2.resize(low_res, size, interpolation=flag)))
-    try:
-        from scipy import ndimage
-    except ImportError:
-        ndimage = None
-    if ndimage is not None:
-        def scipy_zoom(low_res, size, order):
-            zoom = (size[1] / low_res.shape[0], size[0] / low_res.shape[1])
-            planes = [ndimage.zoom(low_res[:, :, c].astype(np.float64), zoom, order=order, grid_mode=True,
-                                   mode="nearest") for c in range(low_res.shape[2])]
-            return np.clip(np.rint(np.stack(planes, axis=-1)), 0, 255).astype(np.uint8)
+def _pillow_methods() -> list[Method]:
+    from PIL import Image
 
-        for order in (1, 3):
-            methods.append(Method(f"scipy zoom order={order}", "scipy",
-                                  lambda low_res, size, order=order: scipy_zoom(low_res, size, order)))
+    methods = []
+    for name in ("BICUBIC", "LANCZOS"):
+        flag = getattr(Image.Resampling, name)
+        methods.append(Method(f"Pillow {name}", "Pillow",
+                              lambda low_res, size, flag=flag: np.asarray(Image.fromarray(low_res).resize(size, flag))))
     return methods
 
 
-def compare_upscale(image: np.ndarray, factor: int = 4, repeats: int = 3, methods=None, progress: bool = False
-                    ) -> Comparison:
-    """Score every method on ``image`` (uint8 (H, W, 3|4); alpha is dropped) at ``factor``."""
-    if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 2:
-        raise ImageError(f"factor must be an integer >= 2, got {factor!r}")
+def _opencv_methods() -> list[Method]:
+    import cv2
+
+    return [Method(f"OpenCV {name}", "OpenCV",
+                   lambda low_res, size, flag=getattr(cv2, name): cv2.resize(low_res, size, interpolation=flag))
+            for name in ("INTER_CUBIC", "INTER_LANCZOS4", "INTER_AREA")]
+
+
+def _scipy_methods() -> list[Method]:
+    from scipy import ndimage
+
+    def zoom3(low_res, size):
+        factors = (size[1] / low_res.shape[0], size[0] / low_res.shape[1], 1)
+        result = ndimage.zoom(low_res.astype(np.float64), factors, order=3, grid_mode=True, mode="nearest")
+        return np.clip(np.floor(result + 0.5), 0, 255).astype(np.uint8)
+
+    return [Method("scipy zoom order=3", "scipy", zoom3)]
+
+
+_PEER_METHODS = {"pillow": ("PIL", _pillow_methods), "opencv": ("cv2", _opencv_methods),
+                 "scipy": ("scipy", _scipy_methods)}
+
+
+def parse_peers(text: str | None) -> tuple[list[str], list[str]]:
+    """``--peers`` to (asked and installed, skipped as not installed).  ``None``: every installed peer;
+    ``none`` or ``""``: no peer.  An unknown name, or a named peer that is not installed, is an error."""
+    import importlib.util
+
+    if text is None:
+        names, explicit = list(PEERS), False
+    else:
+        names = [] if text.strip() in ("", "none") else [part.strip().lower() for part in text.split(",")]
+        explicit = True
+    for name in names:
+        if name not in PEERS:
+            raise ImageError(f"--peers: unknown peer {name!r}; known: {', '.join(PEERS)} (or none)")
+    installed = [name for name in names if importlib.util.find_spec(_PEER_METHODS[name][0]) is not None]
+    missing = [name for name in names if name not in installed]
+    if explicit and missing:
+        raise ImageError(f"--peers: {', '.join(missing)} not installed (pip install tweenlab[test])")
+    return installed, missing
+
+
+def build_methods(names=None, peers=()) -> list[Method]:
+    """Our methods (all, or those ``names`` lists, by label) then each peer's."""
+    known = [label for label, _ in OUR_METHODS]
+    for name in names or ():
+        if name not in known:
+            raise ImageError(f"--methods: unknown method {name!r}; known: {', '.join(known)}")
+    chosen = [Method(label, "tweenlab", _ours(options)) for label, options in OUR_METHODS
+              if not names or label in names]
+    for peer in peers:
+        chosen.extend(_PEER_METHODS[peer][1]())
+    return chosen
+
+
+def gather_pictures(inputs) -> list[Picture]:
+    """Files and folders (a folder is a dataset of its images, sorted by name) into pictures.
+
+    No inputs: the generated test card, scored per region.  A folder without images, a missing path
+    or an unreadable file is an ``ImageError`` naming it.
+    """
+    if not inputs:
+        from .testimages import test_card, test_card_regions
+
+        return [Picture(TEST_CARD, TEST_CARD, test_card(), test_card_regions())]
+    pictures = []
+    for entry in inputs:
+        path = Path(entry)
+        if path.is_dir():
+            files = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES)
+            if not files:
+                raise ImageError(f"{path}: no images in this folder (suffixes {', '.join(IMAGE_SUFFIXES)})")
+            pictures.extend(Picture(f.stem, path.name or str(path), load_image(f)[:, :, :3]) for f in files)
+        else:
+            pictures.append(Picture(path.stem, "images", load_image(path)[:, :, :3]))
+    names = [(p.dataset, p.name) for p in pictures]
+    duplicate = next((n for n in names if names.count(n) > 1), None)
+    if duplicate:
+        raise ImageError(f"two inputs are both named {duplicate[1]!r} in dataset {duplicate[0]!r}; rename one")
+    return pictures
+
+
+def high_band_energy(image: np.ndarray) -> float:
+    """Spectral energy of ``image`` (2-D) above half the Nyquist frequency: ``sum |F(f)|^2`` over
+    ``max(|fx|, |fy|) > 1/4`` cycle per pixel, after removing the mean.  Cost: one 2-D FFT."""
+    spectrum = np.abs(np.fft.rfft2(image - image.mean())) ** 2
+    fy = np.abs(np.fft.fftfreq(image.shape[0]))[:, None]
+    fx = np.abs(np.fft.rfftfreq(image.shape[1]))[None, :]
+    return float(spectrum[(fy > 0.25) | (fx > 0.25)].sum())
+
+
+def strongest_edge(luma: np.ndarray, margin: int, size: int = 16) -> tuple[int, int, int, int]:
+    """(x, y, w, h) of the ``size`` square centred on the largest gradient magnitude, ``margin`` from the borders."""
+    gradient = np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
+    inner = gradient[margin:-margin or None, margin:-margin or None]
+    row, col = np.unravel_index(int(np.argmax(inner)), inner.shape)
+    height, width = luma.shape
+    y = int(np.clip(row + margin - size // 2, 0, height - size))
+    x = int(np.clip(col + margin - size // 2, 0, width - size))
+    return x, y, size, size
+
+
+def overshoot(reference: np.ndarray, result: np.ndarray, box) -> float:
+    """Ringing: how far (levels) ``result`` leaves the range of ``reference`` inside ``box``.
+
+    ``max(max(result) - max(reference), min(reference) - min(result), 0)`` over the box: a blurred
+    edge stays inside the range (its values are weighted means of both sides), a ringing one does not.
+    """
+    x, y, w, h = box
+    piece, target = result[y:y + h, x:x + w], reference[y:y + h, x:x + w]
+    return float(max(0.0, piece.max() - target.max(), target.min() - piece.min()))
+
+
+def region_scores(high_res, upscaled, scale, protocol, regions) -> dict:
+    """PSNR and SSIM inside each named region (clipped to the scored area; regions under 11 px skipped)."""
+    shave = shave_for(protocol, scale)
+    scores = {}
+    height, width = high_res.shape[:2]
+    for name, (x, y, w, h) in regions.items():
+        x0, y0 = max(x, shave), max(y, shave)
+        x1, y1 = min(x + w, width - shave), min(y + h, height - shave)
+        if x1 - x0 < 11 or y1 - y0 < 11:
+            continue
+        result = score_piece(high_res[y0:y1, x0:x1], upscaled[y0:y1, x0:x1], protocol)
+        scores[name] = {"psnr": result.psnr, "ssim": result.ssim}
+    return scores
+
+
+@dataclass
+class Comparison:
+    """Everything a report needs: one row per (image, method, scale), and the runs kept for the sheet."""
+
+    protocol: str
+    downscaler: str
+    scales: tuple[int, ...]
+    methods: list
+    rows: list = field(default_factory=list)
+    runs: list = field(default_factory=list)  # Run objects at the sheet scale
+    sheet_scale: int = 0
+
+
+def check_sizes(pictures, scales, protocol) -> None:
+    """Every picture must be big enough for every scale: checked before any work or any file."""
+    for picture in pictures:
+        for scale in scales:
+            mod_crop(picture.pixels, scale, f"{picture.dataset}/{picture.name}", protocol)
+
+
+def compare(pictures, scales=(2, 3, 4), protocol: str = "sr", downscaler: str | None = None, methods=None,
+            repeats: int = 1, progress: bool = False) -> Comparison:
+    """Run every method on every picture at every scale; keep the results of the largest scale for the sheet."""
+    check_protocol(protocol)
+    downscaler = check_downscaler(downscaler or DEFAULT_DOWNSCALER[protocol])
+    scales = tuple(check_scale(s) for s in scales)
+    if not scales:
+        raise ImageError("give at least one scale")
     if repeats < 1:
         raise ImageError(f"repeats must be at least 1, got {repeats!r}")
-    image = np.asarray(image)
-    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] not in (3, 4):
-        raise ImageError(f"compare_upscale needs uint8 RGB(A), got {image.dtype} {image.shape}")
-    height = image.shape[0] - image.shape[0] % factor
-    width = image.shape[1] - image.shape[1] % factor
-    if height // factor < 4 or width // factor < 4 or height < 11 or width < 11:
-        raise ImageError(f"image {image.shape[1]}x{image.shape[0]} is too small for factor {factor} "
-                         "(the downscaled picture needs at least 4x4 pixels, SSIM 11x11)")
-    original = np.ascontiguousarray(image[:height, :width, :3])
-    low_res = resize(original, size=(width // factor, height // factor), kernel="catmull-rom", antialias=True)
-    methods = available_methods() if methods is None else methods
-    scores = []
-    iterator = methods
+    methods = build_methods() if methods is None else methods
+    check_sizes(pictures, scales, protocol)
+    comparison = Comparison(protocol, downscaler, scales, methods, sheet_scale=max(scales))
+    warmed = set()
+    work = [(picture, scale) for picture in pictures for scale in scales]
     if progress:
         from tqdm import tqdm
 
-        iterator = tqdm(methods, desc="compare-upscale", unit="method")
-    for method in iterator:
-        result = method.upscale(low_res, (width, height))  # warm-up: numba compiles here, untimed
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            result = method.upscale(low_res, (width, height))
-            times.append(time.perf_counter() - start)
-        result = np.asarray(result, dtype=np.uint8)
-        scores.append(Score(method.name, method.library, psnr(original, result), ssim(original, result),
-                            float(np.median(times)), result))
-    scores.sort(key=lambda score: (-score.psnr_db, -score.ssim))
-    return Comparison(original, low_res, factor, tuple(scores))
+        work = tqdm(work, desc="compare-upscale", unit="image x scale")
+    for picture, scale in work:
+        high_res = mod_crop(picture.pixels, scale, picture.name, protocol)
+        low_res = downscale(high_res, scale, downscaler)
+        run = Run(picture, scale, high_res, low_res)
+        luma = y_channel(high_res)
+        edge_box = strongest_edge(luma, max(scale, 2), size=max(16, 4 * scale))
+        reference_band = high_band_energy(luma)
+        size = (high_res.shape[1], high_res.shape[0])
+        for method in methods:
+            if method.name not in warmed:
+                method.upscale(low_res, size)  # numba compiles here, untimed
+                warmed.add(method.name)
+            times = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                result = method.upscale(low_res, size)
+                times.append(time.perf_counter() - start)
+            result = np.ascontiguousarray(result, dtype=np.uint8)
+            scored = score(high_res, result, scale, protocol)
+            seconds = float(np.median(times))
+            megapixels = size[0] * size[1] / 1e6
+            result_luma = y_channel(result)
+            row = {"dataset": picture.dataset, "image": picture.name, "method": method.name,
+                   "library": method.library, "scale": scale, "psnr": scored.psnr, "ssim": scored.ssim,
+                   "seconds": seconds, "megapixels": megapixels, "seconds_per_megapixel": seconds / megapixels,
+                   "overshoot": overshoot(luma, result_luma, edge_box),
+                   "high_band": high_band_energy(result_luma) / reference_band if reference_band > 0 else 1.0}
+            if picture.regions:
+                row["regions"] = region_scores(high_res, result, scale, protocol, picture.regions)
+            comparison.rows.append(row)
+            if scale == comparison.sheet_scale:
+                run.results[method.name] = result
+        if scale == comparison.sheet_scale:
+            comparison.runs.append(run)
+    return comparison
 
 
-def markdown_table(comparison: Comparison) -> str:
-    lines = [f"Upscaling by {comparison.factor} ({comparison.low_res.shape[1]}x{comparison.low_res.shape[0]} -> "
-             f"{comparison.original.shape[1]}x{comparison.original.shape[0]}), best first", "",
-             "| rank | method | library | PSNR (dB) | SSIM | time (ms) |", "|---:|---|---|---:|---:|---:|"]
-    for rank, score in enumerate(comparison.scores, start=1):
-        lines.append(f"| {rank} | {score.method} | {score.library} | {score.psnr_db:.3f} | {score.ssim:.4f} | "
-                     f"{score.seconds * 1e3:.2f} |")
-    return "\n".join(lines) + "\n"
-
-
-def csv_table(comparison: Comparison) -> str:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["rank", "method", "library", "psnr_db", "ssim", "time_ms"])
-    for rank, score in enumerate(comparison.scores, start=1):
-        writer.writerow([rank, score.method, score.library, f"{score.psnr_db:.6f}", f"{score.ssim:.6f}",
-                         f"{score.seconds * 1e3:.4f}"])
-    return buffer.getvalue()
-
-
-def telling_crop(original: np.ndarray, results, size: int) -> tuple[int, int]:
-    """Top-left (row, col) of the ``size`` square where the methods disagree most (on a half-size stride).
-
-    Disagreement is the spread (standard deviation across methods) of each pixel's error, summed over
-    the square: where every method is equally right or equally wrong there is nothing to see.
-    """
-    errors = np.stack([np.abs(result.astype(np.float32) - original).mean(axis=2) for result in results])
-    spread = errors.std(axis=0)
-    best, where = -1.0, (0, 0)
-    stride = max(1, size // 2)
-    for row in range(0, max(1, spread.shape[0] - size + 1), stride):
-        for col in range(0, max(1, spread.shape[1] - size + 1), stride):
-            total = float(spread[row:row + size, col:col + size].sum())
-            if total > best:
-                best, where = total, (row, col)
-    return where
-
-
-def contact_sheet(comparison: Comparison, crop: int = 96, zoom: int = 2, columns: int = 4) -> np.ndarray:
-    """The same crop (``telling_crop``) from the original and from every method, magnified by ``zoom``
-    (nearest, so the pixels stay visible), the method's name and PSNR written under each."""
-    from PIL import Image, ImageDraw, ImageFont
-
-    crop = min(crop, comparison.original.shape[0], comparison.original.shape[1])
-    row, col = telling_crop(comparison.original, [score.image for score in comparison.scores], crop)
-    tiles = [("original", "reference", comparison.original)]
-    tiles += [(score.method, f"PSNR {score.psnr_db:.2f} dB", score.image) for score in comparison.scores]
-    tile = crop * zoom
-    label_height = 30
-    rows = -(-len(tiles) // columns)
-    sheet = Image.new("RGB", (columns * (tile + 8) + 8, rows * (tile + label_height + 8) + 8), (255, 255, 255))
-    draw = ImageDraw.Draw(sheet)
-    font = ImageFont.load_default()
-    for index, (name, caption, picture) in enumerate(tiles):
-        x = 8 + (index % columns) * (tile + 8)
-        y = 8 + (index // columns) * (tile + label_height + 8)
-        piece = np.ascontiguousarray(picture[row:row + crop, col:col + crop])
-        sheet.paste(Image.fromarray(piece).resize((tile, tile), Image.Resampling.NEAREST), (x, y))
-        draw.text((x, y + tile + 2), name, fill=(0, 0, 0), font=font)
-        draw.text((x, y + tile + 15), caption, fill=(0, 0, 0), font=font)
-    return np.asarray(sheet)
-
-
-REPORT_FILES = ("compare_upscale.md", "compare_upscale.csv", "contact_sheet.png")
-
-
-def write_report(comparison: Comparison, out_dir, force: bool = False) -> list[Path]:
-    """Write the markdown table, the CSV and the contact sheet into ``out_dir`` (atomically)."""
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ImageError(f"--out {out_dir}: exists and is not a folder")
-    paths = [out_dir / name for name in REPORT_FILES]
-    existing = [path.name for path in paths if path.exists()]
-    if existing and not force:
-        raise ImageError(f"{out_dir}: {', '.join(existing)} already there; pass --force to overwrite")
-    for path, text in zip(paths[:2], (markdown_table(comparison), csv_table(comparison))):
-        with atomic_output(path) as temporary:
-            temporary.write_text(text, encoding="utf-8")
-    save_image(contact_sheet(comparison), paths[2])
-    return paths
+def dataset_means(rows) -> list[dict]:
+    """Per (dataset, scale, method): mean PSNR and SSIM over the images, median s/MP; best PSNR first."""
+    groups = {}
+    for row in rows:
+        groups.setdefault((row["dataset"], row["scale"], row["method"]), []).append(row)
+    means = []
+    for (dataset, scale, method), members in groups.items():
+        entry = {"dataset": dataset, "scale": scale, "method": method, "library": members[0]["library"],
+                 "images": len(members),
+                 "psnr": float(np.mean([m["psnr"] for m in members])),
+                 "ssim": float(np.mean([m["ssim"] for m in members])),
+                 "seconds_per_megapixel": float(np.median([m["seconds_per_megapixel"] for m in members])),
+                 "overshoot": float(np.mean([m["overshoot"] for m in members])),
+                 "high_band": float(np.mean([m["high_band"] for m in members]))}
+        region_names = sorted({name for m in members for name in m.get("regions", {})})
+        if region_names:
+            entry["regions"] = {name: {key: float(np.mean([m["regions"][name][key] for m in members
+                                                            if name in m.get("regions", {})]))
+                                       for key in ("psnr", "ssim")} for name in region_names}
+        means.append(entry)
+    means.sort(key=lambda m: (m["dataset"], m["scale"], -m["psnr"], -m["ssim"]))
+    return means

@@ -33,7 +33,7 @@ import interp
 from . import _passes
 from .errors import ImageError
 from .tables import (PAD_MODES, PREFILTER_BOUNDARY, AxisTable, axis_table, boundary_indices, check_boundary,
-                     kernel_stretch, reference_matrix)
+                     check_convention, kernel_stretch, reference_matrix, scaled_side)
 
 #: Largest output side, and largest float32 working image (bytes), unless ``force=True``.
 MAX_SIDE = 20_000
@@ -57,8 +57,12 @@ def linear_to_srgb(linear: np.ndarray) -> np.ndarray:
     return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1.0 / 2.4) - 0.055)
 
 
-def output_size(in_width: int, in_height: int, size=None, scale=None) -> tuple[int, int]:
-    """(width, height) of the output from exactly one of ``size=(w, h)`` or ``scale`` (a number or (sx, sy))."""
+def output_size(in_width: int, in_height: int, size=None, scale=None, size_rule: str = "round") -> tuple[int, int]:
+    """(width, height) of the output from exactly one of ``size=(w, h)`` or ``scale`` (a number or (sx, sy)).
+
+    A scale gives ``floor(n * scale + 1/2)`` pixels per side (``size_rule='round'``) or MATLAB's
+    ``ceil(n * scale)`` (``'ceil'``; see ``imaging.tables.scaled_side``).
+    """
     if (size is None) == (scale is None):
         raise ImageError("give exactly one of size=(width, height) or scale")
     if size is not None:
@@ -77,7 +81,7 @@ def output_size(in_width: int, in_height: int, size=None, scale=None) -> tuple[i
     for name, factor, length in (("x", scales[0], in_width), ("y", scales[1], in_height)):
         if not isinstance(factor, numbers.Real) or isinstance(factor, bool) or not np.isfinite(factor) or factor <= 0:
             raise ImageError(f"scale {name} must be a positive finite number, got {factor!r}")
-        side = int(np.floor(length * float(factor) + 0.5))
+        side = scaled_side(length, factor, size_rule)
         if side < 1:
             raise ImageError(f"scale {name}={factor!r} leaves no pixel of {length} (output side would be 0)")
         sides.append(side)
@@ -117,8 +121,8 @@ def _from_pil(image):
     return np.asarray(image, dtype=_PIL_MODES[mode])
 
 
-def resize(image, size=None, scale=None, kernel="catmull-rom", boundary: str = "edge", antialias: bool = True,
-           linear_light: bool = False, *, cval: float = 0.0, force: bool = False):
+def resize(image, size=None, scale=None, kernel=None, boundary: str | None = None, antialias: bool = True,
+           linear_light: bool = False, *, cval: float = 0.0, force: bool = False, convention: str = "pillow"):
     """Resample an image to ``size=(width, height)`` or by ``scale`` with an ``interp`` kernel.
 
     Output pixel ``i`` samples input index coordinate ``(i + 0.5) / scale - 0.5``
@@ -132,12 +136,18 @@ def resize(image, size=None, scale=None, kernel="catmull-rom", boundary: str = "
             image (L, LA, RGB, RGBA, I;16, F); the same kind comes back.
             Four channels are RGBA and two are LA: colour is resampled
             premultiplied by alpha (alpha in [0, 1] for float images).
-        kernel: an ``interp.Kernel`` or a name for ``interp.kernel``.
-        boundary: one of ``imaging.tables.BOUNDARIES`` (``edge`` is Pillow's rule).
+        kernel: an ``interp.Kernel`` or a name for ``interp.kernel`` (default: the convention's,
+            catmull-rom = Keys a = -1/2 for both).
+        boundary: one of ``imaging.tables.BOUNDARIES`` (default: the convention's; ``edge`` is
+            Pillow's rule, ``reflect`` MATLAB's 'symmetric').
         antialias: widen the kernel when downscaling (Pillow) or point-sample (OpenCV, scipy).
         linear_light: for uint8/uint16 sRGB, decode to linear light, resample, encode.
         cval: the value beyond the border for ``boundary='constant'``.
         force: allow outputs beyond ``MAX_SIDE`` / ``MAX_WORKING_BYTES``.
+        convention: ``"pillow"`` or ``"matlab"`` (``imaging.tables.CONVENTIONS``): the default kernel and
+            boundary, and the output-size rule for ``scale`` (``floor(n s + 1/2)`` or MATLAB's
+            ``ceil(n s)``).  ``resize(x, scale=1/4, convention="matlab")`` is ``imresize(x, 1/4)``
+            (bicubic, antialiased), up to float rounding before the final rounding to integers.
 
     Cost: per axis ``out_pixels * channels * taps`` multiply-adds, ``taps =
     2 * support * stretch + 1``; bspline-interp adds ~4 per sample and axis.
@@ -146,10 +156,11 @@ def resize(image, size=None, scale=None, kernel="catmull-rom", boundary: str = "
 
     was_pil = isinstance(image, Image.Image)
     array = _from_pil(image) if was_pil else check_array(image)
-    check_boundary(boundary)
-    kernel = interp.kernel(kernel)
+    defaults = check_convention(convention)
+    boundary = check_boundary(defaults["boundary"] if boundary is None else boundary)
+    kernel = interp.kernel(defaults["kernel"] if kernel is None else kernel)
     in_height, in_width = array.shape[:2]
-    out_width, out_height = output_size(in_width, in_height, size, scale)
+    out_width, out_height = output_size(in_width, in_height, size, scale, defaults["size_rule"])
     channels = 1 if array.ndim == 2 else array.shape[2]
     check_output_limit(out_width, out_height, channels, force)
     if linear_light and array.dtype not in INTEGER_MAX:

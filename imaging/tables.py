@@ -45,6 +45,40 @@ from .errors import ImageError
 #:   constant k k k | a b c d | k k k   the value ``cval`` (scipy 'grid-constant', OpenCV BORDER_CONSTANT)
 BOUNDARIES = ("edge", "nearest", "reflect", "mirror", "wrap", "constant")
 
+#: Named option sets: the defaults of ``imaging.resize(..., convention=NAME)``.
+#:   pillow   Pillow's ``Image.resize``: Keys a = -1/2 (catmull-rom), taps past the border dropped and the
+#:            rest renormalised (``edge``), output side ``floor(n * scale + 1/2)``.
+#:   matlab   MATLAB's ``imresize(..., 'bicubic')``: Keys a = -1/2, the kernel stretched by the factor when
+#:            shrinking (antialiasing on), the line extended half-sample symmetrically (MATLAB's
+#:            'symmetric', our ``reflect``), output side ``ceil(n * scale)``, integers rounded half away
+#:            from zero (= half up, as everything here is clipped at 0 first).
+#: Both round integer outputs to nearest and clip; neither changes the pixel-area sample positions.
+CONVENTIONS = {
+    "pillow": {"kernel": "catmull-rom", "boundary": "edge", "size_rule": "round"},
+    "matlab": {"kernel": "catmull-rom", "boundary": "reflect", "size_rule": "ceil"},
+}
+
+
+def check_convention(convention: str) -> dict:
+    if convention not in CONVENTIONS:
+        raise ImageError(f"unknown convention {convention!r}; known: {', '.join(CONVENTIONS)}")
+    return CONVENTIONS[convention]
+
+
+def scaled_side(length: int, factor: float, size_rule: str = "round") -> int:
+    """Output side for ``length`` pixels scaled by ``factor``: ``floor(n f + 1/2)`` (round) or ``ceil(n f)``.
+
+    ``ceil`` is MATLAB's rule; a product within 1e-9 of an integer counts as that integer, so that
+    ``255 * (1 / 3)``, which binary floating point puts a hair above 85, gives 85 as ``imresize(.., 1/3)``
+    of a mod-cropped image is meant to.
+    """
+    product = length * float(factor)
+    if size_rule == "ceil":
+        nearest = round(product)
+        return int(nearest) if abs(product - nearest) < 1e-9 else int(np.ceil(product))
+    return int(np.floor(product + 0.5))
+
+
 #: numpy.pad mode realising each padded boundary: interp's rules, whose names these are, and Pillow's
 #: ``edge``, which renormalises the weights instead of extending the samples and so pads as a clamp.
 PAD_MODES = {**PREFILTER_PAD_MODES, "edge": PREFILTER_PAD_MODES["nearest"]}

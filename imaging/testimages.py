@@ -3,7 +3,10 @@
 ``test_card`` puts a zone plate (left) beside sharp edges (right): the zone plate's
 rings rise in frequency towards its corners, so aliasing shows as false rings
 (moire) and blur as lost rings; the edges and thin lines show ringing (overshoot
-halos of cubic and Lanczos kernels) and staircases (nearest).
+halos of cubic and Lanczos kernels) and staircases (nearest).  Below the edges sit
+text-like strokes (letters drawn with Pillow's default font) and a flat grey patch.
+``test_card_regions`` names each region's box, so compare-upscale scores them apart
+instead of one figure the zone plate dominates.
 """
 from __future__ import annotations
 
@@ -52,10 +55,53 @@ def sharp_edges(width: int, height: int) -> np.ndarray:
     return picture
 
 
-def test_card(width: int = 512, height: int = 384) -> np.ndarray:
-    """Zone plate on the left half, sharp edges on the right half: (height, width, 3) uint8."""
+def text_strokes(width: int, height: int) -> np.ndarray:
+    """Dark letters on white in rows of growing size: float64 (height, width) in [0, 1]."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    canvas = Image.new("L", (width, height), 255)
+    draw = ImageDraw.Draw(canvas)
+    y, size = 1, 8
+    while y < height - 4:
+        try:
+            font = ImageFont.load_default(size=size)
+        except TypeError:  # Pillow < 10.1 has one bitmap size
+            font = ImageFont.load_default()
+        draw.text((2, y), "Rag Hx 0123 ampersand &", fill=0, font=font)
+        y += size + 3
+        size += 3
+    return np.asarray(canvas, dtype=np.float64) / 255.0
+
+
+def test_card_regions(width: int = 512, height: int = 384) -> dict[str, tuple[int, int, int, int]]:
+    """Each region of ``test_card(width, height)`` as (x, y, w, h): zone plate, edges, text, flat, lines."""
     left = width // 2
+    edges_height = int(0.45 * height)
+    text_height = int(0.25 * height)
+    flat_height = int(0.12 * height)
+    lines_top = edges_height + text_height + flat_height
+    return {
+        "zone plate": (0, 0, left, height),
+        "edges": (left, 0, width - left, edges_height),
+        "text": (left, edges_height, width - left, text_height),
+        "flat": (left, edges_height + text_height, width - left, flat_height),
+        "lines and bars": (left, lines_top, width - left, height - lines_top),
+    }
+
+
+def test_card(width: int = 512, height: int = 384) -> np.ndarray:
+    """Zone plate on the left half; on the right, from the top: slanted edges, text, flat grey, lines and
+    colour bars (``test_card_regions`` gives the boxes): (height, width, 3) uint8."""
+    regions = test_card_regions(width, height)
     card = np.empty((height, width, 3))
-    card[:, :left] = zone_plate(left, height)[:, :, None]
-    card[:, left:] = sharp_edges(width - left, height)
+    x, y, w, h = regions["zone plate"]
+    card[y:y + h, x:x + w] = zone_plate(w, h)[:, :, None]
+    x, y, w, h = regions["edges"]
+    card[y:y + h, x:x + w] = sharp_edges(w, 3 * h // 2)[:h]  # the slanted square sits in its top two thirds
+    x, y, w, h = regions["text"]
+    card[y:y + h, x:x + w] = text_strokes(w, h)[:, :, None]
+    x, y, w, h = regions["flat"]
+    card[y:y + h, x:x + w] = 0.5
+    x, y, w, h = regions["lines and bars"]
+    card[y:y + h, x:x + w] = sharp_edges(w, 3 * h)[2 * h:]  # the lines and colour bars of the edge target
     return np.clip(np.rint(card * 255.0), 0, 255).astype(np.uint8)

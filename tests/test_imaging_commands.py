@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import imaging
-from imaging.compare import Method, compare_upscale
+from imaging.compare import Method
 from imaging.testimages import test_card as make_test_card
 
 
@@ -68,45 +68,107 @@ def test_resize_refuses_a_file_that_is_not_an_image(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bogus.png"]
 
 
-def test_compare_upscale_on_the_generated_card_writes_sorted_tables_and_a_sheet(tmp_path, capsys):
+QUICK = ["--methods", "linear", "catmull-rom", "bicubic (matlab)", "--quiet"]
+
+
+def test_compare_upscale_on_a_folder_writes_every_file_it_lists(tmp_path, capsys):
+    import json
+
+    dataset = tmp_path / "photos"
+    dataset.mkdir()
+    rng = np.random.default_rng(1)
+    for index in range(2):  # smooth images with some texture, 60x52: not multiples of 4 (mod-crop applies)
+        base = imaging.resize(rng.integers(0, 256, (13, 15, 3), dtype=np.uint8), size=(60, 52))
+        imaging.save_image(base, dataset / f"p{index}.png")
     out = tmp_path / "report"
-    assert run_command("compare_upscale", ["compare-upscale", "--factor", "4", "--out", str(out), "--repeats", "1",
-                                           "--quiet"]) == 0
+    assert run_command("compare_upscale", ["compare-upscale", str(dataset), "--scale", "2", "4", "--out", str(out),
+                                           "--peers", "pillow", "--crop", "4,4,16,16", *QUICK]) == 0
+    document = json.loads((out / "results.json").read_text())
+    assert document["schema"] == "tweenlab.compare-upscale/1" and document["protocol"] == "sr"
+    methods = {"linear", "catmull-rom", "bicubic (matlab)", "Pillow BICUBIC", "Pillow LANCZOS"}
+    rows = document["rows"]
+    assert len(rows) == 2 * 2 * len(methods)  # one row per image, method and scale
+    assert {row["method"] for row in rows} == methods
+    for row in rows:
+        assert {"image", "method", "scale", "psnr", "ssim", "seconds"} <= set(row)
+        assert 10 < row["psnr"] < 60 and 0 < row["ssim"] <= 1 and row["seconds"] > 0
+    means = [m for m in document["means"] if m["scale"] == 2 and m["method"] == "linear"]
+    mine = [r["psnr"] for r in rows if r["scale"] == 2 and r["method"] == "linear"]
+    assert means[0]["psnr"] == pytest.approx(np.mean(mine)) and means[0]["images"] == 2
+    # Every file results.json names exists and is a picture of the crop's size.
+    assert len(document["sheets"]) == 2 and all((out / s["path"]).is_file() for s in document["sheets"])
+    kinds = [c["kind"] for c in document["crops"] if c["image"] == "p0"]
+    assert kinds == ["chosen", "disagreement", "edge", "texture"]
+    for crop in document["crops"]:
+        paths = [crop["reference"], crop["low_res"]] + [m[k] for m in crop["methods"]
+                                                          for k in ("crop", "difference", "ssim_map")]
+        for path in paths:
+            assert imaging.load_image(out / path).shape[:2] == (crop["height"], crop["width"])
+    for name in ("compare_upscale.md", "compare_upscale.csv", "compare_upscale_means.csv"):
+        assert (out / name).stat().st_size > 100
     with open(out / "compare_upscale.csv", newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    methods = {row["method"] for row in rows}
-    assert {"catmull-rom", "bspline-interp", "lanczos3", "Pillow BICUBIC"} <= methods
-    scores = [float(row["psnr_db"]) for row in rows]
-    assert scores == sorted(scores, reverse=True)  # best first
-    # The smoothing B-spline cannot beat the interpolating kernels it blurs.
-    rank = {row["method"]: int(row["rank"]) for row in rows}
-    assert rank["bspline (smoothing)"] > rank["catmull-rom"]
-    assert "| 1 |" in (out / "compare_upscale.md").read_text()
-    sheet = imaging.load_image(out / "contact_sheet.png")
-    assert sheet.shape[0] > 200 and sheet.shape[1] > 200
-    assert "Upscaling by 4" in capsys.readouterr().out
+        assert len(list(csv.DictReader(handle))) == len(rows)
+    text = (out / "compare_upscale.md").read_text()
+    assert "## Reading" in text and "wins with" in text and "Ringing" in text
+    assert not list(out.rglob(".*.tmp*"))  # no temporary left behind
     # A second run refuses to overwrite without --force, and overwrites with it.
-    assert run_command("compare_upscale", ["compare-upscale", "--out", str(out), "--quiet", "--repeats", "1"]) == 2
-    assert run_command("compare_upscale", ["compare-upscale", "--out", str(out), "--quiet", "--repeats", "1",
-                                           "--force"]) == 0
+    assert run_command("compare_upscale", ["compare-upscale", str(dataset), "--scale", "2", "--out", str(out),
+                                           "--peers", "none", *QUICK]) == 2
+    assert run_command("compare_upscale", ["compare-upscale", str(dataset), "--scale", "2", "--out", str(out),
+                                           "--peers", "none", "--force", *QUICK]) == 0
 
 
-def test_compare_upscale_scores_agree_with_the_metrics(tmp_path):
+def test_compare_upscale_on_the_test_card_scores_each_region(tmp_path):
+    from imaging.compare import compare, dataset_means, gather_pictures
+
+    pictures = gather_pictures([])
+    methods = [Method("linear", "tweenlab", lambda low, size: imaging.resize(low, size=size, kernel="linear")),
+               Method("nearest", "tweenlab", lambda low, size: imaging.resize(low, size=size, kernel="nearest"))]
+    comparison = compare(pictures, scales=(4,), methods=methods)
+    regions = dataset_means(comparison.rows)[0]["regions"]
+    assert set(regions) == {"zone plate", "edges", "text", "flat", "lines and bars"}
+    # The flat patch is reconstructed almost exactly; the zone plate's rings beyond the LR Nyquist cannot be.
+    assert regions["flat"]["psnr"] > regions["zone plate"]["psnr"] + 5
+
+
+def test_compare_upscale_scores_agree_with_the_protocol():
+    from imaging.compare import Picture, compare
+    from imaging.protocol import downscale, mod_crop, score
+
     image = make_test_card(96, 64)
-    identity = Method("exact", "test", lambda low_res, size: image)  # an oracle that knows the answer
+    exact = Method("exact", "test", lambda low_res, size: image)  # an oracle that knows the answer
     linear = Method("linear", "tweenlab", lambda low_res, size: imaging.resize(low_res, size=size, kernel="linear"))
-    comparison = compare_upscale(image, factor=2, repeats=1, methods=[linear, identity])
-    assert [score.method for score in comparison.scores] == ["exact", "linear"]
-    assert comparison.scores[0].psnr_db == float("inf")
-    upscaled = imaging.resize(comparison.low_res, size=(96, 64), kernel="linear")
-    assert comparison.scores[1].psnr_db == pytest.approx(imaging.psnr(image, upscaled), abs=1e-12)
-    assert comparison.scores[1].ssim == pytest.approx(imaging.ssim(image, upscaled), abs=1e-12)
+    comparison = compare([Picture("card", "set", image)], scales=(2,), methods=[linear, exact])
+    rows = {row["method"]: row for row in comparison.rows}
+    assert rows["exact"]["psnr"] == float("inf") and rows["exact"]["overshoot"] == 0
+    high_res = mod_crop(image, 2)
+    upscaled = imaging.resize(downscale(high_res, 2, "matlab"), size=(96, 64), kernel="linear")
+    expected = score(high_res, upscaled, 2, "sr")
+    assert rows["linear"]["psnr"] == pytest.approx(expected.psnr, abs=1e-12)
+    assert rows["linear"]["ssim"] == pytest.approx(expected.ssim, abs=1e-12)
+    assert 0 < rows["linear"]["high_band"] < 1  # linear blurs: it keeps less than all of the high band
 
 
-@pytest.mark.parametrize("factor", [1, 0, 100])
-def test_compare_upscale_bad_factor_exits_2(tmp_path, picture, factor):
-    assert run_command("compare_upscale", ["compare-upscale", str(picture), "--factor", str(factor),
-                                           "--out", str(tmp_path / "r"), "--quiet"]) == 2
+def test_compare_upscale_bad_inputs_exit_2_with_one_line_and_write_nothing(tmp_path, picture):
+    import subprocess
+    import sys
+
+    tiny = tmp_path / "tiny.png"
+    imaging.save_image(np.zeros((3, 3, 3), np.uint8), tiny)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    cases = [([str(tiny), "--scale", "4"], "tiny"), ([str(empty)], "no images"),
+             ([str(picture), "--peers", "pillow,gimp"], "gimp"), ([str(picture), "--scale", "1"], "scale"),
+             ([str(picture), "--methods", "magic"], "magic"), ([str(picture), "--crop", "1,2,3"], "--crop"),
+             ([str(picture), "--crop", "40,40,30,30"], "does not fit")]
+    for arguments, word in cases:
+        out = tmp_path / "never"
+        peers = [] if "--peers" in arguments else ["--peers", "none"]
+        done = subprocess.run([sys.executable, "-m", "tweenlab", "compare-upscale", *arguments, *peers,
+                               "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 2, (arguments, done.stderr)
+        assert done.stderr.strip().count("\n") == 0 and word in done.stderr and "Traceback" not in done.stderr
+        assert not out.exists(), arguments
 
 
 def test_through_the_tweenlab_command_errors_are_one_line_and_exit_2(tmp_path, picture):
@@ -127,12 +189,31 @@ def test_through_the_tweenlab_command_errors_are_one_line_and_exit_2(tmp_path, p
     assert done.stderr.strip().count("\n") == 0 and "bogus.jpg" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_the_contact_sheet_crop_is_where_the_methods_disagree():
-    from imaging.compare import telling_crop
+def test_the_disagreement_crop_is_where_the_methods_disagree():
+    from imaging.sheet import choose_crops
 
-    original = np.zeros((64, 96, 3), np.uint8)
+    rng = np.random.default_rng(0)
+    original = rng.integers(0, 256, (64, 96, 3), dtype=np.uint8)
     same = original.copy()
     different = original.copy()
     different[40:56, 60:76] = 200  # only here do the two "methods" differ
-    row, col = telling_crop(original, [same, different], 32)
-    assert row <= 40 and row + 32 >= 56 and col <= 60 and col + 32 >= 76
+    crops = choose_crops(original, [same, different], 2, "sr", count=3, size=24)
+    first = crops[0]
+    assert first.kind == "disagreement"
+    assert first.y <= 40 and first.y + 24 >= 56 and first.x <= 60 and first.x + 24 >= 76
+    boxes = [(c.x, c.y, c.x + c.width, c.y + c.height) for c in crops]
+    for index, a in enumerate(boxes):  # the crops never overlap and stay inside the scored area
+        assert 2 <= a[0] and a[2] <= 94 and 2 <= a[1] and a[3] <= 62
+        for b in boxes[index + 1:]:
+            assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+
+
+def test_the_edge_crop_holds_the_strongest_edge():
+    from imaging.sheet import choose_crops
+
+    image = np.full((80, 80, 3), 100, np.uint8)
+    image[:, 50:] = 110  # a weak edge
+    image[10:30, 20:30] = 250  # the strongest edges: the sides of this bright block
+    crops = choose_crops(image, [image, image], 2, "sr", count=3, size=16)
+    edge = next(c for c in crops if c.kind == "edge")
+    assert edge.x <= 30 and edge.x + 16 >= 20 and edge.y <= 30 and edge.y + 16 >= 10

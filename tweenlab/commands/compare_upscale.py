@@ -1,43 +1,69 @@
-"""``tweenlab compare-upscale [IMAGE]``: every upscaler on the same picture, scored and timed."""
+"""``tweenlab compare-upscale [IMAGES or FOLDERS ...]``: upscalers scored by the super-resolution protocol."""
 from __future__ import annotations
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "compare-upscale",
-        help="downscale a picture, upscale it back with every kernel and peer library, score and time them",
+        help="score upscalers on images or datasets by the super-resolution protocol (or plain RGB), with a sheet",
         description=(
-            "Downscale IMAGE by --factor (antialiased catmull-rom), upscale it back with each of our kernels and "
-            "with Pillow's, OpenCV's and scipy's upscalers where installed, and write a table (markdown and CSV) "
-            "of PSNR, SSIM and median time, best first, plus a contact sheet of the same crop from each method. "
-            "Without IMAGE a generated test card (zone plate and sharp edges) is used."
+            "For every image (a folder is a dataset of its images) and every --scale: mod-crop, shrink with "
+            "--downscaler, enlarge back with each of our methods and each installed peer (Pillow, OpenCV, scipy), "
+            "score by --protocol (sr: Y of BT.601, scale pixels shaved, PSNR and SSIM as the SR papers; rgb: the "
+            "whole RGB frame), time per megapixel, and write per-image and per-dataset tables (markdown, CSV, "
+            "results.json), a reading of the numbers, one sheet per image at the largest scale, and the crops as "
+            "PNG. Without inputs a generated test card is used, scored per region. See docs/imaging.md."
         ),
     )
-    parser.add_argument("image", nargs="?", metavar="IMAGE", help="picture to use (default: the generated test card)")
-    parser.add_argument("--factor", type=int, default=4, help="integer downscale/upscale factor (default 4)")
-    parser.add_argument("--out", required=True, help="folder for compare_upscale.md, .csv and contact_sheet.png")
-    parser.add_argument("--repeats", type=int, default=3, help="timed runs per method; the median is reported (default 3)")
+    parser.add_argument("inputs", nargs="*", metavar="IMAGE_OR_FOLDER", help="images and folders of images")
+    parser.add_argument("--scale", type=int, nargs="+", default=[2, 3, 4], help="integer scales (default 2 3 4)")
+    parser.add_argument("--protocol", default="sr", help="sr (default) or rgb")
+    parser.add_argument("--downscaler", default=None,
+                        help="matlab (default for sr), catmull-rom (Pillow BICUBIC; default for rgb) or box")
+    parser.add_argument("--methods", nargs="+", default=None, help="our methods to run, by label (default: all)")
+    parser.add_argument("--peers", default=None,
+                        help="comma-separated peers: pillow, opencv, scipy, or none (default: every installed one)")
+    parser.add_argument("--sheet-crops", type=int, default=3, help="crops chosen by the data per sheet (default 3)")
+    parser.add_argument("--crop", action="append", default=[], metavar="X,Y,W,H",
+                        help="a chosen crop (high-resolution pixels), shown before the data's; repeatable")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--repeats", type=int, default=1, help="timed runs per method and image; median (default 1)")
     parser.add_argument("--force", action="store_true", help="overwrite the report files if they exist")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
-    import imaging
-    from imaging.compare import compare_upscale, markdown_table, write_report
-    from imaging.testimages import test_card
+    from imaging import ImageError
+    from imaging.compare import build_methods, compare, gather_pictures, parse_peers
+    from imaging.compare_report import check_out_dir, write_report
+    from imaging.protocol import check_downscaler, check_protocol
+    from imaging.sheet import check_crop_fits, parse_crop
 
-    if args.image:
-        image = imaging.load_image(args.image)
-        source = args.image
-    else:
-        image = test_card()
-        source = "generated test card (zone plate + sharp edges)"
-    if image.shape[2] == 4:
-        print("compare-upscale: alpha channel dropped; scores are on RGB")
-    comparison = compare_upscale(image, factor=args.factor, repeats=args.repeats, progress=not args.quiet)
-    paths = write_report(comparison, args.out, force=args.force)
-    print(f"source: {source}")
-    print(markdown_table(comparison), end="")
-    print("wrote " + ", ".join(str(path) for path in paths))
+    # Every argument is checked before any image is read or any file written.
+    check_protocol(args.protocol)
+    if args.downscaler is not None:
+        check_downscaler(args.downscaler)
+    if not 0 <= args.sheet_crops <= 12:
+        raise ImageError(f"--sheet-crops must be 0..12, got {args.sheet_crops}")
+    chosen = [parse_crop(text) for text in args.crop]
+    peers, missing = parse_peers(args.peers)
+    methods = build_methods(args.methods, peers)
+    check_out_dir(args.out, args.force)
+    pictures = gather_pictures(args.inputs)
+    largest = max(args.scale)
+    for picture in pictures:
+        shape = (picture.pixels.shape[0] // largest * largest, picture.pixels.shape[1] // largest * largest)
+        for crop in chosen:
+            check_crop_fits(crop, shape, f"{picture.dataset}/{picture.name}")
+    comparison = compare(pictures, scales=args.scale, protocol=args.protocol, downscaler=args.downscaler,
+                         methods=methods, repeats=args.repeats, progress=not args.quiet)
+    document = write_report(comparison, args.out, force=args.force, sheet_crops=args.sheet_crops, chosen=chosen)
+    if missing:
+        print(f"compare-upscale: peers not installed, skipped: {', '.join(missing)}")
+    print(f"{len(pictures)} image(s), scales {' '.join(map(str, comparison.scales))}, protocol {comparison.protocol}, "
+          f"downscaler {comparison.downscaler}")
+    for line in document["reading"]:
+        print(line)
+    print(f"wrote {args.out}/compare_upscale.md, .csv, _means.csv, results.json, {len(document['sheets'])} sheet(s)")
     return 0
