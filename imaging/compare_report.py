@@ -72,12 +72,22 @@ def reading(comparison: Comparison, means, crop_scores) -> list[str]:
     by_kind = {}
     for entry in crop_scores:
         by_kind.setdefault(entry["kind"], {}).setdefault(entry["method"], []).append(entry["psnr"])
+    spreads = {}
     for kind in ("edge", "texture", "disagreement"):
         if kind in by_kind:
             averages = {method: float(np.mean(values)) for method, values in by_kind[kind].items()}
             winner = max(averages, key=averages.get)
-            lines.append(f"Where, at x{scale}: in the {kind} crops {winner} is best "
-                         f"({_number(averages[winner], 2)} dB on average over the images).")
+            text = (f"Where, at x{scale}: in the {kind} crops {winner} is best "
+                    f"({_number(averages[winner], 2)} dB on average over the images")
+            if BASELINE in averages and winner != BASELINE:
+                text += f", {_number(averages[winner] - averages[BASELINE], 2)} dB above the baseline"
+            lines.append(text + ").")
+            spreads[kind] = max(averages.values()) - min(averages.values())
+    if {"edge", "texture"} <= set(spreads):
+        wider = max(("edge", "texture"), key=spreads.get)
+        lines.append(f"The choice of method matters more in {wider} (best to worst {spreads[wider]:.2f} dB) than in "
+                     f"{'texture' if wider == 'edge' else 'edge'} "
+                     f"({spreads['texture' if wider == 'edge' else 'edge']:.2f} dB) at x{scale}.")
     at_scale = [m for m in means if m["scale"] == scale]
     if at_scale:
         per_method = {}
@@ -91,10 +101,18 @@ def reading(comparison: Comparison, means, crop_scores) -> list[str]:
         else:
             lines.append(f"Ringing at x{scale} (overshoot beyond the reference's range around the strongest edge): "
                          f"most {most} ({ringing[most]:.1f} levels of Y), least {least} ({ringing[least]:.1f}).")
-        blurriest, sharpest = min(keeps, key=keeps.get), max(keeps, key=keeps.get)
-        lines.append(f"Blur at x{scale} (share of the reference's energy above half the new Nyquist that is kept): "
-                     f"{blurriest} keeps least ({100 * keeps[blurriest]:.1f} %), {sharpest} most "
-                     f"({100 * keeps[sharpest]:.1f} %); more than 100 % is aliasing or ringing added, not detail.")
+        blurriest = min(keeps, key=keeps.get)
+        faithful = {name: value for name, value in keeps.items() if value <= 1.0}
+        text = (f"Blur at x{scale} (share of the reference's energy above half the new Nyquist that is kept): "
+                f"{blurriest} keeps least ({100 * keeps[blurriest]:.1f} %)")
+        if faithful:
+            sharpest = max(faithful, key=faithful.get)
+            text += f", {sharpest} most ({100 * keeps[sharpest]:.1f} %)"
+        excess = sorted(name for name, value in keeps.items() if value > 1.0)
+        if excess:
+            text += (f"; {', '.join(excess)} put more there than the reference has: aliasing (staircases) or "
+                     "ringing, not detail")
+        lines.append(text + ".")
     return lines
 
 
