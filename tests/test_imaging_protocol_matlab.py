@@ -55,3 +55,20 @@ def test_matlab_convention_differs_from_pillow_convention_only_near_the_border()
     inner = (slice(2, -2), slice(2, -2))  # a stretched cubic at 1/4 reaches 8 input = 2 output pixels
     np.testing.assert_allclose(matlab[inner], pillow[inner], atol=1e-9)
     assert np.abs(matlab - pillow).max() > 0.1  # the borders do differ
+
+
+@pytest.mark.parametrize("scale", [2, 3, 4])
+def test_the_sr_baseline_with_resize_right_for_imresize_gives_the_same_decibels(scale):
+    """The whole sr protocol with resize-right doing both imresize steps and numpy doing Y, shave and PSNR."""
+    from imaging import protocol
+
+    image = photograph("chelsea", 150)
+    high_res = protocol.mod_crop(image, scale)
+    low_theirs = np.clip(np.floor(resize_right_matlab(high_res, 1 / scale) + 0.5), 0, 255)
+    back_theirs = np.clip(np.floor(resize_right_matlab(low_theirs, scale) + 0.5), 0, 255)
+    luma = lambda rgb: 16 + rgb.astype(np.float64) @ np.array([65.481, 128.553, 24.966]) / 255  # noqa: E731
+    reference, result = (luma(x)[scale:-scale, scale:-scale] for x in (high_res, back_theirs))
+    theirs = 10 * np.log10(255 ** 2 / np.mean((reference - result) ** 2))
+    low = protocol.downscale(high_res, scale, "matlab")
+    ours = protocol.score(high_res, imaging.resize(low, scale=scale, convention="matlab"), scale, "sr")
+    assert ours.psnr == pytest.approx(theirs, abs=0.01)
