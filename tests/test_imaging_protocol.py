@@ -132,3 +132,18 @@ def test_the_matlab_downscale_of_a_constant_stays_constant_and_sizes_by_ceil():
     assert imaging.resize(np.zeros((7, 7), np.float32), scale=0.3, convention="matlab").shape == (3, 3)
     assert imaging.resize(np.zeros((7, 7), np.float32), scale=0.3).shape == (2, 2)
     assert imaging.resize(np.zeros((255, 255), np.float32), scale=1 / 3, convention="matlab").shape == (85, 85)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(2, 4), st.integers(0, 3), st.integers(0, 3), st.integers(0, 2**32 - 1))
+def test_score_is_the_shaved_y_psnr_for_any_image(scale, extra_rows, extra_cols, seed):
+    rng = np.random.default_rng(seed)
+    shape = (12 * scale // 2 + 2 * scale + extra_rows, 12 * scale // 2 + 2 * scale + extra_cols, 3)
+    high_res = protocol.mod_crop(rng.integers(0, 256, shape, dtype=np.uint8), scale)
+    assert high_res.shape[0] % scale == 0 and high_res.shape[0] > shape[0] - scale
+    noisy = np.clip(high_res.astype(np.int16) + rng.integers(-9, 10, high_res.shape), 0, 255).astype(np.uint8)
+    weights = np.array([65.481, 128.553, 24.966]) / 255
+    inner = (slice(scale, -scale), slice(scale, -scale))
+    difference = (high_res.astype(np.float64) @ weights - noisy.astype(np.float64) @ weights)[inner]
+    expected = 10 * np.log10(255 ** 2 / np.mean(difference ** 2)) if np.any(difference) else float("inf")
+    assert protocol.score(high_res, noisy, scale, "sr").psnr == pytest.approx(expected, abs=1e-9)
