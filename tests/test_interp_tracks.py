@@ -600,7 +600,10 @@ def test_inbetween_schedule(frames, n):
     for i in range(len(key_times) - 1):
         inside = times[i * (n + 1) + 1 : (i + 1) * (n + 1)]
         q = np.arange(1, n + 1)
-        np.testing.assert_allclose(inside, key_times[i] + (key_times[i + 1] - key_times[i]) * q / (n + 1), rtol=1e-14)
+        # a few rounding steps of the times' own magnitude: a relative bound alone fails near t = 0
+        ulp_scale = 4 * np.finfo(float).eps * np.max(np.abs(key_times))
+        np.testing.assert_allclose(inside, key_times[i] + (key_times[i + 1] - key_times[i]) * q / (n + 1),
+                                   rtol=1e-14, atol=ulp_scale)
 
 
 # ----------------------------------------------------------------------------- bad input
