@@ -47,6 +47,8 @@ def register(subparsers) -> None:
     parser.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder")
     parser.add_argument("--report", action="store_true", help="also write DIR/report.md with plots and a plain reading")
+    parser.add_argument("--html-inline", action="store_true",
+                        help="embed the images of DIR/report.html as data URIs (one file to send; default: relative paths)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.set_defaults(run=run)
 
@@ -74,10 +76,19 @@ def run(args) -> int:
         from ..report import write_report
 
         paths["report"] = write_report(result, out_dir)
+    paths["html"] = write_html_report(result, out_dir, inline=args.html_inline)
     print(table_markdown(result))
     # The whole command's time (run, then every file written), not only the run's results.json records.
-    print(f"wrote {out_dir}/ (results.json, table.md, table.csv, sheet.png, reference/, frames/, *.gif"
+    print(f"wrote {out_dir}/ (results.json, report.html, table.md, table.csv, sheet.png, reference/, frames/, *.gif"
           + (", report.md" if args.report else "") + f") in {time.perf_counter() - started:.1f} s "
           f"(experiment {result.elapsed_seconds:.1f} s)")
     return 0
 
+
+
+def write_html_report(result, out_dir: Path, inline: bool = False) -> Path:
+    """DIR/report.html (``tweenlab.html``) from the results.json just written, with the reading and the wheel crop."""
+    from ..html import write_experiment_page
+    from ..report import reading
+
+    return write_experiment_page(out_dir, reading=reading(result), wheel_crop=result.wheel_crop, inline=inline)
