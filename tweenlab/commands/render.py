@@ -26,6 +26,9 @@ def register(subparsers) -> None:
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores)")
     parser.add_argument("--resume", action="store_true", help="keep frames already in --out, render only the missing ones")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder, re-rendering everything")
+    parser.add_argument("--html", action="store_true",
+                        help="also write OUT/report.html: the sequence as a player, and the spec that made it")
+    parser.add_argument("--html-inline", action="store_true", help="as --html, the frames embedded as data URIs")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 
@@ -45,6 +48,12 @@ def run(args) -> int:
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
         workers=args.jobs, animation=args.animation, progress=not args.quiet,
     )
+    if args.html or args.html_inline:
+        from ..html import write_render_page
+
+        write_render_page(args.out, result, spec, inline=args.html_inline, settings={
+            "method": args.method or spec.method or "catmull-rom",
+            "interpolate": args.interpolate or spec.interpolate or "vertices", "ends": args.ends or spec.ends or "extrapolate"})
     print(f"{len(result.frame_paths)} frames in {args.out}: rendered {result.rendered}, kept {result.skipped}; "
           f"animation {result.animation_path} ({result.animation_frames} frames stored)")
     return 0

@@ -12,6 +12,9 @@ import numpy as np
 
 from .page import PAGE_NAME, HtmlReportError, ImageSources, document, esc, write_page
 
+#: Frames narrower than this (CSS pixels) are shown enlarged by the whole factor that fits.
+PLAYER_WIDTH = 640
+
 
 def sequence_data(out_dir: Path, frame_paths, times, is_key, durations_ms, sources: ImageSources) -> list[dict]:
     """One entry per frame: its ``src``, time, key flag, display duration (ms)."""
@@ -54,12 +57,16 @@ def write_render_page(out_dir: str | Path, result, spec, settings: dict | None =
              "size": f"{spec.width}x{spec.height}", "keys": len(spec.keys), **(settings or {})}
     shown["animation"] = Path(result.animation_path).name
     first = frames[0]
+    # Small frames are shown enlarged by a whole factor (pixels kept square) up to PLAYER_WIDTH.
+    zoom = max(1, PLAYER_WIDTH // max(int(spec.width), 1))
+    enlarged = f" Shown enlarged {zoom} times (nearest neighbour)." if zoom > 1 else ""
     title = spec.title or source.stem
     rows = "".join(f"<dt>{esc(name)}</dt><dd>{esc(value)}</dd>" for name, value in shown.items())
     body = f"""<header><h1>tweenlab render: {esc(title)}</h1>
 <p>{len(frames)} frames rendered from <code>{esc(source.name)}</code> ({esc(spec.width)}x{esc(spec.height)} pixels).</p></header>
 <section id="player" class="player"><h2>Player</h2>
 <img id="screen" src="{esc(first["src"])}" width="{esc(spec.width)}" height="{esc(spec.height)}"
+ style="width:{int(spec.width) * zoom}px"{' class="enlarged"' if zoom > 1 else ""}
  alt="frame 0 of the sequence {esc(title)}, t = {first["time"]:g}">
 <div class="controls">
 <button type="button" id="play" aria-pressed="false">play</button>
@@ -70,7 +77,7 @@ def write_render_page(out_dir: str | Path, result, spec, settings: dict | None =
 <output id="frame-label" for="frame">frame 0, t = {first["time"]:g}</output>
 </div>
 <p class="note">Space plays and pauses, the arrow keys step a frame; the default rate is the schedule's
-(one frame per {median_ms:g} ms).</p></section>
+(one frame per {median_ms:g} ms).{enlarged}</p></section>
 <section id="settings"><h2>Settings</h2><dl class="settings">{rows}</dl></section>
 <section id="spec"><h2>The spec: {esc(source.name)}</h2><pre>{esc(spec_text)}</pre></section>"""
     data = {"sequence": {"frames": frames, "fps": fps, "title": title}}
