@@ -18,6 +18,7 @@ def register(subparsers) -> None:
     parser.add_argument("--out", required=True, help="folder for compare_upscale.md, .csv and contact_sheet.png")
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per method; the median is reported (default 3)")
     parser.add_argument("--force", action="store_true", help="overwrite the report files if they exist")
+    parser.add_argument("--html-inline", action="store_true", help="embed report.html's crops as data URIs")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 
@@ -37,7 +38,25 @@ def run(args) -> int:
         print("compare-upscale: alpha channel dropped; scores are on RGB")
     comparison = compare_upscale(image, factor=args.factor, repeats=args.repeats, progress=not args.quiet)
     paths = write_report(comparison, args.out, force=args.force)
+    paths += write_html_report(comparison, args.out, source, inline=args.html_inline)
     print(f"source: {source}")
     print(markdown_table(comparison), end="")
     print("wrote " + ", ".join(str(path) for path in paths))
     return 0
+
+
+def write_html_report(comparison, out_dir, source: str, inline: bool = False) -> list:
+    """OUT/results.json (one row per method, with its crop in OUT/crops/) and OUT/report.html (``tweenlab.html``)."""
+    import json
+    from pathlib import Path
+
+    from imaging import atomic_output
+
+    from ..html import write_compare_page
+    from ..html.compare_page import comparison_document
+
+    results = comparison_document(comparison, out_dir, source)
+    path = Path(out_dir) / "results.json"
+    with atomic_output(path) as temporary:
+        temporary.write_text(json.dumps(results, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    return [path, write_compare_page(out_dir, inline=inline)]

@@ -25,6 +25,7 @@
       box.querySelector(".side.right").textContent = b.label;
       var size = width * Number(zoom.value) + "px";
       box.style.width = size;
+      pair.querySelector(".viewer").style.width = size;
       before.style.width = size;
       box.style.setProperty("--split", split.value + "%");
     }

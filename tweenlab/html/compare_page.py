@@ -140,11 +140,12 @@ def group_table(group: dict) -> str:
         for name in columns:
             value = row.get(name)
             number = as_number(value)
-            digits = 2 if "psnr" in name else 4 if "ssim" in name else 4
             if number is not None and isinstance(value, int) and not isinstance(value, bool):
                 cells.append((str(value), sort_key(value)))
+            elif number is not None and ("psnr" in name or "ssim" in name):
+                cells.append((fmt(value, 2 if "psnr" in name else 4), sort_key(value)))
             elif number is not None:
-                cells.append((fmt(value, digits), sort_key(value)))
+                cells.append((f"{number:.4g}", sort_key(value)))  # seconds and the like: four significant digits
             else:
                 cells.append(("-" if value is None else str(value), "" if value is None else str(value)))
         body.append(cells)
@@ -171,6 +172,7 @@ def divider(group: dict) -> str:
     return f"""<div class="pair" data-group="{esc(group["id"])}" data-width="{width}" data-height="{height}">
 <div class="controls">{select("left", 0)}{select("right", 1)}
 <label>zoom <select class="zoom" aria-label="zoom">{zoom_items}</select></label></div>
+<div class="viewer" style="{style}">
 <div class="divider" style="{style}">
 <img class="before" src="{esc(left["src"])}" width="{width}" height="{height}" style="{style}"
  alt="{esc(left["caption"])}: the crop of {esc(group_title(group))}, left of the divider">
@@ -178,7 +180,7 @@ def divider(group: dict) -> str:
  alt="{esc(right["caption"])}: the same crop, right of the divider">
 <span class="bar"></span><span class="side left">{esc(left["label"])}</span><span class="side right">{esc(right["label"])}</span>
 </div>
-<div class="controls"><input type="range" class="split" min="0" max="100" step="1" value="50"
+<input type="range" class="split" min="0" max="100" step="1" value="50"
  aria-label="divider position (percent from the left)"></div></div>"""
 
 
@@ -236,4 +238,24 @@ def comparison_document(comparison, out_dir: str | Path, image_name: str, crop: 
         rows.append({"image": image_name, "method": score.method, "library": score.library,
                      "scale": comparison.factor, "psnr": score.psnr_db, "ssim": score.ssim,
                      "seconds": score.seconds, "crop": relative.as_posix(), "original_crop": original.as_posix()})
-    return json_safe({"source": image_name, "crop_box": f"rows {row}..{row + side}, columns {col}..{col + side}", "rows": rows})
+    return json_safe({"source": image_name, "crop_box": f"rows {row}..{row + side}, columns {col}..{col + side}",
+                      "rows": rows, "reading": comparison_reading(comparison)})
+
+
+def comparison_reading(comparison) -> list[str]:
+    """A few sentences chosen from the scores: the best, ours against the peers', the fastest."""
+    scores = comparison.scores  # best first
+    if not scores:
+        return []
+    best = scores[0]
+    text = (f"Upscaling by {comparison.factor}, {best.method} ({best.library}) scores best by PSNR "
+            f"({fmt(best.psnr_db, 2)} dB, SSIM {fmt(best.ssim, 4)}).")
+    ours = [score for score in scores if score.library == "tweenlab"]
+    peers = [score for score in scores if score.library != "tweenlab"]
+    if ours and peers:
+        gap = ours[0].psnr_db - peers[0].psnr_db
+        text += (f" Our best, {ours[0].method}, is {fmt(abs(gap), 2)} dB {'above' if gap >= 0 else 'below'} the best "
+                 f"peer, {peers[0].method}.")
+    fastest = min(scores, key=lambda score: score.seconds)
+    text += f" The fastest is {fastest.method} ({fmt(fastest.seconds * 1e3, 2)} ms, median)."
+    return [text]
