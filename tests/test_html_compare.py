@@ -161,7 +161,7 @@ def test_sorting_a_group_table(generic, browser):
 
 
 @pytest.mark.parametrize("width", SCREENSHOT_WIDTHS)
-def test_command_page_in_the_browser(run, browser, width, tmp_path_factory):
+def test_command_page_fits_the_viewport(run, browser, width, tmp_path_factory):
     out, _ = run
     opened = open_page(browser, out / "report.html", width=width)
     assert opened.errors == [] and broken_images(opened.page) == []

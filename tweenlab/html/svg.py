@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from .page import esc
 
 VIEW_WIDTH, VIEW_HEIGHT = 640, 280
-MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 58, 14, 12, 42
+MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 76, 14, 12, 42
 #: Colour classes (page.css) cycled over the series.
 COLOUR_CLASSES = 8
 
