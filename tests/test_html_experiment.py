@@ -157,11 +157,10 @@ def test_missing_inputs_name_the_file(run, tmp_path):
         write_experiment_page(out, wheel_crop=(0, 0, 500, 10))
 
 
-def test_inline_page_needs_no_other_file(run, tmp_path):
-    out, _ = run
+def test_inline_page_needs_no_other_file(tmp_path):
     copy = tmp_path / "inline"
-    shutil.copytree(out, copy)
-    page = write_experiment_page(copy, inline=True)
+    assert main(["experiment", "--out", str(copy), "--methods", "linear,pose", "--html-inline", *SMALL]) == 0
+    page = copy / "report.html"
     moved = tmp_path / "alone.html"
     page.rename(moved)
     sources = [attributes["src"] for tag, attributes in parse(moved).tags if tag == "img"]
@@ -215,6 +214,24 @@ def test_slider_and_arrow_keys_move_every_tile_to_the_frame(run, browser):
     caption = page.inner_text('#scrubber .tile[data-method="linear"] .measure')
     assert f"PSNR {linear['psnr']:.2f} dB" in caption and f"SSIM {linear['ssim']:.4f}" in caption
     assert page.evaluate("document.images.length") and broken_images(page) == []
+    assert opened.errors == []
+    page.close()
+
+
+def test_keys_work_anywhere_on_the_page(run, browser):
+    out, results = run
+    opened = open_page(browser, out / "report.html")
+    page = opened.page
+    start = results["settings"]["sheet_frame"]
+    page.click("h1")  # the focus on the page, not on a control
+    page.keyboard.press("ArrowLeft")
+    assert tile_sources(page)["linear"] == f"frames/linear/frame_{start - 1:04d}.png"
+    page.keyboard.press("Home")
+    assert tile_sources(page)["reference"] == "reference/frame_0000.png"
+    page.keyboard.press("d")
+    assert page.is_checked("#difference") and "show-difference" in page.get_attribute("#scrubber", "class")
+    page.keyboard.press("f")
+    assert page.is_checked("#flicker")
     assert opened.errors == []
     page.close()
 

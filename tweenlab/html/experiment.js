@@ -99,6 +99,11 @@
     else handled = false;
     if (handled) event.preventDefault();
   });
-  tweenlab.scrubber = { go: go, state: state };
+  // Fetch every frame once, so scrubbing and flickering never wait for a file.
+  var cache = [];
+  Object.keys(page.images).forEach(function (name) {
+    page.images[name].forEach(function (source) { var image = new Image(); image.src = source; cache.push(image); });
+  });
+  tweenlab.scrubber = { go: go, state: state, cache: cache };
   show();
 })();

@@ -20,8 +20,8 @@ from .svg import Series, line_chart
 
 #: Settings that must equal the defaults (the seed's set-up) for the seed's per-frame figures to be drawn beside ours.
 SEED_SETTING_FIELDS = ("keys", "inbetweens", "angle", "step", "width", "height", "ends")
-#: Largest on-screen side of a wheel close-up (CSS pixels); the zoom is the whole factor that fits.
-CLOSEUP_SIDE = 168
+#: On-screen side of a wheel close-up (CSS pixels): the zoom is the whole factor that fits, at least 2.
+CLOSEUP_SIDE = 256
 #: The summary table: (results.json field in ``mean``, header, decimals).
 MEAN_COLUMNS = (("psnr", "PSNR dB (mean)", 2), ("ssim", "SSIM", 4), ("mse", "MSE", 3),
                 ("max_vertex_error", "max vertex error", 4), ("rms_vertex_error", "RMS vertex error", 4),
@@ -208,14 +208,15 @@ def closeups(results: dict, images: dict[str, list[str]], wheel_crop) -> str:
         raise HtmlReportError(f"wheel_crop {wheel_crop!r}: not inside the {width}x{height} frame")
     index = int(settings.get("sheet_frame", 0))
     t = settings["frame_times"][index]
-    zoom = max(1, CLOSEUP_SIDE // max(right - left, bottom - top))
+    zoom = max(2, CLOSEUP_SIDE // max(right - left, bottom - top))
     box = f"width:{(right - left) * zoom}px;height:{(bottom - top) * zoom}px"
     place = f"width:{width * zoom}px;height:{height * zoom}px;left:{-left * zoom}px;top:{-top * zoom}px"
     figures = []
     for name, sources in images.items():
         label = "reference (exact pose)" if name == "reference" else name
         figures.append(
-            f'<figure class="closeup-figure"><div class="closeup" style="{box}"><img style="{place}" '
+            f'<figure class="closeup-figure" style="width:{(right - left) * zoom}px">'
+            f'<div class="closeup" style="{box}"><img style="{place}" '
             f'src="{esc(sources[index])}" alt="{esc(label)}: the nearest wheel at frame {index} (t = {t:g}), '
             f'enlarged {zoom} times"></div><figcaption>{esc(label)}</figcaption></figure>')
     differences = []
@@ -223,7 +224,8 @@ def closeups(results: dict, images: dict[str, list[str]], wheel_crop) -> str:
         if name == "reference":
             continue
         differences.append(
-            f'<figure class="closeup-figure"><div class="closeup difference" style="{box}">'
+            f'<figure class="closeup-figure" style="width:{(right - left) * zoom}px">'
+            f'<div class="closeup difference" style="{box}">'
             f'<img style="{place}" src="{esc(images["reference"][index])}" alt="reference wheel at frame {index}, '
             f'under the difference"><img class="blend" style="{place}" src="{esc(sources[index])}" '
             f'alt="{esc(name)}: the nearest wheel\'s difference from the reference at frame {index}, '
