@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
 from html.parser import HTMLParser
 
 import numpy as np
@@ -13,7 +12,8 @@ import pytest
 from imaging import save_image
 from tweenlab.cli import main
 from tweenlab.html import HtmlReportError, write_compare_page
-from tweenlab.html.browser import SCREENSHOT_WIDTHS, broken_images, browser_missing, launch, open_page, overflow
+from tweenlab.html.browser import (SCREENSHOT_WIDTHS, broken_images, browser_missing, browser_required, launch,
+                                   open_page, overflow)
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,7 @@ def generic(tmp_path_factory):
 def browser():
     reason = browser_missing()
     if reason:
-        if os.environ.get("CI"):
+        if browser_required():
             pytest.fail(f"CI must run the browser tests: {reason}")
         pytest.skip(reason)
     with launch() as chromium:

@@ -11,7 +11,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
 import re
 import shutil
 from html.parser import HTMLParser
@@ -22,7 +21,8 @@ import pytest
 from tweenlab.cli import main
 from tweenlab.experiment import DIFFERENCE_GAIN, SEED_PSNR
 from tweenlab.html import HtmlReportError, write_experiment_page
-from tweenlab.html.browser import SCREENSHOT_WIDTHS, broken_images, browser_missing, launch, open_page, overflow
+from tweenlab.html.browser import (SCREENSHOT_WIDTHS, broken_images, browser_missing, browser_required, launch,
+                                   open_page, overflow)
 from tweenlab.html.experiment_page import seed_settings
 
 SMALL = ["--width", "196", "--height", "91", "--quiet"]
@@ -39,7 +39,7 @@ def run(tmp_path_factory):
 def browser():
     reason = browser_missing()
     if reason:
-        if os.environ.get("CI"):
+        if browser_required():
             pytest.fail(f"CI must run the browser tests: {reason}")
         pytest.skip(reason)
     with launch() as chromium:

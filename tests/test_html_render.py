@@ -2,14 +2,14 @@
 from __future__ import annotations
 
 import json
-import os
 import re
 from html.parser import HTMLParser
 
 import pytest
 
 from tweenlab.cli import main
-from tweenlab.html.browser import SCREENSHOT_WIDTHS, broken_images, browser_missing, launch, open_page, overflow
+from tweenlab.html.browser import (SCREENSHOT_WIDTHS, broken_images, browser_missing, browser_required, launch,
+                                   open_page, overflow)
 
 SPEC = """
 title = "a short roll <test>"
@@ -40,7 +40,7 @@ def run(tmp_path_factory):
 def browser():
     reason = browser_missing()
     if reason:
-        if os.environ.get("CI"):
+        if browser_required():
             pytest.fail(f"CI must run the browser tests: {reason}")
         pytest.skip(reason)
     with launch() as chromium:

@@ -46,9 +46,17 @@ def browser_missing() -> str | None:
     except ImportError:
         return "Playwright's Python package is not installed (pip install -e '.[browser]')"
     if find_chromium() is None:
+        chosen = os.environ.get("TWEENLAB_CHROMIUM")
+        if chosen:
+            return f"TWEENLAB_CHROMIUM={chosen} is not a file"
         return (f"no Chromium at {', '.join(CHROMIUM_PATHS)} and TWEENLAB_CHROMIUM unset "
                 "(Debian: apt-get install chromium)")
     return None
+
+
+def browser_required() -> bool:
+    """True under CI (``CI`` set and not "0"/"false"): there a missing browser fails the tests instead of skipping them."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
 
 
 @contextmanager
