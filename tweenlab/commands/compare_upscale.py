@@ -29,6 +29,7 @@ def register(subparsers) -> None:
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--repeats", type=int, default=1, help="timed runs per method and image; median (default 1)")
     parser.add_argument("--force", action="store_true", help="overwrite the report files if they exist")
+    parser.add_argument("--html-inline", action="store_true", help="embed report.html's crops as data URIs")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 
@@ -65,5 +66,9 @@ def run(args) -> int:
           f"downscaler {comparison.downscaler}")
     for line in document["reading"]:
         print(line)
-    print(f"wrote {args.out}/compare_upscale.md, .csv, _means.csv, results.json, {len(document['sheets'])} sheet(s)")
+    from ..html import write_compare_page
+
+    page = write_compare_page(args.out, inline=args.html_inline)
+    print(f"wrote {args.out}/compare_upscale.md, .csv, _means.csv, results.json, {len(document['sheets'])} sheet(s), {page.name}")
     return 0
+
