@@ -1,50 +1,68 @@
-"""``report.html`` of ``tweenlab compare-upscale``: per image and scale a before/after divider between any two
-methods (or a method and the original), zoom into the crops, the tables, the reading.
+"""``report.html`` of ``tweenlab compare-upscale``, read from the command's ``results.json``
+(schema ``tweenlab.compare-upscale/1``, docs/imaging.md), the one source of every number on the page.
 
-It reads the comparison's ``results.json`` generically, so the page follows the
-command's columns:
+- per image and scale: the per-image table (``rows``, one per method, sortable);
+  at the sheet scale, per crop (``crops``), a before/after divider between any
+  two of the original (the crop's ``reference``), the low-res input (``low_res``,
+  nearest-enlarged by the command) and each method's crop, each side switchable
+  to the method's difference map or SSIM map, a zoom, and the crop's own PSNR
+  and SSIM per method; then the image's sheet (``sheets``);
+- the dataset means (``means``, one sortable table per dataset and scale);
+- the settings and the reading (``reading``, markdown sentences).
 
-- the document is a list of rows, or an object whose ``rows`` field is (its
-  ``reading``, a string or a list of paragraphs, and any scalar fields are shown
-  too);
-- a row is an object; ``image`` and ``scale`` (or ``factor``) group the rows,
-  ``method`` names the row, every number becomes a sortable column;
-- a string ending in an image extension is a picture beside results.json
-  (relative path): the row's crop is its ``crop`` field, else its first
-  picture; a field whose name starts with ``original`` (or a row whose method
-  is ``original``) gives the group's original, to divide against.
-
-``comparison_document`` turns today's ``imaging.compare.Comparison`` into such
-a document (writing the crops), so the page works before the command writes one.
+The document is embedded unchanged (``#results``); the divider's choices
+(``#page-data``) are derived from it when the page is written.
 """
 from __future__ import annotations
 
 import json
-import re
+import math
 from pathlib import Path
 
-from .page import (IMAGE_TYPES, PAGE_NAME, HtmlReportError, ImageSources, as_number, document, esc, fmt,
-                   inline_markdown, json_safe, sort_key, table, write_page)
+from .page import (PAGE_NAME, HtmlReportError, ImageSources, as_number, document, esc, fmt, inline_markdown, json_safe,
+                   sort_key, table, write_page)
 
-#: Row fields that group rows (the first present of each tuple) rather than being table columns.
-GROUP_FIELDS = (("image",), ("scale", "factor"))
-#: Default on-screen width of a crop in the divider (CSS pixels); the zoom is the whole factor that reaches it.
+#: A method's pictures in ``crops[].methods[]`` the divider can show: (results.json field, name, what it shows).
+VIEWS = (("crop", "picture", "the method's upscale"),
+         ("difference", "difference map", "|method - original|, channel mean, brightened as on the sheet; black = equal"),
+         ("ssim_map", "SSIM map", "1 - SSIM per pixel; black = agrees"))
+#: Default on-screen width of a crop in the divider (CSS pixels); the default zoom is the whole factor that reaches it.
 DIVIDER_WIDTH = 384
+#: Zoom factors always offered besides the default.
+ZOOMS = (1, 2, 4, 8)
+#: Columns of a per-image table, from ``rows[]``: (field, header, how the cell is written).
+ROW_COLUMNS = (("library", "library", "text"), ("psnr", "PSNR (dB)", 3), ("ssim", "SSIM", 4),
+               ("seconds", "seconds", "g"), ("seconds_per_megapixel", "s / MP", "e"),
+               ("overshoot", "overshoot (Y levels)", 1), ("high_band", "high band kept", "%"))
+#: Columns of a dataset-mean table, from ``means[]``.
+MEAN_COLUMNS = (("library", "library", "text"), ("images", "images", "int"), ("psnr", "PSNR (dB, mean)", 3),
+                ("ssim", "SSIM (mean)", 4), ("seconds_per_megapixel", "s / MP (median)", "e"),
+                ("overshoot", "overshoot (mean)", 1), ("high_band", "high band kept (mean)", "%"))
+#: Fields every entry of each list must have (the page reads them).
+REQUIRED = {"rows": ("dataset", "image", "method", "scale", "psnr", "ssim"),
+            "means": ("dataset", "scale", "method", "psnr", "ssim"),
+            "sheets": ("dataset", "image", "scale", "path"),
+            "crops": ("dataset", "image", "scale", "index", "kind", "x", "y", "width", "height", "reference",
+                      "low_res", "methods"),
+            "crops[].methods": ("method", "psnr", "ssim", *(field for field, *_ in VIEWS))}
 
 
-def _is_picture(value) -> bool:
-    return isinstance(value, str) and Path(value).suffix.lower() in IMAGE_TYPES
+def _check_entries(path: Path, where: str, entries, fields: tuple[str, ...]) -> None:
+    if not isinstance(entries, list):
+        raise HtmlReportError(f"{path}: {where} is not a list")
+    for index, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise HtmlReportError(f"{path}: {where}[{index}] is not an object")
+        missing = [name for name in fields if name not in entry]
+        if missing:
+            raise HtmlReportError(f"{path}: {where}[{index}] has no {', '.join(map(repr, missing))}")
 
 
-def _group_value(row: dict, names: tuple[str, ...]):
-    for name in names:
-        if name in row:
-            return name, row[name]
-    return None, None
+def load_results(out_dir: Path, results=None) -> dict:
+    """``out_dir/results.json`` (or ``results``, the same document), checked: a one-line error names the file and
+    the entry when it is missing, not JSON, of another schema or lacks a field the page reads."""
+    from imaging.compare_report import RESULTS_SCHEMA
 
-
-def load_rows(out_dir: Path, results=None) -> tuple[dict, list[dict]]:
-    """The document (read from ``out_dir/results.json`` unless given) and its rows."""
     path = Path(out_dir) / "results.json"
     if results is None:
         try:
@@ -53,209 +71,211 @@ def load_rows(out_dir: Path, results=None) -> tuple[dict, list[dict]]:
             raise HtmlReportError(f"{path}: not found; the page is built from it") from None
         except json.JSONDecodeError as error:
             raise HtmlReportError(f"{path}: not JSON ({error})") from None
-    if isinstance(results, list):
-        results = {"rows": results}
-    rows = results.get("rows") if isinstance(results, dict) else None
-    if not isinstance(rows, list) or not rows:
-        raise HtmlReportError(f"{path}: no 'rows' list of results")
-    for index, row in enumerate(rows):
-        if not isinstance(row, dict) or "method" not in row:
-            raise HtmlReportError(f"{path}: rows[{index}] is not an object with a 'method' field")
-    return results, rows
+    schema = results.get("schema") if isinstance(results, dict) else None
+    if schema != RESULTS_SCHEMA:
+        raise HtmlReportError(f"{path}: schema {schema!r}, expected {RESULTS_SCHEMA!r} (compare-upscale's results.json)")
+    for name in ("rows", "means", "sheets", "crops"):
+        _check_entries(path, name, results.get(name), REQUIRED[name])
+    if not results["rows"]:
+        raise HtmlReportError(f"{path}: rows is empty")
+    for index, crop in enumerate(results["crops"]):
+        _check_entries(path, f"crops[{index}].methods", crop["methods"], REQUIRED["crops[].methods"])
+    return results
 
 
-def crop_field(row: dict) -> str | None:
-    """The row's picture to divide: ``crop`` if it is one, else its first picture not named ``original...``."""
-    if _is_picture(row.get("crop")):
-        return "crop"
-    return next((name for name, value in row.items() if _is_picture(value) and not name.startswith("original")), None)
+def _cell(value, how) -> tuple[str, str]:
+    """(text, sort key) of one table cell."""
+    number = as_number(value)
+    if how == "text" or number is None:
+        return ("-" if value is None else str(value)), ("" if value is None else str(value))
+    if how == "int":
+        return str(value), sort_key(value)
+    if how == "g":
+        return f"{number:.4g}", sort_key(value)  # seconds: four significant digits
+    if how == "e":
+        return fmt(value, 4), sort_key(value)  # small values in scientific notation
+    if math.isinf(number) or math.isnan(number):
+        return fmt(value), sort_key(value)
+    if how == "%":
+        return f"{number * 100:.1f} %", sort_key(value)
+    return f"{number:.{how}f}", sort_key(value)
 
 
-def _zoom(out_dir: Path, relative: str) -> tuple[int, int, int]:
-    from PIL import Image
-
-    with Image.open(out_dir / relative) as picture:
-        width, height = picture.size
-    return width, height, max(1, DIVIDER_WIDTH // max(width, 1))
-
-
-def groups(out_dir: Path, rows: list[dict], sources: ImageSources) -> list[dict]:
-    """Rows by (image, scale), in their order, with every picture the divider can show."""
-    found: dict[tuple, dict] = {}
-    for row in rows:
-        image_field, image = _group_value(row, GROUP_FIELDS[0])
-        scale_field, scale = _group_value(row, GROUP_FIELDS[1])
-        key = (json.dumps(image), json.dumps(scale))
-        group = found.setdefault(key, {"image": image, "scale": scale, "scale_field": scale_field, "rows": [],
-                                       "options": [], "original": None})
-        group["rows"].append(row)
-        originals = [row[name] for name in row if name.startswith("original") and _is_picture(row[name])]
-        if str(row["method"]) == "original" and crop_field(row):
-            originals.append(row[crop_field(row)])
-        if originals and group["original"] is None:
-            group["original"] = originals[0]
-        name = crop_field(row)
-        if name and str(row["method"]) != "original":
-            score = as_number(row.get("psnr", row.get("psnr_db")))
-            caption = f"{row['method']}" + (f": PSNR {fmt(score, 2)} dB" if score is not None else "")
-            group["options"].append({"label": str(row["method"]), "caption": caption, "file": row[name],
-                                     "src": sources.src(row[name])})
-    result = []
-    for number, group in enumerate(found.values()):
-        options = group["options"]
-        if group["original"] is not None:
-            options.insert(0, {"label": "original", "caption": "original", "file": group["original"],
-                               "src": sources.src(group["original"])})
-        if options:
-            group["width"], group["height"], group["zoom"] = _zoom(out_dir, options[0]["file"])
-        group["id"] = f"group-{number}"
-        result.append(group)
-    return result
+def _region_names(entries: list[dict]) -> list[str]:
+    names: list[str] = []
+    for entry in entries:
+        for name in entry.get("regions") or {}:
+            if name not in names:
+                names.append(name)
+    return names
 
 
-def group_title(group: dict) -> str:
-    parts = []
-    if group["image"] is not None:
-        parts.append(str(group["image"]))
-    if group["scale"] is not None:
-        parts.append(f"{group['scale_field']} {group['scale']}")
-    return ", ".join(parts) or "all rows"
-
-
-def group_table(group: dict) -> str:
-    rows = group["rows"]
-    grouped = {name for names in GROUP_FIELDS for name in names}
-    columns = []
-    for row in rows:
-        for name, value in row.items():
-            if name in grouped or name == "method" or _is_picture(value) or name in columns:
-                continue
-            if isinstance(value, (int, float, str)) and not isinstance(value, bool) or value is None:
-                columns.append(name)
-    headers = [("method", "text")] + [(name, "num" if any(as_number(row.get(name)) is not None for row in rows)
-                                        else "text") for name in columns]
+def score_table(entries: list[dict], columns, caption: str, table_id: str) -> str:
+    """One row per method: ``columns``, then the test card's regions (PSNR) when the entries have them."""
+    regions = _region_names(entries)
+    present = [column for column in columns if any(column[0] in entry for entry in entries)]
+    headers = [("method", "text")] + [(header, "text" if how == "text" else "num") for _, header, how in present]
+    headers += [(f"PSNR {name}", "num") for name in regions]
     body = []
-    for row in rows:
-        cells = [(str(row["method"]), str(row["method"]))]
-        for name in columns:
-            value = row.get(name)
-            number = as_number(value)
-            if number is not None and isinstance(value, int) and not isinstance(value, bool):
-                cells.append((str(value), sort_key(value)))
-            elif number is not None and ("psnr" in name or "ssim" in name):
-                cells.append((fmt(value, 2 if "psnr" in name else 4), sort_key(value)))
-            elif number is not None:
-                cells.append((f"{number:.4g}", sort_key(value)))  # seconds and the like: four significant digits
-            else:
-                cells.append(("-" if value is None else str(value), "" if value is None else str(value)))
+    for entry in entries:
+        cells = [(str(entry["method"]), str(entry["method"]))]
+        cells += [_cell(entry.get(field), how) for field, _, how in present]
+        cells += [_cell((entry.get("regions") or {}).get(name, {}).get("psnr"), 2) for name in regions]
         body.append(cells)
-    return table(headers, body, f"{group_title(group)}: every method, as in results.json. Click a header to sort.",
-                 table_id=f"{group['id']}-table")
+    return table(headers, body, caption, table_id=table_id)
 
 
-def divider(group: dict) -> str:
-    options = group["options"]
-    if len(options) < 2:
-        return "<p>Fewer than two pictures for this group: nothing to divide.</p>"
-    left, right = options[0], options[1]
-    width, height, zoom = group["width"], group["height"], group["zoom"]
+def _in_order(entries: list[dict], key) -> list:
+    """The distinct ``key(entry)`` in the order they first appear."""
+    return list(dict.fromkeys(key(entry) for entry in entries))
 
-    def select(side: str, chosen: int) -> str:
-        items = "".join(f'<option value="{index}"{" selected" if index == chosen else ""}>{esc(option["caption"])}'
+
+def _zoom(width: int) -> int:
+    return max(1, DIVIDER_WIDTH // max(int(width), 1))
+
+
+def _describe(crop: dict) -> str:
+    return (f"crop {crop['index']} ({crop['kind']}) of {crop['image']} at x{crop['scale']}: x {crop['x']}, "
+            f"y {crop['y']}, {crop['width']} x {crop['height']} pixels of the original")
+
+
+def crop_options(crop: dict, sources: ImageSources) -> list[dict]:
+    """What each side of the divider can show: the original, the low-res input, each method (with its maps)."""
+    options = [{"label": "original", "caption": "original", "src": {"crop": sources.src(crop["reference"])}},
+               {"label": "low-res input", "caption": f"low-res input (1/{crop['scale']}, nearest-enlarged)",
+                "src": {"crop": sources.src(crop["low_res"])}}]
+    for method in crop["methods"]:
+        options.append({"label": str(method["method"]),
+                        "caption": f"{method['method']}: {fmt(method['psnr'], 2)} dB / SSIM {fmt(method['ssim'], 4)}",
+                        "src": {field: sources.src(method[field]) for field, *_ in VIEWS}})
+    return options
+
+
+def divider(crop: dict, crop_id: str, options: list[dict]) -> str:
+    """The divider's markup for one crop: original on the left, the first method on the right until changed."""
+    width, height = int(crop["width"]), int(crop["height"])
+    zoom = _zoom(width)
+    where = _describe(crop)
+    left, right = options[0], options[2] if len(options) > 2 else options[1]
+
+    def select(side: str, chosen: dict) -> str:
+        items = "".join(f'<option value="{index}"{" selected" if option is chosen else ""}>{esc(option["caption"])}'
                         "</option>" for index, option in enumerate(options))
-        return f'<label>{side} <select class="{side}" aria-label="{side} picture">{items}</select></label>'
+        return f'<label>{side} <select class="{side}" aria-label="{side} of the divider">{items}</select></label>'
 
-    zooms = sorted({1, 2, 4, 8, zoom})
-    zoom_items = "".join(f'<option value="{value}"{" selected" if value == zoom else ""}>{value}x</option>'
-                         for value in zooms)
+    views = "".join(f'<option value="{field}">{esc(name)}</option>' for field, name, _ in VIEWS)
+    zooms = "".join(f'<option value="{value}"{" selected" if value == zoom else ""}>{value}x</option>'
+                    for value in sorted({*ZOOMS, zoom}))
     style = f"width:{width * zoom}px"
-    return f"""<div class="pair" data-group="{esc(group["id"])}" data-width="{width}" data-height="{height}">
-<div class="controls">{select("left", 0)}{select("right", 1)}
-<label>zoom <select class="zoom" aria-label="zoom">{zoom_items}</select></label></div>
+    scores = score_table(crop["methods"], (("psnr", "PSNR (dB)", 3), ("ssim", "SSIM", 4)),
+                         f"{where}: each method's PSNR and SSIM on this crop alone.", f"{crop_id}-table")
+    return f"""<figure class="pair" id="{crop_id}" data-crop="{crop_id}" data-width="{width}" data-height="{height}"
+ data-where="{esc(where)}">
+<figcaption>Crop {esc(crop["index"])}, {esc(crop["kind"])}: x {esc(crop["x"])}, y {esc(crop["y"])},
+{width} x {height} pixels of the original.</figcaption>
+<div class="controls">{select("left", left)}{select("right", right)}
+<label>methods show <select class="view" aria-label="what a method's side shows">{views}</select></label>
+<label>zoom <select class="zoom" aria-label="zoom">{zooms}</select></label></div>
 <div class="viewer" style="{style}">
 <div class="divider" style="{style}">
-<img class="before" src="{esc(left["src"])}" width="{width}" height="{height}" style="{style}"
- alt="{esc(left["caption"])}: the crop of {esc(group_title(group))}, left of the divider">
-<img class="after" src="{esc(right["src"])}" width="{width}" height="{height}"
- alt="{esc(right["caption"])}: the same crop, right of the divider">
+<img class="before" src="{esc(left["src"]["crop"])}" width="{width}" height="{height}" style="{style}"
+ alt="{esc(left["caption"])}, {esc(where)}; left of the divider">
+<img class="after" src="{esc(right["src"]["crop"])}" width="{width}" height="{height}"
+ alt="{esc(right["caption"])}, the same crop; right of the divider">
 <span class="bar"></span><span class="side left">{esc(left["label"])}</span><span class="side right">{esc(right["label"])}</span>
 </div>
 <input type="range" class="split" min="0" max="100" step="1" value="50"
- aria-label="divider position (percent from the left)"></div></div>"""
+ aria-label="divider position (percent from the left)"></div>{scores}</figure>"""
+
+
+def image_sections(results: dict, sources: ImageSources) -> tuple[str, list[dict]]:
+    """Per image (in row order) and scale: the table, the crops' dividers, the sheet; and the dividers' choices."""
+    rows, crops, sheets = results["rows"], results["crops"], results["sheets"]
+    sections, page_crops = [], []
+    images = _in_order(rows, lambda row: (row["dataset"], row["image"]))
+    for number, (dataset, image) in enumerate(images):
+        mine = [row for row in rows if (row["dataset"], row["image"]) == (dataset, image)]
+        parts = [f'<section id="image-{number}"><h2>{esc(dataset)} / {esc(image)}</h2>']
+        for scale in _in_order(mine, lambda row: row["scale"]):
+            here = [row for row in mine if row["scale"] == scale]
+            parts.append(f"<h3>x{esc(scale)}</h3>")
+            parts.append(score_table(here, ROW_COLUMNS, f"{dataset} / {image}, x{scale}: every method on the whole "
+                                     "image, as in results.json. Click a header to sort.",
+                                     f"image-{number}-x{scale}-table"))
+            chosen = [crop for crop in crops if (crop["dataset"], crop["image"], crop["scale"]) == (dataset, image, scale)]
+            if chosen:
+                views = "; ".join(f"<em>{esc(name)}</em>: {esc(meaning)}" for _, name, meaning in VIEWS)
+                parts.append("<p>Drag across a crop (or use the slider under it) to move the divider; choose the "
+                             "pictures on either side, the zoom, and what a method's side shows "
+                             f"({views}).</p><div class=\"pairs\">")
+                for crop in chosen:
+                    crop_id = f"crop-{len(page_crops)}"
+                    options = crop_options(crop, sources)
+                    page_crops.append({"id": crop_id, "options": options})
+                    parts.append(divider(crop, crop_id, options))
+                parts.append("</div>")
+            for sheet in sheets:
+                if (sheet["dataset"], sheet["image"], sheet["scale"]) == (dataset, image, scale):
+                    parts.append(f'<figure class="sheet"><img src="{esc(sources.src(sheet["path"]))}" alt="The sheet of '
+                                 f'{esc(dataset)} / {esc(image)} at x{esc(scale)}: the original with the crop boxes '
+                                 "numbered, the low-res input enlarged, and per crop each method's crop with its "
+                                 f'PSNR and SSIM, its difference map and its SSIM map">'
+                                 f'<figcaption>The sheet ({esc(sheet["path"])}).</figcaption></figure>')
+        parts.append("</section>")
+        sections.append("".join(parts))
+    return "".join(sections), page_crops
+
+
+def means_section(results: dict) -> str:
+    means = results["means"]
+    if not means:
+        return ""
+    tables = []
+    for number, (dataset, scale) in enumerate(_in_order(means, lambda mean: (mean["dataset"], mean["scale"]))):
+        here = [mean for mean in means if (mean["dataset"], mean["scale"]) == (dataset, scale)]
+        count = here[0].get("images")
+        tables.append(f"<h3>{esc(dataset)}, x{esc(scale)}</h3>" + score_table(
+            here, MEAN_COLUMNS, f"{dataset}, x{scale}" + (f" ({count} images)" if count is not None else "")
+            + ": dataset means, best PSNR first. Click a header to sort.", f"means-{number}-table"))
+    return '<section id="means"><h2>Dataset means</h2>' + "".join(tables) + "</section>"
+
+
+def settings_section(results: dict) -> str:
+    shown = [("protocol", results.get("protocol")), ("downscaler", results.get("downscaler")),
+             ("scales", " ".join(f"x{scale}" for scale in results.get("scales", []))),
+             ("sheets and crops at", f"x{results['sheet_scale']}" if "sheet_scale" in results else None),
+             ("methods", ", ".join(f"{m.get('method')} ({m.get('library')})" for m in results.get("methods", []))),
+             ("schema", results.get("schema"))]
+    items = "".join(f"<dt>{esc(name)}</dt><dd>{esc(value)}</dd>" for name, value in shown if value)
+    return f'<section id="settings"><h2>Settings</h2><dl class="settings">{items}</dl></section>'
+
+
+def reading_section(results: dict) -> str:
+    lines = results.get("reading") or []
+    if isinstance(lines, str):
+        lines = [lines]
+    items = "".join(("<li class=\"sub\">" if str(line).startswith("  ") else "<li>")
+                    + inline_markdown(str(line).strip()) + "</li>" for line in lines)
+    return f'<section id="reading"><h2>Reading</h2><ul class="reading">{items}</ul></section>' if items else ""
 
 
 def write_compare_page(out_dir: str | Path, results=None, inline: bool = False) -> Path:
-    """Write ``out_dir/report.html`` from ``out_dir/results.json`` (or ``results``, the same document)."""
+    """Write ``out_dir/report.html`` from ``out_dir/results.json`` (or ``results``, the same document);
+    ``inline``: images as data URIs. Every picture is checked to exist first."""
     out_dir = Path(out_dir)
-    results, rows = load_rows(out_dir, results)
+    results = load_results(out_dir, None if results is None else json_safe(results))
     sources = ImageSources(out_dir, inline)
-    found = groups(out_dir, rows, sources)
-    sections = []
-    for group in found:
-        sections.append(f'<section id="{esc(group["id"])}"><h2>{esc(group_title(group))}</h2>'
-                        f"<p>Drag across the picture (or use the slider under it) to move the divider; choose "
-                        f"the pictures on either side and the zoom above it.</p>{divider(group)}{group_table(group)}"
-                        "</section>")
-    reading = results.get("reading", [])
-    if isinstance(reading, str):
-        reading = [reading]
-    reading_html = "".join(f"<p>{inline_markdown(str(paragraph))}</p>" for paragraph in reading)
-    shown = {name: value for name, value in results.items() if name not in ("rows", "reading")
-             and isinstance(value, (str, int, float)) and not isinstance(value, bool)}
-    settings = "".join(f"<dt>{esc(name)}</dt><dd>{esc(value)}</dd>" for name, value in shown.items())
-    body = (f'<header><h1>tweenlab compare-upscale</h1><p>{len(rows)} results in {len(found)} '
-            f'group{"s" if len(found) != 1 else ""} (image and scale).</p></header>'
-            + (f'<section id="settings"><h2>Settings</h2><dl class="settings">{settings}</dl></section>' if settings else "")
-            + "".join(sections)
-            + (f'<section id="reading"><h2>Reading</h2>{reading_html}</section>' if reading_html else "")
+    images, page_crops = image_sections(results, sources)
+    count = len(_in_order(results["rows"], lambda row: (row["dataset"], row["image"])))
+    links = " ".join(f'<a href="{name}">{name}</a>' for name in
+                     ("compare_upscale.md", "compare_upscale.csv", "compare_upscale_means.csv", "results.json")
+                     if (out_dir / name).is_file())
+    body = (f'<header><h1>tweenlab compare-upscale</h1><p>{len(results["rows"])} results: {count} '
+            f'image{"s" if count != 1 else ""}, {len(results.get("methods", []))} methods, scales '
+            f'{esc(" ".join(f"x{scale}" for scale in results.get("scales", [])))}.</p></header>'
+            + settings_section(results) + reading_section(results) + means_section(results) + images
             + '<section id="files"><h2>Files</h2><p>Every number on this page comes from results.json, embedded in '
-              "the page (<code>#results</code>).</p></section>")
-    page_data = {"groups": [{"id": group["id"], "options": group["options"]} for group in found]}
+              f"the page (<code>#results</code>).</p><p>{links}</p></section>")
+    page_data = {"crops": page_crops, "views": {field: name for field, name, _ in VIEWS}}
     text = document("tweenlab compare-upscale", body, {"results": results, "page-data": page_data}, ("compare.js",))
     return write_page(out_dir / PAGE_NAME, text)
-
-
-def _slug(text: str) -> str:
-    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-") or "method"
-
-
-def comparison_document(comparison, out_dir: str | Path, image_name: str, crop: int = 96) -> dict:
-    """Rows (image, method, library, scale, psnr, ssim, seconds, crop, original_crop) for today's
-    ``imaging.compare.Comparison``; the crops (``imaging.compare.telling_crop``) are written to ``out_dir/crops/``."""
-    from imaging import save_image
-    from imaging.compare import telling_crop
-
-    out_dir = Path(out_dir)
-    side = min(crop, comparison.original.shape[0], comparison.original.shape[1])
-    row, col = telling_crop(comparison.original, [score.image for score in comparison.scores], side)
-    window = (slice(row, row + side), slice(col, col + side))
-    original = Path("crops") / "original.png"
-    save_image(comparison.original[window], out_dir / original)
-    rows = []
-    for score in comparison.scores:
-        relative = Path("crops") / f"{_slug(score.method)}.png"
-        save_image(score.image[window], out_dir / relative)
-        rows.append({"image": image_name, "method": score.method, "library": score.library,
-                     "scale": comparison.factor, "psnr": score.psnr_db, "ssim": score.ssim,
-                     "seconds": score.seconds, "crop": relative.as_posix(), "original_crop": original.as_posix()})
-    return json_safe({"source": image_name, "crop_box": f"rows {row}..{row + side}, columns {col}..{col + side}",
-                      "rows": rows, "reading": comparison_reading(comparison)})
-
-
-def comparison_reading(comparison) -> list[str]:
-    """A few sentences chosen from the scores: the best, ours against the peers', the fastest."""
-    scores = comparison.scores  # best first
-    if not scores:
-        return []
-    best = scores[0]
-    text = (f"Upscaling by {comparison.factor}, {best.method} ({best.library}) scores best by PSNR "
-            f"({fmt(best.psnr_db, 2)} dB, SSIM {fmt(best.ssim, 4)}).")
-    ours = [score for score in scores if score.library == "tweenlab"]
-    peers = [score for score in scores if score.library != "tweenlab"]
-    if ours and peers:
-        gap = ours[0].psnr_db - peers[0].psnr_db
-        text += (f" Our best, {ours[0].method}, is {fmt(abs(gap), 2)} dB {'above' if gap >= 0 else 'below'} the best "
-                 f"peer, {peers[0].method}.")
-    fastest = min(scores, key=lambda score: score.seconds)
-    text += f" The fastest is {fastest.method} ({fmt(fastest.seconds * 1e3, 2)} ms, median)."
-    return [text]
