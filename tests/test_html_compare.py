@@ -323,4 +323,16 @@ def test_page_fits_the_viewport(run, browser, width, tmp_path_factory):
     print(f"screenshot: {shot}")
     found = overflow(opened.page)
     assert found["document"] <= found["viewport"] and found["outside"] == [], found
+    # the largest zoom is real (not shrunk to the screen): a crop wider than the page scrolls inside its window
+    pair = opened.page.locator(".pair").first
+    largest = max(int(value) for value in pair.locator("select.zoom option").evaluate_all(
+        "options => options.map(option => option.value)"))
+    pair.locator("select.zoom").select_option(str(largest))
+    crop_width = int(pair.get_attribute("data-width"))
+    assert pair.locator(".divider").bounding_box()["width"] == pytest.approx(largest * crop_width, abs=1)
+    found = overflow(opened.page)
+    assert found["document"] <= found["viewport"] and found["outside"] == [], found
+    if largest * crop_width > width:
+        assert pair.locator(".window").evaluate("window => window.scrollWidth > window.clientWidth")
+    assert opened.errors == []
     opened.page.close()

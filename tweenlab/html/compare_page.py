@@ -29,7 +29,7 @@ VIEWS = (("crop", "picture", "the method's upscale"),
 #: Default on-screen width of a crop in the divider (CSS pixels); the default zoom is the whole factor that reaches it.
 DIVIDER_WIDTH = 384
 #: Zoom factors always offered besides the default.
-ZOOMS = (1, 2, 4, 8)
+ZOOMS = (1, 2, 4, 8, 16)
 #: Columns of a per-image table, from ``rows[]``: (field, header, how the cell is written).
 ROW_COLUMNS = (("library", "library", "text"), ("psnr", "PSNR (dB)", 3), ("ssim", "SSIM", 4),
                ("seconds", "seconds", "g"), ("seconds_per_megapixel", "s / MP", "e"),
@@ -110,9 +110,9 @@ def _region_names(entries: list[dict]) -> list[str]:
     return names
 
 
-def score_table(entries: list[dict], columns, caption: str, table_id: str) -> str:
-    """One row per method: ``columns``, then the test card's regions (PSNR) when the entries have them."""
-    regions = _region_names(entries)
+def score_table(entries: list[dict], columns, caption: str, table_id: str, regions: list[str] = ()) -> str:
+    """One row per method: ``columns``, then the PSNR of each of ``regions`` (the test card's) the entries have."""
+    regions = [name for name in regions if any(name in (entry.get("regions") or {}) for entry in entries)]
     present = [column for column in columns if any(column[0] in entry for entry in entries)]
     headers = [("method", "text")] + [(header, "text" if how == "text" else "num") for _, header, how in present]
     headers += [(f"PSNR {name}", "num") for name in regions]
@@ -176,14 +176,14 @@ def divider(crop: dict, crop_id: str, options: list[dict]) -> str:
 <div class="controls">{select("left", left)}{select("right", right)}
 <label>methods show <select class="view" aria-label="what a method's side shows">{views}</select></label>
 <label>zoom <select class="zoom" aria-label="zoom">{zooms}</select></label></div>
-<div class="viewer" style="{style}">
+<div class="viewer" style="{style}"><div class="window">
 <div class="divider" style="{style}">
 <img class="before" src="{esc(left["src"]["crop"])}" width="{width}" height="{height}" style="{style}"
  alt="{esc(left["caption"])}, {esc(where)}; left of the divider">
 <img class="after" src="{esc(right["src"]["crop"])}" width="{width}" height="{height}"
  alt="{esc(right["caption"])}, the same crop; right of the divider">
 <span class="bar"></span><span class="side left">{esc(left["label"])}</span><span class="side right">{esc(right["label"])}</span>
-</div>
+</div></div>
 <input type="range" class="split" min="0" max="100" step="1" value="50"
  aria-label="divider position (percent from the left)"></div>{scores}</figure>"""
 
@@ -195,13 +195,14 @@ def image_sections(results: dict, sources: ImageSources) -> tuple[str, list[dict
     images = _in_order(rows, lambda row: (row["dataset"], row["image"]))
     for number, (dataset, image) in enumerate(images):
         mine = [row for row in rows if (row["dataset"], row["image"]) == (dataset, image)]
-        parts = [f'<section id="image-{number}"><h2>{esc(dataset)} / {esc(image)}</h2>']
+        title = str(image) if image == dataset else f"{dataset} / {image}"
+        parts = [f'<section id="image-{number}"><h2>{esc(title)}</h2>']
         for scale in _in_order(mine, lambda row: row["scale"]):
             here = [row for row in mine if row["scale"] == scale]
             parts.append(f"<h3>x{esc(scale)}</h3>")
-            parts.append(score_table(here, ROW_COLUMNS, f"{dataset} / {image}, x{scale}: every method on the whole "
-                                     "image, as in results.json. Click a header to sort.",
-                                     f"image-{number}-x{scale}-table"))
+            parts.append(score_table(here, ROW_COLUMNS, f"{title}, x{scale}: every method on the whole image, as in "
+                                     "results.json. Click a header to sort.", f"image-{number}-x{scale}-table",
+                                     _region_names(rows)))
             chosen = [crop for crop in crops if (crop["dataset"], crop["image"], crop["scale"]) == (dataset, image, scale)]
             if chosen:
                 views = "; ".join(f"<em>{esc(name)}</em>: {esc(meaning)}" for _, name, meaning in VIEWS)
@@ -217,7 +218,7 @@ def image_sections(results: dict, sources: ImageSources) -> tuple[str, list[dict
             for sheet in sheets:
                 if (sheet["dataset"], sheet["image"], sheet["scale"]) == (dataset, image, scale):
                     parts.append(f'<figure class="sheet"><img src="{esc(sources.src(sheet["path"]))}" alt="The sheet of '
-                                 f'{esc(dataset)} / {esc(image)} at x{esc(scale)}: the original with the crop boxes '
+                                 f'{esc(title)} at x{esc(scale)}: the original with the crop boxes '
                                  "numbered, the low-res input enlarged, and per crop each method's crop with its "
                                  f'PSNR and SSIM, its difference map and its SSIM map">'
                                  f'<figcaption>The sheet ({esc(sheet["path"])}).</figcaption></figure>')
@@ -235,8 +236,10 @@ def means_section(results: dict) -> str:
         here = [mean for mean in means if (mean["dataset"], mean["scale"]) == (dataset, scale)]
         count = here[0].get("images")
         tables.append(f"<h3>{esc(dataset)}, x{esc(scale)}</h3>" + score_table(
-            here, MEAN_COLUMNS, f"{dataset}, x{scale}" + (f" ({count} images)" if count is not None else "")
-            + ": dataset means, best PSNR first. Click a header to sort.", f"means-{number}-table"))
+            here, MEAN_COLUMNS, f"{dataset}, x{scale}" + (f" ({count} image{'s' if count != 1 else ''})"
+                                                          if count is not None else "")
+            + ": dataset means, best PSNR first. Click a header to sort.", f"means-{number}-table",
+            _region_names(results["rows"])))
     return '<section id="means"><h2>Dataset means</h2>' + "".join(tables) + "</section>"
 
 
