@@ -5,7 +5,6 @@ headless Chromium, the divider shows the chosen pictures (pixels), zooms, the ta
 from __future__ import annotations
 
 import base64
-import html
 import io
 import json
 import shutil
