@@ -202,6 +202,8 @@ def _render_chunk(mesh, settings, chunk: list[tuple[int, np.ndarray, object, str
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     renderer = Renderer(mesh, settings)
     for index, verts_world, camera, path in chunk:
+        if hasattr(camera, "light_direction"):  # a tweenlab.pose.FrameView: this frame's light, then its camera
+            renderer.settings, camera = camera.settings(settings), camera.camera
         save_image(renderer.render(verts_world, camera).color, path)
     return [index for index, *_ in chunk]
 
@@ -301,16 +303,9 @@ def spec_cameras(spec, times: np.ndarray, method: str, ends: str, points_world: 
     if camera_spec is None:
         return [default_camera(points_world, aspect)] * len(times)
     fov = camera_spec.fov
-    # near/far from the spec, or bracketing the model's bounding sphere (10 % margin) from each eye.
-    low, high = points_world.min(axis=0), points_world.max(axis=0)
-    centre = (low + high) / 2.0
-    radius = float(np.linalg.norm(high - low)) / 2.0 * 1.1
 
     def make(eye, target) -> Camera:
-        eye = np.asarray(eye, float)
-        distance = float(np.linalg.norm(centre - eye))
-        near = camera_spec.near or max(distance - radius, distance * 1e-3, 1e-3)
-        far = camera_spec.far or max(distance + radius, near * 2.0)
+        near, far = camera_limits(camera_spec, points_world, eye)
         return Camera(tuple(map(float, eye)), tuple(map(float, target)), camera_spec.up, fov, near, far)
 
     if not camera_spec.keys:
@@ -324,6 +319,17 @@ def spec_cameras(spec, times: np.ndarray, method: str, ends: str, points_world: 
     clamped = np.clip(times, key_times[0], key_times[-1])
     sampled = np.asarray(track(clamped))
     return [make(row[:3], row[3:]) for row in sampled]
+
+
+def camera_limits(camera_spec, points_world: np.ndarray, eye) -> tuple[float, float]:
+    """near/far from the spec, or bracketing the model's bounding sphere (10 % margin) from ``eye``."""
+    low, high = points_world.min(axis=0), points_world.max(axis=0)
+    centre = (low + high) / 2.0
+    radius = float(np.linalg.norm(high - low)) / 2.0 * 1.1
+    distance = float(np.linalg.norm(centre - np.asarray(eye, float)))
+    near = camera_spec.near or max(distance - radius, distance * 1e-3, 1e-3)
+    far = camera_spec.far or max(distance + radius, near * 2.0)
+    return near, far
 
 
 def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", interpolate: str = "vertices",
@@ -356,14 +362,9 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     mesh = load_mesh(spec.model)
     check_model_parts(spec, mesh)
     frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps)
-    poses = spec_poses(spec)
-    part_names = spec.part_names
-    if interpolate == "vertices":
-        track = key_tracks_vertices(mesh, poses, spec.key_times, method, ends)
-    else:
-        track = key_tracks_pose(poses, spec.key_times, part_names, method, ends)
-    key_points = np.concatenate([pose_mesh(mesh, pose) for pose in poses])
-    cameras = spec_cameras(spec, frames.times, method, ends, key_points, spec.width / spec.height)
+    from .pose import animate
+
+    animation_inputs = animate(spec, mesh, frames.times, method, ends, interpolate, spec.width / spec.height)
     settings = render_settings(spec.width, spec.height, spec.shading, spec.ssaa, spec.background)
     out_dir = prepare_output_dir(out_dir, force=force, resume=resume)
 
@@ -372,7 +373,7 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     for index, (time, path) in enumerate(zip(frames.times, paths)):
         if resume and path.is_file():
             continue
-        jobs.append((index, frame_vertices(mesh, track, float(time), interpolate, part_names), cameras[index], path))
+        jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.views[index], path))
     render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
                   progress=progress, description=f"render {method}")
     from imaging import load_image

@@ -47,12 +47,14 @@ from typing import Any
 
 import numpy as np
 
+from . import spec_keys
+
 SHADINGS = ("none", "flat", "gouraud", "phong")
 TOP_LEVEL_FIELDS = {"model", "fps", "width", "height", "shading", "ssaa", "background", "method", "ends",
-                    "interpolate", "inbetweens", "camera", "keys", "title"}
-KEY_FIELDS = {"time", "translation", "rotations"}
+                    "interpolate", "inbetweens", "camera", "keys", "title"} | spec_keys.TOP_LEVEL_FIELDS
+KEY_FIELDS = {"time", "translation", "rotations"} | spec_keys.KEY_FIELDS
 CAMERA_FIELDS = {"eye", "target", "up", "fov", "near", "far", "keys"}
-CAMERA_KEY_FIELDS = {"time", "eye", "target"}
+CAMERA_KEY_FIELDS = {"time", "eye", "target"} | spec_keys.CAMERA_KEY_FIELDS
 #: Output sizes beyond this are refused (a typo such as width = 78400 would otherwise fill the disk).
 MAX_SIDE = 8192
 
@@ -112,6 +114,8 @@ class SequenceSpec:
     inbetweens: int | None = None
     title: str = ""
     part_names: tuple[str, ...] = field(default=())
+    #: The animator's controls (part orientations, scales, parents, per-key timing, light, loop, video).
+    animation: spec_keys.AnimationSpec = field(default_factory=spec_keys.AnimationSpec)
 
     @property
     def key_times(self) -> np.ndarray:
@@ -169,8 +173,9 @@ def parse_spec(text: str, source: str | Path = "<spec>") -> SequenceSpec:
     keys = _keys(checker, document)
     camera = _camera(checker, document["camera"]) if "camera" in document else None
     part_names = tuple(sorted({name for key in keys for name in key.rotations}))
+    animation = spec_keys.parse_animation(checker, document, part_names)
     return SequenceSpec(source, model, fps, width, height, keys, camera, shading, ssaa, background, method, ends,
-                        interpolate, inbetweens, title, part_names)
+                        interpolate, inbetweens, title, part_names, animation)
 
 
 def check_model_parts(spec: SequenceSpec, mesh) -> None:
@@ -182,6 +187,7 @@ def check_model_parts(spec: SequenceSpec, mesh) -> None:
                     f"{spec.source}: keys[{index}].rotations.{name}: model {mesh.source or 'default jeep'} has no part "
                     f"{name!r}; its parts are {', '.join(mesh.part_names)}"
                 )
+    spec_keys.check_animation_parts(spec, mesh)
 
 
 def _model_path(checker: "_Checker", value: Any, source: Path) -> Path | None:
