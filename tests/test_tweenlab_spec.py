@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from raster.jeep import load_default_jeep
@@ -120,3 +121,73 @@ def test_relative_model_path_is_anchored_at_the_spec(tmp_path):
     path = tmp_path / "spec.toml"
     path.write_text(GOOD.replace('"default"', '"models/thing.obj"'))
     assert load_spec(path).model == tmp_path / "models" / "thing.obj"
+
+
+PART_KEY = "[keys.parts.rsteer]\naxis = [0.0, 1.0, 0.0]\nangle = {}\n"
+CONTROLS = GOOD.replace("rotations = { frw = 0.0, rlw = 0.0 }", "rotations = { frw = 0.0, rlw = 0.0 }\n" + PART_KEY.format(0.0)) \
+    + PART_KEY.format(30.0)
+
+BAD_CONTROLS = {
+    "unknown method": (GOOD.replace("time = 0.5", 'time = 0.5\ninterpolation = "cubic"'),
+                       r"keys\[1\]\.interpolation: 'cubic' is not one of step, linear, catmull-rom"),
+    "unknown ease": (GOOD.replace("time = 0.5", 'time = 0.5\nease = "slow"'), r"keys\[1\]\.ease: 'slow' is not one of none, in"),
+    "hold past the next key": (GOOD.replace("time = 0.0", "time = 0.0\nhold = 0.5"),
+                               r"keys\[0\]\.hold: 0\.5 s ends at 0\.5, not before keys\[1\]\.time = 0\.5"),
+    "hold on the last key": (GOOD.replace("time = 0.5", "time = 0.5\nhold = 0.1"), r"keys\[1\]\.hold: the last key"),
+    "negative hold": (GOOD.replace("time = 0.0", "time = 0.0\nhold = -1"), r"keys\[0\]\.hold: must be at least 0"),
+    "two rotation forms": (CONTROLS.replace("angle = 30.0", "angle = 30.0\nquaternion = [1.0, 0.0, 0.0, 0.0]"),
+                           r"keys\[1\]\.parts\.rsteer: give one rotation form, not axis-angle and quaternion"),
+    "axis without angle": (CONTROLS.replace("angle = 30.0\n", ""), r"keys\[1\]\.parts\.rsteer\.angle: missing"),
+    "zero axis": (CONTROLS.replace("axis = [0.0, 1.0, 0.0]\nangle = 30.0", "axis = [0.0, 0.0, 0.0]\nangle = 30.0"),
+                  r"keys\[1\]\.parts\.rsteer\.axis: .* zero length"),
+    "euler without order": (CONTROLS.replace("axis = [0.0, 1.0, 0.0]\nangle = 30.0", "euler = [1.0, 2.0, 3.0]"),
+                            r"keys\[1\]\.parts\.rsteer\.order: missing .* XYZ, XZY"),
+    "bad euler order": (CONTROLS.replace("axis = [0.0, 1.0, 0.0]\nangle = 30.0", 'euler = [1.0, 2.0, 3.0]\norder = "XXY"'),
+                        r"keys\[1\]\.parts\.rsteer\.order: 'XXY' is not one of XYZ"),
+    "zero quaternion": (CONTROLS.replace("axis = [0.0, 1.0, 0.0]\nangle = 30.0", "quaternion = [0.0, 0.0, 0.0, 0.0]"),
+                        r"keys\[1\]\.parts\.rsteer\.quaternion: .* zero length"),
+    "turn of 180 degrees": (CONTROLS.replace("angle = 30.0", "angle = 200.0"),
+                            r"keys\[1\]\.parts\.rsteer\.angle: turns 200 degrees from keys\[0\]; .* shorter arc"),
+    "rotation in one key only": (GOOD + PART_KEY.format(30.0), r"keys\[0\]\.parts: part\(s\) rsteer lack a rotation"),
+    "negative scale": (GOOD + "[keys.parts.frw]\nscale = -1.0\n", r"keys\[1\]\.parts\.frw\.scale: must be positive"),
+    "unknown part field": (GOOD + "[keys.parts.frw]\nspin = 1.0\n", r"keys\[1\]\.parts\.frw\.spin: unknown field"),
+    "parent cycle": (GOOD + '[parts.frw]\nparent = "rlw"\n[parts.rlw]\nparent = "frw"\n',
+                     r"parts\.frw\.parent: parents form a cycle: frw -> rlw -> frw"),
+    "loop with two keys": (GOOD.replace("fps = 10", "fps = 10\nloop = true"), r"loop: a loop needs at least 3 keys"),
+    "loop not boolean": (GOOD.replace("fps = 10", 'fps = 10\nloop = "yes"'), r"loop: must be true or false"),
+    "ambient out of range": (GOOD + "[light]\nambient = 1.5\n", r"light\.ambient: 1\.5 must be in \[0, 1\]"),
+    "one light key": (GOOD + "[light]\n[[light.keys]]\ntime = 0.0\n", r"light\.keys: must be an array of at least 2"),
+    "camera key fov": (GOOD + "\n[camera]\n[[camera.keys]]\ntime = 0.0\neye = [1.0, 2.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 190.0\n",
+                       r"camera\.keys\[0\]\.fov: 190\.0 must be in \(0, 180\)"),
+    "video suffix": (GOOD.replace("fps = 10", 'fps = 10\nvideo = "out.avi"'), r"video\.path: 'out\.avi' must end in one of \.mp4"),
+    "video crf": (GOOD.replace("fps = 10", 'fps = 10\nvideo = { path = "a.mp4", crf = 60 }'), r"video\.crf: must be an integer in 0\.\.51"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_CONTROLS))
+def test_bad_animation_controls_name_file_field_and_allowed_values(name, tmp_path):
+    text, message = BAD_CONTROLS[name]
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(SpecError, match=r"bad\.toml: " + message):
+        load_spec(path)
+
+
+def test_parts_the_model_lacks_in_controls_are_named():
+    spec = parse_spec(GOOD + '[parts.frw]\nparent = "trailer"\n', "parents.toml")
+    with pytest.raises(SpecError, match=r"parents\.toml: parts\.frw\.parent: model .* no part 'trailer'"):
+        check_model_parts(spec, load_default_jeep())
+    first = "rotations = { frw = 0.0, rlw = 0.0 }"
+    spec = parse_spec(GOOD.replace(first, first + "\n[keys.parts.spare]\nscale = 1.0\n") + "[keys.parts.spare]\nscale = 2.0\n",
+                      "scaled.toml")
+    with pytest.raises(SpecError, match=r"scaled\.toml: keys\[0\]\.parts\.spare: model .* no part 'spare'"):
+        check_model_parts(spec, load_default_jeep())
+
+
+def test_controls_parse():
+    spec = parse_spec(CONTROLS.replace("fps = 10", 'fps = 10\nvideo = "clip.webm"'), "controls.toml")
+    animation = spec.animation
+    assert animation.rotated_parts == ("rsteer",) and not animation.is_plain
+    assert animation.part_keys[1]["rsteer"].quaternion == pytest.approx((np.cos(np.pi / 12), 0.0, np.sin(np.pi / 12), 0.0))
+    assert animation.video.path == "clip.webm" and animation.video.crf == 23
+    assert parse_spec(GOOD, "plain.toml").animation.is_plain
