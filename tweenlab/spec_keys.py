@@ -5,7 +5,7 @@ calls ``parse_animation`` for these fields; ``tweenlab.pose`` evaluates them.
 The fields (all optional; a file without them renders exactly as before)::
 
     loop = true                 # periodic ends for every track: the last key must equal the first
-    video = "drive.mp4"         # or a table: video = { path = "drive.mp4", crf = 23, codec = "h264" }
+    video = "drive.mp4"         # or a table: video = { path = "drive.mp4", crf = 18, codec = "h264" }
 
     [parts.frw]                 # static structure: a part's parent (its transform applies first)
     parent = "rsteer"
@@ -109,7 +109,7 @@ class VideoSpec:
     """A video file to write beside the frames (path relative to the output folder unless absolute)."""
 
     path: str
-    crf: int = 23
+    crf: int = 18
     codec: str = "h264"
 
 
@@ -392,7 +392,9 @@ def _video(checker, value: Any) -> VideoSpec:
 
     if not any(path.lower().endswith(suffix) for suffix in CONTAINERS):
         checker.fail("video.path", f"{path!r} must end in one of {', '.join(CONTAINERS)}")
-    crf = checker.integer(value, "crf", "video", default=23, low=0, high=51)
+    from .video import DEFAULT_CRF
+
+    crf = checker.integer(value, "crf", "video", default=DEFAULT_CRF, low=0, high=51)
     codec = value.get("codec", "h264")
     if codec not in VIDEO_CODECS:
         checker.fail("video.codec", f"{codec!r} is not one of {', '.join(VIDEO_CODECS)}")

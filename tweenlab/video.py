@@ -5,7 +5,7 @@ one at a time (``VideoWriter.add``): the encoder keeps a few frames of look-ahea
 sequence.
 
 * ``.mp4`` and ``.mkv``: H.264 (libx264), pixel format yuv420p (what every player decodes),
-  constant rate factor ``crf`` (0 lossless .. 51 worst; 23 is x264's default).
+  constant rate factor ``crf`` (0 lossless .. 51 worst); ours is 18 (x264's own is 23).
 * ``.webm``: VP9 (libvpx-vp9) in constant-quality mode (``crf``, bit-rate 0), yuv420p.
 
 yuv420p stores colour at half resolution in both directions, so both sides must be even: an odd
@@ -13,9 +13,10 @@ width or height is padded by one pixel (a copy of the last column or row), and `
 so in ``padding_note``; frames are never resized.  Time base ``1 / fps``: frame ``k`` has
 presentation time ``k / fps`` and the file lasts ``frames / fps`` seconds.
 
-Error stated and tested: decoded against rendered, PSNR >= 40 dB at the default crf 23 for the
-renders of this project (flat-shaded models on a plain background); chroma subsampling blurs
-colour edges, which is most of what remains.
+Error stated and tested: decoded against rendered, PSNR >= 40 dB at the default crf 18 for renders
+of 320x160 and larger (measured: 40.4 dB at 320x160, 41.1 dB at 480x240 for the test's drive; crf 23
+gives 38.4 and 39.4).  Most of the error is yuv420p itself (colour at half resolution): even
+losslessly coded (crf 0) a busy 160x80 render decodes to only about 40.3 dB.
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ import numpy as np
 #: Container suffix -> (codec, FFmpeg format name).
 CONTAINERS = {".mp4": ("h264", "mp4"), ".mkv": ("h264", "matroska"), ".webm": ("vp9", "webm")}
 ENCODERS = {"h264": "libx264", "vp9": "libvpx-vp9"}
-DEFAULT_CRF = 23
+DEFAULT_CRF = 18
 PIXEL_FORMAT = "yuv420p"
 EXTRA_MESSAGE = "writing video needs the [video] extra: pip install av (or pip install 'tweenlab[video]')"
 
@@ -125,7 +126,9 @@ class VideoWriter:
         pad_rows, pad_columns = self.height % 2, self.width % 2
         if pad_rows or pad_columns:
             rgb = np.pad(rgb, ((0, pad_rows), (0, pad_columns), (0, 0)), mode="edge")
-        picture = av.VideoFrame.from_ndarray(rgb, format="rgb24")
+        # NB: swscale's default bilinear chroma decimation is replaced by an area average (about 0.4 dB better
+        # on rendered edges); the encoder then receives yuv420p as is.
+        picture = av.VideoFrame.from_ndarray(rgb, format="rgb24").reformat(format=PIXEL_FORMAT, interpolation="AREA")
         picture.pts = self.frames
         for packet in self._stream.encode(picture):
             self._container.mux(packet)

@@ -1,7 +1,10 @@
 """``tweenlab render SPEC``: a keyframe file rendered to numbered PNGs and an animated GIF/APNG."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+
+import numpy as np
 
 
 def register(subparsers) -> None:
@@ -27,6 +30,9 @@ def register(subparsers) -> None:
     parser.add_argument("--resume", action="store_true", help="keep frames already in --out, render only the missing ones")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder, re-rendering everything")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--video", default=None,
+                        help="also write a video: out.mp4 / out.mkv (H.264 yuv420p) or out.webm (VP9); needs the [video] extra")
+    parser.add_argument("--crf", type=int, default=None, help="video quality: 0 (lossless) .. 51, default 18 (or the spec's)")
     parser.set_defaults(run=run)
 
 
@@ -37,6 +43,7 @@ def run(args) -> int:
     spec = load_spec(Path(args.spec))
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
+    video = _video_request(args, spec)  # checked (and the extra imported) before any frame is rendered
     result = render_sequence(
         spec, args.out,
         method=args.method or spec.method or "catmull-rom",
@@ -47,4 +54,40 @@ def run(args) -> int:
     )
     print(f"{len(result.frame_paths)} frames in {args.out}: rendered {result.rendered}, kept {result.skipped}; "
           f"animation {result.animation_path} ({result.animation_frames} frames stored)")
+    if video is not None:
+        from ..video import write_video
+
+        path, crf, codec = video
+        if args.fps:
+            fps = args.fps
+        elif args.inbetweens is None and spec.inbetweens is None:
+            fps = spec.fps
+        else:  # in-betweens: the frames' own spacing (uniform when the keys are)
+            fps = 1000.0 / float(np.median(result.schedule.durations_ms))
+        writer = write_video(result.frame_paths, path, fps, crf=crf, codec=codec)
+        if writer.padding_note:
+            print(f"tweenlab render: {writer.padding_note}", file=sys.stderr)
+        print(f"video {path}: {writer.frames} frames at {fps:g} fps ({writer.codec}, crf {crf})")
     return 0
+
+
+def _video_request(args, spec):
+    """(path, crf, codec) of the video to write, or None; raises VideoError (the missing extra, a bad suffix)."""
+    from ..video import DEFAULT_CRF, VideoError, check_video_path, require_av
+
+    spec_video = spec.animation.video
+    if args.video is None and spec_video is None:
+        if args.crf is not None:
+            raise VideoError("--crf: give --video (or video = ... in the spec) too")
+        return None
+    if args.video is not None:
+        path, codec = Path(args.video), None
+    else:
+        path = Path(spec_video.path) if Path(spec_video.path).is_absolute() else Path(args.out) / spec_video.path
+        codec = spec_video.codec
+    crf = args.crf if args.crf is not None else (spec_video.crf if spec_video is not None else DEFAULT_CRF)
+    if not 0 <= crf <= 51:
+        raise VideoError(f"--crf {crf}: must be 0..51")
+    codec, _ = check_video_path(path, codec)
+    require_av()
+    return path, crf, codec
