@@ -335,11 +335,13 @@ def camera_limits(camera_spec, points_world: np.ndarray, eye) -> tuple[float, fl
 def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", interpolate: str = "vertices",
                     ends: str = "extrapolate", inbetweens: int | None = None, fps: float | None = None,
                     resume: bool = False, force: bool = False, workers: int | None = None,
-                    animation: str = "gif", progress: bool = True) -> SequenceResult:
+                    animation: str = "gif", progress: bool = True, scheduler: str | None = None) -> SequenceResult:
     """Render a ``SequenceSpec`` to ``out_dir/frame_NNNN.png`` and ``out_dir/animation.gif`` (or ``.apng``).
 
     Everything that can fail on bad input (the model, its parts, the method, the
-    ends, the camera) is checked before the first file is written.
+    ends, the camera) is checked before the first file is written.  ``scheduler``
+    (``local`` or ``tcp://HOST:PORT``) renders on a Dask cluster (``tweenlab.distributed``)
+    instead of the local worker processes.
     """
     import interp
 
@@ -374,8 +376,13 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
         if resume and path.is_file():
             continue
         jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.views[index], path))
-    render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
-                  progress=progress, description=f"render {method}")
+    if scheduler is not None:
+        from .distributed import render_frames_dask
+
+        render_frames_dask(mesh, settings, jobs, scheduler, progress=progress, description=f"render {method}")
+    else:
+        render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
+                      progress=progress, description=f"render {method}")
     from imaging import load_image
 
     name, _ = ANIMATION_FORMATS[animation]

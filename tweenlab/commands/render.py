@@ -30,6 +30,9 @@ def register(subparsers) -> None:
     parser.add_argument("--resume", action="store_true", help="keep frames already in --out, render only the missing ones")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder, re-rendering everything")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--scheduler", default=None,
+                        help="render on Dask: tcp://HOST:8786 (an existing scheduler) or local (a 2-worker LocalCluster); "
+                             "needs the [distributed] extra (default: local worker processes)")
     parser.add_argument("--video", default=None,
                         help="also write a video: out.mp4 / out.mkv (H.264 yuv420p) or out.webm (VP9); needs the [video] extra")
     parser.add_argument("--crf", type=int, default=None, help="video quality: 0 (lossless) .. 51, default 18 (or the spec's)")
@@ -44,13 +47,18 @@ def run(args) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
     video = _video_request(args, spec)  # checked (and the extra imported) before any frame is rendered
+    if args.scheduler is not None:
+        from ..distributed import check_scheduler, require_distributed
+
+        check_scheduler(args.scheduler)
+        require_distributed()
     result = render_sequence(
         spec, args.out,
         method=args.method or spec.method or "catmull-rom",
         interpolate=args.interpolate or spec.interpolate or "vertices",
         ends=args.ends or spec.ends or "extrapolate",
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
-        workers=args.jobs, animation=args.animation, progress=not args.quiet,
+        workers=args.jobs, animation=args.animation, progress=not args.quiet, scheduler=args.scheduler,
     )
     print(f"{len(result.frame_paths)} frames in {args.out}: rendered {result.rendered}, kept {result.skipped}; "
           f"animation {result.animation_path} ({result.animation_frames} frames stored)")

@@ -1,0 +1,109 @@
+"""Dask: a 2-worker LocalCluster renders byte-identical frames to the local run, resumes, survives a killed worker."""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+import time
+
+import pytest
+
+from tweenlab.cli import main
+from tweenlab.sequence import render_sequence
+from tweenlab.spec import parse_spec
+
+SPEC = """
+model = "default"
+fps = 16
+width = 160
+height = 80
+shading = "gouraud"
+
+[[keys]]
+time = 0.0
+translation = [0.0, 0.0, 0.0]
+rotations = { frw = 0.0, rrw = 0.0, flw = 0.0, rlw = 0.0 }
+
+[[keys]]
+time = 1.0
+translation = [0.0, 0.0, -6.0]
+rotations = { frw = -205.8, rrw = -205.8, flw = -205.8, rlw = -205.8 }
+"""
+
+
+def frame_bytes(folder):
+    return {path.name: path.read_bytes() for path in sorted(folder.glob("frame_*.png"))}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as local:
+        yield local
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("local")
+    spec = parse_spec(SPEC, folder / "spec.toml")
+    render_sequence(spec, folder / "out", method="catmull-rom", workers=1, progress=False)
+    return spec, frame_bytes(folder / "out")
+
+
+@pytest.mark.slow
+def test_local_cluster_frames_are_byte_identical_and_resume(tmp_path, cluster, reference):
+    spec, expected = reference
+    out = tmp_path / "dask"
+    result = render_sequence(spec, out, method="catmull-rom", progress=False, scheduler=cluster.scheduler_address)
+    assert result.rendered == len(expected) == 17
+    assert frame_bytes(out) == expected
+    for name in ("frame_0003.png", "frame_0011.png"):
+        (out / name).unlink()
+    stamps = {path.name: path.stat().st_mtime_ns for path in out.glob("frame_*.png")}
+    again = render_sequence(spec, out, method="catmull-rom", progress=False, resume=True,
+                            scheduler=cluster.scheduler_address)
+    assert again.rendered == 2 and again.skipped == 15
+    assert frame_bytes(out) == expected
+    assert all(path.stat().st_mtime_ns == stamps[path.name] for path in out.glob("frame_*.png") if path.name in stamps)
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_run_loses_nothing(tmp_path, cluster, reference):
+    import distributed
+
+    spec, expected = reference
+    out = tmp_path / "killed"
+    with distributed.Client(cluster) as client:
+        pids = sorted(client.run(os.getpid).values())
+    assert len(pids) == 2
+    killed = []
+
+    def kill_when_frames_appear():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not killed:
+            if len(list(out.glob("frame_*.png"))) >= 2:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+            time.sleep(0.005)
+
+    watcher = threading.Thread(target=kill_when_frames_appear, daemon=True)
+    watcher.start()
+    render_sequence(spec, out, method="catmull-rom", progress=False, scheduler=cluster.scheduler_address)
+    watcher.join(timeout=5)
+    assert killed, "the run finished before a worker could be killed"
+    assert frame_bytes(out) == expected
+    leftovers = [path.name for path in out.iterdir() if path.name.startswith(".")]
+    assert len(leftovers) <= 1  # at most the killed worker's temporary file, never a partial frame_*.png
+
+
+def test_bad_scheduler_and_missing_extra_exit_2(tmp_path, capsys, monkeypatch):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    assert main(["render", str(spec), "--out", str(tmp_path / "a"), "--scheduler", "8786", "--quiet"]) == 2
+    assert "expected 'local' or tcp://HOST:PORT" in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    assert main(["render", str(spec), "--out", str(tmp_path / "b"), "--scheduler", "local", "--quiet"]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "[distributed] extra" in error
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
