@@ -69,10 +69,15 @@ def test_local_cluster_frames_are_byte_identical_and_resume(tmp_path, cluster, r
 
 
 @pytest.mark.slow
-def test_a_worker_killed_mid_run_loses_nothing(tmp_path, cluster, reference):
+def test_a_worker_killed_mid_run_loses_nothing(tmp_path, cluster):
     import distributed
 
-    spec, expected = reference
+    # A longer run than the reference fixture's, so the kill lands while frames are still being rendered.
+    spec = parse_spec(SPEC.replace("fps = 16", "fps = 48").replace("width = 160", "width = 320")
+                      .replace("height = 80", "height = 160"), tmp_path / "long.toml")
+    undisturbed = tmp_path / "undisturbed"
+    render_sequence(spec, undisturbed, method="catmull-rom", progress=False, scheduler=cluster.scheduler_address)
+    expected = frame_bytes(undisturbed)
     out = tmp_path / "killed"
     with distributed.Client(cluster) as client:
         pids = sorted(client.run(os.getpid).values())
@@ -82,16 +87,17 @@ def test_a_worker_killed_mid_run_loses_nothing(tmp_path, cluster, reference):
     def kill_when_frames_appear():
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and not killed:
-            if len(list(out.glob("frame_*.png"))) >= 2:
+            done = len(list(out.glob("frame_*.png")))
+            if done >= 2:
                 os.kill(pids[0], signal.SIGKILL)
-                killed.append(pids[0])
+                killed.append(done)
             time.sleep(0.005)
 
     watcher = threading.Thread(target=kill_when_frames_appear, daemon=True)
     watcher.start()
     render_sequence(spec, out, method="catmull-rom", progress=False, scheduler=cluster.scheduler_address)
     watcher.join(timeout=5)
-    assert killed, "the run finished before a worker could be killed"
+    assert killed and killed[0] < len(expected) - 4, f"the kill came too late to test anything: {killed}"
     assert frame_bytes(out) == expected
     leftovers = [path.name for path in out.iterdir() if path.name.startswith(".")]
     assert len(leftovers) <= 1  # at most the killed worker's temporary file, never a partial frame_*.png

@@ -275,3 +275,15 @@ def test_every_example_animates_through_its_keys(path, jeep):
         model = PoseModel.build(spec, jeep, method, ends)
         for index, time in enumerate(spec.key_times):
             np.testing.assert_allclose(inputs.verts_world(float(time)), model.key_verts()[index], atol=1e-6)
+
+
+def test_a_looping_render_shows_the_repeated_key_once(tmp_path):
+    from tweenlab.sequence import read_animation, render_sequence, schedule
+
+    keys = "".join(f"[[keys]]\ntime = {time}\ntranslation = [{x}, 0.0, 0.0]\n" for time, x in ((0, 0.0), (1, 1.0), (2, 0.0)))
+    spec = parse_spec(HEAD + "loop = true\n" + keys, tmp_path / "loop.toml")
+    result = render_sequence(spec, tmp_path / "out", method="catmull-rom", interpolate="pose", fps=4, workers=1,
+                             progress=False, animation="apng")
+    assert len(schedule(spec.key_times, fps=4)) == 9
+    assert len(result.frame_paths) == 8 and result.schedule.times[-1] == pytest.approx(1.75)
+    assert read_animation(result.animation_path) == (8, [250] * 8)

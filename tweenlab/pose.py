@@ -242,6 +242,16 @@ def pose_with_matrices(mesh, matrices: np.ndarray) -> np.ndarray:
     return np.einsum("vij,vj->vi", linear, verts_model) + matrices[mesh.vertex_parts, :3, 3]
 
 
+def loop_frames(frames):
+    """A looping sequence's schedule: the frame at the last key (a repeat of the first) is left out, so the
+    animation file plays on from the last in-between to the first frame without showing one pose twice."""
+    from .sequence import Schedule
+
+    if len(frames) < 2 or not frames.is_key[-1]:
+        return frames
+    return Schedule(frames.times[:-1], frames.is_key[:-1], frames.durations_ms[:-1])
+
+
 @dataclass
 class SequenceAnimation:
     """Everything a frame needs from a spec: ``verts_world(time)`` and ``views[index]`` (a Camera or a FrameView)."""

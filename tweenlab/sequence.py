@@ -364,6 +364,10 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     mesh = load_mesh(spec.model)
     check_model_parts(spec, mesh)
     frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps)
+    if spec.animation.loop:
+        from .pose import loop_frames
+
+        frames = loop_frames(frames)
     from .pose import animate
 
     animation_inputs = animate(spec, mesh, frames.times, method, ends, interpolate, spec.width / spec.height)

@@ -32,6 +32,10 @@ about the x axis through the part's pivot)::
     translation = [0.0, 0.0, 0.0]
     rotations = { frw = 0.0, rrw = 0.0, flw = 0.0, rlw = 0.0 }
 
+The animator's controls (part orientations as axis-angle, Euler angles with a stated order or
+quaternions; part scales and parents; per-key interpolation, easing and holds; camera up/fov and
+light keys; ``loop``; ``video``) are described and parsed in ``tweenlab.spec_keys``.
+
 Every error is a ``SpecError`` (a ``ValueError``) whose message starts with the
 file and names the field, e.g. ``drive.toml: keys[2].time: 1.0 is not after
 keys[1].time = 1.0``.  Parts are checked against the model later
