@@ -113,3 +113,22 @@ def test_bad_scheduler_and_missing_extra_exit_2(tmp_path, capsys, monkeypatch):
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and "[distributed] extra" in error
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+@pytest.mark.slow
+def test_a_sweep_on_the_cluster_gives_the_local_table(tmp_path, cluster):
+    import json
+
+    from tweenlab.sweep import run_sweep
+
+    path = tmp_path / "sweep.toml"
+    path.write_text('[grid]\nspacings = [1.0, 2.0]\nmethods = ["linear", "catmull-rom"]\n'
+                    "[render]\nkeys = 3\nwidth = 160\nheight = 80\n")
+
+    def untimed(folder):
+        rows = json.loads((folder / "table.json").read_text())
+        return [{key: value for key, value in row.items() if key != "interp_seconds"} for row in rows]
+
+    run_sweep(path, tmp_path / "local", workers=1, progress=False)
+    run_sweep(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+    assert untimed(tmp_path / "dask") == untimed(tmp_path / "local") and len(untimed(tmp_path / "local")) == 24
