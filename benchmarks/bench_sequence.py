@@ -71,7 +71,11 @@ def main() -> int:
     print(f"{frames} frames at {args.width}x{args.height}, median of {args.repeats} (includes posing and the GIF)")
     print(f"  local processes (2): {local:7.2f} s  {frames / local:6.2f} frame/s")
     print(f"  dask LocalCluster (2 workers): {dask:7.2f} s  {frames / dask:6.2f} frame/s   (cluster start-up {startup:.1f} s)")
-    print(f"  dask / local = {dask / local:.2f}; Dask overhead per frame = {(dask - local) / frames * 1000:+.1f} ms")
+    print(f"  dask / local = {dask / local:.2f}; Dask overhead per frame = {(dask - local) / frames * 1000:+.1f} ms "
+          f"(with the cluster's start-up, as --scheduler local pays it once per command: "
+          f"{(dask + startup - local) / frames * 1000:+.1f} ms)")
+    print("  NB: the local engine starts its two spawned processes (imports, numba cache load) on every run; "
+          "the cluster's workers were started and warmed once")
     return 0
 
 
