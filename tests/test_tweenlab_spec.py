@@ -160,6 +160,8 @@ BAD_CONTROLS = {
     "camera key fov": (GOOD + "\n[camera]\n[[camera.keys]]\ntime = 0.0\neye = [1.0, 2.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 190.0\n",
                        r"camera\.keys\[0\]\.fov: 190\.0 must be in \(0, 180\)"),
     "video suffix": (GOOD.replace("fps = 10", 'fps = 10\nvideo = "out.avi"'), r"video\.path: 'out\.avi' must end in one of \.mp4"),
+    "video codec for the container": (GOOD.replace("fps = 10", 'fps = 10\nvideo = { path = "a.webm", codec = "h264" }'),
+                                      r"video\.codec: a\.webm: \.webm does not carry h264"),
     "video crf": (GOOD.replace("fps = 10", 'fps = 10\nvideo = { path = "a.mp4", crf = 60 }'), r"video\.crf: must be an integer in 0\.\.51"),
 }
 
@@ -189,5 +191,7 @@ def test_controls_parse():
     animation = spec.animation
     assert animation.rotated_parts == ("rsteer",) and not animation.is_plain
     assert animation.part_keys[1]["rsteer"].quaternion == pytest.approx((np.cos(np.pi / 12), 0.0, np.sin(np.pi / 12), 0.0))
-    assert animation.video.path == "clip.webm" and animation.video.crf == 23
+    from tweenlab.video import DEFAULT_CRF
+
+    assert animation.video.path == "clip.webm" and animation.video.crf == DEFAULT_CRF and animation.video.codec is None
     assert parse_spec(GOOD, "plain.toml").animation.is_plain

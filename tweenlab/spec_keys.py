@@ -110,7 +110,7 @@ class VideoSpec:
 
     path: str
     crf: int = 18
-    codec: str = "h264"
+    codec: str | None = None  # None: the container's (h264 in .mp4/.mkv, vp9 in .webm)
 
 
 @dataclass(frozen=True)
@@ -395,7 +395,13 @@ def _video(checker, value: Any) -> VideoSpec:
     from .video import DEFAULT_CRF
 
     crf = checker.integer(value, "crf", "video", default=DEFAULT_CRF, low=0, high=51)
-    codec = value.get("codec", "h264")
-    if codec not in VIDEO_CODECS:
+    codec = value.get("codec")
+    if codec is not None and codec not in VIDEO_CODECS:
         checker.fail("video.codec", f"{codec!r} is not one of {', '.join(VIDEO_CODECS)}")
+    from .video import VideoError, check_video_path
+
+    try:
+        check_video_path(path, codec)
+    except VideoError as error:
+        checker.fail("video.codec", str(error))
     return VideoSpec(path, crf, codec)
