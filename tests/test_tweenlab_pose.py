@@ -287,3 +287,25 @@ def test_a_looping_render_shows_the_repeated_key_once(tmp_path):
     assert len(schedule(spec.key_times, fps=4)) == 9
     assert len(result.frame_paths) == 8 and result.schedule.times[-1] == pytest.approx(1.75)
     assert read_animation(result.animation_path) == (8, [250] * 8)
+
+
+def test_posed_parts_carry_their_normal_matrices_to_the_renderer(tmp_path, jeep):
+    from tweenlab.pose import FrameView
+    from tweenlab.sequence import render_sequence
+
+    text = two_keys("[keys.parts.rsteer]\naxis = [0.0, 1.0, 0.0]\nangle = 0.0\n[keys.parts.rrw]\nscale = 1.0\n",
+                    "[keys.parts.rsteer]\naxis = [0.0, 1.0, 0.0]\nangle = 90.0\n[keys.parts.rrw]\nscale = [1.0, 2.0, 4.0]\n")
+    spec = parse_spec(text.replace("height = 24\n", 'height = 24\nshading = "phong"\n'), tmp_path / "n.toml")
+    inputs = animate(spec, jeep, np.array([0.0, 1.0]), "linear", "extrapolate", "pose", 2.0)
+    view = inputs.view(1, 1.0)
+    assert isinstance(view, FrameView) and view.light_direction is None
+    normals = view.part_normal_matrices
+    np.testing.assert_allclose(normals[jeep.part_index("rsteer")], rotation_y(90.0)[:3, :3], atol=1e-12)
+    np.testing.assert_allclose(normals[jeep.part_index("rrw")], np.diag([1.0, 0.5, 0.25]), atol=1e-12)  # inverse transpose
+    np.testing.assert_allclose(normals[jeep.part_index("main")], np.eye(3), atol=1e-12)
+    result = render_sequence(spec, tmp_path / "out", method="linear", interpolate="pose", inbetweens=0, workers=1,
+                             progress=False)
+    assert len(result.frame_paths) == 2
+    # vertex interpolation has no part matrices: plain cameras, the model's normals
+    assert not isinstance(animate(spec, jeep, np.array([0.0]), "linear", "extrapolate", "vertices", 2.0).view(0, 0.0),
+                          FrameView)

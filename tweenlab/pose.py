@@ -38,16 +38,20 @@ from .spec_keys import EASES, KeyTiming
 
 @dataclass(frozen=True)
 class FrameView:
-    """What a frame is seen with when the light is keyed: the camera, and the light for that frame."""
+    """What a frame is seen with beyond its camera: the keyed light (None: the settings'), and the parts'
+    normal matrices (P, 3, 3) so gouraud/phong normals turn with posed parts (None: the model's normals)."""
 
     camera: object
-    light_direction: tuple[float, float, float]
-    ambient: float
+    light_direction: tuple[float, float, float] | None = None
+    ambient: float | None = None
+    part_normal_matrices: np.ndarray | None = None
 
     def settings(self, settings):
         """``settings`` with this frame's light (``raster.render.RenderSettings`` is frozen: a copy)."""
         import dataclasses
 
+        if self.light_direction is None:
+            return settings
         return dataclasses.replace(settings, light_direction=self.light_direction, ambient=self.ambient)
 
 
@@ -259,6 +263,17 @@ class SequenceAnimation:
     verts_world: object
     views: list
     key_points: np.ndarray
+    #: ``time -> (P, 3, 3)`` normal matrices of the posed parts (pose interpolation), else None.
+    normal_matrices: object = None
+
+    def view(self, index: int, time: float):
+        """The camera of frame ``index`` (a ``FrameView`` when it carries a light or part normals)."""
+        view = self.views[index]
+        if self.normal_matrices is None:
+            return view
+        if not isinstance(view, FrameView):
+            view = FrameView(view)
+        return FrameView(view.camera, view.light_direction, view.ambient, self.normal_matrices(time))
 
 
 def animate(spec, mesh, times: np.ndarray, method: str, ends: str, interpolate: str, aspect: float) -> SequenceAnimation:
@@ -293,7 +308,12 @@ def animate(spec, mesh, times: np.ndarray, method: str, ends: str, interpolate: 
         directions, ambients = animated_light(spec, times, method, ends)
         views = [FrameView(camera, tuple(map(float, direction)), float(ambient))
                  for camera, direction, ambient in zip(cameras, directions, ambients)]
-    return SequenceAnimation(verts_world, views, key_points)
+    normal_matrices = None
+    if interpolate == "pose" and spec.shading in ("gouraud", "phong"):
+        from raster.transforms import normal_matrices as inverse_transposes
+
+        normal_matrices = lambda time: inverse_transposes(model.part_matrices(time))  # noqa: E731
+    return SequenceAnimation(verts_world, views, key_points, normal_matrices)
 
 
 def animated_cameras(spec, times, method: str, ends: str, points_world: np.ndarray, aspect: float) -> list:

@@ -202,9 +202,10 @@ def _render_chunk(mesh, settings, chunk: list[tuple[int, np.ndarray, object, str
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     renderer = Renderer(mesh, settings)
     for index, verts_world, camera, path in chunk:
-        if hasattr(camera, "light_direction"):  # a tweenlab.pose.FrameView: this frame's light, then its camera
-            renderer.settings, camera = camera.settings(settings), camera.camera
-        save_image(renderer.render(verts_world, camera).color, path)
+        normals = None
+        if hasattr(camera, "light_direction"):  # a tweenlab.pose.FrameView: this frame's light and normals
+            renderer.settings, normals, camera = camera.settings(settings), camera.part_normal_matrices, camera.camera
+        save_image(renderer.render(verts_world, camera, part_normal_matrices=normals).color, path)
     return [index for index, *_ in chunk]
 
 
@@ -379,7 +380,7 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     for index, (time, path) in enumerate(zip(frames.times, paths)):
         if resume and path.is_file():
             continue
-        jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.views[index], path))
+        jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.view(index, float(time)), path))
     if scheduler is not None:
         from .distributed import render_frames_dask
 
