@@ -107,8 +107,9 @@ def warm_worker(mesh, settings) -> int:
 
 
 def render_frames_dask(mesh, settings, jobs, scheduler: str, progress: bool = True, description: str = "frames",
-                       session: DaskSession | None = None) -> None:
-    """Render ``(index, verts_world, camera, path)`` jobs on the cluster at ``scheduler`` (module docstring)."""
+                       session: DaskSession | None = None, workers: int = LOCAL_WORKERS) -> None:
+    """Render ``(index, verts_world, camera, path)`` jobs on the cluster at ``scheduler`` (module docstring);
+    ``workers`` sizes a ``local`` cluster (an existing cluster has the workers it has)."""
     from tqdm import tqdm
 
     from .sequence import _render_chunk
@@ -116,7 +117,7 @@ def render_frames_dask(mesh, settings, jobs, scheduler: str, progress: bool = Tr
     distributed = require_distributed()
     jobs = [(index, verts, camera, str(path)) for index, verts, camera, path in jobs]
     own = session is None
-    session = session or connect(scheduler)
+    session = session or connect(scheduler, workers=workers)
     bar = tqdm(total=len(jobs), desc=f"{description} (dask)", unit="frame", file=sys.stderr, disable=not progress)
     try:
         client = session.client

@@ -384,7 +384,8 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     if scheduler is not None:
         from .distributed import render_frames_dask
 
-        render_frames_dask(mesh, settings, jobs, scheduler, progress=progress, description=f"render {method}")
+        render_frames_dask(mesh, settings, jobs, scheduler, progress=progress, description=f"render {method}",
+                           workers=default_workers() if workers is None else workers)
     else:
         render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
                       progress=progress, description=f"render {method}")

@@ -167,7 +167,7 @@ def run_sweep(path: str | Path, out_dir: str | Path, workers: int = 2, scheduler
             from .distributed import connect, require_distributed
 
             distributed = require_distributed()
-            with connect(scheduler) as session:
+            with connect(scheduler, workers=workers) as session:
                 futures = [session.client.submit(_run_and_store, run, str(runs_dir), pure=False) for run in pending]
                 for future in distributed.as_completed(futures):
                     future.result()

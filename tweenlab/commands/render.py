@@ -26,7 +26,7 @@ def register(subparsers) -> None:
                         help="interpolate vertex positions (the seed) or the pose's numbers (default: the spec's, else vertices)")
     parser.add_argument("--ends", default=None, help="end condition: extrapolate, repeat or periodic (default: the spec's, else extrapolate)")
     parser.add_argument("--animation", choices=("gif", "apng"), default="gif", help="animated output format (default gif)")
-    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores)")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores; with --scheduler local, the LocalCluster's workers)")
     parser.add_argument("--resume", action="store_true", help="keep frames already in --out, render only the missing ones")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder, re-rendering everything")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
