@@ -309,3 +309,11 @@ def test_posed_parts_carry_their_normal_matrices_to_the_renderer(tmp_path, jeep)
     # vertex interpolation has no part matrices: plain cameras, the model's normals
     assert not isinstance(animate(spec, jeep, np.array([0.0]), "linear", "extrapolate", "vertices", 2.0).view(0, 0.0),
                           FrameView)
+
+
+def test_a_per_key_method_the_ends_refuse_names_the_file(jeep):
+    keys = "".join(f"[[keys]]\ntime = {time}\ntranslation = [{x}, 0.0, 0.0]\n" for time, x in ((0, 0.0), (1, 1.0), (2, 0.0)))
+    keys = keys.replace("time = 1\n", 'time = 1\ninterpolation = "natural"\n')
+    spec = parse_spec(HEAD + "loop = true\n" + keys, "natural.toml")
+    with pytest.raises(SpecError, match=r"natural\.toml: keys: ends: method 'natural' sets its own end conditions"):
+        animate(spec, jeep, np.array([0.0]), "linear", "extrapolate", "pose", 2.0)

@@ -15,6 +15,8 @@ camera, the light).  On the interval ``[t_i, t_(i+1)]`` of length ``h_i`` the ke
 * the hold: a key with ``hold = d`` is followed by a copy of itself at ``t_i + d`` and a ``step``
   interval between them; the key's method and easing apply from the copy on.
 
+The sequence's ``ends`` apply to the vector channels; an orientation track takes its end keys'
+orientation as end control points (``RotationTrack``: zero angular acceleration at the ends).
 ``loop = true`` makes every channel periodic (``ends = "periodic"``; times outside the keys wrap; the
 orientation track sees the key before the last and the second key as the neighbours of the ends).
 Otherwise times outside the keys are clamped.
@@ -294,18 +296,27 @@ def animate(spec, mesh, times: np.ndarray, method: str, ends: str, interpolate: 
         cameras = spec_cameras(spec, times, method, ends, key_points, aspect)
         return SequenceAnimation(lambda time: frame_vertices(mesh, track, time, interpolate, part_names), cameras,
                                  key_points)
-    model = PoseModel.build(spec, mesh, method, ends)
-    key_verts = model.key_verts()
-    if interpolate == "vertices":
-        channel = KeyedChannel(spec.key_times, key_verts, animation.key_timing, method, ends, animation.loop)
-        verts_world = lambda time: channel(np.array([time]))[0]  # noqa: E731 (a small closure reads best)
-    else:
-        verts_world = model.verts_world
-    key_points = key_verts.reshape(-1, 3)
-    cameras = animated_cameras(spec, times, method, ends, key_points, aspect)
+    import interp
+
+    from .spec import SpecError
+
+    try:
+        model = PoseModel.build(spec, mesh, method, ends)
+        key_verts = model.key_verts()
+        if interpolate == "vertices":
+            channel = KeyedChannel(spec.key_times, key_verts, animation.key_timing, method, ends, animation.loop)
+            verts_world = lambda time: channel(np.array([time]))[0]  # noqa: E731 (a small closure reads best)
+        else:
+            verts_world = model.verts_world
+        key_points = key_verts.reshape(-1, 3)
+        cameras = animated_cameras(spec, times, method, ends, key_points, aspect)
+        directions = ambients = None
+        if animation.light is not None:
+            directions, ambients = animated_light(spec, times, method, ends)
+    except interp.TrackError as error:  # a per-key method that cannot take these ends (natural with a loop, ...)
+        raise SpecError(f"{spec.source}: keys: {error}") from None
     views = cameras
-    if animation.light is not None:
-        directions, ambients = animated_light(spec, times, method, ends)
+    if directions is not None:
         views = [FrameView(camera, tuple(map(float, direction)), float(ambient))
                  for camera, direction, ambient in zip(cameras, directions, ambients)]
     normal_matrices = None
