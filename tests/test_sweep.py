@@ -73,3 +73,37 @@ def test_sweep_errors_name_file_and_field(tmp_path):
     runs = load_sweep(path)
     assert [run.spacing for run in runs] == [1.0, 2.0, 3.0] and len({run.run for run in runs}) == 3
     assert [run.settings.step for run in runs] == [2.0, 4.0, 6.0] and [run.settings.angle for run in runs] == [30.0, 60.0, 90.0]
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(SWEEP.replace("spacings = [1.0, 2.0, 3.0]", "spacings = [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]"))
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "tweenlab", "sweep", str(path), "--out", str(out), "--jobs", "1", "--quiet"]
+    process = subprocess.Popen(command, env=dict(os.environ), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 300
+    def finished_runs():  # NB: pathlib's glob matches dot files too: leave out the temporary names
+        return {run.name for run in (out / "runs").glob("*.json") if not run.name.startswith(".")}
+
+    while time.monotonic() < deadline and process.poll() is None and not finished_runs():
+        time.sleep(0.005)
+    exited_early = process.poll()
+    process.send_signal(signal.SIGKILL)
+    _, stderr = process.communicate(timeout=60)
+    assert exited_early is None, f"the sweep ended on its own (status {exited_early}): {stderr.decode()[-2000:]}"
+    finished = finished_runs()
+    assert 1 <= len(finished) < 6, f"the kill came too late to interrupt anything: {len(finished)} runs done"
+    assert not (out / "table.csv").exists()
+    stamps = {name: (out / "runs" / name).stat().st_mtime_ns for name in finished}
+    done = subprocess.run(command, env=dict(os.environ), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert f"6 runs ({6 - len(finished)} run now, the rest kept)" in done.stdout
+    assert all((out / "runs" / name).stat().st_mtime_ns == stamp for name, stamp in stamps.items())
+    assert len(json.loads((out / "table.json").read_text())) == 6 * 3 * 6
