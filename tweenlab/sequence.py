@@ -202,7 +202,10 @@ def _render_chunk(mesh, settings, chunk: list[tuple[int, np.ndarray, object, str
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     renderer = Renderer(mesh, settings)
     for index, verts_world, camera, path in chunk:
-        save_image(renderer.render(verts_world, camera).color, path)
+        normals = None
+        if hasattr(camera, "light_direction"):  # a tweenlab.pose.FrameView: this frame's light and normals
+            renderer.settings, normals, camera = camera.settings(settings), camera.part_normal_matrices, camera.camera
+        save_image(renderer.render(verts_world, camera, part_normal_matrices=normals).color, path)
     return [index for index, *_ in chunk]
 
 
@@ -301,16 +304,9 @@ def spec_cameras(spec, times: np.ndarray, method: str, ends: str, points_world: 
     if camera_spec is None:
         return [default_camera(points_world, aspect)] * len(times)
     fov = camera_spec.fov
-    # near/far from the spec, or bracketing the model's bounding sphere (10 % margin) from each eye.
-    low, high = points_world.min(axis=0), points_world.max(axis=0)
-    centre = (low + high) / 2.0
-    radius = float(np.linalg.norm(high - low)) / 2.0 * 1.1
 
     def make(eye, target) -> Camera:
-        eye = np.asarray(eye, float)
-        distance = float(np.linalg.norm(centre - eye))
-        near = camera_spec.near or max(distance - radius, distance * 1e-3, 1e-3)
-        far = camera_spec.far or max(distance + radius, near * 2.0)
+        near, far = camera_limits(camera_spec, points_world, eye)
         return Camera(tuple(map(float, eye)), tuple(map(float, target)), camera_spec.up, fov, near, far)
 
     if not camera_spec.keys:
@@ -326,14 +322,27 @@ def spec_cameras(spec, times: np.ndarray, method: str, ends: str, points_world: 
     return [make(row[:3], row[3:]) for row in sampled]
 
 
+def camera_limits(camera_spec, points_world: np.ndarray, eye) -> tuple[float, float]:
+    """near/far from the spec, or bracketing the model's bounding sphere (10 % margin) from ``eye``."""
+    low, high = points_world.min(axis=0), points_world.max(axis=0)
+    centre = (low + high) / 2.0
+    radius = float(np.linalg.norm(high - low)) / 2.0 * 1.1
+    distance = float(np.linalg.norm(centre - np.asarray(eye, float)))
+    near = camera_spec.near or max(distance - radius, distance * 1e-3, 1e-3)
+    far = camera_spec.far or max(distance + radius, near * 2.0)
+    return near, far
+
+
 def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", interpolate: str = "vertices",
                     ends: str = "extrapolate", inbetweens: int | None = None, fps: float | None = None,
                     resume: bool = False, force: bool = False, workers: int | None = None,
-                    animation: str = "gif", progress: bool = True) -> SequenceResult:
+                    animation: str = "gif", progress: bool = True, scheduler: str | None = None) -> SequenceResult:
     """Render a ``SequenceSpec`` to ``out_dir/frame_NNNN.png`` and ``out_dir/animation.gif`` (or ``.apng``).
 
     Everything that can fail on bad input (the model, its parts, the method, the
-    ends, the camera) is checked before the first file is written.
+    ends, the camera) is checked before the first file is written.  ``scheduler``
+    (``local`` or ``tcp://HOST:PORT``) renders on a Dask cluster (``tweenlab.distributed``)
+    instead of the local worker processes.
     """
     import interp
 
@@ -356,14 +365,13 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     mesh = load_mesh(spec.model)
     check_model_parts(spec, mesh)
     frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps)
-    poses = spec_poses(spec)
-    part_names = spec.part_names
-    if interpolate == "vertices":
-        track = key_tracks_vertices(mesh, poses, spec.key_times, method, ends)
-    else:
-        track = key_tracks_pose(poses, spec.key_times, part_names, method, ends)
-    key_points = np.concatenate([pose_mesh(mesh, pose) for pose in poses])
-    cameras = spec_cameras(spec, frames.times, method, ends, key_points, spec.width / spec.height)
+    if spec.animation.loop:
+        from .pose import loop_frames
+
+        frames = loop_frames(frames)
+    from .pose import animate
+
+    animation_inputs = animate(spec, mesh, frames.times, method, ends, interpolate, spec.width / spec.height)
     settings = render_settings(spec.width, spec.height, spec.shading, spec.ssaa, spec.background)
     out_dir = prepare_output_dir(out_dir, force=force, resume=resume)
 
@@ -372,9 +380,15 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     for index, (time, path) in enumerate(zip(frames.times, paths)):
         if resume and path.is_file():
             continue
-        jobs.append((index, frame_vertices(mesh, track, float(time), interpolate, part_names), cameras[index], path))
-    render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
-                  progress=progress, description=f"render {method}")
+        jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.view(index, float(time)), path))
+    if scheduler is not None:
+        from .distributed import render_frames_dask
+
+        render_frames_dask(mesh, settings, jobs, scheduler, progress=progress, description=f"render {method}",
+                           workers=default_workers() if workers is None else workers)
+    else:
+        render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
+                      progress=progress, description=f"render {method}")
     from imaging import load_image
 
     name, _ = ANIMATION_FORMATS[animation]

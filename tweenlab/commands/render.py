@@ -1,7 +1,10 @@
 """``tweenlab render SPEC``: a keyframe file rendered to numbered PNGs and an animated GIF/APNG."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+
+import numpy as np
 
 
 def register(subparsers) -> None:
@@ -23,13 +26,19 @@ def register(subparsers) -> None:
                         help="interpolate vertex positions (the seed) or the pose's numbers (default: the spec's, else vertices)")
     parser.add_argument("--ends", default=None, help="end condition: extrapolate, repeat or periodic (default: the spec's, else extrapolate)")
     parser.add_argument("--animation", choices=("gif", "apng"), default="gif", help="animated output format (default gif)")
-    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores)")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores; with --scheduler local, the LocalCluster's workers)")
     parser.add_argument("--resume", action="store_true", help="keep frames already in --out, render only the missing ones")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder, re-rendering everything")
     parser.add_argument("--html", action="store_true",
                         help="also write OUT/report.html: the sequence as a player, and the spec that made it")
     parser.add_argument("--html-inline", action="store_true", help="as --html, the frames embedded as data URIs")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--scheduler", default=None,
+                        help="render on Dask: tcp://HOST:8786 (an existing scheduler) or local (a 2-worker LocalCluster); "
+                             "needs the [distributed] extra (default: local worker processes)")
+    parser.add_argument("--video", default=None,
+                        help="also write a video: out.mp4 / out.mkv (H.264 yuv420p) or out.webm (VP9); needs the [video] extra")
+    parser.add_argument("--crf", type=int, default=None, help="video quality: 0 (lossless) .. 51, default 18 (or the spec's)")
     parser.set_defaults(run=run)
 
 
@@ -40,13 +49,19 @@ def run(args) -> int:
     spec = load_spec(Path(args.spec))
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
+    video = _video_request(args, spec)  # checked (and the extra imported) before any frame is rendered
+    if args.scheduler is not None:
+        from ..distributed import check_scheduler, require_distributed
+
+        check_scheduler(args.scheduler)
+        require_distributed()
     result = render_sequence(
         spec, args.out,
         method=args.method or spec.method or "catmull-rom",
         interpolate=args.interpolate or spec.interpolate or "vertices",
         ends=args.ends or spec.ends or "extrapolate",
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
-        workers=args.jobs, animation=args.animation, progress=not args.quiet,
+        workers=args.jobs, animation=args.animation, progress=not args.quiet, scheduler=args.scheduler,
     )
     if args.html or args.html_inline:
         from ..html import write_render_page
@@ -56,4 +71,40 @@ def run(args) -> int:
             "interpolate": args.interpolate or spec.interpolate or "vertices", "ends": args.ends or spec.ends or "extrapolate"})
     print(f"{len(result.frame_paths)} frames in {args.out}: rendered {result.rendered}, kept {result.skipped}; "
           f"animation {result.animation_path} ({result.animation_frames} frames stored)")
+    if video is not None:
+        from ..video import write_video
+
+        path, crf, codec = video
+        if args.fps:
+            fps = args.fps
+        elif args.inbetweens is None and spec.inbetweens is None:
+            fps = spec.fps
+        else:  # in-betweens: the frames' own spacing (uniform when the keys are)
+            fps = 1000.0 / float(np.median(result.schedule.durations_ms))
+        writer = write_video(result.frame_paths, path, fps, crf=crf, codec=codec)
+        if writer.padding_note:
+            print(f"tweenlab render: {writer.padding_note}", file=sys.stderr)
+        print(f"video {path}: {writer.frames} frames at {fps:g} fps ({writer.codec}, crf {crf})")
     return 0
+
+
+def _video_request(args, spec):
+    """(path, crf, codec) of the video to write, or None; raises VideoError (the missing extra, a bad suffix)."""
+    from ..video import DEFAULT_CRF, VideoError, check_video_path, require_av
+
+    spec_video = spec.animation.video
+    if args.video is None and spec_video is None:
+        if args.crf is not None:
+            raise VideoError("--crf: give --video (or video = ... in the spec) too")
+        return None
+    if args.video is not None:
+        path, codec = Path(args.video), None
+    else:
+        path = Path(spec_video.path) if Path(spec_video.path).is_absolute() else Path(args.out) / spec_video.path
+        codec = spec_video.codec
+    crf = args.crf if args.crf is not None else (spec_video.crf if spec_video is not None else DEFAULT_CRF)
+    if not 0 <= crf <= 51:
+        raise VideoError(f"--crf {crf}: must be 0..51")
+    codec, _ = check_video_path(path, codec)
+    require_av()
+    return path, crf, codec
