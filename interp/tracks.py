@@ -60,6 +60,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kernels import BASIS_FRACTIONS, Kernel, fit_power_basis, kernel as _kernel
+from .hermite import check_tangents, interval_tangents
 from .prefilter import bspline_coefficients
 
 METHODS = (
@@ -73,6 +74,7 @@ METHODS = (
     "natural",
     "clamped",
     "kochanek-bartels",
+    "hermite",
 )
 ENDS = ("extrapolate", "repeat", "explicit", "periodic")
 
@@ -399,6 +401,9 @@ class Track:
     * ``kochanek-bartels``: Hermite with tension/continuity/bias tangents per key
       (numbers or one per key); C1 when continuity is 0, C0 otherwise; passes
       the keys.  4 multiply-adds.
+    * ``hermite``: the cubic Hermite with the caller's tangents per unit time,
+      ``tangents=(incoming, outgoing)`` one per key (glTF's CUBICSPLINE; see
+      ``interp.hermite``).  C0, C1 where incoming equals outgoing; passes the keys.
 
     * an ``interp.Kernel`` as ``method`` (for instance ``interp.kernel("keys",
       a=-0.75)``): on uniform times, the kernel's convolution of the
@@ -424,6 +429,7 @@ class Track:
         continuity=0.0,
         bias=0.0,
         slopes=None,
+        tangents=None,
         _kernel_path: bool | None = None,
     ):
         given_kernel = None
@@ -457,6 +463,11 @@ class Track:
             raise TrackError(f"tension/continuity/bias: only method 'kochanek-bartels' takes them, not {method!r}")
         if (slopes is not None) != (method == "clamped"):
             raise TrackError("slopes: give slopes=(start, end) exactly when method='clamped'")
+        if (tangents is not None) != (method == "hermite"):
+            raise TrackError("tangents: give tangents=(incoming, outgoing) exactly when method='hermite'")
+        if method == "hermite" and ends != "extrapolate":
+            raise TrackError(f"ends: method 'hermite' takes its end tangents from tangents=; ends={ends!r} does not apply")
+        self.tangents = None if tangents is None else check_tangents(tangents, key_count, self.values.shape[1:], TrackError)
         if ends == "periodic":
             scale = max(1.0, float(np.max(np.abs(self.values))))
             gap = np.abs(self.values[-1] - self.values[0])
@@ -611,7 +622,9 @@ class Track:
         steps = self.steps
         shape = (-1,) + (1,) * (values.ndim - 1)
         method = self.method
-        if method in ("natural", "clamped", "bspline-interp"):
+        if method == "hermite":
+            leaving, arriving = interval_tangents(steps, *self.tangents)
+        elif method in ("natural", "clamped", "bspline-interp"):
             if method == "natural":
                 slopes = spline_slopes(self.times, values)
             elif method == "clamped":

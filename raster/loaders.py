@@ -20,7 +20,7 @@ from PIL import Image, UnidentifiedImageError
 from .mesh import Material, Mesh, ModelFormatError
 
 #: Suffixes load_model knows, lower case.
-MODEL_SUFFIXES = (".ms3d", ".obj")
+MODEL_SUFFIXES = (".ms3d", ".obj", ".gltf", ".glb")
 
 _WINDOWS_DRIVE = re.compile(r"^[A-Za-z]:")
 
@@ -45,6 +45,10 @@ def load_model(path: str | os.PathLike) -> Mesh:
         return load_ms3d(model_path)
     if suffix == ".obj":
         return load_obj(model_path)
+    if suffix in (".gltf", ".glb"):
+        from .gltf_scene import load_gltf
+
+        return load_gltf(model_path)
     raise ModelFormatError(f"{model_path}: unknown model suffix {model_path.suffix!r}; expected one of {', '.join(MODEL_SUFFIXES)}")
 
 

@@ -1,0 +1,673 @@
+"""glTF 2.0 scenes into our Mesh: nodes, meshes and primitives, materials and images, cameras, skins.
+
+* The scene drawn is ``scene`` (default ``scenes[0]``; a file without scenes: every node that is
+  no node's child).  Node hierarchies must be trees: a node listed as the child of two parents, or
+  a cycle, raises naming ``nodes[i].children``.
+* Each node that holds a mesh becomes one part named after the node (``node{i}`` when unnamed, a
+  ``#i`` suffix when two nodes share a name); its pivot is the node's origin in the scene.  A
+  node whose primitives use several materials becomes ``name``, ``name:material``, ... (a part
+  has one material).  Positions are posed at rest (``mesh.positions`` = the scene at rest, default
+  morph weights and the skins' rest joints), in scene space.
+* Primitives: TRIANGLES, TRIANGLE_STRIP (triangle ``i`` is ``v_i, v_{i+1+i%2}, v_{i+2-i%2}``) and
+  TRIANGLE_FAN (``v_{i+1}, v_{i+2}, v_0``); POINTS and LINES* are skipped with a warning.
+  Without ``indices`` the vertices are taken in order.  Vertices are not merged or dropped.
+* Materials: ``pbrMetallicRoughness.baseColorFactor`` is the diffuse colour;
+  ``baseColorTexture`` gives the image and the UV set (``texCoord``); glTF's UV origin is the
+  image's top-left, so our ``v = 1 - v_gltf``.  NB: our renderer shows the texel itself, not
+  factor x texel.  Samplers: wrap 10497 -> repeat, 33071 -> clamp, 33648 (mirrored) -> repeat with
+  a warning; magFilter 9728 -> nearest, else bilinear; minFilter with mipmaps -> trilinear.  Our
+  render settings hold one wrap and one filter for the whole frame, so ``GltfScene.sampler_modes``
+  reports the first textured material's modes and warns when materials disagree.
+* Images: PNG/JPEG from a bufferView, a data URI or a file beside the model; an image that is
+  missing, refused or undecodable gives a warning and the checker (``texture_missing``).
+"""
+from __future__ import annotations
+
+import io
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, UnidentifiedImageError
+
+from .gltf_container import Document, GltfWarning, decode_data_uri, read_document, read_inside
+from .gltf_pose import apply_matrix, morph, skin, skin_directions, trs_matrix, world_matrices
+from .loaders import checker_texture, image_to_array
+from .mesh import Material, Mesh, ModelFormatError
+
+MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES", 5: "TRIANGLE_STRIP", 6: "TRIANGLE_FAN"}
+WRAP_MODES = {10497: "repeat", 33071: "clamp", 33648: "repeat"}
+#: Largest texture image decoded, in pixels (Pillow's decompression-bomb guard is the other limit).
+MAX_IMAGE_PIXELS = 1 << 26
+
+
+@dataclass
+class GltfNode:
+    name: str
+    translation: np.ndarray
+    rotation: np.ndarray  # (x, y, z, w), glTF's order
+    scale: np.ndarray
+    matrix: np.ndarray | None  # when the file gives a matrix instead of TRS
+    children: list[int]
+    parent: int = -1
+    mesh: int | None = None
+    skin: int | None = None
+    camera: int | None = None
+    weights: np.ndarray | None = None
+
+    def local_matrix(self, translation=None, rotation=None, scale=None) -> np.ndarray:
+        if self.matrix is not None and translation is None and rotation is None and scale is None:
+            return self.matrix
+        return trs_matrix(self.translation if translation is None else translation,
+                          self.rotation if rotation is None else rotation,
+                          self.scale if scale is None else scale)
+
+
+@dataclass
+class Primitive:
+    """One drawn primitive instance: where its vertices sit in the Mesh and what poses them."""
+
+    node: int
+    part: int
+    where: str  # meshes[m].primitives[p]
+    vertex_start: int
+    positions: np.ndarray  # (n, 3) float64, the mesh's own space (before node or skin)
+    normals: np.ndarray | None
+    target_positions: np.ndarray | None  # (K, n, 3)
+    target_normals: np.ndarray | None
+    default_weights: np.ndarray | None  # (K,)
+    joints: np.ndarray | None = None  # (n, I) int64 indices into the skin's joints
+    weights: np.ndarray | None = None  # (n, I) float64, rows sum to 1
+    skin: int | None = None
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.positions.shape[0])
+
+
+@dataclass
+class Skin:
+    name: str
+    joints: list[int]
+    inverse_bind: np.ndarray  # (J, 4, 4)
+
+
+@dataclass
+class CameraInstance:
+    name: str  # the camera's name (or the node's, or cameraN)
+    node: int
+    kind: str  # perspective | orthographic
+    yfov: float = 0.8
+    aspect: float | None = None
+    znear: float = 0.01
+    zfar: float | None = None
+    ymag: float = 1.0
+
+
+@dataclass
+class GltfScene:
+    """Everything the renderer and the animation need from one glTF file."""
+
+    path: Path
+    mesh: Mesh
+    nodes: list[GltfNode]
+    order: list[int]  # scene nodes, each after its parent
+    primitives: list[Primitive]
+    skins: list[Skin]
+    cameras: list[CameraInstance]
+    animations: list = field(default_factory=list)  # gltf_animation.Animation, filled by load_gltf_scene
+    sampler_modes: tuple[str, str] | None = None  # (filter, wrap) of the first textured material
+    document: Document | None = None
+
+    def rest_local_matrices(self) -> np.ndarray:
+        return np.array([node.local_matrix() for node in self.nodes]) if self.nodes else np.zeros((0, 4, 4))
+
+    def pose(self, local_matrices: np.ndarray | None = None, morph_weights: dict | None = None) -> np.ndarray:
+        """``verts_world`` (V, 3) for the given node local matrices (default: rest) and per-node morph weights."""
+        return pose_scene(self, local_matrices, morph_weights)[0]
+
+
+def pose_scene(scene: GltfScene, local_matrices=None, morph_weights=None, want_normals=False):
+    """(verts_world (V, 3), normals_world (V, 3) or None, world matrices (N, 4, 4))."""
+    local = scene.rest_local_matrices() if local_matrices is None else local_matrices
+    parents = [node.parent for node in scene.nodes]
+    world = world_matrices(local, scene.order, parents)
+    verts = np.empty((scene.mesh.vertex_count, 3))
+    normals = np.empty((scene.mesh.vertex_count, 3)) if want_normals else None
+    joint_cache: dict[int, np.ndarray] = {}
+    for primitive in scene.primitives:
+        weights = (morph_weights or {}).get(primitive.node, primitive.default_weights)
+        points = morph(primitive.positions, primitive.target_positions, weights)
+        directions = None
+        if want_normals and primitive.normals is not None:
+            directions = morph(primitive.normals, primitive.target_normals, weights)
+        rows = slice(primitive.vertex_start, primitive.vertex_start + primitive.vertex_count)
+        if primitive.skin is not None:
+            if primitive.skin not in joint_cache:
+                skin_spec = scene.skins[primitive.skin]
+                joint_cache[primitive.skin] = world[skin_spec.joints] @ skin_spec.inverse_bind
+            matrices = joint_cache[primitive.skin]
+            verts[rows] = skin(points, primitive.joints, primitive.weights, matrices)
+            if directions is not None:
+                normals[rows] = skin_directions(directions, primitive.joints, primitive.weights, matrices)
+        else:
+            verts[rows] = apply_matrix(world[primitive.node], points)
+            if directions is not None:
+                linear = np.linalg.inv(world[primitive.node][:3, :3]).T
+                moved = directions @ linear.T
+                # Keep each normal's length (unit in a valid file): exact when the node only translates.
+                ratio = np.linalg.norm(directions, axis=1, keepdims=True) / np.maximum(
+                    np.linalg.norm(moved, axis=1, keepdims=True), 1e-300)
+                normals[rows] = moved * ratio
+        if directions is None and want_normals:
+            normals[rows] = np.nan
+    return verts, normals, world
+
+
+# ------------------------------------------------------------------------ nodes
+
+
+def _read_nodes(document: Document) -> list[GltfNode]:
+    nodes = []
+    for index, spec in enumerate(document.array("nodes")):
+        where = f"nodes[{index}]"
+        name = document.get(spec, "name", where, str, "") or f"node{index}"
+        matrix = document.numbers(spec, "matrix", where, 16, None)
+        if matrix is not None:
+            matrix = matrix.reshape(4, 4).T  # column-major in the file
+            if any(key in spec for key in ("translation", "rotation", "scale")):
+                raise document.error(where, "has both matrix and translation/rotation/scale")
+        translation = document.numbers(spec, "translation", where, 3, np.zeros(3))
+        rotation = document.numbers(spec, "rotation", where, 4, np.array([0.0, 0.0, 0.0, 1.0]))
+        scale = document.numbers(spec, "scale", where, 3, np.ones(3))
+        if np.linalg.norm(rotation) == 0:
+            raise document.error(f"{where}.rotation", "zero-length quaternion")
+        children = document.get(spec, "children", where, list, [])
+        for position, child in enumerate(children):
+            if not isinstance(child, int) or isinstance(child, bool) or not 0 <= child < len(document.array("nodes")):
+                raise document.error(f"{where}.children[{position}]", f"node index {child!r} out of range")
+        weights = document.get(spec, "weights", where, list, None)
+        nodes.append(GltfNode(
+            name=name, translation=translation, rotation=rotation, scale=scale, matrix=matrix,
+            children=list(children),
+            mesh=document.index(spec, "mesh", where, "meshes", None),
+            skin=document.index(spec, "skin", where, "skins", None),
+            camera=document.index(spec, "camera", where, "cameras", None),
+            weights=None if weights is None else _finite_list(document, weights, f"{where}.weights"),
+        ))
+    for index, node in enumerate(nodes):
+        for child in node.children:
+            if nodes[child].parent >= 0 or child == index:
+                raise document.error(f"nodes[{index}].children",
+                                     f"node {child} already has parent {nodes[child].parent if child != index else index} "
+                                     f"(node hierarchies must be trees)")
+            nodes[child].parent = index
+    # Duplicate names get the node index appended, so parts stay addressable by name.
+    seen: dict[str, int] = {}
+    for node in nodes:
+        seen[node.name] = seen.get(node.name, 0) + 1
+    for index, node in enumerate(nodes):
+        if seen[node.name] > 1:
+            node.name = f"{node.name}#{index}"
+    return nodes
+
+
+def _finite_list(document: Document, values, where: str) -> np.ndarray:
+    if not isinstance(values, list) or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values
+    ):
+        raise document.error(where, "expected an array of finite numbers")
+    return np.asarray(values, dtype=np.float64)
+
+
+def _scene_roots(document: Document, nodes: list[GltfNode]) -> list[int]:
+    scenes = document.array("scenes")
+    if not scenes:
+        return [index for index, node in enumerate(nodes) if node.parent < 0]
+    scene_index = document.index(document.json, "scene", "", "scenes", 0)
+    where = f"scenes[{scene_index}]"
+    roots = document.get(scenes[scene_index], "nodes", where, list, [])
+    for position, root in enumerate(roots):
+        if not isinstance(root, int) or isinstance(root, bool) or not 0 <= root < len(nodes):
+            raise document.error(f"{where}.nodes[{position}]", f"node index {root!r} out of range")
+        if nodes[root].parent >= 0:
+            raise document.error(f"{where}.nodes[{position}]", f"node {root} is not a root (its parent is {nodes[root].parent})")
+    return list(roots)
+
+
+def _traversal(document: Document, nodes: list[GltfNode], roots: list[int]) -> list[int]:
+    """Every node below ``roots``, each after its parent; a cycle (a loop with no root) cannot be reached
+    from a root because every node has one parent, so it is found by walking parents."""
+    for index in range(len(nodes)):
+        seen, current = set(), index
+        while current >= 0:
+            if current in seen:
+                raise document.error(f"nodes[{current}].children", "the node hierarchy has a cycle")
+            seen.add(current)
+            current = nodes[current].parent
+    order, stack = [], list(reversed(roots))
+    while stack:
+        node = stack.pop()
+        order.append(node)
+        stack.extend(reversed(nodes[node].children))
+    return order
+
+
+# ------------------------------------------------------------------------ materials and images
+
+
+def _read_image(document: Document, index: int) -> tuple[np.ndarray, bool, str]:
+    """(image, missing, texture_file) for images[index]."""
+    where = f"images[{index}]"
+    spec = document.array("images")[index]
+    uri = document.get(spec, "uri", where, str, None)
+    name = document.get(spec, "name", where, str, "")
+    label = name or (uri if uri and not uri.startswith("data:") else "") or where
+    data = None
+    if uri is not None:
+        data = decode_data_uri(document, uri, f"{where}.uri")
+        if data is None:
+            data = read_inside(document.path, uri, f"{where}.uri", document.asset_folders)
+    elif "bufferView" in spec:
+        view = document.index(spec, "bufferView", where, "bufferViews")
+        data = bytes(document.buffer_view_bytes(view)[0])
+    else:
+        raise document.error(where, "has neither uri nor bufferView")
+    if data is None:
+        warnings.warn(f"{document.path}: {where}: image {label!r} missing or refused; using a checker fallback",
+                      GltfWarning, stacklevel=4)
+        return checker_texture(), True, label
+    try:
+        with Image.open(io.BytesIO(data)) as image:
+            if image.width * image.height > MAX_IMAGE_PIXELS:
+                raise ValueError(f"{image.width}x{image.height} is over {MAX_IMAGE_PIXELS} pixels")
+            image.load()
+            return image_to_array(image), False, label
+    except (OSError, UnidentifiedImageError, ValueError, Image.DecompressionBombError, SyntaxError) as error:
+        warnings.warn(f"{document.path}: {where}: cannot decode image {label!r} ({error}); using a checker fallback",
+                      GltfWarning, stacklevel=4)
+        return checker_texture(), True, label
+
+
+def _read_materials(document: Document):
+    """(materials, texCoord set per material, (filter, wrap) per material or None)."""
+    materials, uv_sets, modes = [], [], []
+    images: dict[int, tuple] = {}
+    for index, spec in enumerate(document.array("materials")):
+        where = f"materials[{index}]"
+        name = document.get(spec, "name", where, str, "") or f"material{index}"
+        pbr = document.get(spec, "pbrMetallicRoughness", where, dict, {})
+        factor = document.numbers(pbr, "baseColorFactor", f"{where}.pbrMetallicRoughness", 4, np.ones(4))
+        material = Material(name=name, diffuse=factor.astype(np.float32))
+        was_missing = _restore_extras(document, material, spec, where)
+        uv_set, mode = 0, None
+        info = document.get(pbr, "baseColorTexture", f"{where}.pbrMetallicRoughness", dict, None)
+        if info is not None:
+            info_where = f"{where}.pbrMetallicRoughness.baseColorTexture"
+            texture_index = document.index(info, "index", info_where, "textures")
+            uv_set = document.get(info, "texCoord", info_where, int, 0)
+            texture = document.array("textures")[texture_index]
+            texture_where = f"textures[{texture_index}]"
+            source = document.index(texture, "source", texture_where, "images", None)
+            mode = _sampler_mode(document, document.index(texture, "sampler", texture_where, "samplers", None))
+            if source is None:
+                warnings.warn(f"{document.path}: {texture_where} has no source image (an extension?); untextured",
+                              GltfWarning, stacklevel=3)
+            else:
+                if source not in images:
+                    images[source] = _read_image(document, source)
+                image, missing, label = images[source]
+                missing = missing or was_missing
+                material.texture, material.texture_missing, material.texture_file = image, missing, label
+        materials.append(material)
+        uv_sets.append(uv_set)
+        modes.append(mode)
+    return materials, uv_sets, modes
+
+
+def _restore_extras(document: Document, material: Material, spec: dict, where: str) -> bool:
+    """Our own material fields, as ``save_gltf`` keeps them in ``extras.tweenlab`` (other files have none);
+    True when the written material's texture was the missing-texture checker."""
+    extras = spec.get("extras")
+    ours = extras.get("tweenlab") if isinstance(extras, dict) else None
+    if not isinstance(ours, dict):
+        return False
+    where = f"{where}.extras.tweenlab"
+    for key in ("ambient", "specular", "emissive"):
+        value = document.numbers(ours, key, where, 4, None)
+        if value is not None:
+            setattr(material, key, value.astype(np.float32))
+    for key, kind in (("shininess", float), ("transparency", float), ("alphamap_file", str), ("mode", int)):
+        value = document.get(ours, key, where, kind, None)
+        if value is not None:
+            setattr(material, key, value)
+    return bool(document.get(ours, "texture_missing", where, bool, False))
+
+
+def _sampler_mode(document: Document, index: int | None) -> tuple[str, str]:
+    if index is None:
+        return "trilinear", "repeat"
+    where = f"samplers[{index}]"
+    spec = document.array("samplers")[index]
+    wraps = []
+    for key in ("wrapS", "wrapT"):
+        value = document.get(spec, key, where, int, 10497)
+        if value not in WRAP_MODES:
+            raise document.error(f"{where}.{key}", f"unknown wrap mode {value}; known {sorted(WRAP_MODES)}")
+        if value == 33648:
+            warnings.warn(f"{document.path}: {where}.{key}: MIRRORED_REPEAT is drawn as repeat", GltfWarning, stacklevel=4)
+        wraps.append(WRAP_MODES[value])
+    mag = document.get(spec, "magFilter", where, int, 9729)
+    minify = document.get(spec, "minFilter", where, int, 9987)
+    if mag == 9728:
+        texture_filter = "nearest"
+    elif minify in (9984, 9985, 9986, 9987):
+        texture_filter = "trilinear"
+    else:
+        texture_filter = "bilinear"
+    return texture_filter, "clamp" if "clamp" in wraps else "repeat"
+
+
+# ------------------------------------------------------------------------ primitives
+
+
+def _triangles(document: Document, mode: int, indices: np.ndarray, where: str) -> np.ndarray:
+    if mode == 4:
+        usable = len(indices) - len(indices) % 3
+        return indices[:usable].reshape(-1, 3)
+    count = len(indices) - 2
+    if count < 1:
+        return np.zeros((0, 3), np.int64)
+    i = np.arange(count)
+    if mode == 5:
+        return np.stack([indices[i], indices[i + 1 + i % 2], indices[i + 2 - i % 2]], axis=1)
+    return np.stack([indices[i + 1], indices[i + 2], np.full(count, indices[0])], axis=1)
+
+
+def _attribute(document: Document, attributes: dict, name: str, where: str, count: int | None, shapes, kinds="f"):
+    index = document.index(attributes, name, f"{where}.attributes", "accessors", None)
+    if index is None:
+        return None
+    values = document.accessor(index, f"{where}.attributes.{name}")
+    if values.shape[1:] not in shapes:
+        raise document.error(f"accessors[{index}].type", f"{name} must be {' or '.join(map(str, shapes))}-shaped, found {values.shape[1:]}")
+    if values.dtype.kind not in kinds:
+        raise document.error(f"accessors[{index}].componentType", f"{name} cannot be {values.dtype}")
+    if count is not None and len(values) != count:
+        raise document.error(f"accessors[{index}].count", f"{name} has {len(values)} elements, POSITION has {count}")
+    if values.dtype.kind == "f" and not np.all(np.isfinite(values)):
+        raise document.error(f"accessors[{index}]", f"{name} holds non-finite values")
+    return values
+
+
+def _read_skins(document: Document, nodes: list[GltfNode]) -> list[Skin]:
+    skins = []
+    for index, spec in enumerate(document.array("skins")):
+        where = f"skins[{index}]"
+        joints = document.get(spec, "joints", where, list)
+        if not joints:
+            raise document.error(f"{where}.joints", "must list at least one joint")
+        for position, joint in enumerate(joints):
+            if not isinstance(joint, int) or isinstance(joint, bool) or not 0 <= joint < len(nodes):
+                raise document.error(f"{where}.joints[{position}]", f"node index {joint!r} out of range")
+        accessor = document.index(spec, "inverseBindMatrices", where, "accessors", None)
+        if accessor is None:
+            inverse = np.repeat(np.eye(4)[None], len(joints), axis=0)
+        else:
+            inverse = document.accessor(accessor, f"{where}.inverseBindMatrices").astype(np.float64)
+            if inverse.shape != (len(joints), 4, 4):
+                raise document.error(f"accessors[{accessor}]", f"inverseBindMatrices must be {len(joints)} MAT4, found {inverse.shape}")
+            if not np.all(np.isfinite(inverse)):
+                raise document.error(f"accessors[{accessor}]", "inverseBindMatrices hold non-finite values")
+        skins.append(Skin(name=document.get(spec, "name", where, str, "") or f"skin{index}", joints=list(joints),
+                          inverse_bind=inverse))
+    return skins
+
+
+def _read_primitive(document, node_index, node, mesh_index, prim_index, spec, skins, uv_sets):
+    where = f"meshes[{mesh_index}].primitives[{prim_index}]"
+    attributes = document.get(spec, "attributes", where, dict)
+    position_index = document.index(attributes, "POSITION", f"{where}.attributes", "accessors", None)
+    if position_index is None:
+        warnings.warn(f"{document.path}: {where} has no POSITION; skipped", GltfWarning, stacklevel=4)
+        return None
+    positions = _attribute(document, attributes, "POSITION", where, None, [(3,)]).astype(np.float64)
+    count = len(positions)
+    normals = _attribute(document, attributes, "NORMAL", where, count, [(3,)])
+    material = document.index(spec, "material", where, "materials", None)
+    uv_set = uv_sets[material] if material is not None else 0
+    uvs = _attribute(document, attributes, f"TEXCOORD_{uv_set}", where, count, [(2,)], "fiu")
+    if uvs is not None and uvs.dtype.kind != "f":
+        raise document.error(f"{where}.attributes.TEXCOORD_{uv_set}", "integer UVs must be normalized")
+    index_accessor = document.index(spec, "indices", where, "accessors", None)
+    if index_accessor is None:
+        indices = np.arange(count, dtype=np.int64)
+    else:
+        indices = document.accessor(index_accessor, f"{where}.indices")
+        if indices.ndim != 1 or indices.dtype.kind != "u":
+            raise document.error(f"accessors[{index_accessor}]", "indices must be SCALAR unsigned integers")
+        indices = indices.astype(np.int64)
+        if len(indices) and int(indices.max()) >= count:
+            bad = int(np.argmax(indices >= count))
+            raise document.error(f"accessors[{index_accessor}]", f"index [{bad}] = {int(indices[bad])} is past POSITION's count {count}")
+    mode = document.get(spec, "mode", where, int, 4)
+    triangles = _triangles(document, mode, indices, where)
+    targets_spec = document.get(spec, "targets", where, list, [])
+    target_positions, target_normals = [], []
+    for target_index, target in enumerate(targets_spec):
+        target_where = f"{where}.targets[{target_index}]"
+        if not isinstance(target, dict):
+            raise document.error(target_where, "expected an object")
+        delta = _attribute(document, {"attributes": target}["attributes"], "POSITION", target_where, count, [(3,)], "fi")
+        target_positions.append(np.zeros((count, 3)) if delta is None else delta.astype(np.float64))
+        delta_n = _attribute(document, target, "NORMAL", target_where, count, [(3,)], "fi")
+        target_normals.append(np.zeros((count, 3)) if delta_n is None else delta_n.astype(np.float64))
+    default_weights = None
+    if targets_spec:
+        mesh_spec = document.array("meshes")[mesh_index]
+        mesh_weights = mesh_spec.get("weights")
+        weights = node.weights if node.weights is not None else (
+            _finite_list(document, mesh_weights, f"meshes[{mesh_index}].weights") if mesh_weights is not None else None)
+        default_weights = np.zeros(len(targets_spec)) if weights is None else np.resize(weights, len(targets_spec))
+        if weights is not None and len(weights) != len(targets_spec):
+            raise document.error(f"meshes[{mesh_index}].weights", f"{len(weights)} weights for {len(targets_spec)} targets")
+    primitive = Primitive(
+        node=node_index, part=-1, where=where, vertex_start=0, positions=positions,
+        normals=None if normals is None else normals.astype(np.float64),
+        target_positions=np.array(target_positions) if targets_spec else None,
+        target_normals=np.array(target_normals) if targets_spec else None,
+        default_weights=default_weights,
+    )
+    if node.skin is not None and "JOINTS_0" in attributes:
+        joint_sets, weight_sets = [], []
+        for set_index in range(8):
+            joints = _attribute(document, attributes, f"JOINTS_{set_index}", where, count, [(4,)], "u")
+            weights = _attribute(document, attributes, f"WEIGHTS_{set_index}", where, count, [(4,)], "fu")
+            if joints is None and weights is None:
+                break
+            if joints is None or weights is None:
+                raise document.error(f"{where}.attributes", f"JOINTS_{set_index} and WEIGHTS_{set_index} must come together")
+            if weights.dtype.kind == "u":
+                raise document.error(f"{where}.attributes.WEIGHTS_{set_index}", "integer weights must be normalized")
+            joint_sets.append(joints.astype(np.int64))
+            weight_sets.append(weights.astype(np.float64))
+        joints = np.concatenate(joint_sets, axis=1)
+        weights = np.concatenate(weight_sets, axis=1)
+        joint_count = len(skins[node.skin].joints)
+        if np.any(joints >= joint_count):
+            raise document.error(f"{where}.attributes.JOINTS_0", f"a joint index is past skins[{node.skin}]'s {joint_count} joints")
+        if np.any(weights < 0):
+            raise document.error(f"{where}.attributes.WEIGHTS_0", "negative skin weight")
+        total = weights.sum(axis=1, keepdims=True)
+        weights = np.where(total > 0, weights / np.where(total > 0, total, 1.0), 0.0)
+        # A vertex with no weight at all follows its first joint rather than collapsing to the origin.
+        weights[total[:, 0] <= 0, 0] = 1.0
+        primitive.joints, primitive.weights, primitive.skin = joints, weights, node.skin
+    corner_uvs = np.zeros((len(triangles), 3, 2), np.float32)
+    if uvs is not None:
+        uv = uvs.astype(np.float32)
+        corner_uvs = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1)[triangles].astype(np.float32)
+    return primitive, triangles, corner_uvs, material, mode
+
+
+def load_gltf_scene(path, asset_folders=()) -> GltfScene:
+    """Read a .gltf or .glb file into a GltfScene (``scene.mesh`` is the rest-pose Mesh)."""
+    from .gltf_animation import read_animations
+
+    document = read_document(path, asset_folders)
+    nodes = _read_nodes(document)
+    roots = _scene_roots(document, nodes)
+    order = _traversal(document, nodes, roots)
+    skins = _read_skins(document, nodes)
+    materials, uv_sets, modes = _read_materials(document)
+    primitives, triangle_blocks, uv_blocks, triangle_parts = [], [], [], []
+    part_names, part_materials, part_nodes = [], [], []
+    part_of: dict[tuple[int, int | None], int] = {}
+    cameras: list[CameraInstance] = []
+    vertex_start = 0
+    for node_index in order:
+        node = nodes[node_index]
+        if node.camera is not None:
+            cameras.append(_camera(document, node.camera, node_index, node))
+        if node.mesh is None:
+            continue
+        mesh_spec = document.array("meshes")[node.mesh]
+        prims = document.get(mesh_spec, "primitives", f"meshes[{node.mesh}]", list)
+        for prim_index, spec in enumerate(prims):
+            if not isinstance(spec, dict):
+                raise document.error(f"meshes[{node.mesh}].primitives[{prim_index}]", "expected an object")
+            mode = document.get(spec, "mode", f"meshes[{node.mesh}].primitives[{prim_index}]", int, 4)
+            if mode not in (4, 5, 6):
+                warnings.warn(f"{document.path}: meshes[{node.mesh}].primitives[{prim_index}]: mode {mode} "
+                              f"({MODE_NAMES.get(mode, 'unknown')}) is not triangles; skipped", GltfWarning, stacklevel=2)
+                continue
+            result = _read_primitive(document, node_index, node, node.mesh, prim_index, spec, skins, uv_sets)
+            if result is None:
+                continue
+            primitive, triangles, corner_uvs, material, _ = result
+            key = (node_index, material)
+            if key not in part_of:
+                name = node.name if node_index not in part_nodes else (
+                    f"{node.name}:{materials[material].name if material is not None else 'default'}")
+                part_of[key] = len(part_names)
+                part_names.append(name)
+                part_materials.append(-1 if material is None else material)
+                part_nodes.append(node_index)
+            primitive.part = part_of[key]
+            primitive.vertex_start = vertex_start
+            vertex_start += primitive.vertex_count
+            primitives.append(primitive)
+            triangle_blocks.append(triangles + primitive.vertex_start)
+            uv_blocks.append(corner_uvs)
+            triangle_parts.append(np.full(len(triangles), primitive.part, np.int32))
+    vertex_count = vertex_start
+    if vertex_count == 0:
+        raise document.error("meshes", "the scene draws no triangle primitive")
+    placeholder = Mesh(
+        positions=np.zeros((vertex_count, 3)), triangles=np.concatenate(triangle_blocks).astype(np.int32),
+        corner_uvs=np.concatenate(uv_blocks), corner_normals=np.zeros((0, 3, 3), np.float32),
+        triangle_parts=np.concatenate(triangle_parts), vertex_parts=np.zeros(vertex_count, np.int32),
+        part_names=part_names, part_pivots=np.zeros((len(part_names), 3)),
+        part_materials=np.asarray(part_materials, np.int32), materials=materials, source=str(document.path),
+        file_vertex_count=vertex_count,
+    )
+    for primitive in primitives:
+        placeholder.vertex_parts[primitive.vertex_start:primitive.vertex_start + primitive.vertex_count] = primitive.part
+    scene = GltfScene(path=document.path, mesh=placeholder, nodes=nodes, order=order, primitives=primitives,
+                      skins=skins, cameras=cameras, document=document)
+    verts_world, normals_world, world = pose_scene(scene, want_normals=True)
+    if not np.all(np.isfinite(verts_world)):
+        raise document.error("nodes", "the posed positions are not finite (a node matrix or skin overflows)")
+    placeholder.positions = verts_world
+    placeholder.part_pivots = np.array([world[node][:3, 3] for node in part_nodes]).reshape(-1, 3)
+    placeholder.corner_normals = corner_normals(verts_world, normals_world, placeholder.triangles)
+    textured = [mode for mode, material in zip(modes, materials) if mode is not None and material.texture is not None]
+    if textured:
+        scene.sampler_modes = textured[0]
+        if len(set(textured)) > 1:
+            warnings.warn(f"{document.path}: materials use different sampler modes {sorted(set(textured))}; "
+                          f"the renderer uses one for the frame: {textured[0]}", GltfWarning, stacklevel=2)
+    scene.animations = read_animations(document, nodes, primitives)
+    return scene
+
+
+def corner_normals(verts_world: np.ndarray, normals_world: np.ndarray | None, triangles: np.ndarray) -> np.ndarray:
+    """(T, 3, 3) float32: the file's normals per corner, or the face normal where a primitive has none."""
+    corners = verts_world[triangles]
+    face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    face /= np.maximum(np.linalg.norm(face, axis=1, keepdims=True), 1e-300)
+    result = np.repeat(face[:, None, :], 3, axis=1)
+    if normals_world is not None:
+        given = normals_world[triangles]
+        known = np.isfinite(given).all(axis=2)
+        result[known] = given[known]
+    return result.astype(np.float32)
+
+
+def _camera(document: Document, camera_index: int, node_index: int, node: GltfNode) -> CameraInstance:
+    where = f"cameras[{camera_index}]"
+    spec = document.array("cameras")[camera_index]
+    kind = document.get(spec, "type", where, str)
+    name = document.get(spec, "name", where, str, "") or node.name or f"camera{camera_index}"
+    if kind == "perspective":
+        p = document.get(spec, "perspective", where, dict)
+        return CameraInstance(name=name, node=node_index, kind=kind,
+                              yfov=document.get(p, "yfov", f"{where}.perspective", float),
+                              aspect=document.get(p, "aspectRatio", f"{where}.perspective", float, None),
+                              znear=document.get(p, "znear", f"{where}.perspective", float),
+                              zfar=document.get(p, "zfar", f"{where}.perspective", float, None))
+    if kind == "orthographic":
+        o = document.get(spec, "orthographic", where, dict)
+        return CameraInstance(name=name, node=node_index, kind=kind, ymag=document.get(o, "ymag", f"{where}.orthographic", float),
+                              znear=document.get(o, "znear", f"{where}.orthographic", float),
+                              zfar=document.get(o, "zfar", f"{where}.orthographic", float))
+    raise document.error(f"{where}.type", f"expected 'perspective' or 'orthographic', found {kind!r}")
+
+
+def scene_camera(scene: GltfScene, which: str, world: np.ndarray | None = None, points_world: np.ndarray | None = None):
+    """Our ``Camera`` for the file's camera named ``which`` (camera or node name) or its index.
+
+    glTF cameras look down their node's -z with +y up.  The target is put on that axis at the
+    distance of the points' centre (or 1), so the view is exactly the file's.
+    """
+    from .camera import Camera
+
+    chosen = None
+    if which.strip().lstrip("-").isdigit():
+        index = int(which)
+        if not 0 <= index < len(scene.cameras):
+            raise ModelFormatError(f"{scene.path}: camera index {index} out of range ({len(scene.cameras)} cameras in the scene)")
+        chosen = scene.cameras[index]
+    else:
+        for camera in scene.cameras:
+            if which in (camera.name, scene.nodes[camera.node].name):
+                chosen = camera
+                break
+    if chosen is None:
+        names = ", ".join(camera.name for camera in scene.cameras) or "none"
+        raise ModelFormatError(f"{scene.path}: no camera {which!r}; cameras are {names}")
+    if world is None:
+        world = world_matrices(scene.rest_local_matrices(), scene.order, [n.parent for n in scene.nodes])
+    matrix = world[chosen.node]
+    eye = matrix[:3, 3]
+    forward = -matrix[:3, 2] / max(np.linalg.norm(matrix[:3, 2]), 1e-300)
+    up = matrix[:3, 1] / max(np.linalg.norm(matrix[:3, 1]), 1e-300)
+    distance = 1.0
+    if points_world is not None and len(points_world):
+        along = float(np.dot(points_world.mean(axis=0) - eye, forward))
+        distance = along if along > 1e-6 else 1.0
+    extent = float(np.ptp(points_world, axis=0).max()) if points_world is not None and len(points_world) else 1.0
+    far = chosen.zfar if chosen.zfar else (distance + extent) * 4.0
+    target = tuple(float(v) for v in eye + forward * distance)
+    if chosen.kind == "perspective":
+        return Camera(eye=tuple(map(float, eye)), target=target, up=tuple(map(float, up)), fov_y_deg=math.degrees(chosen.yfov),
+                      near=chosen.znear, far=far)
+    return Camera(eye=tuple(map(float, eye)), target=target, up=tuple(map(float, up)), near=chosen.znear, far=far,
+                  projection="orthographic", ortho_height=2.0 * chosen.ymag)
+
+
+def load_gltf(path, asset_folders=()) -> Mesh:
+    """The rest-pose Mesh of a .gltf/.glb file (see ``load_gltf_scene`` for nodes, animations, cameras)."""
+    return load_gltf_scene(path, asset_folders).mesh
