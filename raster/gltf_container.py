@@ -320,14 +320,14 @@ def read_inside(model_path: Path, uri: str, what: str, asset_folders=(), cap: in
     NB: mirrors the path rule helper 9 writes in raster/loaders.py; the lead unifies them.
     """
     relative = urllib.parse.unquote(uri)
-    folders = [model_path.parent, *map(Path, asset_folders)]
+    roots = [folder.resolve() for folder in [model_path.parent, *map(Path, asset_folders)]]
     candidate = None
-    for folder in folders:
-        root = folder.resolve()
-        resolved = (root / relative).resolve()
-        if resolved == root or root not in resolved.parents:
+    for base in roots:
+        resolved = (base / relative).resolve()
+        if not any(root in resolved.parents for root in roots):
             continue
-        candidate = resolved
+        if candidate is None or resolved.exists():
+            candidate = resolved
         if resolved.exists():
             break
     if candidate is None:
