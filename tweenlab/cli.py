@@ -15,7 +15,7 @@ import sys
 from . import __version__
 
 #: Subcommand modules under tweenlab.commands, in the order ``--help`` lists them.
-COMMANDS = ("experiment", "render", "render_model", "resize", "compare_upscale", "plot")
+COMMANDS = ("experiment", "render", "render_model", "resize", "compare_upscale", "plot", "info")
 
 EXIT_BAD_INPUT = 2
 

@@ -39,7 +39,8 @@ def register(subparsers) -> None:
     parser.add_argument("--width", type=int, default=784, help="image width in pixels (default 784)")
     parser.add_argument("--height", type=int, default=364, help="image height in pixels (default 364)")
     parser.add_argument("--camera", default=None,
-                        help="'eye=X,Y,Z target=X,Y,Z up=0,1,0 fov=35 near=N far=F' (fields not given: the framing camera's)")
+                        help="'eye=X,Y,Z target=X,Y,Z up=0,1,0 fov=35 near=N far=F' (fields not given: the framing camera's), "
+                             "or gltf:NAME|INDEX for a camera in a glTF file")
     parser.add_argument("--shading", choices=("none", "flat", "gouraud", "phong"), default="none",
                         help="lighting (default none: texture only)")
     parser.add_argument("--texture-filter", choices=("nearest", "bilinear", "trilinear"), default="bilinear",
@@ -53,6 +54,9 @@ def register(subparsers) -> None:
     parser.add_argument("--cull-backfaces", action="store_true", help="skip triangles facing away from the camera")
     parser.add_argument("--time", type=int, default=0, metavar="N",
                         help="render the frame N more times and print median_frame_ms (compilation excluded)")
+    # glTF (issue 11): the file's own animation and cameras.
+    parser.add_argument("--animation", default=None, metavar="NAME|INDEX", help="glTF: pose the model by this animation")
+    parser.add_argument("--at", type=float, default=None, metavar="SECONDS", help="glTF: the animation time (default its start)")
     parser.add_argument("--depth-out", default=None, metavar="DEPTH.png",
                         help="also write the depth buffer as a 16-bit grey PNG (0 near, 65535 far/background)")
     parser.set_defaults(run=run)
@@ -79,17 +83,23 @@ def run(args) -> int:
     if args.model is None:
         from raster.jeep import default_jeep_path, load_default_jeep
 
-        mesh, model_name = load_default_jeep(), f"embedded jeep ({default_jeep_path().name})"
+        mesh, model_name, scene = load_default_jeep(), f"embedded jeep ({default_jeep_path().name})", None
+        if args.animation is not None or args.at is not None:
+            raise RenderModelError("--animation/--at: the embedded jeep has no animation; give a glTF MODEL")
     else:
-        from raster.loaders import load_model
+        from tweenlab.gltf_model import load_posed
 
-        mesh, model_name = load_model(args.model), str(args.model)
+        (mesh, scene), model_name = load_posed(args.model, args.animation, args.at), str(args.model)
     settings = RenderSettings(width=args.width, height=args.height, shading=args.shading,
                               texture_filter=args.texture_filter, texture_wrap=args.texture_wrap, ssaa=args.ssaa,
                               background=background, cull_backfaces=args.cull_backfaces)
     verts_world = pose_vertices(mesh, rotations, translation)
     camera = default_camera(verts_world, args.width / args.height)
-    if args.camera:
+    from tweenlab.gltf_model import file_camera
+
+    if (from_file := file_camera(scene, args.camera, verts_world)) is not None:  # --camera gltf:NAME|INDEX
+        camera = from_file
+    elif args.camera:
         camera = parse_camera(args.camera, base=camera)
     normals = normal_matrices(part_matrices(mesh, rotations, translation)) if args.shading in ("gouraud", "phong") else None
 

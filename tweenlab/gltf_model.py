@@ -1,0 +1,57 @@
+"""The command line's glTF hooks: ``--animation NAME|INDEX --at SECONDS`` and ``--camera gltf:NAME|INDEX``.
+
+Kept here so that the commands gain one call each (render-model, render).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+GLTF_SUFFIXES = (".gltf", ".glb")
+CAMERA_PREFIX = "gltf:"
+
+
+class GltfOptionError(ValueError):
+    """A glTF option given for a model that cannot take it, or a bad time."""
+
+
+def is_gltf(path) -> bool:
+    return path is not None and Path(path).suffix.lower() in GLTF_SUFFIXES
+
+
+def load_posed(path, animation: str | None, at: float | None):
+    """(mesh posed at ``at`` seconds of ``animation`` (rest pose without one), the GltfScene or None).
+
+    Non-glTF models load as before; asking them for an animation is an error naming the option.
+    """
+    from raster.loaders import load_model
+
+    if not is_gltf(path):
+        if animation is not None or at is not None:
+            raise GltfOptionError(f"--animation/--at: {path} is not a glTF model (.gltf/.glb); only glTF files carry animations")
+        return load_model(path), None
+    from raster.gltf import animated_mesh, find_animation, load_gltf_scene
+
+    scene = load_gltf_scene(path)
+    if animation is None:
+        if at is not None:
+            raise GltfOptionError("--at: give --animation NAME|INDEX as well")
+        return scene.mesh, scene
+    chosen = find_animation(scene, animation)
+    t = chosen.start if at is None else at
+    if not math.isfinite(t):
+        raise GltfOptionError(f"--at {at}: must be a finite number of seconds")
+    return animated_mesh(scene, chosen, t), scene
+
+
+def file_camera(scene, text: str | None, verts_world: np.ndarray):
+    """The file's camera when ``text`` is ``gltf:NAME|INDEX``; None for any other text (parsed as before)."""
+    if not text or not text.startswith(CAMERA_PREFIX):
+        return None
+    if scene is None:
+        raise GltfOptionError(f"--camera {text!r}: only a glTF model has cameras of its own")
+    from raster.gltf import scene_camera
+
+    return scene_camera(scene, text[len(CAMERA_PREFIX):], points_world=verts_world)
