@@ -91,8 +91,8 @@ class Document:
 
     path: Path
     json: dict
-    buffers: list[bytes] = field(default_factory=list)
-    glb_bin: bytes | None = None
+    buffers: list[memoryview] = field(default_factory=list)
+    glb_bin: memoryview | None = None
     asset_folders: tuple[Path, ...] = ()
     _accessor_cache: dict = field(default_factory=dict)
 
@@ -386,7 +386,7 @@ def _parse_glb(path: Path, data: bytes) -> tuple[bytes, bytes | None]:
         start, end = position + 8, position + 8 + chunk_length
         if end > length:
             raise ModelFormatError(f"{path}: GLB chunk {len(chunks)} at byte {position}: length {chunk_length} runs past the end ({length} bytes)")
-        chunks.append((chunk_type, data[start:end]))
+        chunks.append((chunk_type, memoryview(data)[start:end]))  # no copy of the binary chunk
         position = end
     if not chunks or chunks[0][0] != CHUNK_JSON:
         raise ModelFormatError(f"{path}: GLB chunk 0: the first chunk must be JSON")
@@ -403,7 +403,8 @@ def read_document(path: str | os.PathLike, asset_folders=()) -> Document:
         raise ModelFormatError(f"{path}: cannot read the model: {error}") from None
     glb_bin = None
     if data[:4] == b"glTF":
-        json_bytes, glb_bin = _parse_glb(path, data)
+        json_view, glb_bin = _parse_glb(path, data)
+        json_bytes = bytes(json_view)
     else:
         json_bytes = data
     try:
@@ -436,7 +437,7 @@ def read_document(path: str | os.PathLike, asset_folders=()) -> Document:
                     raise document.error(f"{where}.uri", f"buffer file {uri!r} is missing or refused (see the warning)")
         if length < 1 or length > len(content):
             raise document.error(f"{where}.byteLength", f"{length} bytes, but the data holds {len(content)}")
-        document.buffers.append(bytes(content[:length]) if length < len(content) else bytes(content))
+        document.buffers.append(memoryview(content)[:length])
     return document
 
 

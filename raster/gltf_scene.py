@@ -135,7 +135,8 @@ def pose_scene(scene: GltfScene, local_matrices=None, morph_weights=None, want_n
     parents = [node.parent for node in scene.nodes]
     world = world_matrices(local, scene.order, parents)
     verts = np.empty((scene.mesh.vertex_count, 3))
-    normals = np.empty((scene.mesh.vertex_count, 3)) if want_normals else None
+    normals = np.empty((scene.mesh.vertex_count, 3), np.float32) if want_normals else None
+    identity = np.eye(4)
     joint_cache: dict[int, np.ndarray] = {}
     for primitive in scene.primitives:
         weights = (morph_weights or {}).get(primitive.node, primitive.default_weights)
@@ -152,9 +153,16 @@ def pose_scene(scene: GltfScene, local_matrices=None, morph_weights=None, want_n
             verts[rows] = skin(points, primitive.joints, primitive.weights, matrices)
             if directions is not None:
                 normals[rows] = skin_directions(directions, primitive.joints, primitive.weights, matrices)
+        elif np.array_equal(world[primitive.node], identity):
+            verts[rows] = points  # the common static file: nothing to multiply
+            if directions is not None:
+                normals[rows] = directions
         else:
             verts[rows] = apply_matrix(world[primitive.node], points)
-            if directions is not None:
+            if directions is not None and np.array_equal(world[primitive.node][:3, :3], identity[:3, :3]):
+                normals[rows] = directions  # a translated node: normals as given
+            elif directions is not None:
+                directions = np.asarray(directions, np.float64)
                 linear = np.linalg.inv(world[primitive.node][:3, :3]).T
                 moved = directions @ linear.T
                 # Keep each normal's length (unit in a valid file): exact when the node only translates.
@@ -443,15 +451,15 @@ def _read_primitive(document, node_index, node, mesh_index, prim_index, spec, sk
         raise document.error(f"{where}.attributes.TEXCOORD_{uv_set}", "integer UVs must be normalized")
     index_accessor = document.index(spec, "indices", where, "accessors", None)
     if index_accessor is None:
-        indices = np.arange(count, dtype=np.int64)
+        indices = np.arange(count, dtype=np.int32)
     else:
         indices = document.accessor(index_accessor, f"{where}.indices")
         if indices.ndim != 1 or indices.dtype.kind != "u":
             raise document.error(f"accessors[{index_accessor}]", "indices must be SCALAR unsigned integers")
-        indices = indices.astype(np.int64)
         if len(indices) and int(indices.max()) >= count:
             bad = int(np.argmax(indices >= count))
             raise document.error(f"accessors[{index_accessor}]", f"index [{bad}] = {int(indices[bad])} is past POSITION's count {count}")
+        indices = indices.astype(np.int32)  # < count, which fits: the file holds count positions
     mode = document.get(spec, "mode", where, int, 4)
     triangles = _triangles(document, mode, indices, where)
     targets_spec = document.get(spec, "targets", where, list, [])
@@ -475,7 +483,7 @@ def _read_primitive(document, node_index, node, mesh_index, prim_index, spec, sk
             raise document.error(f"meshes[{mesh_index}].weights", f"{len(weights)} weights for {len(targets_spec)} targets")
     primitive = Primitive(
         node=node_index, part=-1, where=where, vertex_start=0, positions=positions,
-        normals=None if normals is None else normals.astype(np.float64),
+        normals=normals,
         target_positions=np.array(target_positions) if targets_spec else None,
         target_normals=np.array(target_normals) if targets_spec else None,
         default_weights=default_weights,
@@ -505,10 +513,13 @@ def _read_primitive(document, node_index, node, mesh_index, prim_index, spec, sk
         # A vertex with no weight at all follows its first joint rather than collapsing to the origin.
         weights[total[:, 0] <= 0, 0] = 1.0
         primitive.joints, primitive.weights, primitive.skin = joints, weights, node.skin
-    corner_uvs = np.zeros((len(triangles), 3, 2), np.float32)
-    if uvs is not None:
-        uv = uvs.astype(np.float32)
-        corner_uvs = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1)[triangles].astype(np.float32)
+    if uvs is None:
+        corner_uvs = np.zeros((len(triangles), 3, 2), np.float32)
+    else:
+        flipped = np.empty((count, 2), np.float32)
+        flipped[:, 0] = uvs[:, 0]
+        flipped[:, 1] = 1.0 - uvs[:, 1].astype(np.float32)  # glTF's v runs down the image, ours up
+        corner_uvs = np.take(flipped, triangles.reshape(-1), axis=0).reshape(-1, 3, 2)
     return primitive, triangles, corner_uvs, material, mode
 
 
@@ -559,14 +570,15 @@ def load_gltf_scene(path, asset_folders=()) -> GltfScene:
             primitive.vertex_start = vertex_start
             vertex_start += primitive.vertex_count
             primitives.append(primitive)
-            triangle_blocks.append(triangles + primitive.vertex_start)
+            triangle_blocks.append(triangles + primitive.vertex_start if primitive.vertex_start else triangles)
             uv_blocks.append(corner_uvs)
             triangle_parts.append(np.full(len(triangles), primitive.part, np.int32))
     vertex_count = vertex_start
     if vertex_count == 0:
         raise document.error("meshes", "the scene draws no triangle primitive")
     placeholder = Mesh(
-        positions=np.zeros((vertex_count, 3)), triangles=np.concatenate(triangle_blocks).astype(np.int32),
+        positions=np.zeros((vertex_count, 3)), triangles=np.ascontiguousarray(
+            triangle_blocks[0] if len(triangle_blocks) == 1 else np.concatenate(triangle_blocks), np.int32),
         corner_uvs=np.concatenate(uv_blocks), corner_normals=np.zeros((0, 3, 3), np.float32),
         triangle_parts=np.concatenate(triangle_parts), vertex_parts=np.zeros(vertex_count, np.int32),
         part_names=part_names, part_pivots=np.zeros((len(part_names), 3)),
@@ -595,15 +607,22 @@ def load_gltf_scene(path, asset_folders=()) -> GltfScene:
 
 def corner_normals(verts_world: np.ndarray, normals_world: np.ndarray | None, triangles: np.ndarray) -> np.ndarray:
     """(T, 3, 3) float32: the file's normals per corner, or the face normal where a primitive has none."""
-    corners = verts_world[triangles]
+    if normals_world is not None:
+        # np.take along axis 0 is the fast gather (fancy indexing with a 2-D index array is not).
+        result = np.take(normals_world.astype(np.float32, copy=False), triangles.reshape(-1), axis=0).reshape(-1, 3, 3)
+        vertex_known = np.isfinite(normals_world).all(axis=1)
+        if vertex_known.all():
+            return result
+        faceless = np.flatnonzero(~vertex_known[triangles].all(axis=1))
+    else:
+        result = np.empty((len(triangles), 3, 3), np.float32)
+        faceless = np.arange(len(triangles))
+    # Triangles with a corner the file gives no normal for: the face normal at all three corners.
+    corners = verts_world[triangles[faceless]]
     face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     face /= np.maximum(np.linalg.norm(face, axis=1, keepdims=True), 1e-300)
-    result = np.repeat(face[:, None, :], 3, axis=1)
-    if normals_world is not None:
-        given = normals_world[triangles]
-        known = np.isfinite(given).all(axis=2)
-        result[known] = given[known]
-    return result.astype(np.float32)
+    result[faceless] = face[:, None, :]
+    return result
 
 
 def _camera(document: Document, camera_index: int, node_index: int, node: GltfNode) -> CameraInstance:
