@@ -28,7 +28,8 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--model", help="model file (.ms3d/.obj) with parts frw rrw flw rlw; default: the embedded jeep "
                                         "(the seed's is ../shared/assets/psionic-jeep/jeep1.ms3d)")
-    parser.add_argument("--keys", type=int, default=3, help="number of keys, equally spaced in time (default 3)")
+    parser.add_argument("--keys", type=int, default=None,
+                        help="number of keys, equally spaced in time (default 3; with --animation: the file's keys)")
     parser.add_argument("--inbetweens", type=int, default=3, help="in-betweens per key interval, at t = q/(n+1) (default 3)")
     parser.add_argument("--angle", type=float, default=30.0, help="degrees every wheel turns per key interval, rolling forward (default 30)")
     parser.add_argument("--step", type=float, default=2.0, help="units the model moves towards -z (its front) per key interval (default 2)")
@@ -48,6 +49,13 @@ def register(subparsers) -> None:
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder")
     parser.add_argument("--report", action="store_true", help="also write DIR/report.md with plots and a plain reading")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    # Issue 11: the experiment on a glTF model's own animation, and the jeep's motion as glTF.
+    parser.add_argument("--animation", default=None, metavar="NAME|INDEX",
+                        help="with a glTF --model: in-between this animation of the file (see tweenlab.animation_experiment)")
+    parser.add_argument("--keep-every", type=int, default=None, metavar="K",
+                        help="with --animation: keep every K-th of the file's key times (default 1); or give --keys N")
+    parser.add_argument("--export-gltf", default=None, metavar="FILE.glb",
+                        help="write the experiment's motion as a glTF animation of the model and stop")
     parser.set_defaults(run=run)
 
 
@@ -59,15 +67,30 @@ def run(args) -> int:
 
     started = time.perf_counter()
     settings = ExperimentSettings(
-        model=args.model, keys=args.keys, inbetweens=args.inbetweens, angle=args.angle, step=args.step,
+        model=args.model, keys=3 if args.keys is None else args.keys, inbetweens=args.inbetweens, angle=args.angle, step=args.step,
         width=args.width, height=args.height, ssaa=args.ssaa, shading=args.shading, camera=args.camera,
         methods=tuple(args.methods), ends=args.ends, pose_method=args.pose_method, fps=args.fps,
     )
     settings.validate()
+    if args.export_gltf is not None:
+        from ..animation_experiment import export_jeep_motion
+
+        print(f"wrote {export_jeep_motion(args.export_gltf, settings)} (animation 'drive', one key interval = 1 s)")
+        return 0
     out_dir = Path(args.out)
     # Refuse a non-empty folder before any work, and create nothing until the experiment has run.
     prepare_output_dir(out_dir, force=args.force, create=False)
-    result = run_experiment(settings, progress=not args.quiet)
+    if args.animation is not None or args.keep_every is not None:
+        from ..animation_experiment import AnimationSettings, run_animation_experiment
+
+        if args.report:
+            from ..experiment import ExperimentError
+
+            raise ExperimentError("--report: the written reading is about the jeep's wheels; not for --animation")
+        choice = AnimationSettings(args.animation if args.animation is not None else "0", args.keep_every, args.keys)
+        result = run_animation_experiment(settings, choice, progress=not args.quiet)
+    else:
+        result = run_experiment(settings, progress=not args.quiet)
     prepare_output_dir(out_dir, force=True)
     paths = write_outputs(result, out_dir, progress=not args.quiet)
     if args.report:
