@@ -32,8 +32,11 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..sequence import SequenceError, render_sequence
+    from ..gltf_render import render_animation_spec
     from ..spec import load_spec
 
+    if (done := render_animation_spec(args)) is not None:  # a spec naming a glTF model's animation (issue 11)
+        return done
     spec = load_spec(Path(args.spec))
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")

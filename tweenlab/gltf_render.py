@@ -1,0 +1,148 @@
+"""``tweenlab render SPEC`` for a glTF model's own animation: a spec with ``animation = "NAME"``.
+
+    model = "walker.glb"       # a .gltf/.glb, relative to this file
+    animation = "walk"         # its name, or its index as a string
+    fps = 24                   # frames per second (``--fps`` overrides)
+    start = 0.0                # optional time range (seconds; default the animation's)
+    end = 1.2
+    width = 784
+    height = 364
+    shading = "none"
+    ssaa = 1
+    background = [0, 0, 0]
+    camera = "gltf:Camera"     # optional: a camera in the file, or a table {eye, target, up, fov, near, far}
+
+Frames are the file's animation evaluated at ``start + k / fps`` up to ``end`` (nothing is
+interpolated by us: the samplers are).  Without a camera, one fixed camera frames the
+animation's bounding box over its whole range.  Such a spec has no ``[[keys]]``.
+``render_animation_spec`` is the hook ``tweenlab render`` calls first; it returns None for every
+other spec, which then goes to ``tweenlab.spec`` as before.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+FIELDS = {"model", "animation", "fps", "start", "end", "width", "height", "shading", "ssaa", "background", "camera",
+          "title"}
+CAMERA_FIELDS = {"eye", "target", "up", "fov", "near", "far"}
+MAX_SIDE = 8192
+MAX_FRAMES = 100_000
+
+
+class AnimationSpecError(ValueError):
+    """A glTF animation spec that cannot be rendered: the message names the file and the field."""
+
+
+def _number(source, document, name, default, low=None):
+    value = document.get(name, default)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (
+            low is not None and value < low):
+        raise AnimationSpecError(f"{source}: {name}: {value!r} must be a finite number" + (f" >= {low}" if low is not None else ""))
+    return float(value)
+
+
+def _triple(source, value, name):
+    if not isinstance(value, list) or len(value) != 3 or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+        raise AnimationSpecError(f"{source}: {name}: {value!r} must be three finite numbers")
+    return tuple(float(v) for v in value)
+
+
+def render_animation_spec(args):
+    """Render ``args.spec`` when it names a glTF animation; None when it is an ordinary keyframe spec."""
+    source = Path(args.spec)
+    try:
+        document = tomllib.loads(source.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError, OSError):
+        return None  # tweenlab.spec reports these in its own words
+    if "animation" not in document:
+        return None
+    return _render(source, document, args)
+
+
+def _render(source: Path, document: dict, args) -> int:
+    from imaging import load_image
+    from raster.camera import Camera, default_camera
+    from raster.gltf import find_animation, load_gltf_scene, pose_at, scene_camera
+
+    from .gltf_model import CAMERA_PREFIX, is_gltf
+    from .sequence import (ANIMATION_FORMATS, FRAME_PATTERN, default_workers, prepare_output_dir, render_frames,
+                           render_settings, write_animation)
+
+    unknown = sorted(set(document) - FIELDS)
+    if unknown:
+        raise AnimationSpecError(f"{source}: {unknown[0]}: unknown field for a glTF animation spec; known: {', '.join(sorted(FIELDS))}")
+    model = document.get("model")
+    if not isinstance(model, str) or not is_gltf(model):
+        raise AnimationSpecError(f"{source}: model: {model!r} must name a .gltf/.glb file when animation is given")
+    model_path = Path(model).expanduser()
+    if not model_path.is_absolute():
+        model_path = source.parent / model_path
+    which = document["animation"]
+    if not isinstance(which, (str, int)) or isinstance(which, bool):
+        raise AnimationSpecError(f"{source}: animation: {which!r} must be a name or an index")
+    if getattr(args, "inbetweens", None) is not None or getattr(args, "method", None) or getattr(args, "interpolate", None):
+        raise AnimationSpecError(f"{source}: animation: the file's own samplers give every frame; "
+                                 "--inbetweens/--method/--interpolate do not apply (use --fps)")
+    fps = args.fps if getattr(args, "fps", None) is not None else _number(source, document, "fps", 24.0, low=1e-6)
+    if not (math.isfinite(fps) and fps > 0):
+        raise AnimationSpecError(f"--fps {fps!r}: must be a positive number")
+    width, height = (int(_number(source, document, name, default, low=1)) for name, default in (("width", 784), ("height", 364)))
+    if width > MAX_SIDE or height > MAX_SIDE:
+        raise AnimationSpecError(f"{source}: width/height: {width}x{height} is over {MAX_SIDE}")
+    shading = document.get("shading", "none")
+    ssaa = int(_number(source, document, "ssaa", 1, low=1))
+    background = document.get("background")
+    if background is not None:
+        background = tuple(int(v) for v in _triple(source, background, "background"))
+
+    scene = load_gltf_scene(model_path)
+    animation = find_animation(scene, which)
+    start = _number(source, document, "start", animation.start)
+    end = _number(source, document, "end", animation.end)
+    if not end >= start:
+        raise AnimationSpecError(f"{source}: end: {end} is before start {start}")
+    count = int(math.floor((end - start) * fps + 1e-9)) + 1
+    if count > MAX_FRAMES:
+        raise AnimationSpecError(f"{source}: fps: {count} frames from {start} to {end} s is over {MAX_FRAMES}")
+    times = start + np.arange(count) / fps
+    frames_world = [pose_at(scene, animation, float(t)) for t in times]
+    sweep = np.concatenate([pose_at(scene, animation, float(t)) for t in np.linspace(start, end, 17)] + frames_world[:1])
+    aspect = width / height
+    camera_value = document.get("camera")
+    if camera_value is None:
+        camera = default_camera(sweep, aspect)
+    elif isinstance(camera_value, str) and camera_value.startswith(CAMERA_PREFIX):
+        camera = scene_camera(scene, camera_value[len(CAMERA_PREFIX):], points_world=sweep)
+    elif isinstance(camera_value, dict):
+        unknown = sorted(set(camera_value) - CAMERA_FIELDS)
+        if unknown:
+            raise AnimationSpecError(f"{source}: camera.{unknown[0]}: unknown field; known: {', '.join(sorted(CAMERA_FIELDS))}")
+        base = default_camera(sweep, aspect)
+        camera = Camera(
+            eye=_triple(source, camera_value["eye"], "camera.eye") if "eye" in camera_value else base.eye,
+            target=_triple(source, camera_value["target"], "camera.target") if "target" in camera_value else base.target,
+            up=_triple(source, camera_value["up"], "camera.up") if "up" in camera_value else base.up,
+            fov_y_deg=_number(source, camera_value, "fov", base.fov_y_deg, low=1e-3),
+            near=_number(source, camera_value, "near", base.near, low=0), far=_number(source, camera_value, "far", base.far, low=0))
+    else:
+        raise AnimationSpecError(f"{source}: camera: {camera_value!r} must be 'gltf:NAME' or a table with eye, target, ...")
+    settings = render_settings(width, height, shading, ssaa, background)
+    out_dir = prepare_output_dir(args.out, force=args.force, resume=args.resume)
+    paths = [out_dir / FRAME_PATTERN.format(index) for index in range(count)]
+    jobs = [(index, verts, camera, path) for index, (verts, path) in enumerate(zip(frames_world, paths))
+            if not (args.resume and path.is_file())]
+    render_frames(scene.mesh, settings, jobs, workers=default_workers() if args.jobs is None else args.jobs,
+                  progress=not args.quiet, description=f"render {animation.name}")
+    name, _ = ANIMATION_FORMATS[args.animation]
+    durations = np.full(count, 1000.0 / fps)
+    stored = write_animation([load_image(path) for path in paths], out_dir / name, durations)
+    print(f"{count} frames of {model_path.name} animation {animation.name!r} ({start:g} .. {end:g} s at {fps:g} fps) in "
+          f"{args.out}: rendered {len(jobs)}, kept {count - len(jobs)}; animation {out_dir / name} ({stored} frames stored)")
+    return 0
