@@ -630,8 +630,21 @@ def _camera(document: Document, camera_index: int, node_index: int, node: GltfNo
     spec = document.array("cameras")[camera_index]
     kind = document.get(spec, "type", where, str)
     name = document.get(spec, "name", where, str, "") or node.name or f"camera{camera_index}"
+    def positive(obj, key, sub, default=...):
+        value = document.get(obj, key, f"{where}.{sub}", float) if default is ... else document.get(obj, key, f"{where}.{sub}", float, default)
+        if value is not None and not value > 0:
+            raise document.error(f"{where}.{sub}.{key}", f"must be > 0, found {value}")
+        return value
+
     if kind == "perspective":
         p = document.get(spec, "perspective", where, dict)
+        positive(p, "znear", "perspective")
+        positive(p, "zfar", "perspective", None)
+        positive(p, "aspectRatio", "perspective", None)
+        if not 0 < positive(p, "yfov", "perspective") < math.pi:
+            raise document.error(f"{where}.perspective.yfov", f"must be between 0 and pi radians, found {p['yfov']}")
+        if p.get("zfar") is not None and not p["zfar"] > p["znear"]:
+            raise document.error(f"{where}.perspective.zfar", f"must be beyond znear {p['znear']}, found {p['zfar']}")
         return CameraInstance(name=name, node=node_index, kind=kind,
                               yfov=document.get(p, "yfov", f"{where}.perspective", float),
                               aspect=document.get(p, "aspectRatio", f"{where}.perspective", float, None),
@@ -639,6 +652,10 @@ def _camera(document: Document, camera_index: int, node_index: int, node: GltfNo
                               zfar=document.get(p, "zfar", f"{where}.perspective", float, None))
     if kind == "orthographic":
         o = document.get(spec, "orthographic", where, dict)
+        positive(o, "ymag", "orthographic")
+        positive(o, "zfar", "orthographic")
+        if not document.get(o, "znear", f"{where}.orthographic", float) >= 0 or not o["zfar"] > o["znear"]:
+            raise document.error(f"{where}.orthographic.znear", f"must be 0 <= znear < zfar, found {o['znear']}, {o['zfar']}")
         return CameraInstance(name=name, node=node_index, kind=kind, ymag=document.get(o, "ymag", f"{where}.orthographic", float),
                               znear=document.get(o, "znear", f"{where}.orthographic", float),
                               zfar=document.get(o, "zfar", f"{where}.orthographic", float))
@@ -680,6 +697,15 @@ def scene_camera(scene: GltfScene, which: str, world: np.ndarray | None = None, 
     extent = float(np.ptp(points_world, axis=0).max()) if points_world is not None and len(points_world) else 1.0
     far = chosen.zfar if chosen.zfar else (distance + extent) * 4.0
     target = tuple(float(v) for v in eye + forward * distance)
+    try:
+        return _our_camera(chosen, eye, target, up, far)
+    except ValueError as error:  # a camera node placed where no view can be built (a degenerate or huge matrix)
+        raise ModelFormatError(f"{scene.path}: nodes[{chosen.node}] (camera {chosen.name!r}): {error}") from None
+
+
+def _our_camera(chosen: CameraInstance, eye, target, up, far):
+    from .camera import Camera
+
     if chosen.kind == "perspective":
         return Camera(eye=tuple(map(float, eye)), target=target, up=tuple(map(float, up)), fov_y_deg=math.degrees(chosen.yfov),
                       near=chosen.znear, far=far)

@@ -80,13 +80,46 @@ def test_a_clip_comes_back_as_the_animation_written(tmp_path):
 
 
 def _small_file() -> bytes:
+    """A small file touching most of the loader: texture, sparse accessor, morph target, skin, camera, animation."""
+    import io
+
+    from PIL import Image
+
     raw = RawGltf()
-    quad_strip(raw, "a")
-    raw.add("scenes", {"nodes": [0]})
+    stream = io.BytesIO()
+    Image.new("RGB", (2, 2), (10, 200, 30)).save(stream, format="PNG")
+    raw.add("images", {"bufferView": raw.view(stream.getvalue()), "mimeType": "image/png"})
+    raw.add("samplers", {"magFilter": 9728, "wrapS": 33071})
+    raw.add("textures", {"source": 0, "sampler": 0})
+    raw.add("materials", {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "baseColorFactor": [1, 1, 1, 1]}})
+    quad_strip(raw, "a", material=0)
+    primitive = raw.json["meshes"][0]["primitives"][0]
+    rows = raw.view(struct.pack("<BB", 1, 3))
+    deltas = raw.view(np.array([[0, 0, 1], [0, 0, 2]], np.float32).tobytes())
+    raw.json["accessors"].append({"componentType": 5126, "count": 4, "type": "VEC3", "sparse": {
+        "count": 2, "indices": {"bufferView": rows, "componentType": 5121}, "values": {"bufferView": deltas}}})
+    primitive["targets"] = [{"POSITION": len(raw.json["accessors"]) - 1}]
+    primitive["attributes"]["JOINTS_0"] = raw.accessor(np.zeros((4, 4), np.uint8), 5121, "VEC4")
+    primitive["attributes"]["WEIGHTS_0"] = raw.accessor(np.tile([255, 0, 0, 0], (4, 1)).astype(np.uint8), 5121, "VEC4",
+                                                        normalized=True)
+    raw.json["nodes"][0]["skin"] = 0
+    raw.add("nodes", {"name": "bone", "children": [2]})
+    raw.add("nodes", {"name": "tip", "translation": [0, 1, 0]})
+    raw.add("skins", {"joints": [1, 2], "inverseBindMatrices": raw.accessor(np.array([np.eye(4)] * 2, np.float32), 5126, "MAT4")})
+    raw.add("cameras", {"type": "perspective", "perspective": {"yfov": 0.7, "znear": 0.1}})
+    raw.add("nodes", {"name": "eye", "camera": 0, "translation": [0, 0, 3]})
+    raw.add("scenes", {"nodes": [0, 1, 3]})
     times = raw.accessor(np.array([0.0, 1.0], np.float32), 5126, "SCALAR")
     moves = raw.accessor(np.array([[0, 0, 0], [1, 2, 3]], np.float32), 5126, "VEC3")
-    raw.add("animations", {"samplers": [{"input": times, "output": moves}],
-                           "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]})
+    turns = raw.accessor(np.array([[0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0],
+                                   [0, 0, 0, 0], [0, 0, 0.7, 0.7], [0, 0, 0, 0]], np.float32), 5126, "VEC4")
+    weights = raw.accessor(np.array([0.0, 1.0], np.float32), 5126, "SCALAR")
+    raw.add("animations", {"samplers": [{"input": times, "output": moves}, {"input": times, "output": turns,
+                                                                            "interpolation": "CUBICSPLINE"},
+                                        {"input": times, "output": weights, "interpolation": "STEP"}],
+                           "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}},
+                                        {"sampler": 1, "target": {"node": 2, "path": "rotation"}},
+                                        {"sampler": 2, "target": {"node": 0, "path": "weights"}}]})
     return raw.glb_bytes()
 
 
@@ -96,14 +129,27 @@ DOCUMENT = json.loads(GLB[20:20 + JSON_LENGTH])
 
 
 def _load_only_model_errors(path):
+    from raster.gltf_scene import scene_camera
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
             scene = load_gltf_scene(path)
             for animation in scene.animations:
                 pose_at(scene, animation, 0.5)
+            for index in range(len(scene.cameras)):
+                scene_camera(scene, str(index), points_world=scene.mesh.positions)
         except ModelFormatError:
             pass
+
+
+def test_the_fuzzed_file_is_valid_to_start_with(tmp_path):
+    path = tmp_path / "small.glb"
+    path.write_bytes(GLB)
+    scene = load_gltf_scene(path)
+    assert scene.mesh.triangle_count == 2 and len(scene.animations[0].channels) == 3 and len(scene.cameras) == 1
+    np.testing.assert_allclose(pose_at(scene, scene.animations[0], 1.0)[3] - pose_at(scene, scene.animations[0], 0.0)[3],
+                               [1, 2, 5], atol=1e-6)  # moved by the bone and lifted by the morph's sparse delta
 
 
 @settings(suppress_health_check=[HealthCheck.function_scoped_fixture], max_examples=80)
