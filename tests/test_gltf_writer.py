@@ -45,9 +45,9 @@ def test_the_jeep_through_glTF_renders_the_same_image(tmp_path):
     before = render(jeep, camera, settings).color.astype(int)
     after = render(again, camera, settings).color.astype(int)
     assert before.std() > 10  # a real picture, not a blank frame
-    # Positions differ by float32 rounding only: a pixel centre exactly on an edge may flip; allow 0.2 % of pixels.
-    differing = np.any(before != after, axis=2)
-    assert differing.mean() <= 0.002
+    # Positions differ by float32 rounding of (position - pivot) only (< 1e-6 here), far below a pixel's
+    # fixed-point step: the frames are identical (deterministic, no randomness in the renderer).
+    np.testing.assert_array_equal(before, after)
 
 
 def test_a_clip_comes_back_as_the_animation_written(tmp_path):

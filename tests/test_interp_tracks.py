@@ -48,6 +48,11 @@ def make(method, times, values, ends="extrapolate", **extra):
     if method == "kochanek-bartels":
         extra.setdefault("tension", 0.3)
         extra.setdefault("bias", -0.2)
+    if method == "hermite" and "tangents" not in extra:
+        # Given tangents (glTF's CUBICSPLINE): here the three-point slopes, different on each side of a key.
+        slopes = np.gradient(np.asarray(values, float), np.asarray(times, float), axis=0) if len(times) > 2 else \
+            np.repeat((np.asarray(values[1:2], float) - values[:1]) / (times[1] - times[0]), len(times), axis=0)
+        extra["tangents"] = (slopes, 0.5 * slopes + 0.5 * np.roll(slopes, 1, axis=0))
     return Track(times, values, method, ends, **extra)
 
 
