@@ -96,8 +96,8 @@ class ExperimentSettings:
             raise ExperimentError(f"--methods: a method is named twice in {','.join(self.methods)}")
         if self.ends not in EXPERIMENT_ENDS:
             raise ExperimentError(f"--ends: unknown end condition {self.ends!r}; known: {', '.join(EXPERIMENT_ENDS)}")
-        # clamped needs the end slopes, which the experiment does not give.
-        pose_methods = tuple(name for name in interp.METHODS if name != "clamped")
+        # clamped needs the end slopes and hermite the tangents per key, which the experiment does not give.
+        pose_methods = tuple(name for name in interp.METHODS if name not in ("clamped", "hermite"))
         if self.pose_method not in pose_methods:
             raise ExperimentError(f"--pose-method: {self.pose_method!r} is not one of {', '.join(pose_methods)}")
         if not isinstance(self.keys, int) or self.keys < 2:

@@ -90,6 +90,8 @@ def run(args) -> int:
         from tweenlab.gltf_model import load_posed
 
         (mesh, scene), model_name = load_posed(args.model, args.animation, args.at), str(args.model)
+        if args.animation is not None:
+            model_name += f" (animation {args.animation!r} at " + (f"{args.at:g} s)" if args.at is not None else "its start)")
     settings = RenderSettings(width=args.width, height=args.height, shading=args.shading,
                               texture_filter=args.texture_filter, texture_wrap=args.texture_wrap, ssaa=args.ssaa,
                               background=background, cull_backfaces=args.cull_backfaces)
