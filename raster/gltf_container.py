@@ -68,6 +68,10 @@ MAX_EXTERNAL_BYTES = 1 << 30
 #: multiple of the model's binary data plus a floor: its size must be justified by the file.
 _ZERO_ACCESSOR_FACTOR = 16
 _ZERO_ACCESSOR_FLOOR = 1 << 20
+#: Arrays a file makes us build by reuse (a mesh instanced by many nodes, many morph targets sharing
+#: one accessor) may hold at most this multiple of the file's binary data, plus a floor.
+EXPANSION_FACTOR = 64
+EXPANSION_FLOOR = 1 << 26
 
 
 class GltfWarning(ModelWarning):
@@ -95,6 +99,10 @@ class Document:
     glb_bin: memoryview | None = None
     asset_folders: tuple[Path, ...] = ()
     _accessor_cache: dict = field(default_factory=dict)
+
+    def expansion_budget(self) -> int:
+        """Bytes the arrays built by reusing data may take (see ``EXPANSION_FACTOR``)."""
+        return EXPANSION_FACTOR * sum(len(b) for b in self.buffers) + EXPANSION_FLOOR
 
     def error(self, where: str, message: str) -> ModelFormatError:
         return ModelFormatError(f"{self.path}: {where}: {message}")

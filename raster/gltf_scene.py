@@ -463,6 +463,8 @@ def _read_primitive(document, node_index, node, mesh_index, prim_index, spec, sk
     mode = document.get(spec, "mode", where, int, 4)
     triangles = _triangles(document, mode, indices, where)
     targets_spec = document.get(spec, "targets", where, list, [])
+    if len(targets_spec) * count * 48 > document.expansion_budget():  # two float64 (n, 3) deltas per target
+        raise document.error(f"{where}.targets", f"{len(targets_spec)} targets x {count} vertices is more than the file justifies")
     target_positions, target_normals = [], []
     for target_index, target in enumerate(targets_spec):
         target_where = f"{where}.targets[{target_index}]"
@@ -569,6 +571,9 @@ def load_gltf_scene(path, asset_folders=()) -> GltfScene:
             primitive.part = part_of[key]
             primitive.vertex_start = vertex_start
             vertex_start += primitive.vertex_count
+            if vertex_start * 24 > document.expansion_budget():  # float64 positions of every instance
+                raise document.error(f"nodes[{node_index}].mesh", f"instancing meshes makes {vertex_start} vertices, "
+                                                                  "more than the file justifies")
             primitives.append(primitive)
             triangle_blocks.append(triangles + primitive.vertex_start if primitive.vertex_start else triangles)
             uv_blocks.append(corner_uvs)

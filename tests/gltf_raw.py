@@ -47,7 +47,11 @@ class RawGltf:
     def accessor(self, values, component: int, kind: str, normalized: bool = False, **extra) -> int:
         """Pack ``values`` (count, ...) element by element into a new view and describe it."""
         values = np.asarray(values)
-        payload = b"".join(pack_element(v, component, kind) for v in values)
+        if kind in ("SCALAR", "VEC2", "VEC3", "VEC4") and len(values) > 1000:
+            # Big vector arrays: numpy's packing (the same bytes; struct per element would take minutes).
+            payload = values.astype(np.dtype(FORMATS[component]).newbyteorder("<")).tobytes()
+        else:
+            payload = b"".join(pack_element(v, component, kind) for v in values)
         spec = {"bufferView": self.view(payload), "componentType": component, "count": len(values), "type": kind}
         if normalized:
             spec["normalized"] = True

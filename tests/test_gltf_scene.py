@@ -235,3 +235,19 @@ def test_trimesh_reads_the_same_static_files(tmp_path, psionic_jeep_path):
         their_uvs = np.asarray(theirs.visual.uv)[theirs.faces]
         np.testing.assert_allclose(_corner_table(ours.positions, ours.triangles, ours.corner_uvs),
                                    _corner_table(np.asarray(theirs.vertices), theirs.faces, their_uvs), atol=2e-5)
+
+
+def test_reuse_that_would_allocate_more_than_the_file_holds_is_refused(tmp_path):
+    # 400k morph targets sharing one accessor, and a 100k-vertex mesh instanced by 200 nodes.
+    raw = RawGltf()
+    quad_strip(raw)
+    delta = raw.accessor(np.zeros((4, 3), np.float32), 5126, "VEC3")
+    raw.json["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": delta}] * 400_000
+    with pytest.raises(ModelFormatError, match=r"primitives\[0\].targets.*more than the file justifies"):
+        load_model(raw.write_glb(tmp_path / "targets.glb"))
+    raw = RawGltf()
+    positions = raw.accessor(np.zeros((100_000, 3), np.float32), 5126, "VEC3")
+    raw.add("meshes", {"primitives": [{"attributes": {"POSITION": positions}}]})
+    raw.json["nodes"] = [{"mesh": 0}] * 200
+    with pytest.raises(ModelFormatError, match="more than the file justifies"):
+        load_model(raw.write_glb(tmp_path / "instances.glb"))
