@@ -11,36 +11,27 @@
 * Primitives: TRIANGLES, TRIANGLE_STRIP (triangle ``i`` is ``v_i, v_{i+1+i%2}, v_{i+2-i%2}``) and
   TRIANGLE_FAN (``v_{i+1}, v_{i+2}, v_0``); POINTS and LINES* are skipped with a warning.
   Without ``indices`` the vertices are taken in order.  Vertices are not merged or dropped.
-* Materials: ``pbrMetallicRoughness.baseColorFactor`` is the diffuse colour;
-  ``baseColorTexture`` gives the image and the UV set (``texCoord``); glTF's UV origin is the
-  image's top-left, so our ``v = 1 - v_gltf``.  NB: our renderer shows the texel itself, not
-  factor x texel.  Samplers: wrap 10497 -> repeat, 33071 -> clamp, 33648 (mirrored) -> repeat with
-  a warning; magFilter 9728 -> nearest, else bilinear; minFilter with mipmaps -> trilinear.  Our
-  render settings hold one wrap and one filter for the whole frame, so ``GltfScene.sampler_modes``
-  reports the first textured material's modes and warns when materials disagree.
-* Images: PNG/JPEG from a bufferView, a data URI or a file beside the model; an image that is
-  missing, refused or undecodable gives a warning and the checker (``texture_missing``).
+* Materials and images: ``gltf_materials``; glTF's UV origin is the image's top-left, so our
+  ``v = 1 - v_gltf``.  Our render settings hold one wrap and one filter for the whole frame, so
+  ``GltfScene.sampler_modes`` reports the first textured material's modes and warns when
+  materials disagree.  Cameras: ``gltf_camera`` (``scene_camera`` is re-exported here).
 """
 from __future__ import annotations
 
-import io
 import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
 
-from .gltf_container import Document, GltfWarning, decode_data_uri, read_document, read_inside
+from .gltf_camera import CameraInstance, read_camera, scene_camera  # noqa: F401  (scene_camera: re-exported)
+from .gltf_container import Document, GltfWarning, read_document
+from .gltf_materials import read_materials
 from .gltf_pose import apply_matrix, morph, skin, skin_directions, trs_matrix, world_matrices
-from .loaders import checker_texture, image_to_array
-from .mesh import Material, Mesh, ModelFormatError
+from .mesh import Mesh
 
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES", 5: "TRIANGLE_STRIP", 6: "TRIANGLE_FAN"}
-WRAP_MODES = {10497: "repeat", 33071: "clamp", 33648: "repeat"}
-#: Largest texture image decoded, in pixels (Pillow's decompression-bomb guard is the other limit).
-MAX_IMAGE_PIXELS = 1 << 26
 
 
 @dataclass
@@ -92,18 +83,6 @@ class Skin:
     name: str
     joints: list[int]
     inverse_bind: np.ndarray  # (J, 4, 4)
-
-
-@dataclass
-class CameraInstance:
-    name: str  # the camera's name (or the node's, or cameraN)
-    node: int
-    kind: str  # perspective | orthographic
-    yfov: float = 0.8
-    aspect: float | None = None
-    znear: float = 0.01
-    zfar: float | None = None
-    ymag: float = 1.0
 
 
 @dataclass
@@ -263,121 +242,6 @@ def _traversal(document: Document, nodes: list[GltfNode], roots: list[int]) -> l
     return order
 
 
-# ------------------------------------------------------------------------ materials and images
-
-
-def _read_image(document: Document, index: int) -> tuple[np.ndarray, bool, str]:
-    """(image, missing, texture_file) for images[index]."""
-    where = f"images[{index}]"
-    spec = document.array("images")[index]
-    uri = document.get(spec, "uri", where, str, None)
-    name = document.get(spec, "name", where, str, "")
-    label = name or (uri if uri and not uri.startswith("data:") else "") or where
-    data = None
-    if uri is not None:
-        data = decode_data_uri(document, uri, f"{where}.uri")
-        if data is None:
-            data = read_inside(document.path, uri, f"{where}.uri", document.asset_folders)
-    elif "bufferView" in spec:
-        view = document.index(spec, "bufferView", where, "bufferViews")
-        data = bytes(document.buffer_view_bytes(view)[0])
-    else:
-        raise document.error(where, "has neither uri nor bufferView")
-    if data is None:
-        warnings.warn(f"{document.path}: {where}: image {label!r} missing or refused; using a checker fallback",
-                      GltfWarning, stacklevel=4)
-        return checker_texture(), True, label
-    try:
-        with Image.open(io.BytesIO(data)) as image:
-            if image.width * image.height > MAX_IMAGE_PIXELS:
-                raise ValueError(f"{image.width}x{image.height} is over {MAX_IMAGE_PIXELS} pixels")
-            image.load()
-            return image_to_array(image), False, label
-    except (OSError, UnidentifiedImageError, ValueError, Image.DecompressionBombError, SyntaxError) as error:
-        warnings.warn(f"{document.path}: {where}: cannot decode image {label!r} ({error}); using a checker fallback",
-                      GltfWarning, stacklevel=4)
-        return checker_texture(), True, label
-
-
-def _read_materials(document: Document):
-    """(materials, texCoord set per material, (filter, wrap) per material or None)."""
-    materials, uv_sets, modes = [], [], []
-    images: dict[int, tuple] = {}
-    for index, spec in enumerate(document.array("materials")):
-        where = f"materials[{index}]"
-        name = document.get(spec, "name", where, str, "") or f"material{index}"
-        pbr = document.get(spec, "pbrMetallicRoughness", where, dict, {})
-        factor = document.numbers(pbr, "baseColorFactor", f"{where}.pbrMetallicRoughness", 4, np.ones(4))
-        material = Material(name=name, diffuse=factor.astype(np.float32))
-        was_missing = _restore_extras(document, material, spec, where)
-        uv_set, mode = 0, None
-        info = document.get(pbr, "baseColorTexture", f"{where}.pbrMetallicRoughness", dict, None)
-        if info is not None:
-            info_where = f"{where}.pbrMetallicRoughness.baseColorTexture"
-            texture_index = document.index(info, "index", info_where, "textures")
-            uv_set = document.get(info, "texCoord", info_where, int, 0)
-            texture = document.array("textures")[texture_index]
-            texture_where = f"textures[{texture_index}]"
-            source = document.index(texture, "source", texture_where, "images", None)
-            mode = _sampler_mode(document, document.index(texture, "sampler", texture_where, "samplers", None))
-            if source is None:
-                warnings.warn(f"{document.path}: {texture_where} has no source image (an extension?); untextured",
-                              GltfWarning, stacklevel=3)
-            else:
-                if source not in images:
-                    images[source] = _read_image(document, source)
-                image, missing, label = images[source]
-                missing = missing or was_missing
-                material.texture, material.texture_missing, material.texture_file = image, missing, label
-        materials.append(material)
-        uv_sets.append(uv_set)
-        modes.append(mode)
-    return materials, uv_sets, modes
-
-
-def _restore_extras(document: Document, material: Material, spec: dict, where: str) -> bool:
-    """Our own material fields, as ``save_gltf`` keeps them in ``extras.tweenlab`` (other files have none);
-    True when the written material's texture was the missing-texture checker."""
-    extras = spec.get("extras")
-    ours = extras.get("tweenlab") if isinstance(extras, dict) else None
-    if not isinstance(ours, dict):
-        return False
-    where = f"{where}.extras.tweenlab"
-    for key in ("ambient", "specular", "emissive"):
-        value = document.numbers(ours, key, where, 4, None)
-        if value is not None:
-            setattr(material, key, value.astype(np.float32))
-    for key, kind in (("shininess", float), ("transparency", float), ("alphamap_file", str), ("mode", int)):
-        value = document.get(ours, key, where, kind, None)
-        if value is not None:
-            setattr(material, key, value)
-    return bool(document.get(ours, "texture_missing", where, bool, False))
-
-
-def _sampler_mode(document: Document, index: int | None) -> tuple[str, str]:
-    if index is None:
-        return "trilinear", "repeat"
-    where = f"samplers[{index}]"
-    spec = document.array("samplers")[index]
-    wraps = []
-    for key in ("wrapS", "wrapT"):
-        value = document.get(spec, key, where, int, 10497)
-        if value not in WRAP_MODES:
-            raise document.error(f"{where}.{key}", f"unknown wrap mode {value}; known {sorted(WRAP_MODES)}")
-        if value == 33648:
-            warnings.warn(f"{document.path}: {where}.{key}: MIRRORED_REPEAT is drawn as repeat", GltfWarning, stacklevel=4)
-        wraps.append(WRAP_MODES[value])
-    mag = document.get(spec, "magFilter", where, int, 9729)
-    minify = document.get(spec, "minFilter", where, int, 9987)
-    if mag == 9728:
-        texture_filter = "nearest"
-    elif minify in (9984, 9985, 9986, 9987):
-        texture_filter = "trilinear"
-    else:
-        texture_filter = "bilinear"
-    return texture_filter, "clamp" if "clamp" in wraps else "repeat"
-
-
 # ------------------------------------------------------------------------ primitives
 
 
@@ -534,7 +398,7 @@ def load_gltf_scene(path, asset_folders=()) -> GltfScene:
     roots = _scene_roots(document, nodes)
     order = _traversal(document, nodes, roots)
     skins = _read_skins(document, nodes)
-    materials, uv_sets, modes = _read_materials(document)
+    materials, uv_sets, modes = read_materials(document)
     primitives, triangle_blocks, uv_blocks, triangle_parts = [], [], [], []
     part_names, part_materials, part_nodes = [], [], []
     part_of: dict[tuple[int, int | None], int] = {}
@@ -543,7 +407,7 @@ def load_gltf_scene(path, asset_folders=()) -> GltfScene:
     for node_index in order:
         node = nodes[node_index]
         if node.camera is not None:
-            cameras.append(_camera(document, node.camera, node_index, node))
+            cameras.append(read_camera(document, node.camera, node_index, node))
         if node.mesh is None:
             continue
         mesh_spec = document.array("meshes")[node.mesh]
@@ -628,94 +492,6 @@ def corner_normals(verts_world: np.ndarray, normals_world: np.ndarray | None, tr
     face /= np.maximum(np.linalg.norm(face, axis=1, keepdims=True), 1e-300)
     result[faceless] = face[:, None, :]
     return result
-
-
-def _camera(document: Document, camera_index: int, node_index: int, node: GltfNode) -> CameraInstance:
-    where = f"cameras[{camera_index}]"
-    spec = document.array("cameras")[camera_index]
-    kind = document.get(spec, "type", where, str)
-    name = document.get(spec, "name", where, str, "") or node.name or f"camera{camera_index}"
-    def positive(obj, key, sub, default=...):
-        value = document.get(obj, key, f"{where}.{sub}", float) if default is ... else document.get(obj, key, f"{where}.{sub}", float, default)
-        if value is not None and not value > 0:
-            raise document.error(f"{where}.{sub}.{key}", f"must be > 0, found {value}")
-        return value
-
-    if kind == "perspective":
-        p = document.get(spec, "perspective", where, dict)
-        positive(p, "znear", "perspective")
-        positive(p, "zfar", "perspective", None)
-        positive(p, "aspectRatio", "perspective", None)
-        if not 0 < positive(p, "yfov", "perspective") < math.pi:
-            raise document.error(f"{where}.perspective.yfov", f"must be between 0 and pi radians, found {p['yfov']}")
-        if p.get("zfar") is not None and not p["zfar"] > p["znear"]:
-            raise document.error(f"{where}.perspective.zfar", f"must be beyond znear {p['znear']}, found {p['zfar']}")
-        return CameraInstance(name=name, node=node_index, kind=kind,
-                              yfov=document.get(p, "yfov", f"{where}.perspective", float),
-                              aspect=document.get(p, "aspectRatio", f"{where}.perspective", float, None),
-                              znear=document.get(p, "znear", f"{where}.perspective", float),
-                              zfar=document.get(p, "zfar", f"{where}.perspective", float, None))
-    if kind == "orthographic":
-        o = document.get(spec, "orthographic", where, dict)
-        positive(o, "ymag", "orthographic")
-        positive(o, "zfar", "orthographic")
-        if not document.get(o, "znear", f"{where}.orthographic", float) >= 0 or not o["zfar"] > o["znear"]:
-            raise document.error(f"{where}.orthographic.znear", f"must be 0 <= znear < zfar, found {o['znear']}, {o['zfar']}")
-        return CameraInstance(name=name, node=node_index, kind=kind, ymag=document.get(o, "ymag", f"{where}.orthographic", float),
-                              znear=document.get(o, "znear", f"{where}.orthographic", float),
-                              zfar=document.get(o, "zfar", f"{where}.orthographic", float))
-    raise document.error(f"{where}.type", f"expected 'perspective' or 'orthographic', found {kind!r}")
-
-
-def scene_camera(scene: GltfScene, which: str, world: np.ndarray | None = None, points_world: np.ndarray | None = None):
-    """Our ``Camera`` for the file's camera named ``which`` (camera or node name) or its index.
-
-    glTF cameras look down their node's -z with +y up.  The target is put on that axis at the
-    distance of the points' centre (or 1), so the view is exactly the file's.
-    """
-    from .camera import Camera
-
-    chosen = None
-    if which.strip().lstrip("-").isdigit():
-        index = int(which)
-        if not 0 <= index < len(scene.cameras):
-            raise ModelFormatError(f"{scene.path}: camera index {index} out of range ({len(scene.cameras)} cameras in the scene)")
-        chosen = scene.cameras[index]
-    else:
-        for camera in scene.cameras:
-            if which in (camera.name, scene.nodes[camera.node].name):
-                chosen = camera
-                break
-    if chosen is None:
-        names = ", ".join(camera.name for camera in scene.cameras) or "none"
-        raise ModelFormatError(f"{scene.path}: no camera {which!r}; cameras are {names}")
-    if world is None:
-        world = world_matrices(scene.rest_local_matrices(), scene.order, [n.parent for n in scene.nodes])
-    matrix = world[chosen.node]
-    eye = matrix[:3, 3]
-    forward = -matrix[:3, 2] / max(np.linalg.norm(matrix[:3, 2]), 1e-300)
-    up = matrix[:3, 1] / max(np.linalg.norm(matrix[:3, 1]), 1e-300)
-    distance = 1.0
-    if points_world is not None and len(points_world):
-        along = float(np.dot(points_world.mean(axis=0) - eye, forward))
-        distance = along if along > 1e-6 else 1.0
-    extent = float(np.ptp(points_world, axis=0).max()) if points_world is not None and len(points_world) else 1.0
-    far = chosen.zfar if chosen.zfar else (distance + extent) * 4.0
-    target = tuple(float(v) for v in eye + forward * distance)
-    try:
-        return _our_camera(chosen, eye, target, up, far)
-    except ValueError as error:  # a camera node placed where no view can be built (a degenerate or huge matrix)
-        raise ModelFormatError(f"{scene.path}: nodes[{chosen.node}] (camera {chosen.name!r}): {error}") from None
-
-
-def _our_camera(chosen: CameraInstance, eye, target, up, far):
-    from .camera import Camera
-
-    if chosen.kind == "perspective":
-        return Camera(eye=tuple(map(float, eye)), target=target, up=tuple(map(float, up)), fov_y_deg=math.degrees(chosen.yfov),
-                      near=chosen.znear, far=far)
-    return Camera(eye=tuple(map(float, eye)), target=target, up=tuple(map(float, up)), near=chosen.znear, far=far,
-                  projection="orthographic", ortho_height=2.0 * chosen.ymag)
 
 
 def load_gltf(path, asset_folders=()) -> Mesh:

@@ -1,0 +1,137 @@
+"""glTF materials and images: baseColorFactor, baseColorTexture with its UV set and sampler.
+
+``pbrMetallicRoughness.baseColorFactor`` is the diffuse colour; ``baseColorTexture`` gives the image
+(PNG/JPEG from a bufferView, a data URI or a file beside the model) and the UV set (``texCoord``).
+NB: our renderer shows the texel itself, not factor x texel.  Samplers map onto our modes: wrap
+10497 -> repeat, 33071 -> clamp, 33648 (mirrored) -> repeat with a warning; magFilter 9728 ->
+nearest, a mipmapped minFilter -> trilinear, else bilinear.  An image that is missing, refused or
+undecodable gives a warning and the checker (``texture_missing``).  Our own material fields, as
+``save_gltf`` writes them in ``extras.tweenlab``, are restored.
+"""
+from __future__ import annotations
+
+import io
+import warnings
+
+import numpy as np
+from PIL import Image, UnidentifiedImageError
+
+from .gltf_container import Document, GltfWarning, decode_data_uri, read_inside
+from .loaders import checker_texture, image_to_array
+from .mesh import Material
+
+WRAP_MODES = {10497: "repeat", 33071: "clamp", 33648: "repeat"}
+#: Largest texture image decoded, in pixels (Pillow's decompression-bomb guard is the other limit).
+MAX_IMAGE_PIXELS = 1 << 26
+
+
+def _read_image(document: Document, index: int) -> tuple[np.ndarray, bool, str]:
+    """(image, missing, texture_file) for images[index]."""
+    where = f"images[{index}]"
+    spec = document.array("images")[index]
+    uri = document.get(spec, "uri", where, str, None)
+    name = document.get(spec, "name", where, str, "")
+    label = name or (uri if uri and not uri.startswith("data:") else "") or where
+    data = None
+    if uri is not None:
+        data = decode_data_uri(document, uri, f"{where}.uri")
+        if data is None:
+            data = read_inside(document.path, uri, f"{where}.uri", document.asset_folders)
+    elif "bufferView" in spec:
+        view = document.index(spec, "bufferView", where, "bufferViews")
+        data = bytes(document.buffer_view_bytes(view)[0])
+    else:
+        raise document.error(where, "has neither uri nor bufferView")
+    if data is None:
+        warnings.warn(f"{document.path}: {where}: image {label!r} missing or refused; using a checker fallback",
+                      GltfWarning, stacklevel=4)
+        return checker_texture(), True, label
+    try:
+        with Image.open(io.BytesIO(data)) as image:
+            if image.width * image.height > MAX_IMAGE_PIXELS:
+                raise ValueError(f"{image.width}x{image.height} is over {MAX_IMAGE_PIXELS} pixels")
+            image.load()
+            return image_to_array(image), False, label
+    except (OSError, UnidentifiedImageError, ValueError, Image.DecompressionBombError, SyntaxError) as error:
+        warnings.warn(f"{document.path}: {where}: cannot decode image {label!r} ({error}); using a checker fallback",
+                      GltfWarning, stacklevel=4)
+        return checker_texture(), True, label
+
+
+def read_materials(document: Document):
+    """(materials, texCoord set per material, (filter, wrap) per material or None)."""
+    materials, uv_sets, modes = [], [], []
+    images: dict[int, tuple] = {}
+    for index, spec in enumerate(document.array("materials")):
+        where = f"materials[{index}]"
+        name = document.get(spec, "name", where, str, "") or f"material{index}"
+        pbr = document.get(spec, "pbrMetallicRoughness", where, dict, {})
+        factor = document.numbers(pbr, "baseColorFactor", f"{where}.pbrMetallicRoughness", 4, np.ones(4))
+        material = Material(name=name, diffuse=factor.astype(np.float32))
+        was_missing = _restore_extras(document, material, spec, where)
+        uv_set, mode = 0, None
+        info = document.get(pbr, "baseColorTexture", f"{where}.pbrMetallicRoughness", dict, None)
+        if info is not None:
+            info_where = f"{where}.pbrMetallicRoughness.baseColorTexture"
+            texture_index = document.index(info, "index", info_where, "textures")
+            uv_set = document.get(info, "texCoord", info_where, int, 0)
+            texture = document.array("textures")[texture_index]
+            texture_where = f"textures[{texture_index}]"
+            source = document.index(texture, "source", texture_where, "images", None)
+            mode = _sampler_mode(document, document.index(texture, "sampler", texture_where, "samplers", None))
+            if source is None:
+                warnings.warn(f"{document.path}: {texture_where} has no source image (an extension?); untextured",
+                              GltfWarning, stacklevel=3)
+            else:
+                if source not in images:
+                    images[source] = _read_image(document, source)
+                image, missing, label = images[source]
+                missing = missing or was_missing
+                material.texture, material.texture_missing, material.texture_file = image, missing, label
+        materials.append(material)
+        uv_sets.append(uv_set)
+        modes.append(mode)
+    return materials, uv_sets, modes
+
+
+def _restore_extras(document: Document, material: Material, spec: dict, where: str) -> bool:
+    """Our own material fields, as ``save_gltf`` keeps them in ``extras.tweenlab`` (other files have none);
+    True when the written material's texture was the missing-texture checker."""
+    extras = spec.get("extras")
+    ours = extras.get("tweenlab") if isinstance(extras, dict) else None
+    if not isinstance(ours, dict):
+        return False
+    where = f"{where}.extras.tweenlab"
+    for key in ("ambient", "specular", "emissive"):
+        value = document.numbers(ours, key, where, 4, None)
+        if value is not None:
+            setattr(material, key, value.astype(np.float32))
+    for key, kind in (("shininess", float), ("transparency", float), ("alphamap_file", str), ("mode", int)):
+        value = document.get(ours, key, where, kind, None)
+        if value is not None:
+            setattr(material, key, value)
+    return bool(document.get(ours, "texture_missing", where, bool, False))
+
+
+def _sampler_mode(document: Document, index: int | None) -> tuple[str, str]:
+    if index is None:
+        return "trilinear", "repeat"
+    where = f"samplers[{index}]"
+    spec = document.array("samplers")[index]
+    wraps = []
+    for key in ("wrapS", "wrapT"):
+        value = document.get(spec, key, where, int, 10497)
+        if value not in WRAP_MODES:
+            raise document.error(f"{where}.{key}", f"unknown wrap mode {value}; known {sorted(WRAP_MODES)}")
+        if value == 33648:
+            warnings.warn(f"{document.path}: {where}.{key}: MIRRORED_REPEAT is drawn as repeat", GltfWarning, stacklevel=4)
+        wraps.append(WRAP_MODES[value])
+    mag = document.get(spec, "magFilter", where, int, 9729)
+    minify = document.get(spec, "minFilter", where, int, 9987)
+    if mag == 9728:
+        texture_filter = "nearest"
+    elif minify in (9984, 9985, 9986, 9987):
+        texture_filter = "trilinear"
+    else:
+        texture_filter = "bilinear"
+    return texture_filter, "clamp" if "clamp" in wraps else "repeat"
