@@ -129,3 +129,19 @@ def test_export_gltf_writes_the_experiments_exact_motion(tmp_path):
         exported = pose_at(scene, animation, t)
         # The exported mesh splits some vertices: compare triangle corners.
         np.testing.assert_allclose(exported[scene.mesh.triangles], pose_mesh(jeep, motion.pose(t))[jeep.triangles], atol=1e-5)
+
+
+def test_a_skinned_animation_re_interpolated_in_pose_space_is_exact_where_vertices_cut_chords(tmp_path):
+    from test_gltf_animation import _two_bone_strip
+
+    path, _, _ = _two_bone_strip(tmp_path)
+    settings = ExperimentSettings(model=str(path), inbetweens=3, width=32, height=32, methods=("linear", "pose"),
+                                  pose_method="linear")
+    result = run_animation_experiment(settings, AnimationSettings("bend"), progress=False)
+    # The file turns bone 1 by slerp between its two keys: the pose method's slerp is that motion;
+    # interpolating the skinned vertices linearly cuts the tip's quarter circle with a chord.
+    assert result.methods["pose"].mean["max_vertex_error"] < 1e-9
+    # Worst at the middle in-between (u = 1/2 of the 90-degree turn), at the farthest vertex (2, 0.1) from the
+    # joint at (1, 0): the chord's midpoint is r cos(45 deg) from the joint instead of r.
+    chord_sag = math.hypot(1.0, 0.1) * (1.0 - math.cos(math.radians(45.0)))
+    assert result.methods["linear"].frames[1]["max_vertex_error"] == pytest.approx(chord_sag, rel=1e-3)
