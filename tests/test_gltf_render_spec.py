@@ -33,7 +33,9 @@ def test_render_spec_plays_the_files_animation_with_a_fixed_framing_camera(tmp_p
     from raster.camera import default_camera
 
     sweep = np.concatenate([pose_at(scene, animation, t) for t in np.linspace(0, 0.5, 17)] + [pose_at(scene, animation, 0.0)])
-    expected = render(scene.mesh, default_camera(sweep, 2.0), RenderSettings(width=64, height=32),
+    assert scene.sampler_modes == ("trilinear", "repeat")  # save_gltf's sampler: mipmapped, repeating
+    settings = RenderSettings(width=64, height=32, texture_filter="trilinear", texture_wrap="repeat")
+    expected = render(scene.mesh, default_camera(sweep, 2.0), settings,
                       verts_world=pose_at(scene, animation, 0.5)).color
     np.testing.assert_array_equal(np.asarray(Image.open(frames[2])), expected)
     assert not np.array_equal(np.asarray(Image.open(frames[0])), expected)

@@ -13,7 +13,8 @@
     camera = "gltf:Camera"     # optional: a camera in the file, or a table {eye, target, up, fov, near, far}
 
 Frames are the file's animation evaluated at ``start + k / fps`` up to ``end`` (nothing is
-interpolated by us: the samplers are).  Without a camera, one fixed camera frames the
+interpolated by us: the samplers are).  Textures are sampled with the file's filter and wrap
+(``GltfScene.sampler_modes``).  Without a camera, one fixed camera frames the
 animation's bounding box over its whole range.  Such a spec has no ``[[keys]]``.
 ``render_animation_spec`` is the hook ``tweenlab render`` calls first; it returns None for every
 other spec, which then goes to ``tweenlab.spec`` as before.
@@ -134,6 +135,10 @@ def _render(source: Path, document: dict, args) -> int:
     else:
         raise AnimationSpecError(f"{source}: camera: {camera_value!r} must be 'gltf:NAME' or a table with eye, target, ...")
     settings = render_settings(width, height, shading, ssaa, background)
+    if scene.sampler_modes is not None:  # the file's own texture filter and wrap (the first textured material's)
+        import dataclasses
+
+        settings = dataclasses.replace(settings, texture_filter=scene.sampler_modes[0], texture_wrap=scene.sampler_modes[1])
     out_dir = prepare_output_dir(args.out, force=args.force, resume=args.resume)
     paths = [out_dir / FRAME_PATTERN.format(index) for index in range(count)]
     jobs = [(index, verts, camera, path) for index, (verts, path) in enumerate(zip(frames_world, paths))
