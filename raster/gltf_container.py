@@ -449,8 +449,8 @@ def read_document(path: str | os.PathLike, asset_folders=()) -> Document:
     return document
 
 
-#: Extensions whose absence changes nothing we read (render hints), so "required" is fine.
-SUPPORTED_EXTENSIONS = ("KHR_materials_unlit",)
+#: Extensions we read (integer attributes: KHR_mesh_quantization) or that change nothing we draw (unlit).
+SUPPORTED_EXTENSIONS = ("KHR_materials_unlit", "KHR_mesh_quantization")
 
 
 def _check_extensions(document: Document) -> None:

@@ -305,14 +305,13 @@ def _read_primitive(document, node_index, node, mesh_index, prim_index, spec, sk
     if position_index is None:
         warnings.warn(f"{document.path}: {where} has no POSITION; skipped", GltfWarning, stacklevel=4)
         return None
-    positions = _attribute(document, attributes, "POSITION", where, None, [(3,)]).astype(np.float64)
+    # Integer positions, normals and UVs are KHR_mesh_quantization's (gltfpack writes them): read as numbers.
+    positions = _attribute(document, attributes, "POSITION", where, None, [(3,)], "fiu").astype(np.float64)
     count = len(positions)
-    normals = _attribute(document, attributes, "NORMAL", where, count, [(3,)])
+    normals = _attribute(document, attributes, "NORMAL", where, count, [(3,)], "fiu")
     material = document.index(spec, "material", where, "materials", None)
     uv_set = uv_sets[material] if material is not None else 0
     uvs = _attribute(document, attributes, f"TEXCOORD_{uv_set}", where, count, [(2,)], "fiu")
-    if uvs is not None and uvs.dtype.kind != "f":
-        raise document.error(f"{where}.attributes.TEXCOORD_{uv_set}", "integer UVs must be normalized")
     index_accessor = document.index(spec, "indices", where, "accessors", None)
     if index_accessor is None:
         indices = np.arange(count, dtype=np.int32)

@@ -251,3 +251,19 @@ def test_reuse_that_would_allocate_more_than_the_file_holds_is_refused(tmp_path)
     raw.json["nodes"] = [{"mesh": 0}] * 200
     with pytest.raises(ModelFormatError, match="more than the file justifies"):
         load_model(raw.write_glb(tmp_path / "instances.glb"))
+
+
+def test_quantized_attributes_of_khr_mesh_quantization_read_as_numbers(tmp_path):
+    raw = RawGltf()
+    raw.json["extensionsUsed"] = raw.json["extensionsRequired"] = ["KHR_mesh_quantization"]
+    positions = raw.accessor(np.array([[0, 0, 0], [1000, 0, 0], [1000, 1000, 0], [0, 1000, 0]], np.uint16), 5123, "VEC3")
+    normals = raw.accessor(np.tile([0, 0, 127], (4, 1)).astype(np.int8), 5120, "VEC3", normalized=True)
+    uvs = raw.accessor(np.array([[0, 65535], [65535, 65535], [65535, 0], [0, 0]], np.uint16), 5123, "VEC2", normalized=True)
+    indices = raw.accessor(np.array([0, 1, 2, 0, 2, 3], np.uint8), 5121, "SCALAR")
+    raw.add("meshes", {"primitives": [{"attributes": {"POSITION": positions, "NORMAL": normals, "TEXCOORD_0": uvs},
+                                       "indices": indices}]})
+    raw.add("nodes", {"name": "q", "mesh": 0, "scale": [0.001, 0.001, 0.001]})  # the dequantizing transform
+    mesh = load_model(raw.write_glb(tmp_path / "quantized.glb"))
+    np.testing.assert_allclose(mesh.positions, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], atol=1e-12)
+    np.testing.assert_allclose(mesh.corner_normals[0], np.tile([0, 0, 1], (3, 1)), atol=1e-6)
+    np.testing.assert_allclose(mesh.corner_uvs[0], [[0, 0], [1, 0], [1, 1]], atol=1e-6)
