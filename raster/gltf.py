@@ -21,7 +21,7 @@ from .gltf_writer import Clip, ClipChannel, save_gltf
 from .mesh import Mesh
 
 __all__ = ["Animation", "AnimationError", "Clip", "ClipChannel", "GltfScene", "animated_mesh", "animation_times",
-           "find_animation", "load_gltf", "load_gltf_scene", "pose_at", "save_gltf", "scene_camera"]
+           "find_animation", "load_gltf", "local_matrices_at", "load_gltf_scene", "pose_at", "save_gltf", "scene_camera"]
 
 
 def animated_mesh(scene: GltfScene, animation: Animation | None, t: float) -> Mesh:

@@ -1,8 +1,8 @@
 """glTF cameras: read from the file, placed by their node, turned into our ``Camera``.
 
 glTF cameras look down their node's -z with +y up; perspective ones give ``yfov`` (radians),
-``znear`` and an optional ``zfar``, orthographic ones ``xmag``/``ymag``.  The node's rest pose
-places the camera (an animated camera node is not followed).
+``znear`` and an optional ``zfar``, orthographic ones ``xmag``/``ymag``.  The node's world matrix
+places the camera: the rest pose's, or an animation's at a time (``world=``).
 """
 from __future__ import annotations
 

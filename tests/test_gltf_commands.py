@@ -82,3 +82,25 @@ def test_render_model_uses_a_camera_from_the_file(tmp_path):
     rows = np.flatnonzero(lit.any(axis=1))
     assert abs((rows[-1] - rows[0] + 1) - expected) <= 2
     assert main(["render-model", str(model), "--camera", "gltf:7", "--out", str(out)]) == 2
+
+
+def test_an_animated_camera_follows_its_node(tmp_path):
+    raw = RawGltf()
+    quad_strip(raw, "quad", translation=(-0.5, -0.5, 0.0))
+    raw.add("cameras", {"name": "dolly", "type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.1, "zfar": 50}})
+    raw.add("nodes", {"name": "eye", "camera": 0, "translation": [0.0, 0.0, 2.0]})
+    raw.add("scenes", {"nodes": [0, 1]})
+    times = raw.accessor(np.array([0.0, 1.0], np.float32), 5126, "SCALAR")
+    moves = raw.accessor(np.array([[0, 0, 2], [0, 0, 8]], np.float32), 5126, "VEC3")
+    raw.add("animations", {"name": "back", "samplers": [{"input": times, "output": moves}],
+                           "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]})
+    model = raw.write_glb(tmp_path / "dolly.glb")
+    heights = []
+    for at in ("0", "1"):
+        out = tmp_path / f"d{at}.png"
+        assert main(["render-model", str(model), "--animation", "back", "--at", at, "--camera", "gltf:dolly",
+                     "--width", "40", "--height", "40", "--out", str(out)]) == 0
+        rows = np.flatnonzero(np.any(np.asarray(Image.open(out)) > 0, axis=2).any(axis=1))
+        heights.append(rows[-1] - rows[0] + 1)
+    # Four times as far away: a quarter of the height (within a pixel of rasterization).
+    assert abs(heights[1] - heights[0] / 4) <= 1.5

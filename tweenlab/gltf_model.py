@@ -46,12 +46,19 @@ def load_posed(path, animation: str | None, at: float | None):
     return animated_mesh(scene, chosen, t), scene
 
 
-def file_camera(scene, text: str | None, verts_world: np.ndarray):
-    """The file's camera when ``text`` is ``gltf:NAME|INDEX``; None for any other text (parsed as before)."""
+def file_camera(scene, text: str | None, verts_world: np.ndarray, animation: str | None = None, at: float | None = None):
+    """The file's camera when ``text`` is ``gltf:NAME|INDEX`` (placed by ``animation`` at ``at`` seconds
+    when given, so an animated camera follows its node); None for any other text (parsed as before)."""
     if not text or not text.startswith(CAMERA_PREFIX):
         return None
     if scene is None:
         raise GltfOptionError(f"--camera {text!r}: only a glTF model has cameras of its own")
-    from raster.gltf import scene_camera
+    from raster.gltf import find_animation, local_matrices_at, scene_camera
+    from raster.gltf_pose import world_matrices
 
-    return scene_camera(scene, text[len(CAMERA_PREFIX):], points_world=verts_world)
+    world = None
+    if animation is not None:
+        chosen = find_animation(scene, animation)
+        local, _ = local_matrices_at(scene, chosen, chosen.start if at is None else at)
+        world = world_matrices(local, scene.order, [node.parent for node in scene.nodes])
+    return scene_camera(scene, text[len(CAMERA_PREFIX):], world=world, points_world=verts_world)

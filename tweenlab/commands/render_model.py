@@ -99,7 +99,7 @@ def run(args) -> int:
     camera = default_camera(verts_world, args.width / args.height)
     from tweenlab.gltf_model import file_camera
 
-    if (from_file := file_camera(scene, args.camera, verts_world)) is not None:  # --camera gltf:NAME|INDEX
+    if (from_file := file_camera(scene, args.camera, verts_world, args.animation, args.at)) is not None:  # gltf:NAME
         camera = from_file
     elif args.camera:
         camera = parse_camera(args.camera, base=camera)
