@@ -21,6 +21,7 @@ from __future__ import annotations
 import io
 import json
 import struct
+import urllib.parse
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -206,7 +207,7 @@ def save_gltf(mesh: Mesh, path, animation: Clip | None = None) -> Path:
     document, binary = build_gltf(mesh, animation)
     if suffix == ".gltf":
         bin_path = path.with_suffix(".bin")
-        document["buffers"][0]["uri"] = bin_path.name
+        document["buffers"][0]["uri"] = urllib.parse.quote(bin_path.name)  # a URI: spaces and '#' escaped
         with atomic_output(bin_path) as temporary:
             Path(temporary).write_bytes(binary)
         with atomic_output(path) as temporary:
