@@ -37,8 +37,8 @@ from .tracks import METHODS, Track
 #: The methods that pass through their keys (``bspline`` smooths them instead).
 INTERPOLATING_METHODS = ("linear", "catmull-rom", "catmull-rom-centripetal", "catmull-rom-chordal",
                          "bspline-interp", "natural", "clamped", "kochanek-bartels")
-#: The methods that need nothing but times and values (``clamped`` needs end slopes).
-PLAIN_METHODS = tuple(name for name in METHODS if name != "clamped")
+#: The methods that need nothing but times and values (``clamped`` needs end slopes, ``hermite`` tangents).
+PLAIN_METHODS = tuple(name for name in METHODS if name not in ("clamped", "hermite"))
 
 
 # ----------------------------------------------------------------------------- tolerances, measurements
@@ -63,6 +63,12 @@ def make_track(method, times, values, ends="extrapolate", **extra) -> Track:
     if method == "kochanek-bartels":
         extra.setdefault("tension", 0.3)
         extra.setdefault("bias", -0.2)
+    if method == "hermite" and "tangents" not in extra:
+        # Given tangents (glTF's CUBICSPLINE): the three-point slopes, different on each side of a key.
+        times_array = np.asarray(times, dtype=np.float64)
+        slopes = (np.gradient(values, times_array, axis=0) if len(times_array) > 2 else
+                  np.repeat((values[1:2] - values[:1]) / (times_array[1] - times_array[0]), len(times_array), axis=0))
+        extra["tangents"] = (slopes, 0.5 * slopes + 0.5 * np.roll(slopes, 1, axis=0))
     return Track(times, values, method, ends, **extra)
 
 

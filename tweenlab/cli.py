@@ -16,7 +16,7 @@ import warnings
 from . import __version__
 
 #: Subcommand modules under tweenlab.commands, in the order ``--help`` lists them.
-COMMANDS = ("experiment", "render", "render_model", "resize", "compare_upscale", "plot", "sweep")
+COMMANDS = ("experiment", "render", "render_model", "resize", "compare_upscale", "plot", "info", "sweep")
 
 EXIT_BAD_INPUT = 2
 
