@@ -54,7 +54,10 @@ def _data_range(first: np.ndarray, second: np.ndarray, data_range) -> float:
             raise ImageError(f"data_range is required for {first.dtype}/{second.dtype} images "
                              "(it defaults to the dtype's range only for two uint8 or two uint16 images)")
         return INTEGER_MAX[first.dtype]
-    value = float(data_range)
+    try:
+        value = float(data_range)
+    except (TypeError, ValueError, OverflowError):
+        raise ImageError(f"data_range must be one positive finite number, got {data_range!r}") from None
     if not np.isfinite(value) or value <= 0:
         raise ImageError(f"data_range must be a positive finite number, got {data_range!r}")
     return value
@@ -212,9 +215,17 @@ def _channels(array: np.ndarray):
     return [array] if array.ndim == 2 else [array[:, :, c] for c in range(array.shape[2])]
 
 
+#: Largest data range SSIM accepts: its squares (the constant c2, the window moments) stay far from float64's 1.8e308.
+SSIM_MAX_DATA_RANGE = 1e150
+
+
 def _prepare_ssim(a, b, data_range):
     first, second = _pair(a, b)
     peak = _data_range(first, second, data_range)
+    if peak > SSIM_MAX_DATA_RANGE:
+        # c2 = (K2 R)^2 and the moments of R-sized values must stay finite in float64.
+        raise ImageError(f"data_range={data_range!r} is too large for SSIM: (K2 * data_range)^2 and the window "
+                         f"moments overflow float64 beyond {SSIM_MAX_DATA_RANGE:g}")
     taps = gaussian_taps()
     window = taps.shape[0]
     if first.shape[0] < window or first.shape[1] < window:

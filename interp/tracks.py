@@ -102,12 +102,47 @@ def _check_times(times) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(times))
     if bad.size:
         raise TrackError(f"times[{bad[0]}] = {times[bad[0]]} is not finite")
-    steps = np.diff(times)
+    with np.errstate(all="ignore"):
+        steps = np.diff(times)
+        reciprocal = 1.0 / steps
     bad = np.flatnonzero(steps <= 0)
     if bad.size:
         k = bad[0] + 1
         raise TrackError(f"times must be strictly increasing: times[{k}] = {times[k]} <= times[{k - 1}] = {times[k - 1]}")
+    bad = np.flatnonzero(~np.isfinite(steps) | ~np.isfinite(reciprocal))
+    if bad.size:
+        k = bad[0] + 1
+        raise TrackError(f"times[{k}] - times[{k - 1}] = {steps[bad[0]]}: the spacing (or its reciprocal) overflows "
+                         "float64; keep spacings between about 1e-300 and 1e300")
     return times
+
+
+#: Headroom for the cubic evaluation: tangents are sums of a few divided differences times a step,
+#: and the Hermite/basis weights are at most a few units, so 16 x a difference must stay finite.
+_OVERFLOW_HEADROOM = 16.0
+
+
+def _check_overflow(times: np.ndarray, values: np.ndarray) -> None:
+    """Refuse keys whose differences (or divided differences) overflow float64, naming the first.
+
+    Finite keys are not enough: ``values = [0, 1e308]`` has a difference of 1e308 that a tangent
+    doubles to infinity, and a spacing of 1e-320 turns any difference into an infinite slope.
+    """
+    if values.shape[0] < 2:
+        return
+    with np.errstate(all="ignore"):
+        differences = np.diff(values, axis=0).reshape(values.shape[0] - 1, -1)
+        span = times[-1] - times[0]
+        slopes = differences / np.diff(times)[:, None]
+        bad_difference = ~np.isfinite(_OVERFLOW_HEADROOM * differences)
+        bad_slope = ~np.isfinite(_OVERFLOW_HEADROOM * slopes * span)
+    for bad, what in ((bad_difference, "the difference"), (bad_slope, "the divided difference (difference / spacing)")):
+        if bad.any():
+            k, column = (int(i) for i in np.argwhere(bad)[0])
+            where = f", component {column}" if differences.shape[1] > 1 else ""
+            raise TrackError(f"values[{k + 1}] - values[{k}]{where}: {what} overflows float64 "
+                             f"(difference {differences[k, column]:g} over spacing {times[k + 1] - times[k]:g}); "
+                             "scale the values or the times")
 
 
 def _first_index(mask: np.ndarray) -> tuple[tuple[int, ...], str]:
@@ -448,6 +483,7 @@ class Track:
         if ends == "periodic" and key_count < 3:
             raise TrackError(f"times: ends='periodic' needs at least 3 keys (a loop), got {key_count}")
         self.values = _check_values(values, key_count)
+        _check_overflow(self.times, self.values)
         self.value_shape = self.values.shape[1:]
         if method in ("natural", "clamped") and ends != "extrapolate":
             raise TrackError(f"ends: method {method!r} sets its own end conditions; ends={ends!r} does not apply")
@@ -773,20 +809,28 @@ class Track:
 
 
 
-def inbetween_times(key_times, n: int) -> tuple[np.ndarray, np.ndarray]:
+#: Default bound of ``inbetween_times``: 10 M frame times (80 MB), checked before anything is allocated.
+MAX_INBETWEEN_FRAMES = 10_000_000
+
+
+def inbetween_times(key_times, n: int, max_frames: int = MAX_INBETWEEN_FRAMES) -> tuple[np.ndarray, np.ndarray]:
     """Every frame time of a sequence with ``n`` in-betweens per interval, and which frames are keys.
 
     The seed's schedule: the q-th in-between of the interval ``[t_i, t_{i+1}]``
     sits at ``t_i + (t_{i+1} - t_i) q / (n + 1)``, q = 1..n.  Returns
     ``(times, is_key)`` with ``(K - 1)(n + 1) + 1`` entries; the key times are
     returned exactly (not recomputed).  The seed's 3 keys with n = 3: 9 frames, 6
-    interpolated.  Cost O(K n).
+    interpolated.  More than ``max_frames`` frames is a ``TrackError`` before any allocation.  Cost O(K n).
     """
     key_times = _check_times(key_times)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise TrackError(f"n: number of in-betweens must be an integer >= 0, got {n!r}")
     if key_times.shape[0] < 1:
         raise TrackError("key_times: needs at least one key")
+    count = (key_times.shape[0] - 1) * (n + 1) + 1
+    if count > max_frames:
+        raise TrackError(f"n={n} in-betweens between {key_times.shape[0]} keys make {count} frames, over max_frames="
+                         f"{max_frames} (pass a larger max_frames to allow it)")
     fractions = np.arange(n + 1) / (n + 1)
     steps = np.diff(key_times)
     body = (key_times[:-1, None] + steps[:, None] * fractions[None, :]).ravel()

@@ -15,6 +15,29 @@ class CameraError(ValueError):
 
 PROJECTIONS = ("perspective", "orthographic")
 
+#: Largest coordinate magnitude a camera, a translation or a framed point may have: squares of
+#: differences (lengths, the projection's products) must stay below float64's 1.8e308.
+COORDINATE_LIMIT = 1e150
+
+
+def check_coordinates(values, field: str, error: type[ValueError] = ValueError) -> np.ndarray:
+    """``values`` as float64 if every one is finite and within ``COORDINATE_LIMIT``; else ``error`` naming ``field``."""
+    array = np.asarray(values, dtype=np.float64)
+    if not np.isfinite(array).all():
+        raise error(f"{field} {_shown(values)}: expected finite numbers")
+    if array.size and float(np.abs(array).max()) > COORDINATE_LIMIT:
+        raise error(f"{field} {_shown(values)}: beyond +-{COORDINATE_LIMIT:g}, where lengths and projections "
+                    "overflow float64")
+    return array
+
+
+def _shown(values) -> str:
+    if isinstance(values, str):
+        return repr(values)
+    if np.size(values) > 3:
+        return f"{float(np.nanmax(np.abs(np.asarray(values, dtype=np.float64)))):g}"
+    return ",".join(f"{float(value):g}" for value in np.asarray(values, dtype=np.float64).reshape(-1))
+
 
 @dataclass(frozen=True)
 class Camera:
@@ -38,11 +61,18 @@ class Camera:
     def __post_init__(self):
         if self.projection not in PROJECTIONS:
             raise CameraError(f"camera projection must be one of {PROJECTIONS}, got {self.projection!r}")
+        for name in ("eye", "target", "up"):
+            check_coordinates(getattr(self, name), f"camera {name}", CameraError)
+        for name in ("fov_y_deg", "near", "far") + (("ortho_height",) if self.ortho_height is not None else ()):
+            check_coordinates(getattr(self, name), f"camera {name}", CameraError)
         try:
-            self.view_matrix()
-            self.projection_matrix(1.0)
+            with np.errstate(all="ignore"):  # overflow is checked just below, on the results, naming the inputs
+                matrices = (self.view_matrix(), self.projection_matrix(1.0))
         except TransformError as error:
             raise CameraError(f"camera {self.describe()}: {error}") from None
+        if not all(np.isfinite(matrix).all() for matrix in matrices):
+            raise CameraError(f"camera {self.describe()}: its view or projection matrix overflows float64 "
+                              "(eye, target, near and far too far apart)")
 
     def view_matrix(self) -> np.ndarray:
         """World -> view space (4x4), see ``transforms.look_at``."""
@@ -96,6 +126,8 @@ def parse_triple(text: str, field: str, kind=float, error: type[ValueError] = Ca
         raise error(f"{field} {text!r}: expected three comma-separated numbers X,Y,Z") from None
     if len(values) != 3 or not all(np.isfinite(values)):
         raise error(f"{field} {text!r}: expected three finite comma-separated numbers X,Y,Z")
+    if kind is float:
+        check_coordinates(values, field, error)
     return values
 
 
@@ -124,8 +156,7 @@ def parse_camera(text: str, base: Camera | None = None) -> Camera:
                 number = float(value)
             except ValueError:
                 raise CameraError(f"camera field {key}={value!r}: expected a number") from None
-            if not np.isfinite(number):
-                raise CameraError(f"camera field {key}={value!r}: expected a finite number")
+            check_coordinates(number, f"camera field {key}", CameraError)
             changes[_NUMBER_FIELDS[key]] = number
             if key == "ortho":
                 changes["projection"] = "orthographic"
@@ -160,6 +191,7 @@ def default_camera(points_world: np.ndarray, aspect: float, fov_y_deg: float = 3
     points = points[np.all(np.isfinite(points), axis=1)]
     if len(points) == 0:
         raise CameraError("default_camera: no finite points to frame")
+    check_coordinates(points, "default_camera: the points to frame (the posed, translated model) reach", CameraError)
     if not (np.isfinite(aspect) and aspect > 0):
         raise CameraError(f"default_camera: aspect must be positive, got {aspect!r}")
     low, high = points.min(axis=0), points.max(axis=0)

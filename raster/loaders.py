@@ -1,9 +1,16 @@
 """Choosing a loader by suffix, reading texture images, and finding a texture a model names.
 
 Texture paths in model files were written on someone else's machine: MS3D files made on
-Windows say ``.\\jeep1.jpg`` or ``C:\\models\\JEEP1.JPG``.  ``resolve_texture_path`` turns such a
+Windows say ``.\\jeep1.jpg`` or ``C:\\models\\JEEP1.JPG``.  ``resolve_reference`` turns such a
 string into a file beside the model, matching each path component exactly first and
 case-insensitively second, and as a last resort the bare file name in the model's folder.
+
+Model files are hostile input.  A reference resolves only inside the model's folder or a folder
+the user names (``asset_paths``, the commands' ``--asset-path``): ``/etc/passwd``, ``..\\..\\x.jpg``
+or a symlink out of the folder is refused with a ``ReferencePathWarning`` and never opened.  Model,
+MTL and texture files are read only when they are regular files under a size cap, without blocking
+(``read_model_bytes``, ``imaging.io.read_regular_file``), and a texture only within its pixel budget
+(``imaging.io.ImageBudget``), checked from its header.
 A texture that cannot be found or decoded is not fatal: a warning, and a magenta/black checker
 (``checker_texture``) that no real texture looks like, with ``Material.texture_missing`` set.
 """
@@ -11,11 +18,16 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 import warnings
 from pathlib import Path, PurePosixPath
+from typing import Sequence
 
 import numpy as np
 from PIL import Image, UnidentifiedImageError
+
+from imaging.errors import ImageError
+from imaging.io import ImageBudget, open_image_checked, read_regular_file
 
 from .mesh import Material, Mesh, ModelFormatError
 
@@ -23,6 +35,11 @@ from .mesh import Material, Mesh, ModelFormatError
 MODEL_SUFFIXES = (".ms3d", ".obj")
 
 _WINDOWS_DRIVE = re.compile(r"^[A-Za-z]:")
+
+#: Largest model file read (bytes): 256 MiB, checked before reading; pass ``max_bytes`` to raise it.
+MAX_MODEL_BYTES = 256 * 2**20
+#: Largest material library (MTL) read.
+MAX_MTL_BYTES = 16 * 2**20
 
 
 class ModelWarning(UserWarning):
@@ -33,8 +50,15 @@ class MissingTextureWarning(ModelWarning):
     """A model names a texture that cannot be found or decoded; a checker stands in for it."""
 
 
-def load_model(path: str | os.PathLike) -> Mesh:
-    """Read a model file, choosing the loader by its suffix (``.ms3d`` or ``.obj``, any case)."""
+class ReferencePathWarning(ModelWarning):
+    """A model names a file outside its folder and the asset paths: refused, never opened."""
+
+
+def load_model(path: str | os.PathLike, asset_paths: Sequence[str | os.PathLike] = ()) -> Mesh:
+    """Read a model file, choosing the loader by its suffix (``.ms3d`` or ``.obj``, any case).
+
+    The files it names (textures, material libraries) resolve inside its folder or ``asset_paths``
+    only (``resolve_reference``)."""
     # NB: imported here, not at the top, because both loaders import this module's texture helpers.
     from .ms3d import load_ms3d
     from .obj import load_obj
@@ -42,9 +66,9 @@ def load_model(path: str | os.PathLike) -> Mesh:
     model_path = Path(path)
     suffix = model_path.suffix.lower()
     if suffix == ".ms3d":
-        return load_ms3d(model_path)
+        return load_ms3d(model_path, asset_paths)
     if suffix == ".obj":
-        return load_obj(model_path)
+        return load_obj(model_path, asset_paths)
     raise ModelFormatError(f"{model_path}: unknown model suffix {model_path.suffix!r}; expected one of {', '.join(MODEL_SUFFIXES)}")
 
 
@@ -89,17 +113,21 @@ def load_texture(path: str | os.PathLike) -> np.ndarray:
     return read_texture(path)[0]
 
 
-def read_texture(path: str | os.PathLike | None, *, model: str = "") -> tuple[np.ndarray, bool]:
-    """(image, missing): the texture at ``path``, or the checker and True after a warning naming ``model``."""
+def read_texture(path: str | os.PathLike | None, *, model: str = "",
+                 budget: ImageBudget | None = None) -> tuple[np.ndarray, bool]:
+    """(image, missing): the texture at ``path``, or the checker and True after a warning naming ``model``.
+
+    Only a regular file is read, and only an image within ``budget`` (``imaging.io.ImageBudget``,
+    checked from its header) is decoded: a decompression bomb costs its header, not its pixels."""
     where = f"{model}: " if model else ""
     if path is None:
         warnings.warn(f"{where}texture not found; using a checker fallback", MissingTextureWarning, stacklevel=3)
         return checker_texture(), True
     try:
-        with Image.open(path) as image:
+        with open_image_checked(path, budget) as image:
             image.load()
             return image_to_array(image), False
-    except (OSError, UnidentifiedImageError, ValueError, Image.DecompressionBombError) as error:
+    except (OSError, UnidentifiedImageError, ValueError, ImageError, MemoryError, Image.DecompressionBombError) as error:
         warnings.warn(f"{where}cannot read texture {os.fspath(path)!r} ({error}); using a checker fallback",
                       MissingTextureWarning, stacklevel=3)
         return checker_texture(), True
@@ -108,7 +136,7 @@ def read_texture(path: str | os.PathLike | None, *, model: str = "") -> tuple[np
 def _match_component(folder: Path, name: str) -> Path | None:
     """``folder / name`` if it exists, else the one entry of ``folder`` whose name matches ignoring case."""
     exact = folder / name
-    if exact.exists():
+    if os.path.lexists(exact):
         return exact
     try:
         entries = sorted(os.listdir(folder))
@@ -122,71 +150,140 @@ def _match_component(folder: Path, name: str) -> Path | None:
 
 
 def _walk(folder: Path, parts: list[str]) -> Path | None:
-    """Follow ``parts`` from ``folder`` one component at a time, each matched by ``_match_component``."""
+    """Follow ``parts`` (no ``..``) down from ``folder``, each matched by ``_match_component``; a regular file or None.
+
+    Only ``stat`` and ``listdir`` touch the file system here: nothing is opened.
+    """
     current = folder
     for part in parts:
         if part in ("", "."):
-            continue
-        if part == "..":
-            current = current.parent
             continue
         found = _match_component(current, part)
         if found is None:
             return None
         current = found
-    return current if current.is_file() else None
-
-
-def resolve_texture_path(model_path: str | os.PathLike, texture_file: str) -> Path | None:
-    """Find the file a model's texture string names, or None.
-
-    ``texture_file`` may use Windows separators and drive letters and differ in case from the
-    file on disk.  Tried in order: the path relative to the model's folder (absolute POSIX
-    paths as they are), then the same path with leading components dropped one at a time
-    (``C:\\Users\\art\\maps\\jeep.png`` finds ``maps/jeep.png``, then ``jeep.png`` beside the model).
-    """
-    text = texture_file.strip().replace("\\", "/")
-    if not text:
+    try:
+        return current if stat.S_ISREG(os.stat(current).st_mode) else None
+    except OSError:
         return None
-    folder = Path(model_path).parent
+
+
+def _within(path: str, root: str) -> bool:
+    """True when the absolute, normalised ``path`` is ``root`` or below it."""
+    try:
+        return os.path.commonpath([path, root]) == root
+    except ValueError:  # different drives (Windows)
+        return False
+
+
+def reference_roots(model_path: str | os.PathLike, asset_paths: Sequence[str | os.PathLike] = ()) -> list[str]:
+    """The folders a model's references may resolve into: the model's own folder, then ``asset_paths``
+    (each made absolute with symlinks resolved)."""
+    roots = [os.path.realpath(Path(model_path).parent)]
+    for folder in asset_paths:
+        real = os.path.realpath(folder)
+        if real not in roots:
+            roots.append(real)
+    return roots
+
+
+def resolve_reference(model_path: str | os.PathLike, name: str, asset_paths: Sequence[str | os.PathLike] = (), *,
+                      relative_to: str | os.PathLike | None = None, what: str = "texture") -> Path | None:
+    """The regular file a model's reference ``name`` (a texture, ``mtllib``, ``map_Kd``...) names, or None.
+
+    The rule every loader follows (MS3D, OBJ/MTL, glTF): a reference resolves only inside the
+    model's folder or one of ``asset_paths`` (the ``--asset-path`` folders); anything else is
+    refused with a ``ReferencePathWarning`` naming the path, and never opened (not even
+    ``stat``-ed).  ``name`` may use Windows separators and drive letters and differ in case from
+    the file on disk.  Tried in order, each inside the allowed folders only:
+
+    1. ``name`` relative to ``relative_to``'s folder (default: the model's; an MTL's textures are
+       relative to the MTL), ``..`` resolved lexically; an absolute POSIX path as it is;
+    2. the same path with leading components dropped one at a time, under each allowed folder
+       (``C:\\Users\\art\\maps\\jeep.png`` finds ``maps/jeep.png``, then ``jeep.png``).
+
+    A file found through a symbolic link that leads outside the allowed folders is refused too.
+    Returns the path as found (not the symlink-resolved one).  Cost: a few ``stat``/``listdir``.
+    """
+    text = name.strip().replace("\\", "/")
+    if not text or "\0" in text:
+        return None
+    roots = reference_roots(model_path, asset_paths)
+    base = os.path.realpath(Path(model_path if relative_to is None else relative_to).parent)
     drive_absolute = bool(_WINDOWS_DRIVE.match(text))
-    parts = list(PurePosixPath(_WINDOWS_DRIVE.sub("", text)).parts)
+    stripped = _WINDOWS_DRIVE.sub("", text)
+    candidates: list[tuple[str, list[str]]] = []
+    literal_outside = False
     if not drive_absolute:
-        if text.startswith("/"):
-            found = _walk(Path("/"), parts[1:])
+        literal = os.path.normpath(stripped if stripped.startswith("/") else os.path.join(base, stripped))
+        inside = [root for root in roots if _within(literal, root)]
+        if inside:
+            root = inside[0]
+            candidates.append((root, list(PurePosixPath(os.path.relpath(literal, root)).parts)))
         else:
-            found = _walk(folder, parts)
-        if found is not None:
-            return found
+            literal_outside = True
     # Made on another machine: keep dropping leading components (C:, Users, art, ...) until what
-    # is left exists under the model's folder; the last try is the bare file name.
-    relative = [part for part in parts if part not in ("", ".", "..", "/")]
-    for start in range(len(relative)):
-        found = _walk(folder, relative[start:])
-        if found is not None:
+    # is left exists under an allowed folder; the last try is the bare file name.
+    relative = [part for part in PurePosixPath(stripped).parts if part not in ("", ".", "..", "/")]
+    for root in dict.fromkeys([base] + roots if _any_within(base, roots) else roots):
+        for start in range(len(relative)):
+            candidates.append((root, relative[start:]))
+    refused_link = None
+    for root, parts in candidates:
+        found = _walk(Path(root), parts)
+        if found is None:
+            continue
+        if any(_within(os.path.realpath(found), allowed) for allowed in roots):
             return found
+        refused_link = found
+    if literal_outside or refused_link is not None:
+        shown = os.fspath(refused_link) if refused_link is not None else name
+        warnings.warn(f"{os.fspath(model_path)}: {what} {shown!r} is outside the model's folder {roots[0]!r}"
+                      + (f" and the asset paths {roots[1:]!r}" if len(roots) > 1 else "")
+                      + "; refused, not opened (name its folder with --asset-path to allow it)",
+                      ReferencePathWarning, stacklevel=3)
     return None
 
 
-def attach_texture(material: Material, model_path: str | os.PathLike) -> None:
-    """Resolve and load ``material.texture_file`` (and resolve its alpha map) in place.
+def _any_within(path: str, roots: list[str]) -> bool:
+    return any(_within(path, root) for root in roots)
+
+
+def resolve_texture_path(model_path: str | os.PathLike, texture_file: str,
+                         asset_paths: Sequence[str | os.PathLike] = ()) -> Path | None:
+    """``resolve_reference`` for a texture named by the model at ``model_path`` (kept for its callers)."""
+    return resolve_reference(model_path, texture_file, asset_paths)
+
+
+def read_model_bytes(path: str | os.PathLike, what: str = "model", max_bytes: int | None = None) -> bytes:
+    """The bytes of a model (or MTL, spec...) file: a regular file of at most ``max_bytes``
+    (default ``MAX_MODEL_BYTES``), read without blocking (``imaging.io.read_regular_file``);
+    anything else is a ``ModelFormatError`` naming the path."""
+    return read_regular_file(path, MAX_MODEL_BYTES if max_bytes is None else max_bytes, f"{what} file",
+                             error=ModelFormatError)
+
+
+def attach_texture(material: Material, model_path: str | os.PathLike, asset_paths: Sequence[str | os.PathLike] = (),
+                   *, relative_to: str | os.PathLike | None = None) -> None:
+    """Resolve and load ``material.texture_file`` (and resolve its alpha map) in place, by ``resolve_reference``.
 
     No texture named: nothing loaded, not missing.  Named but absent or unreadable: a
     ``MissingTextureWarning``, the checker fallback and ``texture_missing = True``.
     """
     if material.alphamap_file.strip():
-        alphamap = resolve_texture_path(model_path, material.alphamap_file)
+        alphamap = resolve_reference(model_path, material.alphamap_file, asset_paths, relative_to=relative_to,
+                                     what="alpha map")
         material.alphamap_path = None if alphamap is None else os.fspath(alphamap)
     if not material.texture_file.strip():
         return
-    resolved = resolve_texture_path(model_path, material.texture_file)
+    resolved = resolve_reference(model_path, material.texture_file, asset_paths, relative_to=relative_to)
     if resolved is None:
         warnings.warn(
             f"{os.fspath(model_path)}: material {material.name!r} names texture {material.texture_file!r}, "
-            f"which is not beside the model (also tried ignoring case); using a checker fallback",
+            f"which is not in the model's folder or the asset paths (also tried ignoring case); using a checker fallback",
             MissingTextureWarning, stacklevel=3,
         )
         material.texture, material.texture_missing, material.texture_path = checker_texture(), True, None
         return
     material.texture_path = os.fspath(resolved)
-    material.texture, material.texture_missing = read_texture(resolved, model=os.fspath(model_path))
+    material.texture, material.texture_missing = read_texture(resolved, model=os.fspath(relative_to or model_path))

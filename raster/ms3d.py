@@ -41,7 +41,7 @@ import numpy as np
 
 from imaging.atomic import atomic_output
 
-from .loaders import attach_texture
+from .loaders import attach_texture, read_model_bytes
 from .mesh import Material, Mesh, ModelFormatError, bounding_box_centres
 
 MAGIC = b"MS3D000000"
@@ -153,18 +153,17 @@ def _read_comments(reader: _Reader, what: str, limit: int | None = None) -> list
     return comments
 
 
-def load_ms3d(path: str | os.PathLike) -> Mesh:
-    """Read an MS3D file (versions 3 and 4) into a ``Mesh``, loading its textures from beside it.
+def load_ms3d(path: str | os.PathLike, asset_paths=()) -> Mesh:
+    """Read an MS3D file (versions 3 and 4) into a ``Mesh``, loading its textures from beside it
+    (or from ``asset_paths``: see ``raster.loaders.resolve_reference``).
 
+    Only a regular file up to ``raster.loaders.MAX_MODEL_BYTES`` is read.
     Cost: O(file size) with numpy record reads; one pass over the groups in Python.
     """
     model_path = Path(path)
     source = os.fspath(model_path)
-    try:
-        data = model_path.read_bytes()
-    except OSError as error:
-        raise ModelFormatError(f"{source}: cannot read the model file: {error}") from None
-    return parse_ms3d(data, source, model_path)
+    data = read_model_bytes(model_path)
+    return parse_ms3d(data, source, model_path, asset_paths=asset_paths)
 
 
 def ms3d_sections(data: bytes, source: str = "<bytes>") -> dict[str, int]:
@@ -178,7 +177,7 @@ def ms3d_sections(data: bytes, source: str = "<bytes>") -> dict[str, int]:
 
 
 def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLike | None = None, *,
-               sections: dict[str, int] | None = None) -> Mesh:
+               sections: dict[str, int] | None = None, asset_paths=()) -> Mesh:
     """Parse MS3D bytes; textures are resolved against ``model_path``'s folder (not loaded when it is None).
 
     ``sections``, when given, is filled with the byte offset where each section starts.
@@ -321,7 +320,7 @@ def parse_ms3d(data: bytes, source: str = "<bytes>", model_path: str | os.PathLi
             texture_file=_text(record["texture"]), alphamap_file=_text(record["alphamap"]), mode=int(record["mode"]),
         )
         if model_path is not None:
-            attach_texture(material, model_path)
+            attach_texture(material, model_path, asset_paths)
         materials.append(material)
 
     return _to_mesh(source, vertices["position"], triangles, triangle_group, group_names, group_materials,

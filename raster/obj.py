@@ -19,16 +19,19 @@ with fewer than three corners.
 """
 from __future__ import annotations
 
+import io
 import math
 import os
+import re
 import warnings
+from array import array
 from pathlib import Path
 
 import numpy as np
 
 from imaging.atomic import atomic_output
 
-from .loaders import ModelWarning, attach_texture, resolve_texture_path
+from .loaders import MAX_MTL_BYTES, ModelWarning, attach_texture, read_model_bytes, resolve_reference
 from .mesh import Material, Mesh, ModelFormatError, bounding_box_centres
 
 DEFAULT_PART = "default"
@@ -37,14 +40,25 @@ _MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-c
                 "-mm": 2, "-texres": 1, "-type": 1, "-o": 3, "-s": 3, "-t": 3}
 
 
-def _lines(path: Path, what: str):
+#: Most triangles an OBJ may hold (after fan triangulation), checked while parsing; ``load_obj(max_triangles=)``
+#: raises it.  Parsing costs about 220 bytes a triangle at its peak (see ``load_obj``): 4 M triangles ~ 0.9 GB.
+MAX_OBJ_TRIANGLES = 4_000_000
+_FIELD = re.compile(r"\S+")
+
+
+def _physical_lines(data: bytes):
+    """Each line of ``data`` decoded on its own (memory: one line at a time, not a list of all)."""
+    for raw in io.BytesIO(data):
+        text = raw.decode("utf-8", errors="replace")
+        # str.splitlines's line ends (\r, \v, \f, \x1c..., \u2028) inside a \n-terminated line.
+        yield from text.splitlines() or [""]
+
+
+def _lines(path: Path, what: str, max_bytes: int | None = None):
     """(line number, statement, arguments text) for each non-empty line, joining backslash continuations."""
-    try:
-        text = path.read_bytes().decode("utf-8", errors="replace")
-    except OSError as error:
-        raise ModelFormatError(f"{path}: cannot read the {what} file: {error}") from None
+    data = read_model_bytes(path, what, max_bytes)
     pending, start = "", 0
-    for number, line in enumerate(text.splitlines(), start=1):
+    for number, line in enumerate(_physical_lines(data), start=1):
         if not pending:
             start = number
         if line.endswith("\\"):
@@ -89,13 +103,15 @@ def _map_file(text: str) -> str:
     return " ".join(fields[index:])
 
 
-def load_mtl(path: str | os.PathLike) -> dict[str, Material]:
-    """The materials of an MTL file by name, textures loaded relative to the MTL's folder."""
+def load_mtl(path: str | os.PathLike, model_path: str | os.PathLike | None = None, asset_paths=()) -> dict[str, Material]:
+    """The materials of an MTL file by name, textures named relative to the MTL's folder and resolved
+    inside ``model_path``'s folder (default: the MTL's) or ``asset_paths`` (``resolve_reference``)."""
     mtl_path = Path(path)
+    model_path = mtl_path if model_path is None else Path(model_path)
     materials: dict[str, Material] = {}
     current: Material | None = None
     colours = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ke": "emissive"}
-    for line, keyword, rest in _lines(mtl_path, "material"):
+    for line, keyword, rest in _lines(mtl_path, "material", MAX_MTL_BYTES):
         keyword = keyword.lower()
         if keyword == "newmtl":
             current = Material(name=rest)
@@ -123,7 +139,7 @@ def load_mtl(path: str | os.PathLike) -> dict[str, Material]:
             current.alphamap_file = _map_file(rest)
     for material in materials.values():
         material.diffuse[3] = np.float32(material.transparency)
-        attach_texture(material, mtl_path)
+        attach_texture(material, model_path, asset_paths, relative_to=mtl_path)
     return materials
 
 
@@ -139,43 +155,43 @@ def _index(path: Path, line: int, text: str, count: int, what: str) -> int:
     return resolved
 
 
-def load_obj(path: str | os.PathLike) -> Mesh:
-    """Read an OBJ file (and the MTL files it names) into a ``Mesh``. Cost: O(lines), in Python."""
+def load_obj(path: str | os.PathLike, asset_paths=(), *, max_triangles: int = MAX_OBJ_TRIANGLES) -> Mesh:
+    """Read an OBJ file (and the MTL files it names) into a ``Mesh``. Cost: O(lines), in Python.
+
+    Memory: numbers and corner indices go into flat typed arrays (8 bytes a coordinate, 3 x 4 bytes a
+    triangle corner), never lists of Python objects, and lines are decoded one at a time, so the
+    peak is the file's bytes plus about 220 bytes per triangle (the parse arrays, the Mesh's
+    own 76 bytes, and ``np.unique``'s sort while splitting vertices by part).  More than
+    ``max_triangles`` triangles is a ``ModelFormatError`` raised while parsing, before they cost memory.
+    """
     obj_path = Path(path)
-    positions: list[list[float]] = []
-    uvs: list[list[float]] = []
-    normals: list[list[float]] = []
-    corners: list[tuple[int, int, int]] = []  # (position, uv or -1, normal or -1) per triangle corner
-    triangle_keys: list[int] = []  # index into part_keys
+    positions, uvs, normals = array("d"), array("d"), array("d")
+    corners = array("i")  # (position, uv or -1, normal or -1) per triangle corner, flat
+    triangle_keys = array("i")  # index into part_keys
     part_keys: dict[tuple[str, str | None], int] = {}
     materials: dict[str, Material] = {}
     group, material_name = DEFAULT_PART, None
 
     for line, keyword, rest in _lines(obj_path, "model"):
         if keyword == "v":
-            positions.append(_numbers(obj_path, line, "v", rest, 3, 7)[:3])
+            positions.extend(_numbers(obj_path, line, "v", rest, 3, 7)[:3])
         elif keyword == "vt":
             values = _numbers(obj_path, line, "vt", rest, 1, 3)
-            uvs.append((values + [0.0])[:2])
+            uvs.extend((values + [0.0])[:2])
         elif keyword == "vn":
-            normals.append(_numbers(obj_path, line, "vn", rest, 3, 3))
+            normals.extend(_numbers(obj_path, line, "vn", rest, 3, 3))
         elif keyword == "f":
-            fields = rest.split()
-            if len(fields) < 3:
-                raise ModelFormatError(f"{obj_path}: line {line}: expected a face of at least 3 corners, found {len(fields)}")
-            polygon = []
-            for field in fields:
-                pieces = field.split("/")
-                if len(pieces) > 3 or not pieces[0]:
-                    raise ModelFormatError(f"{obj_path}: line {line}: expected a corner v, v/vt, v//vn or v/vt/vn, found {field!r}")
-                position = _index(obj_path, line, pieces[0], len(positions), "vertex")
-                uv = _index(obj_path, line, pieces[1], len(uvs), "texture coordinate") if len(pieces) > 1 and pieces[1] else -1
-                normal = _index(obj_path, line, pieces[2], len(normals), "normal") if len(pieces) > 2 and pieces[2] else -1
-                polygon.append((position, uv, normal))
+            counts = (len(positions) // 3, len(uvs) // 2, len(normals) // 3)
+            polygon = _polygon(obj_path, line, rest, counts)
+            corner_count = len(polygon) // 3
+            if corner_count < 3:
+                raise ModelFormatError(f"{obj_path}: line {line}: expected a face of at least 3 corners, found {corner_count}")
+            if len(triangle_keys) + corner_count - 2 > max_triangles:
+                raise ModelFormatError(f"{obj_path}: line {line}: more than {max_triangles} triangles (the limit "
+                                       "raster.obj.MAX_OBJ_TRIANGLES; pass max_triangles= to load_obj to raise it)")
             key = part_keys.setdefault((group, material_name), len(part_keys))
-            for k in range(1, len(polygon) - 1):  # a fan from the first corner
-                corners += [polygon[0], polygon[k], polygon[k + 1]]
-                triangle_keys.append(key)
+            _append_fan(corners, polygon, corner_count)
+            triangle_keys.extend([key] * (corner_count - 2))
         elif keyword in ("o", "g"):
             group = rest or DEFAULT_PART
         elif keyword == "usemtl":
@@ -186,11 +202,9 @@ def load_obj(path: str | os.PathLike) -> Mesh:
                 materials[material_name] = Material(name=material_name)
         elif keyword == "mtllib":
             for name in rest.split():
-                mtl_path = obj_path.parent / name.replace("\\", "/")
-                if not mtl_path.is_file():
-                    mtl_path = resolve_texture_path(obj_path, name) or mtl_path
-                if mtl_path.is_file():
-                    for material in load_mtl(mtl_path).values():
+                mtl_path = resolve_reference(obj_path, name, asset_paths, what="material library")
+                if mtl_path is not None:
+                    for material in load_mtl(mtl_path, obj_path, asset_paths).values():
                         materials.setdefault(material.name, material)
                 else:
                     warnings.warn(f"{obj_path}: line {line}: material library {name!r} not found", ModelWarning,
@@ -198,59 +212,100 @@ def load_obj(path: str | os.PathLike) -> Mesh:
     return _to_mesh(obj_path, positions, uvs, normals, corners, triangle_keys, part_keys, materials)
 
 
+def _polygon(path: Path, line: int, text: str, counts: tuple[int, int, int]) -> array:
+    """The corners of one ``f`` statement as a flat int32 array (position, uv or -1, normal or -1) each.
+
+    The fields are visited by a regular-expression iterator, not ``split()``: a face of 10 million
+    corners costs 12 bytes a corner, not a list of 10 million strings."""
+    polygon = array("i")
+    for match in _FIELD.finditer(text):
+        field = match.group()
+        pieces = field.split("/")
+        if len(pieces) > 3 or not pieces[0]:
+            raise ModelFormatError(f"{path}: line {line}: expected a corner v, v/vt, v//vn or v/vt/vn, found {field!r}")
+        position = _index(path, line, pieces[0], counts[0], "vertex")
+        uv = _index(path, line, pieces[1], counts[1], "texture coordinate") if len(pieces) > 1 and pieces[1] else -1
+        normal = _index(path, line, pieces[2], counts[2], "normal") if len(pieces) > 2 and pieces[2] else -1
+        polygon.extend((position, uv, normal))
+    return polygon
+
+
+def _append_fan(corners: array, polygon: array, corner_count: int) -> None:
+    """Append the fan from the first corner, ``(0, k, k + 1)`` for k = 1..n-2 (right for convex polygons)."""
+    if corner_count == 3:
+        corners.extend(polygon)
+        return
+    table = np.frombuffer(polygon, np.int32).reshape(corner_count, 3)
+    middle = np.arange(1, corner_count - 1)
+    fan = np.stack([np.zeros_like(middle), middle, middle + 1], axis=1).reshape(-1)
+    corners.frombytes(table[fan].tobytes())
+
+
+#: Triangles per chunk of the face-normal computation (bounds its float64 temporaries to ~100 MB).
+_NORMAL_CHUNK = 1 << 18
+
+
 def _to_mesh(obj_path, positions, uvs, normals, corners, triangle_keys, part_keys, materials) -> Mesh:
     groups_materials: dict[str, set] = {}
+    first_of_group: dict[str, tuple] = {}
     for group, material in part_keys:
         groups_materials.setdefault(group, set()).add(material)
+        first_of_group.setdefault(group, (group, material))
     part_names, part_material_names = [], []
     for group, material in part_keys:
-        first = next(key for key in part_keys if key[0] == group)
-        split = len(groups_materials[group]) > 1 and (group, material) != first
+        split = len(groups_materials[group]) > 1 and (group, material) != first_of_group[group]
         part_names.append(f"{group}:{material}" if split else group)
         part_material_names.append(material)
     used_materials = [name for name in dict.fromkeys(part_material_names) if name is not None]
+    material_index = {name: index for index, name in enumerate(used_materials)}
     material_list = [materials[name] for name in used_materials]
-    part_materials = np.array([used_materials.index(name) if name is not None else -1 for name in part_material_names],
+    part_materials = np.array([material_index[name] if name is not None else -1 for name in part_material_names],
                               np.int32)
 
-    corner_table = np.array(corners, np.int64).reshape(-1, 3)
-    triangle_parts = np.array(triangle_keys, np.int32)
-    file_positions = np.array(positions, np.float64).reshape(-1, 3)
+    corner_table = np.frombuffer(corners, np.int32).reshape(-1, 3) if len(corners) else np.zeros((0, 3), np.int32)
+    triangle_parts = np.frombuffer(triangle_keys, np.int32).copy() if len(triangle_keys) else np.zeros(0, np.int32)
+    file_positions = np.frombuffer(positions, np.float64).reshape(-1, 3) if len(positions) else np.zeros((0, 3))
     part_count = max(len(part_names), 1)
-    corner_parts = np.repeat(triangle_parts.astype(np.int64), 3)
     # Split vertices shared by parts (one vertex per (file vertex, part)), keeping file order.
-    keys = corner_table[:, 0] * part_count + corner_parts
+    keys = corner_table[:, 0].astype(np.int64) * part_count + np.repeat(triangle_parts, 3)
     unique_keys, inverse = np.unique(keys, return_inverse=True)
+    del keys
     triangles = inverse.reshape(-1, 3).astype(np.int32)
+    del inverse
     vertex_positions = file_positions[unique_keys // part_count].reshape(-1, 3)
     vertex_parts = (unique_keys % part_count).astype(np.int32)
+    del unique_keys
 
-    uv_table = np.array(uvs + [[0.0, 0.0]], np.float64)  # the last row stands for "no vt"
-    corner_uvs = uv_table[corner_table[:, 1]].astype(np.float32).reshape(-1, 3, 2)
-    corner_points = vertex_positions[triangles]
-    face = np.cross(corner_points[:, 1] - corner_points[:, 0], corner_points[:, 2] - corner_points[:, 0])
-    face_length = np.linalg.norm(face, axis=1, keepdims=True)
-    face = np.where(face_length > 0, face / np.where(face_length > 0, face_length, 1.0), [0.0, 1.0, 0.0])
-    normal_table = np.array(normals, np.float64).reshape(-1, 3)
+    uv_table = np.append(np.frombuffer(uvs, np.float64) if len(uvs) else np.zeros(0), [0.0, 0.0])
+    uv_table = uv_table.reshape(-1, 2).astype(np.float32)  # the last row stands for "no vt"
+    corner_uvs = uv_table[corner_table[:, 1]].reshape(-1, 3, 2)
+    normal_table = np.frombuffer(normals, np.float64).reshape(-1, 3) if len(normals) else np.zeros((0, 3))
     normal_length = np.linalg.norm(normal_table, axis=1, keepdims=True)
     # Normals near unit length are kept bit for bit (an exact round trip); others are rescaled.
     near_unit = np.abs(normal_length - 1.0) <= 1e-4
     normal_table = np.where(near_unit | (normal_length == 0), normal_table, normal_table / np.where(normal_length > 0, normal_length, 1.0))
-    has_normal = (corner_table[:, 2] >= 0).reshape(-1, 3)
-    if len(normal_table):
-        looked_up = normal_table[np.maximum(corner_table[:, 2], 0)].reshape(-1, 3, 3)
-        zero = (normal_length[np.maximum(corner_table[:, 2], 0), 0] == 0).reshape(-1, 3)
-        has_normal &= ~zero
-    else:
-        looked_up = np.zeros((len(triangles), 3, 3))
-    corner_normals = np.where(has_normal[..., None], looked_up, face[:, None, :]).astype(np.float32)
+    corner_normals = np.empty((len(triangles), 3, 3), np.float32)
+    for start in range(0, len(triangles), _NORMAL_CHUNK):
+        stop = min(start + _NORMAL_CHUNK, len(triangles))
+        corner_points = vertex_positions[triangles[start:stop]]
+        face = np.cross(corner_points[:, 1] - corner_points[:, 0], corner_points[:, 2] - corner_points[:, 0])
+        face_length = np.linalg.norm(face, axis=1, keepdims=True)
+        face = np.where(face_length > 0, face / np.where(face_length > 0, face_length, 1.0), [0.0, 1.0, 0.0])
+        normal_index = corner_table[3 * start:3 * stop, 2]
+        has_normal = (normal_index >= 0).reshape(-1, 3)
+        if len(normal_table):
+            looked_up = normal_table[np.maximum(normal_index, 0)].reshape(-1, 3, 3)
+            has_normal &= ~(normal_length[np.maximum(normal_index, 0), 0] == 0).reshape(-1, 3)
+        else:
+            looked_up = np.zeros((stop - start, 3, 3))
+        corner_normals[start:stop] = np.where(has_normal[..., None], looked_up, face[:, None, :])
 
     return Mesh(
         positions=vertex_positions, triangles=triangles, corner_uvs=corner_uvs, corner_normals=corner_normals,
         triangle_parts=triangle_parts, vertex_parts=vertex_parts, part_names=part_names,
         part_pivots=bounding_box_centres(vertex_positions, vertex_parts, len(part_names)),
         part_materials=part_materials, materials=material_list, source=os.fspath(obj_path),
-        file_vertex_count=len(positions),
+        file_vertex_count=len(positions) // 3,
     )
 
 

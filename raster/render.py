@@ -21,6 +21,7 @@ of an untextured material.
 from __future__ import annotations
 
 import functools
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -109,6 +110,28 @@ def downsample_ssaa(color_hi: np.ndarray, factor: int, width: int, height: int) 
     return np.asarray(resize(color_hi, size=(width, height), kernel="nearest", antialias=True), dtype=np.uint8)
 
 
+class RendererBusyError(RuntimeError):
+    """A Renderer asked to render while it is already rendering (from another thread)."""
+
+
+def _one_at_a_time(method):
+    """Refuse a second, concurrent call on the same Renderer: it would share the scratch arrays and
+    silently mix two frames.  NB: refusing, not queueing, so that the mistake (one Renderer shared
+    by threads) is seen at once rather than hidden as a slowdown."""
+
+    @functools.wraps(method)
+    def exclusive(self, *args, **kwargs):
+        if not self._busy.acquire(blocking=False):
+            raise RendererBusyError("this Renderer is already rendering in another thread; it reuses scratch "
+                                    "arrays between frames, so give each thread its own Renderer")
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            self._busy.release()
+
+    return exclusive
+
+
 class Renderer:
     """Renders one mesh many times: textures, mipmaps and per-triangle tables are prepared once.
 
@@ -116,7 +139,8 @@ class Renderer:
     ``transforms.pose_vertices``) and returns a ``FrameBuffer``.  With
     ``part_normal_matrices`` (P, 3, 3) the corner normals follow the parts (gouraud,
     phong); by default they are taken as the model's.  A Renderer reuses per-vertex scratch
-    arrays between frames: use one Renderer per thread (processes each have their own).
+    arrays between frames: use one Renderer per thread (processes each have their own); a concurrent
+    second call raises ``RendererBusyError``.
     """
 
     def __init__(self, mesh: Mesh, settings: RenderSettings | None = None):
@@ -150,6 +174,7 @@ class Renderer:
         self._camera_key = None
         self._visible: np.ndarray | None = None
         self._camera_matrix = None
+        self._busy = threading.Lock()  # see _one_at_a_time
 
     # -- one frame -------------------------------------------------------------------------
 
@@ -212,6 +237,7 @@ class Renderer:
             return rasterize.SHADE_GOURAUD, dummy_tri, shade
         return rasterize.SHADE_NONE, dummy_tri, dummy_corner
 
+    @_one_at_a_time
     def render(self, verts_world: np.ndarray, camera: Camera, want_depth: bool = False,
                part_normal_matrices: np.ndarray | None = None) -> FrameBuffer:
         """Render posed vertices ``verts_world`` (V, 3) seen by ``camera``."""

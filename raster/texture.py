@@ -36,19 +36,49 @@ UV_LIMIT = 1.0e6
 
 
 def as_rgb8(image: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8 from a grey, RGB or RGBA uint8/float image (alpha is ignored)."""
+    """(H, W, 3) uint8 from a grey, RGB or RGBA uint8/float image (alpha is ignored).
+
+    Float images (0..1) are scaled in float32, their own precision or less: a float64 copy of a
+    large texture would cost 24 bytes a texel for a value that ends as 3."""
     array = np.asarray(image)
     if array.ndim == 2:
-        array = np.repeat(array[:, :, None], 3, axis=2)
+        array = array[:, :, None]
     if array.ndim != 3 or array.shape[2] not in (1, 3, 4) or array.shape[0] == 0 or array.shape[1] == 0:
         raise ValueError(f"texture must be (H, W), (H, W, 3) or (H, W, 4), got shape {array.shape}")
-    if array.shape[2] == 1:
-        array = np.repeat(array, 3, axis=2)
     array = array[:, :, :3]
     if array.dtype != np.uint8:
-        scale = 255.0 if np.issubdtype(array.dtype, np.floating) else 1.0
-        array = np.clip(np.rint(np.nan_to_num(array.astype(np.float64) * scale)), 0, 255).astype(np.uint8)
+        if np.issubdtype(array.dtype, np.floating):
+            scaled = np.nan_to_num(array.astype(np.float32) * np.float32(255.0), nan=0.0, posinf=255.0, neginf=0.0)
+            array = np.clip(np.rint(scaled), 0, 255).astype(np.uint8)
+        else:
+            array = np.clip(array, 0, 255).astype(np.uint8)
+    if array.shape[2] == 1:
+        array = np.repeat(array, 3, axis=2)
     return np.ascontiguousarray(array)
+
+
+def _half_level(above: np.ndarray) -> np.ndarray:
+    """One mip step of an (H, W, 3) uint8 level: the mean of each 2x2 block, in integers.
+
+    The sum of four uint8 texels fits a uint16; ``sum / 4`` is rounded half to even, exactly as
+    ``np.rint`` would round the float mean, so the chain equals the float64 one bit for bit at
+    2 bytes a texel of temporaries instead of 8.
+    """
+    height, width = above.shape[:2]
+    new_height, new_width = max(1, height // 2), max(1, width // 2)
+    rows0 = np.minimum(2 * np.arange(new_height), height - 1)
+    rows1 = np.minimum(rows0 + 1, height - 1)
+    cols0 = np.minimum(2 * np.arange(new_width), width - 1)
+    cols1 = np.minimum(cols0 + 1, width - 1)
+    top, bottom = above[rows0], above[rows1]
+    total = top[:, cols0].astype(np.uint16)
+    total += top[:, cols1]
+    total += bottom[:, cols0]
+    total += bottom[:, cols1]
+    quotient, remainder = total >> 2, total & 3
+    # round half to even: up when the remainder is 3, or 2 with an odd quotient
+    quotient += (remainder > 2) | ((remainder == 2) & ((quotient & 1) == 1))
+    return quotient.astype(np.uint8)
 
 
 def build_mipmaps(image: np.ndarray) -> list[np.ndarray]:
@@ -56,20 +86,13 @@ def build_mipmaps(image: np.ndarray) -> list[np.ndarray]:
 
     Each level halves each side (``max(1, n // 2)``); a texel is the mean of the
     2x2 block above it (a box filter; with an odd side the block's second index is
-    clamped to the edge, so the last row or column counts double).  Cost: 4/3 of
-    the level-0 texels, once per texture.
+    clamped to the edge, so the last row or column counts double), rounded half to even.
+    Built in the texture's own 8-bit precision (uint16 sums, see ``_half_level``).
+    Cost: 4/3 of the level-0 texels, once per texture; temporaries 2 bytes a texel.
     """
     levels = [as_rgb8(image)]
     while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
-        above = levels[-1].astype(np.float64)
-        height, width = above.shape[:2]
-        new_height, new_width = max(1, height // 2), max(1, width // 2)
-        rows0 = np.minimum(2 * np.arange(new_height), height - 1)
-        rows1 = np.minimum(rows0 + 1, height - 1)
-        cols0 = np.minimum(2 * np.arange(new_width), width - 1)
-        cols1 = np.minimum(cols0 + 1, width - 1)
-        block = (above[rows0][:, cols0] + above[rows0][:, cols1] + above[rows1][:, cols0] + above[rows1][:, cols1]) / 4.0
-        levels.append(np.clip(np.rint(block), 0, 255).astype(np.uint8))
+        levels.append(_half_level(levels[-1]))
     return levels
 
 
@@ -129,8 +152,14 @@ def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtla
             levels.append((offset, width, height))
             chunks.append(level.reshape(-1, 3))
             offset += width * height
-            channels = level.astype(np.uint32)
-            block = _blocked(channels[:, :, 0] | (channels[:, :, 1] << 8) | (channels[:, :, 2] << 16))
+            # r | g << 8 | b << 16 built in place: 4 bytes a texel of temporaries, not three uint32 planes.
+            word = level[:, :, 2].astype(np.uint32)
+            word <<= 8
+            word |= level[:, :, 1]
+            word <<= 8
+            word |= level[:, :, 0]
+            block = _blocked(word)
+            del word
             packed_levels.append((packed_offset, width, height, -(-width // BLOCK)))
             blocks.append(block)
             packed_offset += block.size

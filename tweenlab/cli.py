@@ -3,7 +3,10 @@
 Every error the project raises for bad input is a ``ValueError`` subclass whose
 message names the file, field, index or value; here it becomes one line on
 stderr and exit status 2, never a traceback.  Unreadable or missing files
-(``OSError``) are treated the same way.
+(``OSError``) and running out of memory (``MemoryError``, numpy's ``_ArrayMemoryError`` included)
+are treated the same way; a usage error is one line plus "see --help", not argparse's usage block;
+characters that would break the line (a newline in a file name) are shown escaped, as ``repr`` does;
+warnings are one line each.
 """
 from __future__ import annotations
 
@@ -11,6 +14,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 
 from . import __version__
 
@@ -25,8 +29,24 @@ EXIT_BAD_INPUT = 2
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
+def one_line(text: str) -> str:
+    """``text`` with every non-printable character (newline, tab, escape...) escaped as ``repr`` shows it."""
+    return "".join(character if character.isprintable() else repr(character)[1:-1] for character in str(text))
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (and exit status 2) ending in "see --help"."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {one_line(message)}; see {self.prog} --help\n")
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    return f"tweenlab: warning: {one_line(message)}\n"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="tweenlab",
         description="Keyframe interpolation you can see, read and measure: in-betweening, rendering, resampling.",
     )
@@ -38,6 +58,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    previous, warnings.formatwarning = warnings.formatwarning, _one_line_warning
+    try:
+        return _main(argv)
+    finally:
+        warnings.formatwarning = previous
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
@@ -46,7 +74,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.run(args) or 0)
     except (ValueError, OSError) as error:
-        print(f"tweenlab {args.command}: error: {error}", file=sys.stderr)
+        print(f"tweenlab {args.command}: error: {one_line(error)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError as error:
+        detail = f" ({one_line(error)})" if str(error) else ""
+        print(f"tweenlab {args.command}: error: out of memory{detail}; ask for less (smaller sizes, fewer frames)",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"tweenlab {args.command}: interrupted", file=sys.stderr)

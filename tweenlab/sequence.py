@@ -30,6 +30,9 @@ from .motion import Pose, pose_mesh
 FRAME_PATTERN = "frame_{:04d}.png"
 ANIMATION_FORMATS = {"gif": ("animation.gif", "GIF"), "apng": ("animation.apng", "PNG")}
 INTERPOLATE = ("vertices", "pose")
+#: Most frames a sequence may have (checked from the schedule's arithmetic, before any allocation);
+#: ``tweenlab render --max-frames N`` raises it.  5000 frames = 3.5 minutes at 24 fps.
+MAX_FRAMES = 5000
 
 
 class SequenceError(ValueError):
@@ -52,7 +55,7 @@ class Schedule:
 
 
 def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: float | None = None,
-             seconds_per_unit: float = 1.0) -> Schedule:
+             seconds_per_unit: float = 1.0, max_frames: int = MAX_FRAMES) -> Schedule:
     """Frame times for a keyed sequence.
 
     ``inbetweens = n``: the seed's schedule, every key plus ``n`` frames at
@@ -60,17 +63,19 @@ def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: flo
     (``interp.inbetween_times``).  ``fps = f``: frames at ``t_0 + k / f``
     up to the last key.  Exactly one of the two.  A frame is shown until the
     next one starts (``seconds_per_unit`` converts time units to seconds);
-    the last frame for as long as the one before it.
+    the last frame for as long as the one before it.  More than ``max_frames`` frames is a
+    ``SequenceError`` raised before anything is allocated (``_check_frame_count``).
     """
     key_times = np.asarray(key_times, dtype=np.float64)
     if (inbetweens is None) == (fps is None):
         raise SequenceError("give exactly one of inbetweens and fps")
+    _check_frame_count(key_times, inbetweens, fps, seconds_per_unit, max_frames)
     if inbetweens is not None:
         if int(inbetweens) != inbetweens or inbetweens < 0:
             raise SequenceError(f"inbetweens={inbetweens!r} must be a whole number >= 0")
         import interp
 
-        times, is_key = interp.inbetween_times(key_times, int(inbetweens))
+        times, is_key = interp.inbetween_times(key_times, int(inbetweens), max_frames=max_frames)
         times = np.asarray(times, dtype=np.float64)
         is_key = np.asarray(is_key, dtype=bool)
     else:
@@ -87,6 +92,30 @@ def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: flo
     else:
         durations = np.array([1000.0 / (fps or 1.0)])
     return Schedule(times, is_key, durations)
+
+
+def _check_frame_count(key_times: np.ndarray, inbetweens, fps, seconds_per_unit: float, max_frames: int) -> None:
+    """Refuse a schedule of more than ``max_frames`` frames from its arithmetic alone (no array of that size)."""
+    if inbetweens is not None:
+        try:
+            count = (len(key_times) - 1) * (int(inbetweens) + 1) + 1
+        except (TypeError, ValueError, OverflowError):
+            return  # schedule's own check names the bad value
+        asked = f"{inbetweens} in-betweens between {len(key_times)} keys"
+    else:
+        try:
+            fps_value = float(fps)
+        except (TypeError, ValueError, OverflowError):
+            return
+        if not (np.isfinite(fps_value) and fps_value > 0) or len(key_times) < 1:
+            return
+        with np.errstate(all="ignore"):
+            count = float((key_times[-1] - key_times[0]) * seconds_per_unit * fps_value) + 1
+        asked = f"fps {fps_value:g} over {float(key_times[-1] - key_times[0]) * seconds_per_unit:g} s"
+    if not count <= max_frames:  # also catches an infinite count
+        shown = f"{count:.4g}" if isinstance(count, float) else str(count)
+        raise SequenceError(f"{asked} make {shown} frames, over the limit of {max_frames} frames "
+                            "(raise it with --max-frames)")
 
 
 # --------------------------------------------------------------------------- animation files

@@ -124,11 +124,24 @@ class SequenceSpec:
         return self.keys[-1].time - self.keys[0].time
 
 
+#: Largest keyframe file read, bytes (a spec is a few kilobytes of TOML).
+MAX_SPEC_BYTES = 4 * 2**20
+#: Bounds of the spec's frame-rate and in-between fields (the frame count itself is bounded by
+#: ``tweenlab.sequence.MAX_FRAMES``, raised with ``tweenlab render --max-frames``).
+MAX_FPS = 1000.0
+MAX_INBETWEENS = 1000
+
+
 def load_spec(path: str | Path) -> SequenceSpec:
-    """Read and check a keyframe file (see the module docstring for the format)."""
+    """Read and check a keyframe file (see the module docstring for the format).
+
+    Only a regular file of at most ``MAX_SPEC_BYTES`` is read, without blocking (a FIFO is refused)."""
+    from imaging.io import read_regular_file
+
     path = Path(path)
+    data = read_regular_file(path, MAX_SPEC_BYTES, "keyframe file", error=SpecError)
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = data.decode("utf-8")
     except UnicodeDecodeError as error:
         raise SpecError(f"{path}: not UTF-8 text ({error.reason} at byte {error.start})") from None
     return parse_spec(text, path)
@@ -145,6 +158,8 @@ def parse_spec(text: str, source: str | Path = "<spec>") -> SequenceSpec:
     checker.unknown(document, TOP_LEVEL_FIELDS, "")
     model = _model_path(checker, document.get("model", "default"), source)
     fps = checker.positive_number(document, "fps", "", default=24.0)
+    if fps > MAX_FPS:
+        checker.fail("fps", f"must be at most {MAX_FPS:g} frames per second, got {document['fps']!r}")
     width = checker.side(document, "width", default=784)
     height = checker.side(document, "height", default=364)
     shading = checker.choice(document, "shading", SHADINGS, default="none")
@@ -162,7 +177,7 @@ def parse_spec(text: str, source: str | Path = "<spec>") -> SequenceSpec:
         raise SpecError(f"{source}: interpolate: {interpolate!r} must be 'vertices' or 'pose'")
     inbetweens = None
     if "inbetweens" in document:
-        inbetweens = checker.integer(document, "inbetweens", "", default=None, low=0, high=10_000)
+        inbetweens = checker.integer(document, "inbetweens", "", default=None, low=0, high=MAX_INBETWEENS)
     title = document.get("title", "")
     if not isinstance(title, str):
         raise SpecError(f"{source}: title: must be a string, got {title!r}")
