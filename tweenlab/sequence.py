@@ -124,16 +124,18 @@ def _check_frame_count(key_times: np.ndarray, inbetweens, fps, seconds_per_unit:
 def write_animation(frames: Sequence[np.ndarray], path: str | Path, durations_ms, loop: int = 0) -> int:
     """Write an animated GIF (``.gif``) or APNG (``.apng``/``.png``) atomically; return the frames stored.
 
-    ``durations_ms`` is one number or one per frame.  GIF stores durations in
-    hundredths of a second (rounded here to the nearest 10 ms) and at most 256
-    colours per frame (Pillow's adaptive palette); APNG keeps full colour and
-    millisecond durations.  NB: Pillow merges a frame identical to the one
-    before it into that one (adding the durations), so a still stretch of the
-    animation stores fewer frames than it shows; the count returned says how many.
+    ``frames`` is a sequence (``len`` and indexing; e.g. ``LazyFrames`` over PNG files): the frames
+    are read and written one at a time (``tweenlab.animation_writer``), so memory is a frame or
+    two, whatever the length.  ``durations_ms`` is one number or one per frame.  GIF stores
+    durations in hundredths of a second (rounded here to the nearest 10 ms) and at most 256
+    colours (one palette for the whole animation, see ``_palette_image``); APNG keeps full colour
+    and millisecond durations.  NB: a frame identical to the one before it is merged into that one
+    (adding the durations), as Pillow does, so a still stretch of the animation stores fewer frames
+    than it shows; the count returned says how many.
     """
-    from PIL import Image
-
     from imaging import atomic_output
+
+    from .animation_writer import write_frames
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -143,38 +145,56 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, durations_ms
         image_format = "PNG"
     else:
         raise SequenceError(f"{path}: animation must end in .gif, .apng or .png")
-    if not frames:
+    count = len(frames)
+    if not count:
         raise SequenceError(f"{path}: no frames to write")
-    durations = np.broadcast_to(np.asarray(durations_ms, dtype=np.float64), (len(frames),))
+    durations = np.broadcast_to(np.asarray(durations_ms, dtype=np.float64), (count,))
     if image_format == "GIF":
         durations = np.maximum(10.0, np.round(durations / 10.0) * 10.0)
-    durations_list = [int(round(value)) for value in durations]
-    images = [Image.fromarray(np.ascontiguousarray(frame[..., :3]).astype(np.uint8, copy=False)) for frame in frames]
+    rgb = (np.ascontiguousarray(np.asarray(frames[index])[..., :3]).astype(np.uint8, copy=False) for index in range(count))
+    palette = None
     if image_format == "GIF":
-        images = _shared_palette(images)
-    arrays = [np.asarray(image) for image in images]
-    stored = 1 + sum(1 for before, after in zip(arrays, arrays[1:]) if not np.array_equal(before, after))
-    with atomic_output(path) as temporary:
-        options = dict(save_all=True, append_images=images[1:], duration=durations_list, loop=loop)
-        if image_format == "PNG":
-            options["default_image"] = False
-        images[0].save(temporary, format=image_format, **options)
-    return stored
+        palette = _palette_image(frames)
+        rgb = (_quantize(frame, palette) for frame in rgb)
+    with atomic_output(path) as temporary, open(temporary, "wb") as handle:
+        return write_frames(handle, image_format, rgb, durations, palette_image=palette, loop=loop)
 
 
-def _shared_palette(images: list) -> list:
-    """Quantise every frame to one 256-colour palette taken from up to four frames, without dithering.
+class LazyFrames:
+    """The images of ``paths`` as a read-only sequence, each loaded when indexed (``imaging.load_image``)."""
+
+    def __init__(self, paths: Sequence[Path]):
+        self.paths = list(paths)
+
+    def __len__(self) -> int:
+        return len(self.paths)
+
+    def __getitem__(self, index: int) -> np.ndarray:
+        from imaging import load_image
+
+        return load_image(self.paths[index])
+
+
+def _palette_image(frames: Sequence[np.ndarray]):
+    """One 256-colour palette (a Pillow P image) taken from up to four frames, for every frame.
 
     One palette for the whole animation keeps still regions still (no palette
     flicker) and is several times faster than Pillow's per-frame adaptive
-    palette; dithering would add noise that differs from frame to frame.
+    palette; frames are then quantised without dithering, which would add noise
+    that differs from frame to frame.
     """
     from PIL import Image
 
-    pick = images[:: max(1, len(images) // 4)][:4]
-    mosaic = np.concatenate([np.asarray(image)[::2, ::2] for image in pick], axis=0)
-    palette = Image.fromarray(np.ascontiguousarray(mosaic)).quantize(colors=256, method=Image.Quantize.FASTOCTREE)
-    return [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
+    picks = list(range(0, len(frames), max(1, len(frames) // 4)))[:4]
+    mosaic = np.concatenate([np.asarray(frames[index])[::2, ::2, :3].astype(np.uint8, copy=False) for index in picks], axis=0)
+    return Image.fromarray(np.ascontiguousarray(mosaic)).quantize(colors=256, method=Image.Quantize.FASTOCTREE)
+
+
+def _quantize(frame: np.ndarray, palette) -> np.ndarray:
+    """(H, W) palette indices of an (H, W, 3) uint8 frame, nearest colours of ``palette``, no dithering."""
+    from PIL import Image
+
+    return np.asarray(Image.fromarray(frame).quantize(palette=palette, dither=Image.Dither.NONE))
 
 
 def read_animation(path: str | Path) -> tuple[int, list[int]]:
@@ -408,7 +428,7 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
 
     name, _ = ANIMATION_FORMATS[animation]
     animation_path = out_dir / name
-    stored = write_animation([load_image(path) for path in paths], animation_path, frames.durations_ms)
+    stored = write_animation(LazyFrames(paths), animation_path, frames.durations_ms)
     return SequenceResult(paths, len(jobs), len(paths) - len(jobs), animation_path, frames, stored)
 
 
