@@ -82,6 +82,7 @@ class ExperimentSettings:
     ends: str = "explicit"
     pose_method: str = "catmull-rom"
     fps: float = 4.0
+    asset_paths: tuple[str, ...] = ()  # folders the model's textures may come from besides its own
 
     def validate(self) -> None:
         """Raise ``ExperimentError`` naming the first bad option."""
@@ -122,6 +123,7 @@ class ExperimentSettings:
     def as_json(self) -> dict:
         values = dataclasses.asdict(self)
         values["methods"] = list(self.methods)
+        values["asset_paths"] = list(self.asset_paths)
         values["model"] = self.model or "default (embedded jeep)"
         return values
 
@@ -187,7 +189,7 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
 
     started = time_module.perf_counter()
     settings.validate()
-    mesh = load_mesh(settings.model)
+    mesh = load_mesh(settings.model, settings.asset_paths)
     motion = RollingMotion(settings.angle, settings.step)
     check_parts(mesh, motion.part_names, "the experiment's motion (every wheel turns)")
 
@@ -690,6 +692,11 @@ def contact_sheet(result: ExperimentResult) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- files
+
+
+#: The files ``tweenlab experiment`` writes (globs in its folder): what its manifest records and ``--force`` may remove.
+EXPERIMENT_OUTPUTS = ("results.json", "table.md", "table.csv", "sheet.png", "report.md", "*.gif",
+                      "reference/frame_*.png", "frames/*/frame_*.png", "plots/*.png")
 
 
 def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True) -> dict[str, Path]:

@@ -278,7 +278,8 @@ def render_frames(mesh, settings, jobs: list[tuple[int, np.ndarray, object, Path
                 bar.update(len(chunk))
             return
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                                    initializer=exit_with_parent, initargs=(os.getpid(),)) as pool:
             futures = [pool.submit(_render_chunk, mesh, settings, chunk, 1) for chunk in chunks]
             try:
                 for future in concurrent.futures.as_completed(futures):
@@ -291,6 +292,33 @@ def render_frames(mesh, settings, jobs: list[tuple[int, np.ndarray, object, Path
         bar.close()
 
 
+#: How often a worker process checks that the process that started it is still alive (seconds).
+PARENT_CHECK_SECONDS = 0.25
+
+
+def exit_with_parent(parent_pid: int) -> None:
+    """Worker initializer: a daemon thread that ends this process soon after ``parent_pid`` dies.
+
+    When ``tweenlab render`` is killed (SIGKILL: no cleanup runs), its pool's workers would otherwise
+    render their queued frames and then sit idle for minutes holding the terminal's pipes.  The
+    thread polls ``os.getppid()`` (the parent's death re-parents us) every ``PARENT_CHECK_SECONDS``;
+    it runs between the numba kernels, which are short (one frame's passes), and calls ``os._exit``:
+    a frame being written is a temporary file the next ``--resume`` removes.
+    NB: Linux's ``prctl(PR_SET_PDEATHSIG)`` would be immediate, but it fires when the parent *thread*
+    that forked us ends, and the pool may spawn from a helper thread.
+    """
+    import threading
+    import time
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            time.sleep(PARENT_CHECK_SECONDS)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def default_workers() -> int:
     """Two workers on this 2-core machine; never more than the cores there are."""
     return max(1, min(2, os.cpu_count() or 1))
@@ -299,8 +327,7 @@ def default_workers() -> int:
 # --------------------------------------------------------------------------- output folders
 
 
-class OutputError(ValueError):
-    """An output folder that must not be written into (exists, not empty, no --force)."""
+from .outputs import OutputError  # noqa: E402  (one class for every output-folder refusal)
 
 
 def prepare_output_dir(path: str | Path, force: bool = False, resume: bool = False, create: bool = True) -> Path:
@@ -378,11 +405,14 @@ def spec_cameras(spec, times: np.ndarray, method: str, ends: str, points_world: 
 def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", interpolate: str = "vertices",
                     ends: str = "extrapolate", inbetweens: int | None = None, fps: float | None = None,
                     resume: bool = False, force: bool = False, workers: int | None = None,
-                    animation: str = "gif", progress: bool = True) -> SequenceResult:
+                    animation: str = "gif", progress: bool = True, asset_paths: Sequence = (),
+                    max_frames: int = MAX_FRAMES) -> SequenceResult:
     """Render a ``SequenceSpec`` to ``out_dir/frame_NNNN.png`` and ``out_dir/animation.gif`` (or ``.apng``).
 
     Everything that can fail on bad input (the model, its parts, the method, the
-    ends, the camera) is checked before the first file is written.
+    ends, the camera) is checked before the first file is written.  The folder is claimed
+    first (``tweenlab.outputs``: a lock, a manifest of the settings); ``resume`` keeps only
+    frames that decode at the right size, and only when the settings equal the manifest's.
     """
     import interp
 
@@ -402,9 +432,9 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     if inbetweens is None and fps is None:
         inbetweens = spec.inbetweens
         fps = None if inbetweens is not None else spec.fps
-    mesh = load_mesh(spec.model)
+    mesh = load_mesh(spec.model, asset_paths)
     check_model_parts(spec, mesh)
-    frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps)
+    frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps, max_frames=max_frames)
     poses = spec_poses(spec)
     part_names = spec.part_names
     if interpolate == "vertices":
@@ -414,33 +444,72 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     key_points = np.concatenate([pose_mesh(mesh, pose) for pose in poses])
     cameras = spec_cameras(spec, frames.times, method, ends, key_points, spec.width / spec.height)
     settings = render_settings(spec.width, spec.height, spec.shading, spec.ssaa, spec.background)
-    out_dir = prepare_output_dir(out_dir, force=force, resume=resume)
+    from .outputs import claim_output_dir
 
-    paths = [out_dir / FRAME_PATTERN.format(index) for index in range(len(frames))]
-    jobs = []
-    for index, (time, path) in enumerate(zip(frames.times, paths)):
-        if resume and path.is_file():
-            continue
-        jobs.append((index, frame_vertices(mesh, track, float(time), interpolate, part_names), cameras[index], path))
-    render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
-                  progress=progress, description=f"render {method}")
-    from imaging import load_image
-
-    name, _ = ANIMATION_FORMATS[animation]
-    animation_path = out_dir / name
-    stored = write_animation(LazyFrames(paths), animation_path, frames.durations_ms)
+    record = _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths, len(frames))
+    claim = claim_output_dir(out_dir, "render", record, force=force, resume=resume, own_patterns=RENDER_OUTPUTS)
+    try:
+        out_dir = claim.path
+        paths = [out_dir / FRAME_PATTERN.format(index) for index in range(len(frames))]
+        kept = _frames_to_keep(paths, (spec.width, spec.height)) if resume else set()
+        jobs = []
+        for index, (time, path) in enumerate(zip(frames.times, paths)):
+            if index in kept:
+                continue
+            jobs.append((index, frame_vertices(mesh, track, float(time), interpolate, part_names), cameras[index], path))
+        render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
+                      progress=progress, description=f"render {method}")
+        name, _ = ANIMATION_FORMATS[animation]
+        animation_path = out_dir / name
+        stored = write_animation(LazyFrames(paths), animation_path, frames.durations_ms)
+    except BaseException:
+        claim.abandon()
+        raise
+    claim.finish()
     return SequenceResult(paths, len(jobs), len(paths) - len(jobs), animation_path, frames, stored)
 
 
-def load_mesh(model: str | Path | None):
-    """The embedded jeep (``None``) or a model file (``raster.loaders.load_model``)."""
+#: The files ``render_sequence`` writes (globs in its folder): what ``--force`` may remove.
+RENDER_OUTPUTS = ("frame_*.png", "animation.gif", "animation.apng")
+
+
+def _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths, frame_count) -> dict:
+    """The settings that decide a render's frames, for its folder's manifest (``--resume`` compares them)."""
+    import hashlib
+
+    # The parsed spec (keys, camera, size, shading...) as text: a changed key changes the digest.
+    spec_digest = hashlib.sha256(repr(spec).encode("utf-8")).hexdigest()
+    return {"spec": str(getattr(spec, "source", "")), "spec_digest": spec_digest,
+            "model": None if spec.model is None else str(spec.model), "method": method, "interpolate": interpolate,
+            "ends": ends, "inbetweens": inbetweens, "fps": fps, "frames": frame_count,
+            "size": [spec.width, spec.height], "asset_paths": [str(folder) for folder in asset_paths]}
+
+
+def _frames_to_keep(paths: Sequence[Path], size: tuple[int, int]) -> set[int]:
+    """Indices of frames that exist and decode completely at ``size``; a broken frame is removed (re-rendered)."""
+    from .outputs import verify_image
+
+    kept = set()
+    for index, path in enumerate(paths):
+        if not path.exists():
+            continue
+        if verify_image(path, size):
+            kept.add(index)
+        else:
+            path.unlink(missing_ok=True)
+    return kept
+
+
+def load_mesh(model: str | Path | None, asset_paths: Sequence = ()):
+    """The embedded jeep (``None``) or a model file (``raster.loaders.load_model``; its references
+    resolve in its folder or ``asset_paths``)."""
     if model is None:
         from raster.jeep import load_default_jeep
 
         return load_default_jeep()
     from raster.loaders import load_model
 
-    return load_model(Path(model))
+    return load_model(Path(model), asset_paths)
 
 
 def render_settings(width: int, height: int, shading: str = "none", ssaa: int = 1, background=None):

@@ -48,32 +48,36 @@ def register(subparsers) -> None:
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder")
     parser.add_argument("--report", action="store_true", help="also write DIR/report.md with plots and a plain reading")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
+                        help="a folder the model's textures may come from besides its own (repeatable)")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
     import time
 
-    from ..experiment import ExperimentSettings, run_experiment, table_markdown, write_outputs
-    from ..sequence import prepare_output_dir
+    from ..experiment import EXPERIMENT_OUTPUTS, ExperimentSettings, run_experiment, table_markdown, write_outputs
+    from ..outputs import claimed_output_dir
 
     started = time.perf_counter()
     settings = ExperimentSettings(
         model=args.model, keys=args.keys, inbetweens=args.inbetweens, angle=args.angle, step=args.step,
         width=args.width, height=args.height, ssaa=args.ssaa, shading=args.shading, camera=args.camera,
         methods=tuple(args.methods), ends=args.ends, pose_method=args.pose_method, fps=args.fps,
+        asset_paths=tuple(getattr(args, "asset_path", ())),
     )
     settings.validate()
     out_dir = Path(args.out)
-    # Refuse a non-empty folder before any work, and create nothing until the experiment has run.
-    prepare_output_dir(out_dir, force=args.force, create=False)
-    result = run_experiment(settings, progress=not args.quiet)
-    prepare_output_dir(out_dir, force=True)
-    paths = write_outputs(result, out_dir, progress=not args.quiet)
-    if args.report:
-        from ..report import write_report
+    # Claim the folder (a lock, a manifest) before the work: a second run on it is refused at once,
+    # and --force removes what the previous run wrote.  A failed run leaves no folder it created.
+    with claimed_output_dir(out_dir, "experiment", settings.as_json(), force=args.force,
+                            own_patterns=EXPERIMENT_OUTPUTS):
+        result = run_experiment(settings, progress=not args.quiet)
+        paths = write_outputs(result, out_dir, progress=not args.quiet)
+        if args.report:
+            from ..report import write_report
 
-        paths["report"] = write_report(result, out_dir)
+            paths["report"] = write_report(result, out_dir)
     print(table_markdown(result))
     # The whole command's time (run, then every file written), not only the run's results.json records.
     print(f"wrote {out_dir}/ (results.json, table.md, table.csv, sheet.png, reference/, frames/, *.gif"

@@ -24,17 +24,25 @@ def register(subparsers) -> None:
     parser.add_argument("--ends", default=None, help="end condition: extrapolate, repeat or periodic (default: the spec's, else extrapolate)")
     parser.add_argument("--animation", choices=("gif", "apng"), default="gif", help="animated output format (default gif)")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores)")
-    parser.add_argument("--resume", action="store_true", help="keep frames already in --out, render only the missing ones")
+    parser.add_argument("--resume", action="store_true",
+                        help="keep frames already in --out (each checked), render only the missing ones; refused when the "
+                             "settings differ from the folder's manifest")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder, re-rendering everything")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
+                        help="a folder the model's textures and material libraries may come from besides its own (repeatable)")
+    parser.add_argument("--max-frames", type=int, default=None, metavar="N",
+                        help="refuse schedules of more than N frames (default tweenlab.sequence.MAX_FRAMES = 5000)")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from ..sequence import SequenceError, render_sequence
+    from ..sequence import MAX_FRAMES, SequenceError, render_sequence
     from ..spec import load_spec
 
     spec = load_spec(Path(args.spec))
+    if args.max_frames is not None and args.max_frames < 1:
+        raise SequenceError(f"--max-frames {args.max_frames}: must be at least 1")
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
     result = render_sequence(
@@ -44,6 +52,7 @@ def run(args) -> int:
         ends=args.ends or spec.ends or "extrapolate",
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
         workers=args.jobs, animation=args.animation, progress=not args.quiet,
+        asset_paths=tuple(args.asset_path), max_frames=MAX_FRAMES if args.max_frames is None else args.max_frames,
     )
     print(f"{len(result.frame_paths)} frames in {args.out}: rendered {result.rendered}, kept {result.skipped}; "
           f"animation {result.animation_path} ({result.animation_frames} frames stored)")

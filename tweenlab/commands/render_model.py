@@ -25,6 +25,27 @@ def _part_rotations(items: list[str]) -> dict[str, float]:
     return rotations
 
 
+def _check_outputs(args) -> None:
+    """--depth-out must not be --out (it would replace the colour image); an existing file needs --force.
+
+    NB: an existing --out is refused rather than replaced, as the folder commands refuse a non-empty
+    --out: a mistyped name should not destroy a picture.  With --force it is replaced atomically.
+    """
+    import os
+
+    if args.depth_out is not None and os.path.abspath(args.depth_out) == os.path.abspath(args.out):
+        raise RenderModelError(f"--depth-out {args.depth_out!r} is the same file as --out; give the depth image its own name")
+    if args.depth_out is not None and os.path.exists(args.depth_out) and os.path.exists(args.out) \
+            and os.path.samefile(args.depth_out, args.out):
+        raise RenderModelError(f"--depth-out {args.depth_out!r} is the same file as --out {args.out!r}")
+    for option, name in (("--out", args.out), ("--depth-out", args.depth_out)):
+        if name is not None and os.path.lexists(name):
+            if os.path.isdir(name):
+                raise RenderModelError(f"{option} {name!r} is a folder; give a .png file name")
+            if not getattr(args, "force", False):
+                raise RenderModelError(f"{option} {name!r} exists; pass --force to replace it")
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "render-model",
@@ -35,7 +56,7 @@ def register(subparsers) -> None:
         ),
     )
     parser.add_argument("model", nargs="?", default=None, help="model file (.ms3d or .obj); default: the embedded jeep")
-    parser.add_argument("--out", required=True, help="output PNG")
+    parser.add_argument("--out", required=True, help="output PNG (an existing file is refused unless --force)")
     parser.add_argument("--width", type=int, default=784, help="image width in pixels (default 784)")
     parser.add_argument("--height", type=int, default=364, help="image height in pixels (default 364)")
     parser.add_argument("--camera", default=None,
@@ -55,6 +76,9 @@ def register(subparsers) -> None:
                         help="render the frame N more times and print median_frame_ms (compilation excluded)")
     parser.add_argument("--depth-out", default=None, metavar="DEPTH.png",
                         help="also write the depth buffer as a 16-bit grey PNG (0 near, 65535 far/background)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out / --depth-out file (atomically)")
+    parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
+                        help="a folder the model's textures may come from besides its own (repeatable)")
     parser.set_defaults(run=run)
 
 
@@ -70,6 +94,7 @@ def run(args) -> int:
         raise RenderModelError(f"--out {args.out!r}: the output must be a .png file")
     if args.depth_out is not None and Path(args.depth_out).suffix.lower() != ".png":
         raise RenderModelError(f"--depth-out {args.depth_out!r}: the depth output must be a .png file")
+    _check_outputs(args)
     translation = parse_triple(args.translate, "--translate", error=RenderModelError)
     background = parse_triple(args.background, "--background", kind=int, error=RenderModelError)
     if not all(0 <= c <= 255 for c in background):
@@ -83,7 +108,7 @@ def run(args) -> int:
     else:
         from raster.loaders import load_model
 
-        mesh, model_name = load_model(args.model), str(args.model)
+        mesh, model_name = load_model(args.model, getattr(args, "asset_path", ())), str(args.model)
     settings = RenderSettings(width=args.width, height=args.height, shading=args.shading,
                               texture_filter=args.texture_filter, texture_wrap=args.texture_wrap, ssaa=args.ssaa,
                               background=background, cull_backfaces=args.cull_backfaces)
