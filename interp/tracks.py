@@ -114,6 +114,13 @@ def _check_times(times) -> np.ndarray:
         k = bad[0] + 1
         raise TrackError(f"times[{k}] - times[{k - 1}] = {steps[bad[0]]}: the spacing (or its reciprocal) overflows "
                          "float64; keep spacings between about 1e-300 and 1e300")
+    if steps.size:
+        with np.errstate(all="ignore"):
+            # phantom keys and B-spline knots sit up to three intervals beyond the ends
+            reach = float(np.abs(times).max()) + _OVERFLOW_HEADROOM * float(steps.max())
+        if not np.isfinite(reach):
+            raise TrackError(f"times reach {float(np.abs(times).max()):g} with intervals up to {float(steps.max()):g}: "
+                             "the knots beyond the ends overflow float64; scale the times")
     return times
 
 
@@ -130,6 +137,12 @@ def _check_overflow(times: np.ndarray, values: np.ndarray) -> None:
     """
     if values.shape[0] < 2:
         return
+    with np.errstate(all="ignore"):
+        too_large = ~np.isfinite(_OVERFLOW_HEADROOM * values)
+    if too_large.any():
+        index, where = _first_index(too_large)
+        raise TrackError(f"values{where} = {values[index]:g}: too large, the phantom end keys (2 v0 - v1) and the "
+                         f"tangents overflow float64; keep |values| below {np.finfo(np.float64).max / _OVERFLOW_HEADROOM:.3g}")
     with np.errstate(all="ignore"):
         differences = np.diff(values, axis=0).reshape(values.shape[0] - 1, -1)
         span = times[-1] - times[0]

@@ -1,0 +1,140 @@
+"""The attack's mutation families kept running under hypothesis (CI derandomizes, see conftest.py):
+hostile reference names, OBJ statements naming files, track magnitudes, frame rates, camera values."""
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+import interp
+from raster.camera import COORDINATE_LIMIT, Camera, CameraError
+from raster.loaders import ModelWarning, reference_roots, resolve_reference
+from raster.mesh import ModelFormatError
+from raster.obj import load_obj
+from tweenlab.sequence import MAX_FRAMES, SequenceError, schedule
+
+
+@pytest.fixture(scope="module")
+def sandbox(tmp_path_factory) -> Path:
+    """``top/secret.png`` (outside), ``top/model/`` with ``tex.png``, ``maps/Tex.png``, a symlink out and a symlink in."""
+    top = tmp_path_factory.mktemp("sandbox")
+    model = top / "model"
+    (model / "maps").mkdir(parents=True)
+    (top / "assets").mkdir()
+    for path in (top / "secret.png", model / "tex.png", model / "maps" / "Tex.png", top / "assets" / "shared.png"):
+        Image.new("RGB", (2, 2)).save(path)
+    if hasattr(os, "symlink"):
+        (model / "out.png").symlink_to(top / "secret.png")
+        (model / "in.png").symlink_to(model / "tex.png")
+        (model / "up").symlink_to(top)
+    (model / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    return model
+
+
+COMPONENTS = st.sampled_from(["..", ".", "", "model", "maps", "MAPS", "tex.png", "Tex.PNG", "secret.png", "out.png",
+                              "in.png", "up", "assets", "shared.png", "etc", "passwd", "proc", "self", "environ",
+                              "C:", "\\\\server", "x" * 300, "é.png", "nul\0.png"])
+NAMES = st.builds(lambda prefix, parts, separator: prefix + separator.join(parts),
+                  st.sampled_from(["", "/", "./", "../", "C:\\", "c:/", "\\", "~/"]),
+                  st.lists(COMPONENTS, min_size=0, max_size=6), st.sampled_from(["/", "\\"]))
+
+
+def inside(path: Path, roots: list[str]) -> bool:
+    real = os.path.realpath(path)
+    return any(os.path.commonpath([real, root]) == root for root in roots)
+
+
+@settings(max_examples=200, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=NAMES, use_assets=st.booleans())
+def test_a_reference_resolves_inside_the_allowed_folders_or_not_at_all(sandbox, name, use_assets, monkeypatch):
+    assets = [sandbox.parent / "assets"] if use_assets else []
+    opened = []
+    real_open = os.open
+    monkeypatch.setattr(os, "open", lambda path, *a, **k: (opened.append(path), real_open(path, *a, **k))[1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        found = resolve_reference(sandbox / "model.ms3d", name, assets)
+    monkeypatch.undo()
+    assert opened == []  # resolving only stats and lists folders
+    roots = reference_roots(sandbox / "model.ms3d", assets)
+    if found is not None:
+        assert inside(found, roots) and found.is_file()
+        assert os.path.realpath(found) != os.path.realpath(sandbox.parent / "secret.png")
+
+
+@settings(max_examples=60, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(statements=st.lists(st.tuples(st.sampled_from(["mtllib", "usemtl", "map_Kd", "f", "v", "vt", "g"]), NAMES),
+                           min_size=1, max_size=6))
+def test_obj_statements_naming_files_never_escape(sandbox, statements, monkeypatch):
+    path = sandbox / "fuzz.obj"
+    body = "".join(f"{keyword} {name.replace(chr(10), ' ').replace(chr(0), ' ')}\n" for keyword, name in statements)
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n" + body + "f 1 2 3\n", encoding="utf-8")
+    opened = []
+    real_open = os.open
+    monkeypatch.setattr(os, "open", lambda name, *a, **k: (opened.append(os.fspath(name)), real_open(name, *a, **k))[1])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            load_obj(path)
+    except ModelFormatError:
+        pass
+    finally:
+        monkeypatch.undo()
+    roots = reference_roots(path)
+    assert all(inside(Path(name), roots) for name in opened), opened
+
+
+MAGNITUDES = st.sampled_from([0.0, 1e-320, 1e-300, 1e-10, 1.0, 1e10, 1e150, 1e300, 1e307, 1e308, 1.7e308])
+
+
+@settings(max_examples=150)
+@given(steps=st.lists(MAGNITUDES.filter(lambda step: step > 0), min_size=2, max_size=5),
+       values=st.lists(st.tuples(MAGNITUDES, st.booleans()), min_size=3, max_size=6),
+       method=st.sampled_from(interp.METHODS))
+def test_tracks_raise_track_error_or_stay_finite(steps, values, method):
+    with np.errstate(over="ignore"):  # a sum of huge steps may reach inf: the Track must refuse it
+        times = np.concatenate([[0.0], np.cumsum(steps)])
+    keys = [value if positive else -value for value, positive in values][:len(times)]
+    if len(keys) < len(times):
+        times = times[:len(keys)]
+    options = {"slopes": (0.0, 0.0)} if method == "clamped" else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an overflow must be a TrackError, not a RuntimeWarning and NaN
+        try:
+            track = interp.Track(times, keys, method=method, **options)
+        except interp.TrackError:
+            return
+        assert np.isfinite(track(np.linspace(times[0], times[-1], 9))).all()
+
+
+@settings(max_examples=100)
+@given(fps=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([1e9, 1e12, 1e308])),
+       inbetweens=st.one_of(st.none(), st.integers(-5, 10**12)),
+       span=st.sampled_from([1e-9, 1.0, 60.0, 1e300]))
+def test_schedules_are_bounded_before_allocation(fps, inbetweens, span):
+    try:
+        frames = schedule([0.0, span], inbetweens=inbetweens, fps=None if inbetweens is not None else fps)
+    except (SequenceError, interp.TrackError):
+        return
+    assert 1 <= len(frames) <= MAX_FRAMES
+
+
+@settings(max_examples=100)
+@given(eye=st.tuples(*[st.sampled_from([0.0, 1.0, -3.0, 1e150, 1e151, 1e308, -1e308])] * 3),
+       near=st.sampled_from([1e-300, 0.1, 1.0, 1e150, 1e200]), far=st.sampled_from([2.0, 1e10, 1e150, 1e300]))
+def test_cameras_are_refused_by_name_or_have_finite_matrices(eye, near, far):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            camera = Camera(eye=eye, target=(0.0, 0.0, 0.0), near=near, far=far)
+        except CameraError as error:
+            assert "camera" in str(error)
+            return
+    assert max(abs(value) for value in eye) <= COORDINATE_LIMIT
+    assert np.isfinite(camera.view_projection(64 / 48)).all()
