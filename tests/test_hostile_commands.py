@@ -130,10 +130,10 @@ def test_ssim_data_range_errors_are_image_errors(data_range):
 
 @pytest.mark.parametrize("method", interp.METHODS)
 @pytest.mark.parametrize("times, values, fragment", [
-    ([0.0, 1.0, 2.0], [0.0, 1e308, 0.0], "overflow float64"),
-    ([0.0, 1.0, 2.0], [0.0, 1e307, -1e307], "overflows float64"),
-    ([0.0, 1e-320, 2e-320], [0.0, 1.0, 2.0], "overflows float64"),
-    ([-1e308, 0.0, 1e308], [0.0, 1.0, 2.0], "overflows float64"),
+    ([0.0, 1.0, 2.0], [0.0, 1e308, 0.0], r"overflows? float64"),
+    ([0.0, 1.0, 2.0], [0.0, 1e307, -1e307], r"overflows? float64"),
+    ([0.0, 1e-320, 2e-320], [0.0, 1.0, 2.0], r"overflows? float64"),
+    ([-1e308, 0.0, 1e308], [0.0, 1.0, 2.0], r"overflows? float64"),
 ])
 def test_tracks_name_the_overflow_instead_of_returning_nan(method, times, values, fragment):
     options = {"slopes": (0.0, 0.0)} if method == "clamped" else {}
