@@ -444,6 +444,7 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     key_points = np.concatenate([pose_mesh(mesh, pose) for pose in poses])
     cameras = spec_cameras(spec, frames.times, method, ends, key_points, spec.width / spec.height)
     settings = render_settings(spec.width, spec.height, spec.shading, spec.ssaa, spec.background)
+    _check_frame_budget(spec.width, spec.height, spec.ssaa)
     from .outputs import claim_output_dir
 
     record = _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths, len(frames))
@@ -467,6 +468,17 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
         raise
     claim.finish()
     return SequenceResult(paths, len(jobs), len(paths) - len(jobs), animation_path, frames, stored)
+
+
+def _check_frame_budget(width: int, height: int, ssaa: int) -> None:
+    """Refuse frames over imaging's pixel budget (``imaging.io.ImageBudget``, $TWEENLAB_MAX_IMAGE_PIXELS)."""
+    from imaging import ImageError
+    from imaging.io import ImageBudget
+
+    try:
+        ImageBudget.default().check(width * ssaa, height * ssaa, "RGBA", "width x height x ssaa")
+    except ImageError as error:
+        raise SequenceError(str(error)) from None
 
 
 #: The files ``render_sequence`` writes (globs in its folder): what ``--force`` may remove.

@@ -46,6 +46,21 @@ def _check_outputs(args) -> None:
                 raise RenderModelError(f"{option} {name!r} exists; pass --force to replace it")
 
 
+def _check_frame_budget(args) -> None:
+    """Refuse a frame larger than imaging's pixel budget (the same ``ImageBudget`` textures and image
+    files get; raise it with $TWEENLAB_MAX_IMAGE_PIXELS): a 16384^2 frame costs 3 GB of buffers."""
+    from imaging import ImageError
+    from imaging.io import ImageBudget
+
+    if not (args.width >= 1 and args.height >= 1 and args.ssaa >= 1):
+        return  # RenderSettings names the bad value
+    try:
+        # colour, depth and coverage buffers: about 4 bytes a pixel per buffer, like an RGBA image
+        ImageBudget.default().check(args.width * args.ssaa, args.height * args.ssaa, "RGBA", "--width/--height/--ssaa")
+    except ImageError as error:
+        raise RenderModelError(str(error)) from None
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "render-model",
@@ -95,6 +110,7 @@ def run(args) -> int:
     if args.depth_out is not None and Path(args.depth_out).suffix.lower() != ".png":
         raise RenderModelError(f"--depth-out {args.depth_out!r}: the depth output must be a .png file")
     _check_outputs(args)
+    _check_frame_budget(args)
     translation = parse_triple(args.translate, "--translate", error=RenderModelError)
     background = parse_triple(args.background, "--background", kind=int, error=RenderModelError)
     if not all(0 <= c <= 255 for c in background):
