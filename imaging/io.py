@@ -71,7 +71,8 @@ class ImageBudget:
         decoded = width * height * bands.get(mode, 8)
         how = (f"raise it with ${MAX_PIXELS_VARIABLE} (now {self.max_pixels}) or an ImageBudget")
         if width > self.max_side or height > self.max_side:
-            raise ImageError(f"{where}: image of {width}x{height} pixels exceeds {self.max_side} pixels per side; {how}")
+            raise ImageError(f"{where}: image of {width}x{height} pixels exceeds {self.max_side} pixels per side "
+                             "(imaging.MAX_SIDE, the largest side any image of the project has)")
         if width * height > self.max_pixels:
             raise ImageError(f"{where}: image of {width}x{height} = {width * height} pixels exceeds the budget of "
                              f"{self.max_pixels} pixels; {how}")

@@ -14,6 +14,20 @@ def _method_list(text: str) -> tuple[str, ...]:
     return names
 
 
+def _check_frame_budget(settings) -> None:
+    """Refuse frames over imaging's pixel budget (``imaging.io.ImageBudget``, $TWEENLAB_MAX_IMAGE_PIXELS)
+    before the work: 8192 x 8192 at ssaa 8 would be 4 G pixels a frame."""
+    from imaging.io import ImageBudget
+
+    from ..experiment import ExperimentError
+
+    try:
+        ImageBudget.default().check(settings.width * settings.ssaa, settings.height * settings.ssaa, "RGBA",
+                                    "--width/--height/--ssaa")
+    except ValueError as error:
+        raise ExperimentError(str(error)) from None
+
+
 def register(subparsers) -> None:
     from ..experiment import DEFAULT_METHODS, EXPERIMENT_ENDS, SHADINGS
 
@@ -67,6 +81,7 @@ def run(args) -> int:
         asset_paths=tuple(getattr(args, "asset_path", ())),
     )
     settings.validate()
+    _check_frame_budget(settings)
     out_dir = Path(args.out)
     # Claim the folder (a lock, a manifest) before the work: a second run on it is refused at once,
     # and --force removes what the previous run wrote.  A failed run leaves no folder it created.
