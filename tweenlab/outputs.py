@@ -236,6 +236,19 @@ def verify_image(path: str | os.PathLike, size: tuple[int, int] | None = None) -
         return False
 
 
+def keep_verified_frames(paths: Sequence[Path], size: tuple[int, int]) -> set[int]:
+    """``--resume``: indices of frames that exist and decode completely at ``size``; a broken frame is removed."""
+    kept = set()
+    for index, path in enumerate(paths):
+        if not path.exists():
+            continue
+        if verify_image(path, size):
+            kept.add(index)
+        else:
+            path.unlink(missing_ok=True)
+    return kept
+
+
 class _Lock:
     """An exclusive lock on a file: ``flock`` where there is one, else an ``O_EXCL`` file with our process id."""
 

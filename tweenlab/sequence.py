@@ -26,6 +26,8 @@ from typing import Sequence
 import numpy as np
 
 from .motion import Pose, pose_mesh
+from .outputs import OutputError  # one class for every output-folder refusal (prepare_output_dir's too)
+from .workers import exit_with_parent
 
 FRAME_PATTERN = "frame_{:04d}.png"
 ANIMATION_FORMATS = {"gif": ("animation.gif", "GIF"), "apng": ("animation.apng", "PNG")}
@@ -292,33 +294,6 @@ def render_frames(mesh, settings, jobs: list[tuple[int, np.ndarray, object, Path
         bar.close()
 
 
-#: How often a worker process checks that the process that started it is still alive (seconds).
-PARENT_CHECK_SECONDS = 0.25
-
-
-def exit_with_parent(parent_pid: int) -> None:
-    """Worker initializer: a daemon thread that ends this process soon after ``parent_pid`` dies.
-
-    When ``tweenlab render`` is killed (SIGKILL: no cleanup runs), its pool's workers would otherwise
-    render their queued frames and then sit idle for minutes holding the terminal's pipes.  The
-    thread polls ``os.getppid()`` (the parent's death re-parents us) every ``PARENT_CHECK_SECONDS``;
-    it runs between the numba kernels, which are short (one frame's passes), and calls ``os._exit``:
-    a frame being written is a temporary file the next ``--resume`` removes.
-    NB: Linux's ``prctl(PR_SET_PDEATHSIG)`` would be immediate, but it fires when the parent *thread*
-    that forked us ends, and the pool may spawn from a helper thread.
-    """
-    import threading
-    import time
-
-    def watch() -> None:
-        while True:
-            if os.getppid() != parent_pid:
-                os._exit(1)
-            time.sleep(PARENT_CHECK_SECONDS)
-
-    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
-
-
 def default_workers() -> int:
     """Two workers on this 2-core machine; never more than the cores there are."""
     return max(1, min(2, os.cpu_count() or 1))
@@ -327,7 +302,6 @@ def default_workers() -> int:
 # --------------------------------------------------------------------------- output folders
 
 
-from .outputs import OutputError  # noqa: E402  (one class for every output-folder refusal)
 
 
 def prepare_output_dir(path: str | Path, force: bool = False, resume: bool = False, create: bool = True) -> Path:
@@ -445,14 +419,14 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     cameras = spec_cameras(spec, frames.times, method, ends, key_points, spec.width / spec.height)
     settings = render_settings(spec.width, spec.height, spec.shading, spec.ssaa, spec.background)
     _check_frame_budget(spec.width, spec.height, spec.ssaa)
-    from .outputs import claim_output_dir
+    from .outputs import claim_output_dir, keep_verified_frames
 
     record = _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths, len(frames))
     claim = claim_output_dir(out_dir, "render", record, force=force, resume=resume, own_patterns=RENDER_OUTPUTS)
     try:
         out_dir = claim.path
         paths = [out_dir / FRAME_PATTERN.format(index) for index in range(len(frames))]
-        kept = _frames_to_keep(paths, (spec.width, spec.height)) if resume else set()
+        kept = keep_verified_frames(paths, (spec.width, spec.height)) if resume else set()
         jobs = []
         for index, (time, path) in enumerate(zip(frames.times, paths)):
             if index in kept:
@@ -495,21 +469,6 @@ def _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths
             "model": None if spec.model is None else str(spec.model), "method": method, "interpolate": interpolate,
             "ends": ends, "inbetweens": inbetweens, "fps": fps, "frames": frame_count,
             "size": [spec.width, spec.height], "asset_paths": [str(folder) for folder in asset_paths]}
-
-
-def _frames_to_keep(paths: Sequence[Path], size: tuple[int, int]) -> set[int]:
-    """Indices of frames that exist and decode completely at ``size``; a broken frame is removed (re-rendered)."""
-    from .outputs import verify_image
-
-    kept = set()
-    for index, path in enumerate(paths):
-        if not path.exists():
-            continue
-        if verify_image(path, size):
-            kept.add(index)
-        else:
-            path.unlink(missing_ok=True)
-    return kept
 
 
 def load_mesh(model: str | Path | None, asset_paths: Sequence = ()):
