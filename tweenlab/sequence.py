@@ -302,8 +302,6 @@ def default_workers() -> int:
 # --------------------------------------------------------------------------- output folders
 
 
-
-
 def prepare_output_dir(path: str | Path, force: bool = False, resume: bool = False, create: bool = True) -> Path:
     """Check that ``path`` may receive outputs; create it (unless ``create`` is False: only check).
 
