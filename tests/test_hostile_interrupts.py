@@ -67,8 +67,19 @@ def alive(pid: int) -> bool:
 # ------------------------------------------------------------------ SIGKILL, then --resume
 
 
+@pytest.fixture(scope="module")
+def jeep_scene():
+    mesh = build_jeep()
+    verts = np.asarray(mesh.positions, np.float64)
+    return mesh, verts, default_camera(verts, 64 / 48)
+
+
 @linux_only
-def test_sigkill_of_render_stops_its_workers_and_resume_finishes_cleanly(tmp_path):
+def test_sigkill_of_render_stops_its_workers_and_resume_finishes_cleanly(tmp_path, jeep_scene):
+    # Compile (or load) the kernels here once, so that the workers load them from numba's cache
+    # instead of compiling side by side on a cold cache (CI's bounds-checked pass).
+    mesh, verts, camera = jeep_scene
+    Renderer(mesh, RenderSettings(width=64, height=48)).render(verts, camera)
     spec = tmp_path / "drive.toml"
     spec.write_text(SPEC)
     out = tmp_path / "out"
@@ -77,7 +88,7 @@ def test_sigkill_of_render_stops_its_workers_and_resume_finishes_cleanly(tmp_pat
     process = subprocess.Popen(command, env=environment(), cwd=tmp_path, stdout=subprocess.DEVNULL,
                                stderr=subprocess.PIPE, start_new_session=True)
     try:
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 240
         while not list(out.glob("frame_*.png")) and time.monotonic() < deadline and process.poll() is None:
             time.sleep(0.05)
         workers = children_of(process.pid)
@@ -210,13 +221,6 @@ def test_a_sequential_force_leaves_no_stale_method(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------ one Renderer, two threads
-
-
-@pytest.fixture(scope="module")
-def jeep_scene():
-    mesh = build_jeep()
-    verts = np.asarray(mesh.positions, np.float64)
-    return mesh, verts, default_camera(verts, 64 / 48)
 
 
 def test_a_second_thread_on_a_busy_renderer_is_refused(jeep_scene):
