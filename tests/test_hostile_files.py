@@ -285,3 +285,52 @@ def test_mtllib_and_map_kd_follow_the_same_rule(outside_image):
         warnings.simplefilter("error", ReferencePathWarning)
         allowed = load_obj(folder / "n.obj", asset_paths=[outside_image.parent])
     assert not allowed.materials[0].texture_missing
+
+
+# ------------------------------------------------------------------ animations, frame by frame
+
+
+class CountingFrames:
+    """A sequence of moving frames that counts how many of them are alive at once."""
+
+    def __init__(self, count: int):
+        import weakref
+
+        self.count, self.alive, self.most, self._weakref = count, 0, 0, weakref
+
+    def __len__(self):
+        return self.count
+
+    def __getitem__(self, index):
+        if not 0 <= index < self.count:
+            raise IndexError(index)
+        frame = np.zeros((48, 64, 3), np.uint8)
+        frame[:, :, 2] = 40
+        frame[10:20, index % 60:index % 60 + 4] = (255, 200, 0)
+        if index == 5:
+            frame[:] = self[4]  # a still frame: merged into the one before
+        self.alive += 1
+        self.most = max(self.most, self.alive)
+        self._weakref.finalize(frame, self._gone)
+        return frame
+
+    def _gone(self):
+        self.alive -= 1
+
+
+@pytest.mark.parametrize("suffix", ["gif", "apng"])
+def test_animations_are_written_frame_by_frame_and_read_back(tmp_path, suffix):
+    from PIL import ImageSequence
+
+    from tweenlab.sequence import read_animation, write_animation
+
+    frames = CountingFrames(120)
+    stored = write_animation(frames, tmp_path / f"a.{suffix}", 50)
+    # the palette looks at up to four frames together; after that, one frame and the one before it
+    assert frames.most <= 6, frames.most
+    assert stored == 119 and read_animation(tmp_path / f"a.{suffix}") == (119, [50] * 4 + [100] + [50] * 114)
+    with Image.open(tmp_path / f"a.{suffix}") as animation:
+        shown = [np.asarray(frame.convert("RGB")) for frame in ImageSequence.Iterator(animation)]
+    expected = [frames[index] for index in range(120) if index != 5]
+    # APNG is exact; GIF's palette holds these three colours exactly as well
+    assert all(np.array_equal(got, want) for got, want in zip(shown, expected))

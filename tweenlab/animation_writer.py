@@ -10,9 +10,9 @@ GIF (89a): the global header and palette from Pillow's ``GifImagePlugin.getheade
   rest stays on screen: disposal "do not dispose"), then the trailer ``;``.  Every frame is
   quantised to the one shared palette beforehand (see ``tweenlab.sequence._palette_image``).
 APNG (the PNG extension): signature, ``IHDR`` (8-bit RGB), ``acTL`` (frame count, patched at the end),
-  then per frame ``fcTL`` (size, offset 0, delay in ms) and the zlib-compressed scanlines (``IDAT``
-  for the first frame, which is also the still image, ``fdAT`` after), each row with the PNG "Up"
-  filter; then ``IEND``.
+  then per frame ``fcTL`` (the rectangle that changed, its offset, delay in ms; dispose none, blend
+  source) and its zlib-compressed scanlines (``IDAT`` for the first, whole frame, which is also the
+  still image, ``fdAT`` after), each row with the PNG "Up" filter; then ``IEND``.
 
 Both merge a frame identical to the one before it into that frame (adding the durations), as Pillow
 does, so the number of stored frames can be less than the number shown; ``write`` returns it.
@@ -54,9 +54,7 @@ class GifStream:
         if self.previous is None:
             box = (0, 0, indices.shape[1], indices.shape[0])
         else:
-            changed = indices != self.previous
-            rows, columns = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
-            box = (int(columns[0]), int(rows[0]), int(columns[-1]) + 1, int(rows[-1]) + 1)
+            box = _changed_box(indices, self.previous, 1)
         self.pending = (indices, box, duration_ms)
         self.previous = indices
 
@@ -81,6 +79,17 @@ class GifStream:
         return self.stored
 
 
+def _changed_box(now: np.ndarray, before: np.ndarray, channels: int) -> tuple[int, int, int, int]:
+    """(left, top, right, bottom) of the pixels that differ between two (H, W * channels) frames.
+
+    Reduced along contiguous rows first (a reduction over the short channel axis is several
+    times slower)."""
+    changed = now != before
+    rows = np.flatnonzero(changed.any(axis=1))
+    columns = np.flatnonzero(changed.any(axis=0).reshape(-1, channels).any(axis=1))
+    return int(columns[0]), int(rows[0]), int(columns[-1]) + 1, int(rows[-1]) + 1
+
+
 def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
 
@@ -96,6 +105,7 @@ class ApngStream:
         handle.write(_chunk(b"acTL", struct.pack(">II", 0, loop)))  # the frame count is patched in close()
         self.sequence = 0
         self.previous: np.ndarray | None = None
+        self.shown: np.ndarray | None = None  # the last frame written
         self.pending: tuple[np.ndarray, float] | None = None
         self.stored = 0
 
@@ -114,20 +124,26 @@ class ApngStream:
             return
         frame, duration = self.pending
         delay = int(min(APNG_MAX_DELAY_MS, max(0, round(duration))))
-        self.handle.write(_chunk(b"fcTL", struct.pack(">IIIIIHHBB", self.sequence, self.width, self.height, 0, 0,
+        if self.shown is None:
+            left, top, right, bottom = 0, 0, self.width, self.height  # the first frame is the still image: whole
+        else:  # only the rectangle that changed; the rest stays (dispose none, blend source)
+            left, top, right, bottom = _changed_box(frame.reshape(self.height, -1), self.shown.reshape(self.height, -1), 3)
+        width, height = right - left, bottom - top
+        self.handle.write(_chunk(b"fcTL", struct.pack(">IIIIIHHBB", self.sequence, width, height, left, top,
                                                       delay, 1000, 0, 0)))
         self.sequence += 1
-        rows = frame.reshape(self.height, self.width * 3)
-        above = np.vstack([np.zeros((1, rows.shape[1]), np.uint8), rows[:-1]])
-        filtered = np.empty((self.height, rows.shape[1] + 1), np.uint8)
+        rows_bytes = np.ascontiguousarray(frame[top:bottom, left:right]).reshape(height, width * 3)
+        above = np.vstack([np.zeros((1, rows_bytes.shape[1]), np.uint8), rows_bytes[:-1]])
+        filtered = np.empty((height, rows_bytes.shape[1] + 1), np.uint8)
         filtered[:, 0] = 2  # PNG filter "Up": each byte minus the byte above it, modulo 256
-        filtered[:, 1:] = rows - above
+        filtered[:, 1:] = rows_bytes - above
         data = zlib.compress(filtered.tobytes(), 6)
         if self.stored == 0:
             self.handle.write(_chunk(b"IDAT", data))
         else:
             self.handle.write(_chunk(b"fdAT", struct.pack(">I", self.sequence) + data))
             self.sequence += 1
+        self.shown = frame
         self.pending = None
         self.stored += 1
 
