@@ -205,9 +205,21 @@ def resolve_reference(model_path: str | os.PathLike, name: str, asset_paths: Seq
     A file found through a symbolic link that leads outside the allowed folders is refused too.
     Returns the path as found (not the symlink-resolved one).  Cost: a few ``stat``/``listdir``.
     """
+    return _resolve(model_path, name, asset_paths, relative_to, what)[0]
+
+
+def resolve_reference_or_refusal(model_path, name: str, asset_paths=(), *, relative_to=None,
+                                 what: str = "texture") -> tuple[Path | None, bool]:
+    """``(resolve_reference(...), refused)``: ``refused`` is True when a ``ReferencePathWarning`` was given,
+    so that a caller does not add a second warning ("not found") for the same name."""
+    return _resolve(model_path, name, asset_paths, relative_to, what)
+
+
+def _resolve(model_path, name, asset_paths, relative_to, what) -> tuple[Path | None, bool]:
+    """``resolve_reference`` and whether it refused (warned about) the name."""
     text = name.strip().replace("\\", "/")
     if not text or "\0" in text:
-        return None
+        return None, False
     roots = reference_roots(model_path, asset_paths)
     base = os.path.realpath(Path(model_path if relative_to is None else relative_to).parent)
     drive_absolute = bool(_WINDOWS_DRIVE.match(text))
@@ -234,15 +246,16 @@ def resolve_reference(model_path: str | os.PathLike, name: str, asset_paths: Seq
         if found is None:
             continue
         if any(_within(os.path.realpath(found), allowed) for allowed in roots):
-            return found
+            return found, False
         refused_link = found
     if literal_outside or refused_link is not None:
         shown = os.fspath(refused_link) if refused_link is not None else name
         warnings.warn(f"{os.fspath(model_path)}: {what} {shown!r} is outside the model's folder {roots[0]!r}"
                       + (f" and the asset paths {roots[1:]!r}" if len(roots) > 1 else "")
                       + "; refused, not opened (name its folder with --asset-path to allow it)",
-                      ReferencePathWarning, stacklevel=3)
-    return None
+                      ReferencePathWarning, stacklevel=4)
+        return None, True
+    return None, False
 
 
 def _any_within(path: str, roots: list[str]) -> bool:
@@ -276,14 +289,17 @@ def attach_texture(material: Material, model_path: str | os.PathLike, asset_path
         material.alphamap_path = None if alphamap is None else os.fspath(alphamap)
     if not material.texture_file.strip():
         return
-    resolved = resolve_reference(model_path, material.texture_file, asset_paths, relative_to=relative_to)
+    resolved, refused = resolve_reference_or_refusal(model_path, material.texture_file, asset_paths,
+                                                     relative_to=relative_to)
     if resolved is None:
+        material.texture, material.texture_missing, material.texture_path = checker_texture(), True, None
+        if refused:  # the ReferencePathWarning named it already
+            return
         warnings.warn(
             f"{os.fspath(model_path)}: material {material.name!r} names texture {material.texture_file!r}, "
             f"which is not in the model's folder or the asset paths (also tried ignoring case); using a checker fallback",
             MissingTextureWarning, stacklevel=3,
         )
-        material.texture, material.texture_missing, material.texture_path = checker_texture(), True, None
         return
     material.texture_path = os.fspath(resolved)
     material.texture, material.texture_missing = read_texture(resolved, model=os.fspath(relative_to or model_path))

@@ -31,7 +31,7 @@ import numpy as np
 
 from imaging.atomic import atomic_output
 
-from .loaders import MAX_MTL_BYTES, ModelWarning, attach_texture, read_model_bytes, resolve_reference
+from .loaders import MAX_MTL_BYTES, ModelWarning, attach_texture, read_model_bytes, resolve_reference_or_refusal
 from .mesh import Material, Mesh, ModelFormatError, bounding_box_centres
 
 DEFAULT_PART = "default"
@@ -202,11 +202,11 @@ def load_obj(path: str | os.PathLike, asset_paths=(), *, max_triangles: int = MA
                 materials[material_name] = Material(name=material_name)
         elif keyword == "mtllib":
             for name in rest.split():
-                mtl_path = resolve_reference(obj_path, name, asset_paths, what="material library")
+                mtl_path, refused = resolve_reference_or_refusal(obj_path, name, asset_paths, what="material library")
                 if mtl_path is not None:
                     for material in load_mtl(mtl_path, obj_path, asset_paths).values():
                         materials.setdefault(material.name, material)
-                else:
+                elif not refused:  # a refusal was its own warning
                     warnings.warn(f"{obj_path}: line {line}: material library {name!r} not found", ModelWarning,
                                   stacklevel=2)
     return _to_mesh(obj_path, positions, uvs, normals, corners, triangle_keys, part_keys, materials)

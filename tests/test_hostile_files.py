@@ -275,8 +275,11 @@ def test_mtllib_and_map_kd_follow_the_same_rule(outside_image):
                                   "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n")
     (folder / "inside.mtl").write_text("newmtl m\nmap_Kd ../../outside.png\n")
     (folder / "n.obj").write_text("mtllib inside.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n")
-    with pytest.warns(ReferencePathWarning, match="evil.mtl"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         load_obj(folder / "m.obj")
+    refusals = [str(w.message) for w in caught if w.category is ReferencePathWarning]
+    assert len(refusals) == 2 and all("evil.mtl" in text and "refused, not opened" in text for text in refusals)
     with pytest.warns(ReferencePathWarning, match="outside.png"):
         mesh = load_obj(folder / "n.obj")
     assert mesh.materials[0].texture_missing
