@@ -134,7 +134,7 @@ def run_animation_experiment(settings: ExperimentSettings, choice: AnimationSett
     choice.validate()
     if not is_gltf(settings.model):
         raise ExperimentError(f"--animation: the model must be a glTF file (.gltf/.glb), got {settings.model!r}")
-    scene = load_gltf_scene(settings.model)
+    scene = load_gltf_scene(settings.model, settings.asset_paths)
     animation = find_animation(scene, choice.animation)
     kept = kept_key_times(animation, choice)
     settings = dataclasses.replace(settings, keys=len(kept), ends="extrapolate")

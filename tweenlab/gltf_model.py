@@ -21,7 +21,7 @@ def is_gltf(path) -> bool:
     return path is not None and Path(path).suffix.lower() in GLTF_SUFFIXES
 
 
-def load_posed(path, animation: str | None, at: float | None):
+def load_posed(path, animation: str | None, at: float | None, asset_paths=()):
     """(mesh posed at ``at`` seconds of ``animation`` (rest pose without one), the GltfScene or None).
 
     Non-glTF models load as before; asking them for an animation is an error naming the option.
@@ -31,10 +31,10 @@ def load_posed(path, animation: str | None, at: float | None):
     if not is_gltf(path):
         if animation is not None or at is not None:
             raise GltfOptionError(f"--animation/--at: {path} is not a glTF model (.gltf/.glb); only glTF files carry animations")
-        return load_model(path), None
+        return load_model(path, asset_paths), None
     from raster.gltf import animated_mesh, find_animation, load_gltf_scene
 
-    scene = load_gltf_scene(path)
+    scene = load_gltf_scene(path, asset_paths)
     if animation is None:
         if at is not None:
             raise GltfOptionError("--at: give --animation NAME|INDEX as well")

@@ -26,10 +26,15 @@ from typing import Sequence
 import numpy as np
 
 from .motion import Pose, pose_mesh
+from .outputs import OutputError  # one class for every output-folder refusal (prepare_output_dir's too)
+from .workers import exit_with_parent
 
 FRAME_PATTERN = "frame_{:04d}.png"
 ANIMATION_FORMATS = {"gif": ("animation.gif", "GIF"), "apng": ("animation.apng", "PNG")}
 INTERPOLATE = ("vertices", "pose")
+#: Most frames a sequence may have (checked from the schedule's arithmetic, before any allocation);
+#: ``tweenlab render --max-frames N`` raises it.  5000 frames = 3.5 minutes at 24 fps.
+MAX_FRAMES = 5000
 
 
 class SequenceError(ValueError):
@@ -52,7 +57,7 @@ class Schedule:
 
 
 def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: float | None = None,
-             seconds_per_unit: float = 1.0) -> Schedule:
+             seconds_per_unit: float = 1.0, max_frames: int = MAX_FRAMES) -> Schedule:
     """Frame times for a keyed sequence.
 
     ``inbetweens = n``: the seed's schedule, every key plus ``n`` frames at
@@ -60,17 +65,19 @@ def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: flo
     (``interp.inbetween_times``).  ``fps = f``: frames at ``t_0 + k / f``
     up to the last key.  Exactly one of the two.  A frame is shown until the
     next one starts (``seconds_per_unit`` converts time units to seconds);
-    the last frame for as long as the one before it.
+    the last frame for as long as the one before it.  More than ``max_frames`` frames is a
+    ``SequenceError`` raised before anything is allocated (``_check_frame_count``).
     """
     key_times = np.asarray(key_times, dtype=np.float64)
     if (inbetweens is None) == (fps is None):
         raise SequenceError("give exactly one of inbetweens and fps")
+    _check_frame_count(key_times, inbetweens, fps, seconds_per_unit, max_frames)
     if inbetweens is not None:
         if int(inbetweens) != inbetweens or inbetweens < 0:
             raise SequenceError(f"inbetweens={inbetweens!r} must be a whole number >= 0")
         import interp
 
-        times, is_key = interp.inbetween_times(key_times, int(inbetweens))
+        times, is_key = interp.inbetween_times(key_times, int(inbetweens), max_frames=max_frames)
         times = np.asarray(times, dtype=np.float64)
         is_key = np.asarray(is_key, dtype=bool)
     else:
@@ -89,22 +96,48 @@ def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: flo
     return Schedule(times, is_key, durations)
 
 
+def _check_frame_count(key_times: np.ndarray, inbetweens, fps, seconds_per_unit: float, max_frames: int) -> None:
+    """Refuse a schedule of more than ``max_frames`` frames from its arithmetic alone (no array of that size)."""
+    if inbetweens is not None:
+        try:
+            count = (len(key_times) - 1) * (int(inbetweens) + 1) + 1
+        except (TypeError, ValueError, OverflowError):
+            return  # schedule's own check names the bad value
+        asked = f"{inbetweens} in-betweens between {len(key_times)} keys"
+    else:
+        try:
+            fps_value = float(fps)
+        except (TypeError, ValueError, OverflowError):
+            return
+        if not (np.isfinite(fps_value) and fps_value > 0) or len(key_times) < 1:
+            return
+        with np.errstate(all="ignore"):
+            count = float((key_times[-1] - key_times[0]) * seconds_per_unit * fps_value) + 1
+        asked = f"fps {fps_value:g} over {float(key_times[-1] - key_times[0]) * seconds_per_unit:g} s"
+    if not count <= max_frames:  # also catches an infinite count
+        shown = f"{count:.4g}" if isinstance(count, float) else str(count)
+        raise SequenceError(f"{asked} make {shown} frames, over the limit of {max_frames} frames "
+                            "(raise it with --max-frames)")
+
+
 # --------------------------------------------------------------------------- animation files
 
 
 def write_animation(frames: Sequence[np.ndarray], path: str | Path, durations_ms, loop: int = 0) -> int:
     """Write an animated GIF (``.gif``) or APNG (``.apng``/``.png``) atomically; return the frames stored.
 
-    ``durations_ms`` is one number or one per frame.  GIF stores durations in
-    hundredths of a second (rounded here to the nearest 10 ms) and at most 256
-    colours per frame (Pillow's adaptive palette); APNG keeps full colour and
-    millisecond durations.  NB: Pillow merges a frame identical to the one
-    before it into that one (adding the durations), so a still stretch of the
-    animation stores fewer frames than it shows; the count returned says how many.
+    ``frames`` is a sequence (``len`` and indexing; e.g. ``LazyFrames`` over PNG files): the frames
+    are read and written one at a time (``tweenlab.animation_writer``), so memory is a frame or
+    two, whatever the length.  ``durations_ms`` is one number or one per frame.  GIF stores
+    durations in hundredths of a second (rounded here to the nearest 10 ms) and at most 256
+    colours (one palette for the whole animation, see ``_palette_image``); APNG keeps full colour
+    and millisecond durations.  NB: a frame identical to the one before it is merged into that one
+    (adding the durations), as Pillow does, so a still stretch of the animation stores fewer frames
+    than it shows; the count returned says how many.
     """
-    from PIL import Image
-
     from imaging import atomic_output
+
+    from .animation_writer import write_frames
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -114,38 +147,56 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, durations_ms
         image_format = "PNG"
     else:
         raise SequenceError(f"{path}: animation must end in .gif, .apng or .png")
-    if not frames:
+    count = len(frames)
+    if not count:
         raise SequenceError(f"{path}: no frames to write")
-    durations = np.broadcast_to(np.asarray(durations_ms, dtype=np.float64), (len(frames),))
+    durations = np.broadcast_to(np.asarray(durations_ms, dtype=np.float64), (count,))
     if image_format == "GIF":
         durations = np.maximum(10.0, np.round(durations / 10.0) * 10.0)
-    durations_list = [int(round(value)) for value in durations]
-    images = [Image.fromarray(np.ascontiguousarray(frame[..., :3]).astype(np.uint8, copy=False)) for frame in frames]
+    rgb = (np.ascontiguousarray(np.asarray(frames[index])[..., :3]).astype(np.uint8, copy=False) for index in range(count))
+    palette = None
     if image_format == "GIF":
-        images = _shared_palette(images)
-    arrays = [np.asarray(image) for image in images]
-    stored = 1 + sum(1 for before, after in zip(arrays, arrays[1:]) if not np.array_equal(before, after))
-    with atomic_output(path) as temporary:
-        options = dict(save_all=True, append_images=images[1:], duration=durations_list, loop=loop)
-        if image_format == "PNG":
-            options["default_image"] = False
-        images[0].save(temporary, format=image_format, **options)
-    return stored
+        palette = _palette_image(frames)
+        rgb = (_quantize(frame, palette) for frame in rgb)
+    with atomic_output(path) as temporary, open(temporary, "wb") as handle:
+        return write_frames(handle, image_format, rgb, durations, palette_image=palette, loop=loop)
 
 
-def _shared_palette(images: list) -> list:
-    """Quantise every frame to one 256-colour palette taken from up to four frames, without dithering.
+class LazyFrames:
+    """The images of ``paths`` as a read-only sequence, each loaded when indexed (``imaging.load_image``)."""
+
+    def __init__(self, paths: Sequence[Path]):
+        self.paths = list(paths)
+
+    def __len__(self) -> int:
+        return len(self.paths)
+
+    def __getitem__(self, index: int) -> np.ndarray:
+        from imaging import load_image
+
+        return load_image(self.paths[index])
+
+
+def _palette_image(frames: Sequence[np.ndarray]):
+    """One 256-colour palette (a Pillow P image) taken from up to four frames, for every frame.
 
     One palette for the whole animation keeps still regions still (no palette
     flicker) and is several times faster than Pillow's per-frame adaptive
-    palette; dithering would add noise that differs from frame to frame.
+    palette; frames are then quantised without dithering, which would add noise
+    that differs from frame to frame.
     """
     from PIL import Image
 
-    pick = images[:: max(1, len(images) // 4)][:4]
-    mosaic = np.concatenate([np.asarray(image)[::2, ::2] for image in pick], axis=0)
-    palette = Image.fromarray(np.ascontiguousarray(mosaic)).quantize(colors=256, method=Image.Quantize.FASTOCTREE)
-    return [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
+    picks = list(range(0, len(frames), max(1, len(frames) // 4)))[:4]
+    mosaic = np.concatenate([np.asarray(frames[index])[::2, ::2, :3].astype(np.uint8, copy=False) for index in picks], axis=0)
+    return Image.fromarray(np.ascontiguousarray(mosaic)).quantize(colors=256, method=Image.Quantize.FASTOCTREE)
+
+
+def _quantize(frame: np.ndarray, palette) -> np.ndarray:
+    """(H, W) palette indices of an (H, W, 3) uint8 frame, nearest colours of ``palette``, no dithering."""
+    from PIL import Image
+
+    return np.asarray(Image.fromarray(frame).quantize(palette=palette, dither=Image.Dither.NONE))
 
 
 def read_animation(path: str | Path) -> tuple[int, list[int]]:
@@ -232,7 +283,8 @@ def render_frames(mesh, settings, jobs: list[tuple[int, np.ndarray, object, Path
                 bar.update(len(chunk))
             return
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                                    initializer=exit_with_parent, initargs=(os.getpid(),)) as pool:
             futures = [pool.submit(_render_chunk, mesh, settings, chunk, 1) for chunk in chunks]
             try:
                 for future in concurrent.futures.as_completed(futures):
@@ -251,10 +303,6 @@ def default_workers() -> int:
 
 
 # --------------------------------------------------------------------------- output folders
-
-
-class OutputError(ValueError):
-    """An output folder that must not be written into (exists, not empty, no --force)."""
 
 
 def prepare_output_dir(path: str | Path, force: bool = False, resume: bool = False, create: bool = True) -> Path:
@@ -336,13 +384,16 @@ def camera_limits(camera_spec, points_world: np.ndarray, eye) -> tuple[float, fl
 def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", interpolate: str = "vertices",
                     ends: str = "extrapolate", inbetweens: int | None = None, fps: float | None = None,
                     resume: bool = False, force: bool = False, workers: int | None = None,
-                    animation: str = "gif", progress: bool = True, scheduler: str | None = None) -> SequenceResult:
+                    animation: str = "gif", progress: bool = True, scheduler: str | None = None,
+                    asset_paths: Sequence = (), max_frames: int = MAX_FRAMES) -> SequenceResult:
     """Render a ``SequenceSpec`` to ``out_dir/frame_NNNN.png`` and ``out_dir/animation.gif`` (or ``.apng``).
 
     Everything that can fail on bad input (the model, its parts, the method, the
-    ends, the camera) is checked before the first file is written.  ``scheduler``
-    (``local`` or ``tcp://HOST:PORT``) renders on a Dask cluster (``tweenlab.distributed``)
-    instead of the local worker processes.
+    ends, the camera) is checked before the first file is written.  The folder is claimed
+    first (``tweenlab.outputs``: a lock, a manifest of the settings); ``resume`` keeps only
+    frames that decode at the right size, and only when the settings equal the manifest's.
+    ``scheduler`` (``local`` or ``tcp://HOST:PORT``) renders on a Dask cluster
+    (``tweenlab.distributed``) instead of the local worker processes.
     """
     import interp
 
@@ -363,9 +414,9 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     if inbetweens is None and fps is None:
         inbetweens = spec.inbetweens
         fps = None if inbetweens is not None else spec.fps
-    mesh = load_mesh(spec.model)
+    mesh = load_mesh(spec.model, asset_paths)
     check_model_parts(spec, mesh)
-    frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps)
+    frames = schedule(spec.key_times, inbetweens=inbetweens, fps=fps, max_frames=max_frames)
     if spec.animation.loop:
         from .pose import loop_frames
 
@@ -374,39 +425,75 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
 
     animation_inputs = animate(spec, mesh, frames.times, method, ends, interpolate, spec.width / spec.height)
     settings = render_settings(spec.width, spec.height, spec.shading, spec.ssaa, spec.background)
-    out_dir = prepare_output_dir(out_dir, force=force, resume=resume)
+    _check_frame_budget(spec.width, spec.height, spec.ssaa)
+    from .outputs import claim_output_dir, keep_verified_frames
 
-    paths = [out_dir / FRAME_PATTERN.format(index) for index in range(len(frames))]
-    jobs = []
-    for index, (time, path) in enumerate(zip(frames.times, paths)):
-        if resume and path.is_file():
-            continue
-        jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.view(index, float(time)), path))
-    if scheduler is not None:
-        from .distributed import render_frames_dask
+    record = _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths, len(frames))
+    claim = claim_output_dir(out_dir, "render", record, force=force, resume=resume, own_patterns=RENDER_OUTPUTS)
+    try:
+        out_dir = claim.path
+        paths = [out_dir / FRAME_PATTERN.format(index) for index in range(len(frames))]
+        kept = keep_verified_frames(paths, (spec.width, spec.height)) if resume else set()
+        jobs = []
+        for index, (time, path) in enumerate(zip(frames.times, paths)):
+            if index in kept:
+                continue
+            jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.view(index, float(time)), path))
+        worker_count = default_workers() if workers is None else workers
+        if scheduler is not None:
+            from .distributed import render_frames_dask
 
-        render_frames_dask(mesh, settings, jobs, scheduler, progress=progress, description=f"render {method}",
-                           workers=default_workers() if workers is None else workers)
-    else:
-        render_frames(mesh, settings, jobs, workers=default_workers() if workers is None else workers,
-                      progress=progress, description=f"render {method}")
-    from imaging import load_image
-
-    name, _ = ANIMATION_FORMATS[animation]
-    animation_path = out_dir / name
-    stored = write_animation([load_image(path) for path in paths], animation_path, frames.durations_ms)
+            render_frames_dask(mesh, settings, jobs, scheduler, progress=progress, description=f"render {method}",
+                               workers=worker_count)
+        else:
+            render_frames(mesh, settings, jobs, workers=worker_count, progress=progress, description=f"render {method}")
+        name, _ = ANIMATION_FORMATS[animation]
+        animation_path = out_dir / name
+        stored = write_animation(LazyFrames(paths), animation_path, frames.durations_ms)
+    except BaseException:
+        claim.abandon()
+        raise
+    claim.finish()
     return SequenceResult(paths, len(jobs), len(paths) - len(jobs), animation_path, frames, stored)
 
 
-def load_mesh(model: str | Path | None):
-    """The embedded jeep (``None``) or a model file (``raster.loaders.load_model``)."""
+def _check_frame_budget(width: int, height: int, ssaa: int) -> None:
+    """Refuse frames over imaging's pixel budget (``imaging.io.ImageBudget``, $TWEENLAB_MAX_IMAGE_PIXELS)."""
+    from imaging import ImageError
+    from imaging.io import ImageBudget
+
+    try:
+        ImageBudget.default().check(width * ssaa, height * ssaa, "RGBA", "width x height x ssaa")
+    except ImageError as error:
+        raise SequenceError(str(error)) from None
+
+
+#: The files ``render_sequence`` writes (globs in its folder): what ``--force`` may remove.
+RENDER_OUTPUTS = ("frame_*.png", "animation.gif", "animation.apng")
+
+
+def _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths, frame_count) -> dict:
+    """The settings that decide a render's frames, for its folder's manifest (``--resume`` compares them)."""
+    import hashlib
+
+    # The parsed spec (keys, camera, size, shading...) as text: a changed key changes the digest.
+    spec_digest = hashlib.sha256(repr(spec).encode("utf-8")).hexdigest()
+    return {"spec": str(getattr(spec, "source", "")), "spec_digest": spec_digest,
+            "model": None if spec.model is None else str(spec.model), "method": method, "interpolate": interpolate,
+            "ends": ends, "inbetweens": inbetweens, "fps": fps, "frames": frame_count,
+            "size": [spec.width, spec.height], "asset_paths": [str(folder) for folder in asset_paths]}
+
+
+def load_mesh(model: str | Path | None, asset_paths: Sequence = ()):
+    """The embedded jeep (``None``) or a model file (``raster.loaders.load_model``; its references
+    resolve in its folder or ``asset_paths``)."""
     if model is None:
         from raster.jeep import load_default_jeep
 
         return load_default_jeep()
     from raster.loaders import load_model
 
-    return load_model(Path(model))
+    return load_model(Path(model), asset_paths)
 
 
 def render_settings(width: int, height: int, shading: str = "none", ssaa: int = 1, background=None):

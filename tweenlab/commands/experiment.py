@@ -14,6 +14,20 @@ def _method_list(text: str) -> tuple[str, ...]:
     return names
 
 
+def _check_frame_budget(settings) -> None:
+    """Refuse frames over imaging's pixel budget (``imaging.io.ImageBudget``, $TWEENLAB_MAX_IMAGE_PIXELS)
+    before the work: 8192 x 8192 at ssaa 8 would be 4 G pixels a frame."""
+    from imaging.io import ImageBudget
+
+    from ..experiment import ExperimentError
+
+    try:
+        ImageBudget.default().check(settings.width * settings.ssaa, settings.height * settings.ssaa, "RGBA",
+                                    "--width/--height/--ssaa")
+    except ValueError as error:
+        raise ExperimentError(str(error)) from None
+
+
 def register(subparsers) -> None:
     from ..experiment import DEFAULT_METHODS, EXPERIMENT_ENDS, SHADINGS
 
@@ -58,20 +72,23 @@ def register(subparsers) -> None:
                         help="with --animation: keep every K-th of the file's key times (default 1); or give --keys N")
     parser.add_argument("--export-gltf", default=None, metavar="FILE.glb",
                         help="write the experiment's motion as a glTF animation of the model and stop")
+    parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
+                        help="a folder the model's textures may come from besides its own (repeatable)")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
     import time
 
-    from ..experiment import ExperimentSettings, run_experiment, table_markdown, write_outputs
-    from ..sequence import prepare_output_dir
+    from ..experiment import EXPERIMENT_OUTPUTS, ExperimentSettings, run_experiment, table_markdown, write_outputs
+    from ..outputs import claimed_output_dir
 
     started = time.perf_counter()
     settings = ExperimentSettings(
         model=args.model, keys=3 if args.keys is None else args.keys, inbetweens=args.inbetweens, angle=args.angle, step=args.step,
         width=args.width, height=args.height, ssaa=args.ssaa, shading=args.shading, camera=args.camera,
         methods=tuple(args.methods), ends=args.ends, pose_method=args.pose_method, fps=args.fps,
+        asset_paths=tuple(getattr(args, "asset_path", ())),
     )
     settings.validate()
     if args.export_gltf is not None:
@@ -79,27 +96,29 @@ def run(args) -> int:
 
         print(f"wrote {export_jeep_motion(args.export_gltf, settings)} (animation 'drive', one key interval = 1 s)")
         return 0
+    _check_frame_budget(settings)
     out_dir = Path(args.out)
-    # Refuse a non-empty folder before any work, and create nothing until the experiment has run.
-    prepare_output_dir(out_dir, force=args.force, create=False)
-    if args.animation is not None or args.keep_every is not None:
-        from ..animation_experiment import AnimationSettings, run_animation_experiment
+    # Claim the folder (a lock, a manifest) before the work: a second run on it is refused at once,
+    # and --force removes what the previous run wrote.  A failed run leaves no folder it created.
+    with claimed_output_dir(out_dir, "experiment", settings.as_json(), force=args.force,
+                            own_patterns=EXPERIMENT_OUTPUTS):
+        if args.animation is not None or args.keep_every is not None:
+            from ..animation_experiment import AnimationSettings, run_animation_experiment
 
+            if args.report:
+                from ..experiment import ExperimentError
+
+                raise ExperimentError("--report: the written reading is about the jeep's wheels; not for --animation")
+            choice = AnimationSettings(args.animation if args.animation is not None else "0", args.keep_every, args.keys)
+            result = run_animation_experiment(settings, choice, progress=not args.quiet)
+        else:
+            result = run_experiment(settings, progress=not args.quiet)
+        paths = write_outputs(result, out_dir, progress=not args.quiet)
         if args.report:
-            from ..experiment import ExperimentError
+            from ..report import write_report
 
-            raise ExperimentError("--report: the written reading is about the jeep's wheels; not for --animation")
-        choice = AnimationSettings(args.animation if args.animation is not None else "0", args.keep_every, args.keys)
-        result = run_animation_experiment(settings, choice, progress=not args.quiet)
-    else:
-        result = run_experiment(settings, progress=not args.quiet)
-    prepare_output_dir(out_dir, force=True)
-    paths = write_outputs(result, out_dir, progress=not args.quiet)
-    if args.report:
-        from ..report import write_report
-
-        paths["report"] = write_report(result, out_dir)
-    paths["html"] = write_html_report(result, out_dir, inline=args.html_inline)
+            paths["report"] = write_report(result, out_dir)
+        paths["html"] = write_html_report(result, out_dir, inline=args.html_inline)
     print(table_markdown(result))
     # The whole command's time (run, then every file written), not only the run's results.json records.
     print(f"wrote {out_dir}/ (results.json, report.html, table.md, table.csv, sheet.png, reference/, frames/, *.gif"

@@ -27,7 +27,9 @@ def register(subparsers) -> None:
     parser.add_argument("--ends", default=None, help="end condition: extrapolate, repeat or periodic (default: the spec's, else extrapolate)")
     parser.add_argument("--animation", choices=("gif", "apng"), default="gif", help="animated output format (default gif)")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores; with --scheduler local, the LocalCluster's workers)")
-    parser.add_argument("--resume", action="store_true", help="keep frames already in --out, render only the missing ones")
+    parser.add_argument("--resume", action="store_true",
+                        help="keep frames already in --out (each checked), render only the missing ones; refused when the "
+                             "settings differ from the folder's manifest")
     parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder, re-rendering everything")
     parser.add_argument("--html", action="store_true",
                         help="also write OUT/report.html: the sequence as a player, and the spec that made it")
@@ -39,17 +41,23 @@ def register(subparsers) -> None:
     parser.add_argument("--video", default=None,
                         help="also write a video: out.mp4 / out.mkv (H.264 yuv420p) or out.webm (VP9); needs the [video] extra")
     parser.add_argument("--crf", type=int, default=None, help="video quality: 0 (lossless) .. 51, default 18 (or the spec's)")
+    parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
+                        help="a folder the model's textures and material libraries may come from besides its own (repeatable)")
+    parser.add_argument("--max-frames", type=int, default=None, metavar="N",
+                        help="refuse schedules of more than N frames (default tweenlab.sequence.MAX_FRAMES = 5000)")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from ..sequence import SequenceError, render_sequence
     from ..gltf_render import render_animation_spec
+    from ..sequence import MAX_FRAMES, SequenceError, render_sequence
     from ..spec import load_spec
 
     if (done := render_animation_spec(args)) is not None:  # a spec naming a glTF model's animation (issue 11)
         return done
     spec = load_spec(Path(args.spec))
+    if args.max_frames is not None and args.max_frames < 1:
+        raise SequenceError(f"--max-frames {args.max_frames}: must be at least 1")
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
     video = _video_request(args, spec)  # checked (and the extra imported) before any frame is rendered
@@ -65,6 +73,7 @@ def run(args) -> int:
         ends=args.ends or spec.ends or "extrapolate",
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
         workers=args.jobs, animation=args.animation, progress=not args.quiet, scheduler=args.scheduler,
+        asset_paths=tuple(args.asset_path), max_frames=MAX_FRAMES if args.max_frames is None else args.max_frames,
     )
     if args.html or args.html_inline:
         from ..html import write_render_page

@@ -25,6 +25,42 @@ def _part_rotations(items: list[str]) -> dict[str, float]:
     return rotations
 
 
+def _check_outputs(args) -> None:
+    """--depth-out must not be --out (it would replace the colour image); an existing file needs --force.
+
+    NB: an existing --out is refused rather than replaced, as the folder commands refuse a non-empty
+    --out: a mistyped name should not destroy a picture.  With --force it is replaced atomically.
+    """
+    import os
+
+    if args.depth_out is not None and os.path.abspath(args.depth_out) == os.path.abspath(args.out):
+        raise RenderModelError(f"--depth-out {args.depth_out!r} is the same file as --out; give the depth image its own name")
+    if args.depth_out is not None and os.path.exists(args.depth_out) and os.path.exists(args.out) \
+            and os.path.samefile(args.depth_out, args.out):
+        raise RenderModelError(f"--depth-out {args.depth_out!r} is the same file as --out {args.out!r}")
+    for option, name in (("--out", args.out), ("--depth-out", args.depth_out)):
+        if name is not None and os.path.lexists(name):
+            if os.path.isdir(name):
+                raise RenderModelError(f"{option} {name!r} is a folder; give a .png file name")
+            if not getattr(args, "force", False):
+                raise RenderModelError(f"{option} {name!r} exists; pass --force to replace it")
+
+
+def _check_frame_budget(args) -> None:
+    """Refuse a frame larger than imaging's pixel budget (the same ``ImageBudget`` textures and image
+    files get; raise it with $TWEENLAB_MAX_IMAGE_PIXELS): a 16384^2 frame costs 3 GB of buffers."""
+    from imaging import ImageError
+    from imaging.io import ImageBudget
+
+    if not (args.width >= 1 and args.height >= 1 and args.ssaa >= 1):
+        return  # RenderSettings names the bad value
+    try:
+        # colour, depth and coverage buffers: about 4 bytes a pixel per buffer, like an RGBA image
+        ImageBudget.default().check(args.width * args.ssaa, args.height * args.ssaa, "RGBA", "--width/--height/--ssaa")
+    except ImageError as error:
+        raise RenderModelError(str(error)) from None
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "render-model",
@@ -35,7 +71,7 @@ def register(subparsers) -> None:
         ),
     )
     parser.add_argument("model", nargs="?", default=None, help="model file (.ms3d or .obj); default: the embedded jeep")
-    parser.add_argument("--out", required=True, help="output PNG")
+    parser.add_argument("--out", required=True, help="output PNG (an existing file is refused unless --force)")
     parser.add_argument("--width", type=int, default=784, help="image width in pixels (default 784)")
     parser.add_argument("--height", type=int, default=364, help="image height in pixels (default 364)")
     parser.add_argument("--camera", default=None,
@@ -59,6 +95,9 @@ def register(subparsers) -> None:
     parser.add_argument("--at", type=float, default=None, metavar="SECONDS", help="glTF: the animation time (default its start)")
     parser.add_argument("--depth-out", default=None, metavar="DEPTH.png",
                         help="also write the depth buffer as a 16-bit grey PNG (0 near, 65535 far/background)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out / --depth-out file (atomically)")
+    parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
+                        help="a folder the model's textures may come from besides its own (repeatable)")
     parser.set_defaults(run=run)
 
 
@@ -74,6 +113,8 @@ def run(args) -> int:
         raise RenderModelError(f"--out {args.out!r}: the output must be a .png file")
     if args.depth_out is not None and Path(args.depth_out).suffix.lower() != ".png":
         raise RenderModelError(f"--depth-out {args.depth_out!r}: the depth output must be a .png file")
+    _check_outputs(args)
+    _check_frame_budget(args)
     translation = parse_triple(args.translate, "--translate", error=RenderModelError)
     background = parse_triple(args.background, "--background", kind=int, error=RenderModelError)
     if not all(0 <= c <= 255 for c in background):
@@ -89,7 +130,7 @@ def run(args) -> int:
     else:
         from tweenlab.gltf_model import load_posed
 
-        (mesh, scene), model_name = load_posed(args.model, args.animation, args.at), str(args.model)
+        (mesh, scene), model_name = load_posed(args.model, args.animation, args.at, tuple(getattr(args, "asset_path", ()))), str(args.model)
         if args.animation is not None:
             model_name += f" (animation {args.animation!r} at " + (f"{args.at:g} s)" if args.at is not None else "its start)")
     settings = RenderSettings(width=args.width, height=args.height, shading=args.shading,
