@@ -19,7 +19,7 @@ from pathlib import Path
 
 #: The modules that define numba functions (they call each other across files).  NB: render.py
 #: only calls kernels, so an edit there cannot make cached machine code stale.
-KERNEL_MODULES = ("clip.py", "rasterize.py", "texture.py")
+KERNEL_MODULES = ("clip.py", "rasterize.py", "stages.py", "texture.py", "tiles.py")
 FINGERPRINT_FILE = "numba-sources.sha256"
 
 

@@ -6,7 +6,8 @@ One frame, stage by stage (numpy for whole arrays, numba for the loops)::
     verts_clip  --classify-------> draw / clip    rasterize.setup_triangles (parallel over triangles)
     clip list   --Sutherland-Hodgman--> extras    rasterize.clip_triangles (serial, few triangles)
     primitives  --bbox---------> tile lists      rasterize.bin_primitives (parallel count + fill)
-    tiles       --edge functions, z, texture--> color, depth   rasterize.raster_tiles (parallel over tiles)
+    tiles       --edge functions, z, texture--> color, depth   tiles.raster_tiles (parallel over tiles;
+                                                               its stages in raster/stages.py)
     (ssaa k)    --k x k box filter--> the output size
 
 Shading (one directional light towards ``light_direction``, world space, plus ambient)::
@@ -21,15 +22,16 @@ of an untextured material.
 from __future__ import annotations
 
 import functools
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from numba import get_num_threads, parallel_chunksize
+from numba import get_num_threads
 
 from imaging import resize  # raster may import imaging (never tweenlab)
 
 from . import clip as clip_module
-from . import rasterize
+from . import rasterize, tiles
 from .camera import Camera
 from .mesh import Mesh
 from .texture import FILTERS, WRAPS, TextureAtlas, pack_textures
@@ -107,6 +109,27 @@ def downsample_ssaa(color_hi: np.ndarray, factor: int, width: int, height: int) 
     output pixel is its block's mean, rounded.  Cost: O(width * height * factor**2).
     """
     return np.asarray(resize(color_hi, size=(width, height), kernel="nearest", antialias=True), dtype=np.uint8)
+
+
+@functools.lru_cache(maxsize=4)
+def tile_pool(workers: int) -> ThreadPoolExecutor:
+    """One pool of ``workers`` threads per worker count, made on first use and shared by all Renderers."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="raster-tiles")
+
+
+def run_tiles(tile_count: int, bundles: tuple) -> None:
+    """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
+    else ``4 x threads`` interleaved lists (tile ``t`` in list ``t mod lists``, so a model in the middle
+    is shared) handed to the pool's threads as they come free."""
+    workers = get_num_threads()
+    if workers == 1 or tile_count < 2:
+        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles)
+        return
+    list_count = min(tile_count, 4 * workers)
+    lists = [np.arange(start, tile_count, list_count, dtype=np.int64) for start in range(list_count)]
+    done = [tile_pool(workers).submit(tiles.raster_tile_list, tile_list, *bundles) for tile_list in lists]
+    for future in done:
+        future.result()
 
 
 class Renderer:
@@ -265,15 +288,15 @@ class Renderer:
         color = np.empty((height, width, 3), np.uint8)  # cleared tile by tile in raster_tiles
         depth = np.empty((height, width), np.float32)
         atlas = self.atlas
-        with parallel_chunksize(1):  # tiles go to whichever thread is free (see raster_tiles)
-            rasterize.raster_tiles(
-                tile_start, tile_prims, tiles_x, tiles_y, tile_size,
-                self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw,
-                self.corner_uvs, self.tri_material, self.material_texture, self.material_colour,
-                shading, tri_intensity, corner_shade, light, float(settings.ambient),
-                atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
-                FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
-                width, height, np.tile(self._background, tile_size), color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height))
+        bins = (tile_start, tile_prims, tiles_x, tile_size)
+        geometry = (self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw)
+        materials = (self.corner_uvs, self.tri_material, self.material_texture, self.material_colour)
+        sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
+                   FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap))
+        lighting = (shading, tri_intensity, corner_shade, light, float(settings.ambient))
+        frame = (color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height), self._background,
+                 width, height)
+        run_tiles(tiles_x * tiles_y, (bins, geometry, materials, sampler, lighting, frame))
         if factor > 1:
             color = downsample_ssaa(color, factor, settings.width, settings.height)
             if want_depth:

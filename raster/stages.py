@@ -1,0 +1,283 @@
+"""The per-pixel stages of the tile rasterizer, one idea each, in pipeline order (numba).
+
+Each stage has a plain twin in ``raster/reference.py`` (numpy, whole image at once)
+and a test holding the two together in ``tests/test_raster_stages.py``:
+
+===========================  ==========================  =================================
+stage                        here                        plain twin
+===========================  ==========================  =================================
+triangle setup               ``triangle_setup``          ``reference.py:edge_functions``
+coverage of a span           ``span_coverage``           ``reference.py:covered``
+depth test                   ``depth_test_span``         ``reference.py:depth_test``
+bary_screen -> bary_clip     ``bary_screen_to_clip``     ``reference.py:bary_clip_from_screen``
+attribute interpolation      ``interpolate``             ``reference.py:interpolate``
+texel fetch                  ``fetch_texel``             ``reference.py:sample``
+shading                      ``shade_intensity``         ``reference.py:shade``
+===========================  ==========================  =================================
+
+Fixed point: ``x_fixed = round(x_screen * 256)`` (``raster.clip``).  The edge
+function of edge ``a -> b`` at a pixel centre ``p`` is, in exact int64::
+
+    E_ab(p) = (b.x - a.x) (p.y - a.y) - (b.y - a.y) (p.x - a.x)
+
+The corners come oriented so that ``area = E_ab(c) > 0``; a pixel is covered when
+all three are positive, or zero on a *top-left* edge (the top-left rule: two
+triangles sharing an edge traverse it in opposite directions and exactly one of
+them owns the pixels on it).  ``bary_screen = (E_bc, E_ca, E_ab) / area`` is
+affine in screen space; depth ``(z/w + 1)/2`` is interpolated with it.
+Attributes use ``bary_clip_k = bary_screen_k inv_w_k / sum_j bary_screen_j inv_w_j``.
+
+Compile-time budget: these functions hold no string formatting, no raise, no
+array slicing with shape checks, and take one type each (called from one place),
+so a cold compile builds each once.  Tuples bundle what travels together; see
+``raster/rasterize.py`` for the bundles.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .clip import SUBPIXEL_BITS, SUBPIXEL_ONE
+from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
+                      sample_trilinear)
+
+SHADE_NONE, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG = 0, 1, 2, 3
+HALF = SUBPIXEL_ONE // 2
+#: Base colour (0..255) of a triangle without a material.
+NO_MATERIAL_GREY = 204.0
+
+
+# -- 1. triangle setup ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def is_top_left(dx, dy):
+    """Top edge (horizontal, going right) or left edge (going up the screen), with y pointing down."""
+    return dy < 0 or (dy == 0 and dx > 0)
+
+
+@njit(cache=True)
+def triangle_setup(corners_fixed, i0, j0):
+    """Edge functions of the oriented triangle ``corners_fixed = (ax, ay, bx, by, cx, cy)`` at the pixel
+    centre ``(i0, j0)``, their steps per column and per row, and the top-left biases.
+
+    Returns ``(edge_first, step_x, step_y, bias)``, each ``(ab, bc, ca)``: a pixel is
+    covered when every ``E + bias >= 0`` (bias 0 on a top-left edge, -1 elsewhere: an
+    exact integer stand-in for ``E > 0 or (E == 0 and top-left)``).
+    """
+    ax, ay, bx, by, cx, cy = corners_fixed
+    px0 = (np.int64(i0) << SUBPIXEL_BITS) + HALF
+    py0 = (np.int64(j0) << SUBPIXEL_BITS) + HALF
+    edge_first = ((bx - ax) * (py0 - ay) - (by - ay) * (px0 - ax),
+                  (cx - bx) * (py0 - by) - (cy - by) * (px0 - bx),
+                  (ax - cx) * (py0 - cy) - (ay - cy) * (px0 - cx))
+    step_x = (-(by - ay) << SUBPIXEL_BITS, -(cy - by) << SUBPIXEL_BITS, -(ay - cy) << SUBPIXEL_BITS)
+    step_y = ((bx - ax) << SUBPIXEL_BITS, (cx - bx) << SUBPIXEL_BITS, (ax - cx) << SUBPIXEL_BITS)
+    bias = (np.int64(0) if is_top_left(bx - ax, by - ay) else np.int64(-1),
+            np.int64(0) if is_top_left(cx - bx, cy - by) else np.int64(-1),
+            np.int64(0) if is_top_left(ax - cx, ay - cy) else np.int64(-1))
+    return edge_first, step_x, step_y, bias
+
+
+# -- 2. coverage of a span -----------------------------------------------------------------------
+
+@njit(cache=True)
+def edge_span(edge_at_first, step, first_k, last_k):
+    """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
+
+    The bound ``-edge / step`` is estimated in floating point and then corrected
+    with exact integer tests, so the span is the one the per-pixel test gives.  An
+    empty span comes back with ``first_k > last_k``.  Cost: O(1) per row.
+    """
+    if step > 0:
+        estimate = -edge_at_first / np.float64(step)
+        k = last_k + 1
+        if estimate < last_k + 1:
+            k = first_k if estimate < first_k else np.int64(np.ceil(estimate))
+        while k > first_k and edge_at_first + (k - 1) * step >= 0:
+            k -= 1
+        while k <= last_k and edge_at_first + k * step < 0:
+            k += 1
+        first_k = k
+    elif step < 0:
+        estimate = -edge_at_first / np.float64(step)
+        k = first_k - 1
+        if estimate > first_k - 1:
+            k = last_k if estimate > last_k else np.int64(np.floor(estimate))
+        while k < last_k and edge_at_first + (k + 1) * step >= 0:
+            k += 1
+        while k >= first_k and edge_at_first + k * step < 0:
+            k -= 1
+        last_k = k
+    elif edge_at_first < 0:
+        last_k = first_k - 1
+    return first_k, last_k
+
+
+@njit(cache=True)
+def span_coverage(edge_row, step_x, bias, last_k):
+    """The covered pixels ``first_k .. last_k`` of a row of ``last_k + 1`` pixels, from the edge
+    functions ``edge_row`` at its first pixel: the three edges' spans intersected."""
+    first_k = np.int64(0)
+    first_k, last_k = edge_span(edge_row[0] + bias[0], step_x[0], first_k, last_k)
+    first_k, last_k = edge_span(edge_row[1] + bias[1], step_x[1], first_k, last_k)
+    first_k, last_k = edge_span(edge_row[2] + bias[2], step_x[2], first_k, last_k)
+    return first_k, last_k
+
+
+# -- 3. depth test -------------------------------------------------------------------------------
+
+@njit(cache=True)
+def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count, prim, depth, visible):
+    """Depth-test ``count`` covered pixels of one row from ``first_pixel``; the closer ones record ``prim``.
+
+    ``depth_window = bary_screen . (z_a, z_b, z_c)`` in float32, less-than; the edge
+    functions come from the pixel number (``E + k step``, exact integers) and the
+    update is written as selects, so LLVM can vectorise the loop.
+    """
+    depth_a, depth_b, depth_c = depth_abc
+    for k in range(count):
+        bary_screen_a = (edge_first[1] + k * step_x[1]) * inv_area
+        bary_screen_b = (edge_first[2] + k * step_x[2]) * inv_area
+        bary_screen_c = (edge_first[0] + k * step_x[0]) * inv_area
+        depth_window = np.float32(bary_screen_a * depth_a + bary_screen_b * depth_b + bary_screen_c * depth_c)
+        pixel = first_pixel + k
+        stored = depth[pixel]
+        closer = depth_window < stored
+        depth[pixel] = depth_window if closer else stored
+        visible[pixel] = prim if closer else visible[pixel]
+
+
+# -- 4. bary_screen -> bary_clip -----------------------------------------------------------------
+
+@njit(cache=True)
+def bary_screen_at(corners_fixed, inv_area, i, j):
+    """``bary_screen`` at the centre of pixel ``(i, j)``: ``(E_bc, E_ca, E_ab) / area`` (exact edge
+    functions, so the same values as in the visibility pass)."""
+    ax, ay, bx, by, cx, cy = corners_fixed
+    px = (np.int64(i) << SUBPIXEL_BITS) + HALF
+    py = (np.int64(j) << SUBPIXEL_BITS) + HALF
+    bary_screen_a = ((cx - bx) * (py - by) - (cy - by) * (px - bx)) * inv_area
+    bary_screen_b = ((ax - cx) * (py - cy) - (ay - cy) * (px - cx)) * inv_area
+    bary_screen_c = ((bx - ax) * (py - ay) - (by - ay) * (px - ax)) * inv_area
+    return bary_screen_a, bary_screen_b, bary_screen_c
+
+
+@njit(cache=True)
+def bary_screen_to_clip(bary_screen, inv_w):
+    """Perspective correction: ``bary_clip_k = (bary_screen_k inv_w_k) / q`` with
+    ``q = sum_k bary_screen_k inv_w_k`` (= 1/w at the pixel).  Returns ``(bary_clip, inv_q)``."""
+    weighted_a = bary_screen[0] * inv_w[0]
+    weighted_b = bary_screen[1] * inv_w[1]
+    weighted_c = bary_screen[2] * inv_w[2]
+    inv_q = 1.0 / (weighted_a + weighted_b + weighted_c)
+    return (weighted_a * inv_q, weighted_b * inv_q, weighted_c * inv_q), inv_q
+
+
+# -- 5. attribute interpolation ------------------------------------------------------------------
+
+@njit(cache=True)
+def interpolate(bary_clip, values):
+    """``sum_k bary_clip_k value_k``, summed left to right (the reference's order)."""
+    return bary_clip[0] * values[0] + bary_clip[1] * values[1] + bary_clip[2] * values[2]
+
+
+@njit(cache=True)
+def corner_value(values, source, channel, extra_bary, extra, corner):
+    """Attribute ``channel`` at ``corner`` of a primitive: the source triangle's own corner
+    (``extra < 0``), or for a clipped primitive the mix of the source's corners by that corner's clip
+    weights ``extra_bary[extra, corner]``."""
+    if extra < 0:
+        return np.float64(values[source, corner, channel])
+    return (extra_bary[extra, corner, 0] * values[source, 0, channel]
+            + extra_bary[extra, corner, 1] * values[source, 1, channel]
+            + extra_bary[extra, corner, 2] * values[source, 2, channel])
+
+
+@njit(cache=True, no_cpython_wrapper=True)
+def corner_triple(values, source, channel, extra_bary, extra, corner_b_c):
+    """``corner_value`` at the primitive's corners a (corner 0), b and c (``corner_b_c``)."""
+    return (corner_value(values, source, channel, extra_bary, extra, 0),
+            corner_value(values, source, channel, extra_bary, extra, corner_b_c[0]),
+            corner_value(values, source, channel, extra_bary, extra, corner_b_c[1]))
+
+
+# -- 6. texel fetch ------------------------------------------------------------------------------
+
+@njit(cache=True, no_cpython_wrapper=True)
+def uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v):
+    """Screen derivatives of ``q = 1/w``, ``u/w`` and ``v/w`` (all affine in screen space), for the
+    trilinear footprint: ``(dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy)`` per pixel."""
+    ax, ay, bx, by, cx, cy = corners_fixed
+    inv_w_a, inv_w_b, inv_w_c = inv_w
+    # d(bary_screen)/d(pixel): an edge function changes by -dy * 256 per column and dx * 256 per row
+    dbary_a_dx = (-(cy - by) << SUBPIXEL_BITS) * inv_area
+    dbary_b_dx = (-(ay - cy) << SUBPIXEL_BITS) * inv_area
+    dbary_c_dx = (-(by - ay) << SUBPIXEL_BITS) * inv_area
+    dbary_a_dy = ((cx - bx) << SUBPIXEL_BITS) * inv_area
+    dbary_b_dy = ((ax - cx) << SUBPIXEL_BITS) * inv_area
+    dbary_c_dy = ((bx - ax) << SUBPIXEL_BITS) * inv_area
+    dq_dx = dbary_a_dx * inv_w_a + dbary_b_dx * inv_w_b + dbary_c_dx * inv_w_c
+    dq_dy = dbary_a_dy * inv_w_a + dbary_b_dy * inv_w_b + dbary_c_dy * inv_w_c
+    dsu_dx = dbary_a_dx * inv_w_a * uv_u[0] + dbary_b_dx * inv_w_b * uv_u[1] + dbary_c_dx * inv_w_c * uv_u[2]
+    dsu_dy = dbary_a_dy * inv_w_a * uv_u[0] + dbary_b_dy * inv_w_b * uv_u[1] + dbary_c_dy * inv_w_c * uv_u[2]
+    dsv_dx = dbary_a_dx * inv_w_a * uv_v[0] + dbary_b_dx * inv_w_b * uv_v[1] + dbary_c_dx * inv_w_c * uv_v[2]
+    dsv_dy = dbary_a_dy * inv_w_a * uv_v[0] + dbary_b_dy * inv_w_b * uv_v[1] + dbary_c_dy * inv_w_c * uv_v[2]
+    return dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy
+
+
+@njit(cache=True)
+def fetch_texel(sampler, texture, u, v, footprint, inv_q):
+    """The texture's colour at ``(u, v)``, (r, g, b) floats 0..255, with the sampler's filter and wrap.
+
+    ``sampler = (packed, packed_levels, first_level, level_count, filter, wrap)``;
+    trilinear reads its level of detail from the footprint (``du/dx = (d(u/w)/dx - u dq/dx) / q``).
+    """
+    packed, packed_levels, first_level, level_count, texture_filter, texture_wrap = sampler
+    level0 = first_level[texture]
+    if texture_filter == FILTER_NEAREST:
+        return sample_nearest(packed, packed_levels, level0, u, v, texture_wrap)
+    if texture_filter == FILTER_BILINEAR:
+        return sample_bilinear(packed, packed_levels, level0, u, v, texture_wrap)
+    dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy = footprint
+    du_dx = (dsu_dx - u * dq_dx) * inv_q
+    du_dy = (dsu_dy - u * dq_dy) * inv_q
+    dv_dx = (dsv_dx - v * dq_dx) * inv_q
+    dv_dy = (dsv_dy - v * dq_dy) * inv_q
+    lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, np.float64(packed_levels[level0, 1]),
+                          np.float64(packed_levels[level0, 2]))
+    return sample_trilinear(packed, packed_levels, level0, level_count[texture], u, v, lod, texture_wrap)
+
+
+# -- 7. shading ----------------------------------------------------------------------------------
+
+@njit(cache=True)
+def shade_intensity(lighting, bary_clip, flat_intensity, corner_shade):
+    """The light's factor at a pixel: 1 (none), the face's (flat), the corners' intensities
+    interpolated (gouraud), or ``ambient + (1 - ambient) max(0, n.l / |n|)`` for the interpolated
+    normal (phong).  ``corner_shade`` holds the corners' intensities (gouraud, channel 0) or normals."""
+    shading, _tri_intensity, _corner_shade, light_direction, ambient = lighting
+    if shading == SHADE_FLAT:
+        return flat_intensity
+    if shading == SHADE_GOURAUD:
+        return interpolate(bary_clip, corner_shade[0])
+    if shading == SHADE_PHONG:
+        normal_x = interpolate(bary_clip, corner_shade[0])
+        normal_y = interpolate(bary_clip, corner_shade[1])
+        normal_z = interpolate(bary_clip, corner_shade[2])
+        length = np.sqrt(normal_x * normal_x + normal_y * normal_y + normal_z * normal_z)
+        lambert = 0.0
+        if length > 0.0:
+            lambert = (normal_x * light_direction[0] + normal_y * light_direction[1]
+                       + normal_z * light_direction[2]) / length
+        return ambient + (1.0 - ambient) * max(lambert, 0.0)
+    return 1.0
+
+
+@njit(cache=True)
+def clamp_byte(value):
+    """``round(value)`` into 0..255 (NaN -> 0)."""
+    if not (value > 0.0):
+        return np.uint8(0)
+    if value >= 255.0:
+        return np.uint8(255)
+    return np.uint8(np.int64(value + 0.5))

@@ -1,0 +1,231 @@
+"""The tile rasterizer: each tile of the image cleared, made visible, then shaded (numba).
+
+The per-pixel ideas live in ``raster/stages.py`` (one function each, with their
+plain twins in ``raster/reference.py``); this module only walks tiles, rows and
+primitives and calls them in pipeline order.  The bundles (tuples numba accepts,
+so no function takes more than a handful of parameters)::
+
+    bins      = (tile_start, tile_prims, tiles_x, tile_size)          raster.rasterize.bin_primitives
+    geometry  = (triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw)
+    materials = (corner_uvs, tri_material, material_texture, material_colour)
+    sampler   = (packed, packed_levels, first_level, level_count, texture_filter, texture_wrap)
+    lighting  = (shading, tri_intensity, corner_shade, light_direction, ambient)
+    frame     = (color (H*W*3,) uint8, depth (H*W,) float32, visible (H*W,) int32, background (3,) uint8, width, height)
+
+Parallelism: ``raster_tile_list`` releases the GIL, and ``raster.render`` hands
+interleaved lists of tiles to a pool of Python threads, whichever is free (a thread
+the OS has put aside does not hold the frame up).  Each tile's pixels are written
+only by the thread that took it, and within a tile primitives go in submission
+order, so the image does not depend on the thread count or the tile size.  NB: not
+numba's ``prange``: its parallel passes cost seconds of compile time for a loop
+whose body is one call, and the pool costs ~0.1 ms a frame.
+
+Per tile, two passes:
+
+1. visibility, in submission order: ``triangle_setup`` at the first pixel centre of
+   the primitive's bounding box (clipped to the tile), then per row
+   ``span_coverage`` (exact integer spans) and ``depth_test_span`` (float32,
+   less-than), which records the primitive in ``visible``;
+2. shading, once per visible pixel (deferred: with 3-4x overdraw on the jeep most
+   fragments never get textured): ``bary_screen_at``, ``bary_screen_to_clip``,
+   ``interpolate``, ``fetch_texel``, ``shade_intensity``.  Consecutive pixels of
+   one primitive share its setup (``primitive_setup``).
+
+Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .rasterize import pixel_bbox
+from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_screen_at,
+                     bary_screen_to_clip, clamp_byte, corner_triple, depth_test_span, fetch_texel, interpolate,
+                     shade_intensity, span_coverage, triangle_setup, uv_footprint)
+
+
+@njit(cache=True, no_cpython_wrapper=True)
+def primitive_corners(prim, geometry):
+    """Vertices of primitive ``prim`` (a mesh triangle, or past them a clipped extra) oriented so that
+    ``area > 0``.
+
+    Returns ``(source, extra, vertices, corner_b_c, corners_fixed, area)``: the source
+    triangle, the extra index (-1 for a mesh triangle), the vertex indices playing a,
+    b, c, which corners of the primitive play b and c (a is corner 0), their
+    fixed-point positions ``(ax, ay, bx, by, cx, cy)`` and the doubled area (0: degenerate).
+    """
+    triangles, extra_tris, extra_src, _extra_bary, vert_fixed, _vert_zw = geometry
+    triangle_count = triangles.shape[0]
+    if prim >= triangle_count:
+        extra = prim - triangle_count
+        source = extra_src[extra]
+        va = extra_tris[extra, 0]
+        vb = extra_tris[extra, 1]
+        vc = extra_tris[extra, 2]
+    else:
+        extra = -1
+        source = prim
+        va = triangles[prim, 0]
+        vb = triangles[prim, 1]
+        vc = triangles[prim, 2]
+    kb, kc = 1, 2
+    ax = vert_fixed[va, 0]
+    ay = vert_fixed[va, 1]
+    bx = vert_fixed[vb, 0]
+    by = vert_fixed[vb, 1]
+    cx = vert_fixed[vc, 0]
+    cy = vert_fixed[vc, 1]
+    area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    if area < 0:  # front-facing (culling was decided at setup): swap b and c
+        vb, vc = vc, vb
+        kb, kc = kc, kb
+        bx, cx = cx, bx
+        by, cy = cy, by
+        area = -area
+    return source, extra, (va, vb, vc), (kb, kc), (ax, ay, bx, by, cx, cy), area
+
+
+@njit(cache=True, no_cpython_wrapper=True)
+def clear_tile(frame, tile_box):
+    """Depth 1, no primitive, the background colour, over the tile's pixels (plain loops: in parallel,
+    while the tile is in cache)."""
+    color, depth, visible, background, width, _height = frame
+    tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
+    for j in range(tile_y0, tile_y1 + 1):
+        for i in range(tile_x0, tile_x1 + 1):
+            pixel = j * width + i
+            depth[pixel] = 1.0
+            visible[pixel] = -1
+            color[3 * pixel] = background[0]
+            color[3 * pixel + 1] = background[1]
+            color[3 * pixel + 2] = background[2]
+
+
+@njit(cache=True, no_cpython_wrapper=True)
+def visibility_pass(tile, bins, geometry, frame, tile_box):
+    """Pass 1: every primitive of the tile's list, in submission order, depth-tested into ``visible``."""
+    tile_start, tile_prims, _tiles_x, _tile_size = bins
+    _color, depth, visible, _background, width, height = frame
+    vert_zw = geometry[5]
+    tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
+    for item in range(tile_start[tile], tile_start[tile + 1]):
+        prim = tile_prims[item]
+        _source, _extra, vertices, _corner_b_c, corners_fixed, area = primitive_corners(prim, geometry)
+        if area == 0:
+            continue
+        ax, ay, bx, by, cx, cy = corners_fixed
+        i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
+        i0 = max(i0, tile_x0)
+        j0 = max(j0, tile_y0)
+        i1 = min(i1, tile_x1)
+        j1 = min(j1, tile_y1)
+        if i0 > i1 or j0 > j1:
+            continue
+        edge_row, step_x, step_y, bias = triangle_setup(corners_fixed, i0, j0)
+        inv_area = 1.0 / np.float64(area)
+        depth_abc = (vert_zw[vertices[0], 0], vert_zw[vertices[1], 0], vert_zw[vertices[2], 0])
+        for j in range(j0, j1 + 1):
+            first_k, last_k = span_coverage(edge_row, step_x, bias, np.int64(i1 - i0))
+            if first_k <= last_k:
+                edge_first = (edge_row[0] + first_k * step_x[0], edge_row[1] + first_k * step_x[1],
+                              edge_row[2] + first_k * step_x[2])
+                depth_test_span(edge_first, step_x, inv_area, depth_abc, j * width + i0 + first_k,
+                                last_k - first_k + 1, np.int32(prim), depth, visible)
+            edge_row = (edge_row[0] + step_y[0], edge_row[1] + step_y[1], edge_row[2] + step_y[2])
+
+
+@njit(cache=True, no_cpython_wrapper=True)
+def primitive_setup(prim, geometry, materials, sampler, lighting):
+    """What every pixel of one primitive shares: corners, 1/w, texture coordinates, material, the
+    lighting inputs at its corners and (trilinear) the footprint's derivatives.
+
+    Returns ``(corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity,
+    corner_shade, footprint)``; ``corner_shade`` is 3 channels x 3 corners (gouraud uses channel 0).
+    """
+    corner_uvs, tri_material, material_texture, material_colour = materials
+    extra_bary = geometry[3]
+    vert_zw = geometry[5]
+    shading, tri_intensity, corner_normals_or_shade, _light, _ambient = lighting
+    source, extra, vertices, corner_b_c, corners_fixed, area = primitive_corners(prim, geometry)
+    inv_area = 1.0 / np.float64(area)
+    inv_w = (vert_zw[vertices[0], 1], vert_zw[vertices[1], 1], vert_zw[vertices[2], 1])
+    uv_u = corner_triple(corner_uvs, source, 0, extra_bary, extra, corner_b_c)
+    uv_v = corner_triple(corner_uvs, source, 1, extra_bary, extra, corner_b_c)
+    material = tri_material[source]
+    texture = material_texture[material] if material >= 0 else -1
+    base_rgb = (NO_MATERIAL_GREY, NO_MATERIAL_GREY, NO_MATERIAL_GREY)
+    if material >= 0:
+        base_rgb = (material_colour[material, 0], material_colour[material, 1], material_colour[material, 2])
+    flat_intensity = 1.0
+    if shading == SHADE_FLAT:
+        flat_intensity = tri_intensity[source]
+    no_shade = (0.0, 0.0, 0.0)
+    shade_0 = shade_1 = shade_2 = no_shade
+    if shading == SHADE_GOURAUD or shading == SHADE_PHONG:
+        shade_0 = corner_triple(corner_normals_or_shade, source, 0, extra_bary, extra, corner_b_c)
+    if shading == SHADE_PHONG:
+        shade_1 = corner_triple(corner_normals_or_shade, source, 1, extra_bary, extra, corner_b_c)
+        shade_2 = corner_triple(corner_normals_or_shade, source, 2, extra_bary, extra, corner_b_c)
+    corner_shade = (shade_0, shade_1, shade_2)
+    footprint = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if texture >= 0 and sampler[4] > FILTER_BILINEAR:
+        footprint = uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v)
+    return corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity, corner_shade, footprint
+
+
+@njit(cache=True, no_cpython_wrapper=True)
+def shade_pixel(i, j, setup, sampler, lighting):
+    """Colour (r, g, b) 0..255 floats, before rounding, of pixel ``(i, j)`` of the primitive ``setup``
+    describes: bary_screen -> bary_clip -> attributes -> texel -> light."""
+    (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity, corner_shade,
+     footprint) = setup
+    bary_screen = bary_screen_at(corners_fixed, inv_area, i, j)
+    bary_clip, inv_q = bary_screen_to_clip(bary_screen, inv_w)
+    red, green, blue = base_rgb
+    if texture >= 0:
+        u = interpolate(bary_clip, uv_u)
+        v = interpolate(bary_clip, uv_v)
+        red, green, blue = fetch_texel(sampler, texture, u, v, footprint, inv_q)
+    intensity = shade_intensity(lighting, bary_clip, flat_intensity, corner_shade)
+    return red * intensity, green * intensity, blue * intensity
+
+
+@njit(cache=True, no_cpython_wrapper=True)
+def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile_box):
+    """Pass 2: shade each visible pixel of the tile once, sharing a primitive's setup across its pixels."""
+    tile_start, tile_prims, _tiles_x, _tile_size = bins
+    color, _depth, visible, _background, width, _height = frame
+    tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
+    if tile_start[tile] == tile_start[tile + 1]:
+        return  # nothing touches the tile: all background
+    current = tile_prims[tile_start[tile]]
+    setup = primitive_setup(current, geometry, materials, sampler, lighting)
+    for j in range(tile_y0, tile_y1 + 1):
+        for i in range(tile_x0, tile_x1 + 1):
+            pixel = j * width + i
+            prim = visible[pixel]
+            if prim < 0:  # background, already cleared
+                continue
+            if prim != current:
+                current = prim
+                setup = primitive_setup(prim, geometry, materials, sampler, lighting)
+            red, green, blue = shade_pixel(i, j, setup, sampler, lighting)
+            color[3 * pixel] = clamp_byte(red)
+            color[3 * pixel + 1] = clamp_byte(green)
+            color[3 * pixel + 2] = clamp_byte(blue)
+
+
+@njit(cache=True, nogil=True)
+def raster_tile_list(tile_list, bins, geometry, materials, sampler, lighting, frame):
+    """Clear, make visible and shade the tiles in ``tile_list`` (int64), one after another.  Releases
+    the GIL: ``raster.render`` runs one list per worker thread."""
+    _tile_start, _tile_prims, tiles_x, tile_size = bins
+    width, height = frame[4], frame[5]
+    for item in range(tile_list.shape[0]):
+        tile = tile_list[item]
+        tile_x0 = (tile % tiles_x) * tile_size
+        tile_y0 = (tile // tiles_x) * tile_size
+        tile_box = (tile_x0, tile_y0, min(tile_x0 + tile_size, width) - 1, min(tile_y0 + tile_size, height) - 1)
+        clear_tile(frame, tile_box)
+        visibility_pass(tile, bins, geometry, frame, tile_box)
+        shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile_box)
