@@ -33,6 +33,13 @@ def sources_fingerprint(package_dir: Path) -> str:
     return digest.hexdigest()
 
 
+def is_cached(dispatcher) -> bool:
+    """True when numba's cache already holds an index for the njit function ``dispatcher`` (machine code
+    for this machine, to load instead of compiling).  A function without ``cache=True`` counts as cold."""
+    index_path = getattr(getattr(getattr(dispatcher, "_cache", None), "_cache_file", None), "_index_path", None)
+    return bool(index_path) and os.path.isfile(index_path)
+
+
 def drop_stale_cache(package_dir: Path) -> bool:
     """Delete the package's numba cache files if its kernel sources changed; True when it did."""
     if os.environ.get("NUMBA_CACHE_DIR"):

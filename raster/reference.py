@@ -31,9 +31,11 @@ def _plane_distances(vertex, guard_x, guard_y):
     return [z + w, w - z, x + guard_x * w, guard_x * w - x, y + guard_y * w, guard_y * w - y]
 
 
-def clip_polygon_reference(polygon: list[np.ndarray], guard_x: float, guard_y: float) -> list[np.ndarray]:
-    """Sutherland-Hodgman on a list of 7-vectors ``(x, y, z, w, b0, b1, b2)``; new points from the inside end."""
-    for plane in range(6):
+def clip_polygon_reference(polygon: list[np.ndarray], guard_x: float, guard_y: float,
+                           planes=range(6)) -> list[np.ndarray]:
+    """Sutherland-Hodgman on a list of 7-vectors ``(x, y, z, w, b0, b1, b2)``; new points from the inside end.
+    ``planes``: near, far, left, right, bottom, top (guard band) by number, in that order."""
+    for plane in planes:
         if not polygon:
             return []
         result = []
@@ -71,17 +73,63 @@ def _mix(corner_weights: np.ndarray, source: np.ndarray) -> np.ndarray:
                      + corner_weights[k, 2] * source[2] for k in range(3)])
 
 
-def _interpolate(bary_clip: np.ndarray, corner_values: np.ndarray) -> np.ndarray:
-    """``sum_k bary_clip_k value_k`` for each pixel, summed left to right."""
-    return bary_clip[:, 0] * corner_values[0] + bary_clip[:, 1] * corner_values[1] + bary_clip[:, 2] * corner_values[2]
+# -- the stages, each the plain twin of a function in raster/stages.py ---------------------------
+
+def edge_functions(corners_fixed, pixel_x: np.ndarray, pixel_y: np.ndarray):
+    """``(E_ab, E_bc, E_ca)`` at fixed-point pixel centres, exact integers:
+    ``E_ab(p) = (b.x - a.x)(p.y - a.y) - (b.y - a.y)(p.x - a.x)``.  Twin of ``stages.triangle_setup``."""
+    ax, ay, bx, by, cx, cy = corners_fixed
+    e_ab = (bx - ax) * (pixel_y - ay) - (by - ay) * (pixel_x - ax)
+    e_bc = (cx - bx) * (pixel_y - by) - (cy - by) * (pixel_x - bx)
+    e_ca = (ax - cx) * (pixel_y - cy) - (ay - cy) * (pixel_x - cx)
+    return e_ab, e_bc, e_ca
 
 
 def _top_left(dx: int, dy: int) -> bool:
     return dy < 0 or (dy == 0 and dx > 0)
 
 
-def _sample(levels: list[np.ndarray], level: np.ndarray, u, v, filter_name, wrap):
-    """Texels for arrays of (u, v) on per-pixel levels: nearest or bilinear, repeat or clamp."""
+def covered(edges, corners_fixed, fill_rule: bool = True) -> np.ndarray:
+    """Pixels inside the (area > 0) triangle: every edge function positive, or zero on a top-left
+    edge.  ``fill_rule=False`` counts a centre exactly on any edge as inside (``E >= 0``): the pixels
+    on an edge two triangles share are then drawn twice (with ``E > 0`` they would be drawn by
+    neither).  Twin of ``stages.span_coverage``."""
+    ax, ay, bx, by, cx, cy = corners_fixed
+    inside = np.ones(np.broadcast(*edges).shape, bool)
+    for edge, (dx, dy) in zip(edges, ((bx - ax, by - ay), (cx - bx, cy - by), (ax - cx, ay - cy))):
+        inside &= (edge > 0) | ((edge == 0) & (_top_left(dx, dy) or not fill_rule))
+    return inside
+
+
+def depth_test_stage(depth_window: np.ndarray, depth: np.ndarray, inside: np.ndarray, depth_test: bool = True) -> np.ndarray:
+    """The pixels the fragment wins: covered and closer than what is stored (float32, less-than).
+    ``depth_test=False``: every covered pixel (the painter's order: the last triangle submitted wins).
+    Twin of ``stages.depth_test_span``."""
+    return inside & (depth_window < depth) if depth_test else inside
+
+
+def bary_clip_from_screen(bary_screen: np.ndarray, inv_w: np.ndarray, perspective_correct: bool = True) -> np.ndarray:
+    """(N, 3) ``bary_clip_k = (bary_screen_k inv_w_k) / sum_j bary_screen_j inv_w_j``, with the fast
+    path's operation order.  ``perspective_correct=False`` keeps ``bary_screen`` (affine in screen
+    space: textures warp along the diagonal).  Twin of ``stages.bary_screen_to_clip``."""
+    if not perspective_correct:
+        return bary_screen.copy()
+    weighted = bary_screen * inv_w[None, :]
+    inv_q = 1.0 / (weighted[:, 0] + weighted[:, 1] + weighted[:, 2])
+    return weighted * inv_q[:, None]
+
+
+def interpolate(bary_clip: np.ndarray, corner_values: np.ndarray) -> np.ndarray:
+    """``sum_k bary_clip_k value_k`` for each pixel, summed left to right.  Twin of ``stages.interpolate``."""
+    return bary_clip[:, 0] * corner_values[0] + bary_clip[:, 1] * corner_values[1] + bary_clip[:, 2] * corner_values[2]
+
+
+_interpolate = interpolate
+
+
+def sample(levels: list[np.ndarray], level: np.ndarray, u, v, filter_name, wrap):
+    """Texels for arrays of (u, v) on per-pixel levels: nearest or bilinear, repeat or clamp.
+    Twin of ``stages.fetch_texel`` (with ``reference.py:_trilinear`` for trilinear)."""
     u = np.clip(np.nan_to_num(u, nan=0.0), -UV_LIMIT, UV_LIMIT)
     v = np.clip(np.nan_to_num(v, nan=0.0), -UV_LIMIT, UV_LIMIT)
     if wrap == "repeat":  # the fractional part; indices then reach at most one texel past an edge
@@ -111,10 +159,49 @@ def _sample(levels: list[np.ndarray], level: np.ndarray, u, v, filter_name, wrap
     return result
 
 
+def shade(shading: str, bary_clip: np.ndarray, flat_intensity: float, corner_intensity: np.ndarray,
+          corner_normals: np.ndarray, light: np.ndarray, ambient: float) -> np.ndarray:
+    """The light's factor per pixel: 1 (none), the face's (flat), the corners' intensities interpolated
+    (gouraud) or ``ambient + (1 - ambient) max(0, n.l / |n|)`` of the interpolated normal (phong).
+    Twin of ``stages.shade_intensity``."""
+    count = len(bary_clip)
+    if shading == "flat":
+        return np.full(count, flat_intensity)
+    if shading == "gouraud":
+        return interpolate(bary_clip, corner_intensity)
+    if shading == "phong":
+        normal = np.stack([interpolate(bary_clip, corner_normals[:, k]) for k in range(3)], axis=1)
+        length = np.sqrt(normal[:, 0] * normal[:, 0] + normal[:, 1] * normal[:, 1] + normal[:, 2] * normal[:, 2])
+        dot = normal[:, 0] * light[0] + normal[:, 1] * light[1] + normal[:, 2] * light[2]
+        lambert = np.where(length > 0, dot / np.where(length > 0, length, 1.0), 0.0)
+        return ambient + (1.0 - ambient) * np.maximum(lambert, 0.0)
+    return np.ones(count)
+
+
 def reference_render(mesh: Mesh, verts_world: np.ndarray, camera: Camera, settings: RenderSettings | None = None,
-                     part_normal_matrices: np.ndarray | None = None) -> FrameBuffer:
+                     part_normal_matrices: np.ndarray | None = None, *, perspective_correct: bool = True,
+                     depth_test: bool = True, fill_rule: bool = True, clip_near: bool = True,
+                     mipmaps: bool = True) -> FrameBuffer:
     """The frame ``Renderer(mesh, settings).render(verts_world, camera, want_depth=True)`` must produce
-    (``ssaa`` is not applied here: render at the size you compare)."""
+    (``ssaa`` is not applied here: render at the size you compare).
+
+    The switches turn one idea of the rasterizer off, to see what it is for (the
+    failure gallery; the fast path has no such switches):
+
+    - ``perspective_correct=False``: attributes interpolated with ``bary_screen``
+      (affine): a texture on a receding quad bends along the diagonal;
+    - ``depth_test=False``: no z-buffer, the painter's order by submission: the last
+      triangle drawn over a pixel wins, near or far;
+    - ``fill_rule=False``: a pixel centre exactly on an edge belongs to every triangle
+      sharing it (``E >= 0``), so shared-edge pixels are drawn twice (see
+      ``coverage_counts``);
+    - ``clip_near=False``: the near plane is left out of the clipper.  The guard
+      band's planes ``|x| <= g w`` still keep ``w >= 0``, so what lies between the eye
+      and the near plane is drawn with window depth below 0 (in front of
+      everything) and stretched towards the guard band as it nears the eye plane;
+    - ``mipmaps=False``: trilinear filtering reads level 0 only (bilinear): a
+      minified texture aliases and shimmers as it moves.
+    """
     settings = settings or RenderSettings()
     width, height = settings.width, settings.height
     prepared = Renderer(mesh, settings)  # only for its tables: corner normals, materials, mip levels
@@ -139,20 +226,21 @@ def reference_render(mesh: Mesh, verts_world: np.ndarray, camera: Camera, settin
         for level in range(atlas.first_level[texture], atlas.first_level[texture] + atlas.level_count[texture]):
             offset, level_width, level_height = atlas.levels[level]
             chain.append(atlas.texels[offset:offset + level_width * level_height].reshape(level_height, level_width, 3))
-        mip_chains.append(chain)
+        mip_chains.append(chain if mipmaps else chain[:1])
 
     color = np.empty((height, width, 3), np.uint8)
     color[:] = settings.background
     depth = np.ones((height, width), np.float32)
     pixel_x = (np.arange(width, dtype=np.int64) * SUBPIXEL_ONE + SUBPIXEL_ONE // 2)[None, :]
     pixel_y = (np.arange(height, dtype=np.int64) * SUBPIXEL_ONE + SUBPIXEL_ONE // 2)[:, None]
+    planes = range(6) if clip_near else range(1, 6)
 
     for tri, corners in enumerate(mesh.triangles):
         clip_corners = verts_clip[corners]
         if not np.all(np.isfinite(clip_corners)):
             continue
         polygon = [np.concatenate([clip_corners[k], np.eye(3)[k]]) for k in range(3)]
-        polygon = clip_polygon_reference(polygon, guard_x, guard_y)
+        polygon = clip_polygon_reference(polygon, guard_x, guard_y, planes)
         if len(polygon) < 3:
             continue
         screen = [_to_fixed(vertex, width, height) for vertex in polygon]
@@ -169,66 +257,77 @@ def reference_render(mesh: Mesh, verts_world: np.ndarray, camera: Camera, settin
                 bx, cx, by, cy, zb, zc, iwb, iwc = cx, bx, cy, by, zc, zb, iwc, iwb
                 weights = [weights[0], weights[2], weights[1]]
                 area = -area
-            e_ab = (bx - ax) * (pixel_y - ay) - (by - ay) * (pixel_x - ax)
-            e_bc = (cx - bx) * (pixel_y - by) - (cy - by) * (pixel_x - bx)
-            e_ca = (ax - cx) * (pixel_y - cy) - (ay - cy) * (pixel_x - cx)
-            inside = np.ones((height, width), bool)
-            for edge, (dx, dy) in ((e_ab, (bx - ax, by - ay)), (e_bc, (cx - bx, cy - by)), (e_ca, (ax - cx, ay - cy))):
-                inside &= (edge > 0) | ((edge == 0) & _top_left(dx, dy))
+            corners_fixed = (ax, ay, bx, by, cx, cy)
+            e_ab, e_bc, e_ca = edge_functions(corners_fixed, pixel_x, pixel_y)
+            inside = covered((e_ab, e_bc, e_ca), corners_fixed, fill_rule)
             inv_area = 1.0 / float(area)
-            la, lb, lc = e_bc * inv_area, e_ca * inv_area, e_ab * inv_area  # bary_screen
-            z = (la * za + lb * zb + lc * zc).astype(np.float32)
-            passed = inside & (z < depth)
+            bary_screen_a, bary_screen_b, bary_screen_c = e_bc * inv_area, e_ca * inv_area, e_ab * inv_area
+            depth_window = (bary_screen_a * za + bary_screen_b * zb + bary_screen_c * zc).astype(np.float32)
+            passed = depth_test_stage(depth_window, depth, inside, depth_test)
             if not passed.any():
                 continue
-            depth[passed] = z[passed]
-            la, lb, lc = la[passed], lb[passed], lc[passed]
-            q = la * iwa + lb * iwb + lc * iwc
-            # bary_clip, with the fast path's operation order: (l_k / w_k) * (1 / q)
-            inv_q = 1.0 / q
-            bary_clip = np.stack([(la * iwa) * inv_q, (lb * iwb) * inv_q, (lc * iwc) * inv_q], axis=1)
+            depth[passed] = depth_window[passed]
+            bary_screen = np.stack([bary_screen_a[passed], bary_screen_b[passed], bary_screen_c[passed]], axis=1)
+            inv_w = np.array([iwa, iwb, iwc]) if perspective_correct else np.ones(3)
+            bary_clip = bary_clip_from_screen(bary_screen, inv_w, perspective_correct)
+            q = bary_screen @ inv_w if perspective_correct else np.ones(len(bary_screen))
             corner_weights = np.array(weights)  # (3 sub corners, 3 source corners)
             sub_uvs = _mix(corner_weights, prepared.corner_uvs[tri])
             material = prepared.tri_material[tri]
             texture = prepared.material_texture[material] if material >= 0 else -1
             if texture >= 0:
-                u = _interpolate(bary_clip, sub_uvs[:, 0])
-                v = _interpolate(bary_clip, sub_uvs[:, 1])
+                u = interpolate(bary_clip, sub_uvs[:, 0])
+                v = interpolate(bary_clip, sub_uvs[:, 1])
                 chain = mip_chains[texture]
-                level = np.zeros(u.shape, np.int64)
                 if settings.texture_filter == "trilinear":
-                    rgb = _trilinear(chain, u, v, la, lb, lc, (ax, ay, bx, by, cx, cy), area,
-                                     (iwa, iwb, iwc), sub_uvs, q, settings.texture_wrap)
+                    rgb = _trilinear(chain, u, v, corners_fixed, area, tuple(inv_w), sub_uvs, q, settings.texture_wrap)
                 else:
-                    rgb = _sample(chain, level, u, v, settings.texture_filter, settings.texture_wrap)
+                    rgb = sample(chain, np.zeros(u.shape, np.int64), u, v, settings.texture_filter, settings.texture_wrap)
             else:
                 base = prepared.material_colour[material] if material >= 0 else np.full(3, 204.0)
-                rgb = np.repeat(base[None], len(q), axis=0)
+                rgb = np.repeat(base[None], len(bary_clip), axis=0)
+            flat_intensity = 1.0
             if settings.shading == "flat":
                 p0, p1, p2 = verts_world[corners]
                 normal = np.cross(p1 - p0, p2 - p0)
                 length = np.linalg.norm(normal)
                 lambert = (normal @ light) / length if length > 0 else 0.0
-                intensity = np.full(len(q), ambient + (1.0 - ambient) * max(lambert, 0.0))
-            elif settings.shading in ("gouraud", "phong"):
-                sub_normals = _mix(corner_weights, corner_normals[tri])
-                if settings.shading == "gouraud":
-                    corner_intensity = ambient + (1.0 - ambient) * np.maximum(corner_normals[tri] @ light, 0.0)
-                    intensity = _interpolate(bary_clip, _mix(corner_weights, corner_intensity[:, None])[:, 0])
-                else:
-                    normal = np.stack([_interpolate(bary_clip, sub_normals[:, k]) for k in range(3)], axis=1)
-                    length = np.sqrt(normal[:, 0] * normal[:, 0] + normal[:, 1] * normal[:, 1] + normal[:, 2] * normal[:, 2])
-                    dot = normal[:, 0] * light[0] + normal[:, 1] * light[1] + normal[:, 2] * light[2]
-                    lambert = np.where(length > 0, dot / np.where(length > 0, length, 1.0), 0.0)
-                    intensity = ambient + (1.0 - ambient) * np.maximum(lambert, 0.0)
-            else:
-                intensity = np.ones(len(q))
+                flat_intensity = ambient + (1.0 - ambient) * max(lambert, 0.0)
+            corner_intensity = ambient + (1.0 - ambient) * np.maximum(corner_normals[tri] @ light, 0.0)
+            intensity = shade(settings.shading, bary_clip, flat_intensity,
+                              _mix(corner_weights, corner_intensity[:, None])[:, 0],
+                              _mix(corner_weights, corner_normals[tri]), light, ambient)
             shaded = rgb * intensity[:, None]
             color[passed] = np.where(shaded > 0, np.clip(np.floor(shaded + 0.5), 0, 255), 0).astype(np.uint8)
     return FrameBuffer(color=color, depth=depth)
 
 
-def _trilinear(chain, u, v, la, lb, lc, fixed, area, inv_ws, sub_uvs, q, wrap):
+def coverage_counts(mesh: Mesh, verts_world: np.ndarray, camera: Camera, settings: RenderSettings | None = None,
+                    *, fill_rule: bool = True, clip_near: bool = True) -> np.ndarray:
+    """(H, W) int64: how many of the mesh's triangles cover each pixel centre (each triangle rasterized
+    on its own, no depth test).  With the fill rule a watertight mesh gives 0 or 1 everywhere;
+    ``fill_rule=False`` shows 2 on the pixels of shared edges that pass through pixel centres."""
+    settings = settings or RenderSettings()
+    counts = np.zeros((settings.height, settings.width), np.int64)
+    verts_world = np.asarray(verts_world, dtype=np.float64)
+    for tri in range(mesh.triangle_count):
+        single = _one_triangle(mesh, tri)
+        frame = reference_render(single, verts_world, camera, settings, depth_test=False, fill_rule=fill_rule,
+                                 clip_near=clip_near)
+        counts += frame.depth < 1.0
+    return counts
+
+
+def _one_triangle(mesh: Mesh, tri: int) -> Mesh:
+    """The mesh with only triangle ``tri`` (same vertices, parts and materials)."""
+    from dataclasses import replace
+
+    keep = slice(tri, tri + 1)
+    return replace(mesh, triangles=mesh.triangles[keep], corner_uvs=mesh.corner_uvs[keep],
+                   corner_normals=mesh.corner_normals[keep], triangle_parts=mesh.triangle_parts[keep])
+
+
+def _trilinear(chain, u, v, fixed, area, inv_ws, sub_uvs, q, wrap):
     """Trilinear: footprint from the analytic screen derivatives of u = (sum l_k u_k / w_k) / (sum l_k / w_k)."""
     ax, ay, bx, by, cx, cy = fixed
     iwa, iwb, iwc = inv_ws
@@ -258,6 +357,6 @@ def _trilinear(chain, u, v, la, lb, lc, fixed, area, inv_ws, sub_uvs, q, wrap):
     below = np.minimum(np.floor(lod).astype(np.int64), top)
     above = np.minimum(below + 1, top)
     fraction = (lod - below)[:, None]
-    low = _sample(chain, below, u, v, "bilinear", wrap)
-    high = _sample(chain, above, u, v, "bilinear", wrap)
+    low = sample(chain, below, u, v, "bilinear", wrap)
+    high = sample(chain, above, u, v, "bilinear", wrap)
     return low + (high - low) * fraction

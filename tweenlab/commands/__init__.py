@@ -1,1 +1,22 @@
 """One module per subcommand; each defines ``register(subparsers)`` that adds its parser and sets ``run``."""
+
+
+#: Seconds a cold compile of the kernels took on the 2-core reference machine (quiet), for the notice.
+COLD_COMPILE_SECONDS = 10
+
+
+def compile_notice(*dispatchers) -> bool:
+    """Print one line on stderr when numba will compile (its cache holds no machine code for the
+    rasterizer's tile kernel, or for any of ``dispatchers``); nothing with ``NUMBA_DISABLE_JIT=1``.
+    Returns whether it printed."""
+    import sys
+
+    import numba
+
+    from raster import tiles
+    from raster.numba_cache import is_cached
+
+    if numba.config.DISABLE_JIT or all(is_cached(d) for d in (tiles.raster_tile_list, *dispatchers)):
+        return False
+    print(f"compiling tweenlab's kernels for this machine (once, ~{COLD_COMPILE_SECONDS} s)", file=sys.stderr)
+    return True

@@ -67,6 +67,11 @@ def run(args) -> int:
     out_dir = Path(args.out)
     # Refuse a non-empty folder before any work, and create nothing until the experiment has run.
     prepare_output_dir(out_dir, force=args.force, create=False)
+    from imaging.metrics import _ssim_valid
+
+    from . import compile_notice
+
+    compile_notice(_ssim_valid)
     result = run_experiment(settings, progress=not args.quiet)
     prepare_output_dir(out_dir, force=True)
     paths = write_outputs(result, out_dir, progress=not args.quiet)

@@ -37,6 +37,9 @@ def run(args) -> int:
     spec = load_spec(Path(args.spec))
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
+    from . import compile_notice
+
+    compile_notice()
     result = render_sequence(
         spec, args.out,
         method=args.method or spec.method or "catmull-rom",

@@ -25,6 +25,11 @@ def _part_rotations(items: list[str]) -> dict[str, float]:
     return rotations
 
 
+#: ``--without NAME`` -> the keyword of ``raster.reference.reference_render`` it sets to False.
+WITHOUT = {"perspective": "perspective_correct", "depth": "depth_test", "fill-rule": "fill_rule",
+           "clip-near": "clip_near", "mipmaps": "mipmaps"}
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "render-model",
@@ -55,6 +60,10 @@ def register(subparsers) -> None:
                         help="render the frame N more times and print median_frame_ms (compilation excluded)")
     parser.add_argument("--depth-out", default=None, metavar="DEPTH.png",
                         help="also write the depth buffer as a 16-bit grey PNG (0 near, 65535 far/background)")
+    parser.add_argument("--renderer", choices=("fast", "reference"), default="fast",
+                        help="fast: the numba rasterizer; reference: raster/reference.py, plain numpy, slow (default fast)")
+    parser.add_argument("--without", action="append", default=[], choices=sorted(WITHOUT),
+                        help="reference renderer only: turn one idea off to see what it is for (repeatable)")
     parser.set_defaults(run=run)
 
 
@@ -75,6 +84,11 @@ def run(args) -> int:
     if not all(0 <= c <= 255 for c in background):
         raise RenderModelError(f"--background {args.background!r}: each channel must be 0..255")
     rotations = _part_rotations(args.part_rotate)
+    if args.without and args.renderer != "reference":
+        raise RenderModelError(f"--without {args.without[0]}: only the reference renderer has switches "
+                               "(add --renderer reference)")
+    if args.renderer == "reference" and args.ssaa != 1:
+        raise RenderModelError(f"--ssaa {args.ssaa}: the reference renderer draws at the output size only")
 
     if args.model is None:
         from raster.jeep import default_jeep_path, load_default_jeep
@@ -93,8 +107,22 @@ def run(args) -> int:
         camera = parse_camera(args.camera, base=camera)
     normals = normal_matrices(part_matrices(mesh, rotations, translation)) if args.shading in ("gouraud", "phong") else None
 
-    renderer = Renderer(mesh, settings)
     want_depth = args.depth_out is not None
+    if args.renderer == "reference":
+        from raster.reference import reference_render
+
+        switches = {WITHOUT[name]: False for name in args.without}
+
+        class _Reference:  # the reference renderer behind the Renderer's interface, for the timing below
+            def render(self, verts_world, camera, want_depth, part_normal_matrices):
+                return reference_render(mesh, verts_world, camera, settings, part_normal_matrices, **switches)
+
+        renderer = _Reference()
+    else:
+        renderer = Renderer(mesh, settings)
+        from tweenlab.commands import compile_notice
+
+        compile_notice()
     started = time.perf_counter()
     frame = renderer.render(verts_world, camera, want_depth=want_depth, part_normal_matrices=normals)
     first_ms = (time.perf_counter() - started) * 1e3
@@ -113,7 +141,15 @@ def run(args) -> int:
           f"{len(mesh.part_names)} parts ({poses}); {args.width}x{args.height}, shading {args.shading}, "
           f"texture {args.texture_filter}, ssaa {args.ssaa} -> {args.out}" + (f" (depth {args.depth_out})" if want_depth else ""))
     print(f"camera: {camera.describe()}")
-    print(f"first frame {first_ms:.1f} ms (includes numba compilation or cache load)")
+    import numba
+
+    if args.renderer == "reference":
+        first_note = "reference renderer" + (f", without {', '.join(args.without)}" if args.without else "")
+    elif numba.config.DISABLE_JIT:
+        first_note = "NUMBA_DISABLE_JIT=1: the kernels ran as plain Python"
+    else:
+        first_note = "includes numba compilation or cache load"
+    print(f"first frame {first_ms:.1f} ms ({first_note})")
     if times_ms:
         print(f"{len(times_ms)} more frames: min {min(times_ms):.2f} ms, max {max(times_ms):.2f} ms")
         print(f"median_frame_ms={float(np.median(times_ms)):.3f}")
