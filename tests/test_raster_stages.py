@@ -1,0 +1,139 @@
+"""Each stage of the fast rasterizer (raster/stages.py) against its plain twin in raster/reference.py.
+
+The whole-frame tests (test_raster_render.py) hold the pipeline together; these hold
+one idea at a time, so a student who edits a stage learns which one broke.
+"""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from raster import reference, stages
+from raster.clip import SUBPIXEL_ONE
+from raster.texture import FILTERS, WRAPS, pack_textures
+
+# fixed-point corners near a small image, often exactly on pixel centres (ties for the fill rule)
+coordinate = st.one_of(st.integers(-300, 12 * SUBPIXEL_ONE + 300),
+                       st.integers(-1, 12).map(lambda i: i * SUBPIXEL_ONE + SUBPIXEL_ONE // 2))
+corners = st.tuples(*[coordinate] * 6)
+
+
+def oriented(corners_fixed):
+    """The corners with b and c swapped when needed, so that area = E_ab(c) > 0 (as the tile walker does)."""
+    ax, ay, bx, by, cx, cy = corners_fixed
+    area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    if area < 0:
+        return (ax, ay, cx, cy, bx, by), -area
+    return corners_fixed, area
+
+
+def pixel_centres(width, height):
+    pixel_x = (np.arange(width, dtype=np.int64) * SUBPIXEL_ONE + SUBPIXEL_ONE // 2)[None, :]
+    pixel_y = (np.arange(height, dtype=np.int64) * SUBPIXEL_ONE + SUBPIXEL_ONE // 2)[:, None]
+    return pixel_x, pixel_y
+
+
+@given(corners_fixed=corners)
+@settings(max_examples=150)
+def test_setup_and_span_coverage_cover_the_reference_pixels_exactly(corners_fixed):
+    corners_fixed, area = oriented(corners_fixed)
+    assume(area > 0)
+    width = height = 12
+    expected = reference.covered(reference.edge_functions(corners_fixed, *pixel_centres(width, height)),
+                                 corners_fixed)
+    edge_row, step_x, step_y, bias = stages.triangle_setup(corners_fixed, 0, 0)
+    got = np.zeros((height, width), bool)
+    for j in range(height):
+        first_k, last_k = stages.span_coverage(edge_row, step_x, bias, width - 1)
+        got[j, first_k:last_k + 1] = True
+        edge_row = tuple(e + s for e, s in zip(edge_row, step_y))
+    np.testing.assert_array_equal(got, expected)
+
+
+@given(edge=st.integers(-10**9, 10**9), step=st.integers(-10**6, 10**6), first=st.integers(0, 40),
+       length=st.integers(-1, 60))
+def test_edge_span_is_the_per_pixel_test(edge, step, first, length):
+    last = first + length
+    first_k, last_k = stages.edge_span(edge, step, first, last)
+    inside = [k for k in range(first, last + 1) if edge + k * step >= 0]
+    if inside:
+        assert (first_k, last_k) == (inside[0], inside[-1]) and inside == list(range(inside[0], inside[-1] + 1))
+    else:
+        assert first_k > last_k
+
+
+@given(corners_fixed=corners, seed=st.integers(0, 2**31))
+@settings(max_examples=60)
+def test_depth_test_span_keeps_the_reference_winners(corners_fixed, seed):
+    corners_fixed, area = oriented(corners_fixed)
+    assume(area > 0)
+    width = 12
+    rng = np.random.default_rng(seed)
+    depth_abc = tuple(rng.uniform(0, 1, 3))
+    depth_row = rng.uniform(0, 1, width).astype(np.float32)
+    old_row = depth_row.copy()
+    visible_row = np.full(width, -1, np.int32)
+    edge_first, step_x, _step_y, _bias = stages.triangle_setup(corners_fixed, 0, 0)
+    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
+    pixel_x, pixel_y = pixel_centres(width, 1)
+    e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
+    inv_area = 1.0 / area
+    depth_window = ((e_bc * inv_area) * depth_abc[0] + (e_ca * inv_area) * depth_abc[1]
+                    + (e_ab * inv_area) * depth_abc[2]).astype(np.float32)[0]
+    every_pixel = np.ones(width, bool)  # the span's pixels are all covered; only the z comparison is tested
+    wins = reference.depth_test_stage(depth_window, old_row, every_pixel)
+    np.testing.assert_array_equal(visible_row == 7, wins)
+    np.testing.assert_array_equal(depth_row, np.where(wins, depth_window, old_row))
+
+
+@given(bary=st.tuples(*[st.floats(0.0, 1.0)] * 3), inv_w=st.tuples(*[st.floats(1e-3, 10.0)] * 3))
+def test_bary_screen_to_clip_is_the_reference_formula(bary, inv_w):
+    assume(sum(bary) > 1e-6)
+    bary_clip, inv_q = stages.bary_screen_to_clip(bary, inv_w)
+    expected = reference.bary_clip_from_screen(np.array([bary]), np.array(inv_w))[0]
+    assert bary_clip == tuple(expected)
+    assert sum(bary_clip) == np.float64(1.0) or abs(sum(bary_clip) - 1.0) < 1e-12
+    assert inv_q == 1.0 / (bary[0] * inv_w[0] + bary[1] * inv_w[1] + bary[2] * inv_w[2])
+
+
+@given(bary=st.tuples(*[st.floats(-2.0, 2.0)] * 3), values=st.tuples(*[st.floats(-100.0, 100.0)] * 3))
+def test_interpolate_is_the_reference_sum(bary, values):
+    assert stages.interpolate(bary, values) == reference.interpolate(np.array([bary]), np.array(values))[0]
+
+
+@given(tex_width=st.integers(1, 9), tex_height=st.integers(1, 9), seed=st.integers(0, 2**31),
+       filter_name=st.sampled_from(["nearest", "bilinear"]), wrap=st.sampled_from(list(WRAPS)),
+       u=st.floats(-3.0, 3.0), v=st.floats(-3.0, 3.0))
+def test_fetch_texel_reads_what_the_reference_samples(tex_width, tex_height, seed, filter_name, wrap, u, v):
+    texture = np.random.default_rng(seed).integers(0, 256, (tex_height, tex_width, 3), dtype=np.uint8)
+    atlas = pack_textures([texture], mipmaps=False)
+    sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
+               FILTERS.index(filter_name), WRAPS.index(wrap))
+    got = stages.fetch_texel(sampler, 0, u, v, (0.0,) * 6, 1.0)
+    expected = reference.sample([texture], np.zeros(1, np.int64), np.array([u]), np.array([v]), filter_name, wrap)[0]
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+
+
+@given(shading=st.sampled_from(["none", "flat", "gouraud", "phong"]), seed=st.integers(0, 2**31))
+def test_shade_intensity_is_the_reference_light(shading, seed):
+    rng = np.random.default_rng(seed)
+    bary_clip = rng.dirichlet(np.ones(3))
+    normals = rng.normal(size=(3, 3))  # corners x components
+    corner_intensity = rng.uniform(0, 1, 3)
+    light = rng.normal(size=3)
+    light /= np.linalg.norm(light)
+    ambient = float(rng.uniform(0, 1))
+    flat = float(rng.uniform(0, 1))
+    code = ["none", "flat", "gouraud", "phong"].index(shading)
+    lighting = (code, np.ones(1), np.zeros((1, 3, 3)), light, ambient)
+    shade_channels = (tuple(corner_intensity), (0.0,) * 3, (0.0,) * 3) if shading == "gouraud" else tuple(
+        tuple(normals[:, k]) for k in range(3))
+    got = stages.shade_intensity(lighting, tuple(bary_clip), flat, shade_channels)
+    expected = reference.shade(shading, bary_clip[None], flat, corner_intensity, normals, light, ambient)[0]
+    assert abs(got - expected) <= 1e-12
+
+
+def test_clamp_byte_rounds_and_saturates():
+    for value, expected in ((-3.0, 0), (np.nan, 0), (0.49, 0), (0.5, 1), (254.4, 254), (254.6, 255), (1e9, 255)):
+        assert stages.clamp_byte(value) == expected
