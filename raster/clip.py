@@ -34,6 +34,8 @@ from numba import njit, prange
 
 SUBPIXEL_BITS = 8
 SUBPIXEL_ONE = 1 << SUBPIXEL_BITS
+#: Half a pixel in fixed point: pixel (i, j)'s centre is ``(i << SUBPIXEL_BITS) + HALF``.
+HALF = SUBPIXEL_ONE // 2
 #: How far outside the image (pixels) the guard band reaches.
 GUARD_PIXELS = 8192.0
 #: Screen coordinates beyond this many pixels after clipping are rejected: with

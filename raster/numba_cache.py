@@ -1,11 +1,13 @@
 """Keep numba's on-disk cache honest when a student edits one of raster's kernel modules.
 
 numba's ``cache=True`` keys a compiled function on its own source file only.  A
-kernel in ``rasterize.py`` inlines samplers from ``texture.py`` and clippers from
-``clip.py``; edit one of those and ``rasterize.py``'s cached machine code, built
-from the old helpers, would still be loaded.  So before any kernel is compiled or
-loaded, the package compares one fingerprint of all its kernel sources with the one
-stored beside the cache, and drops the cache files when they differ.
+kernel in ``tiles.py`` links the stages of ``stages.py``, the samplers of ``texture.py``
+and constants of ``clip.py``; edit one of those and ``tiles.py``'s cached machine
+code, built from the old helpers, would still be loaded.  So before any kernel is
+compiled or loaded, the package compares each kernel module's fingerprint with the
+one stored beside the cache, and drops the cache files of the changed modules and of
+the modules that depend on them (so an edit to one stage recompiles the stages and
+the tile walker, not the clipper or the samplers).
 
 Only the default cache location (``raster/__pycache__``) is managed; with
 ``NUMBA_CACHE_DIR`` set the caller owns the cache (CI points it at a fresh folder).
@@ -14,23 +16,44 @@ Cost: hashing a few hundred kilobytes of source once per process.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 from pathlib import Path
 
-#: The modules that define numba functions (they call each other across files).  NB: render.py
-#: only calls kernels, so an edit there cannot make cached machine code stale.
-KERNEL_MODULES = ("clip.py", "rasterize.py", "stages.py", "texture.py", "tiles.py")
-FINGERPRINT_FILE = "numba-sources.sha256"
+#: The modules that define numba functions, each with the kernel modules it calls (or takes constants
+#: from) inside numba code.  NB: render.py only calls kernels, so an edit there cannot make cached
+#: machine code stale.
+KERNEL_DEPENDENCIES = {
+    "clip.py": (),
+    "texture.py": (),
+    "rasterize.py": ("clip.py",),
+    "stages.py": ("clip.py", "texture.py"),
+    "tiles.py": ("rasterize.py", "stages.py"),
+}
+KERNEL_MODULES = tuple(sorted(KERNEL_DEPENDENCIES))
+FINGERPRINT_FILE = "numba-sources.json"
 
 
-def sources_fingerprint(package_dir: Path) -> str:
-    """SHA-256 over the kernel modules' bytes, in a fixed order."""
-    digest = hashlib.sha256()
+def module_fingerprints(package_dir: Path) -> dict[str, str]:
+    """SHA-256 of each kernel module's bytes ("" for a missing file)."""
+    fingerprints = {}
     for name in KERNEL_MODULES:
         path = package_dir / name
-        digest.update(name.encode())
-        digest.update(path.read_bytes() if path.is_file() else b"")
-    return digest.hexdigest()
+        fingerprints[name] = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else ""
+    return fingerprints
+
+
+def stale_modules(changed: set[str]) -> set[str]:
+    """The changed modules and every kernel module that depends on one of them, directly or not."""
+    stale = set(changed)
+    grew = True
+    while grew:
+        grew = False
+        for name, needs in KERNEL_DEPENDENCIES.items():
+            if name not in stale and stale.intersection(needs):
+                stale.add(name)
+                grew = True
+    return stale
 
 
 def is_cached(dispatcher) -> bool:
@@ -41,23 +64,34 @@ def is_cached(dispatcher) -> bool:
 
 
 def drop_stale_cache(package_dir: Path) -> bool:
-    """Delete the package's numba cache files if its kernel sources changed; True when it did."""
+    """Delete the numba cache files of the kernel modules whose source changed, and of the modules
+    that depend on them (see ``KERNEL_DEPENDENCIES``); True when it deleted any.
+
+    An edit to ``tiles.py`` keeps the samplers' and the clipper's machine code; an edit
+    to ``texture.py`` drops the samplers, the stages and the tile walker.
+    """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return False
     cache_dir = package_dir / "__pycache__"
     stamp = cache_dir / FINGERPRINT_FILE
-    fingerprint = sources_fingerprint(package_dir)
+    fingerprints = module_fingerprints(package_dir)
     try:
-        if stamp.read_text().strip() == fingerprint:
-            return False
-    except OSError:
-        pass  # no stamp yet: a fresh cache, or one from before the stamp existed
+        stored = json.loads(stamp.read_text())
+    except (OSError, ValueError):
+        stored = {}  # no stamp yet (a fresh cache, or one from before the stamp existed): drop it all
+    if not isinstance(stored, dict):
+        stored = {}
+    changed = {name for name in KERNEL_MODULES if stored.get(name) != fingerprints[name]}
+    if not changed:
+        return False
+    stems = {name[:-len(".py")] for name in stale_modules(changed)}
     try:
         cache_dir.mkdir(exist_ok=True)
-        stale = [path for pattern in ("*.nbi", "*.nbc") for path in cache_dir.glob(pattern)]
+        stale = [path for pattern in ("*.nbi", "*.nbc") for path in cache_dir.glob(pattern)
+                 if path.name.split(".", 1)[0] in stems]
         for path in stale:
             path.unlink(missing_ok=True)
-        stamp.write_text(fingerprint + "\n")
+        stamp.write_text(json.dumps(fingerprints, indent=1, sort_keys=True) + "\n")
     except OSError:
         return False  # a read-only install: numba then keeps no cache here either
     return bool(stale)

@@ -32,9 +32,8 @@ from __future__ import annotations
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-from .clip import (MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
+from .clip import (HALF, MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
                    SUBPIXEL_ONE, clip_polygon, to_screen)
-from .stages import HALF, SHADE_FLAT, SHADE_GOURAUD, SHADE_NONE, SHADE_PHONG  # noqa: F401 (re-exported)
 
 TILE_SIZE = 64
 

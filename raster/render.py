@@ -31,7 +31,7 @@ from numba import get_num_threads
 from imaging import resize  # raster may import imaging (never tweenlab)
 
 from . import clip as clip_module
-from . import rasterize, tiles
+from . import rasterize, stages, tiles
 from .camera import Camera
 from .mesh import Mesh
 from .texture import FILTERS, WRAPS, TextureAtlas, pack_textures
@@ -219,7 +219,7 @@ class Renderer:
             lengths = np.linalg.norm(normals, axis=1)
             with np.errstate(invalid="ignore", divide="ignore"):
                 lambert = np.nan_to_num((normals @ light) / lengths)
-            return rasterize.SHADE_FLAT, ambient + (1.0 - ambient) * np.maximum(lambert, 0.0), dummy_corner
+            return stages.SHADE_FLAT, ambient + (1.0 - ambient) * np.maximum(lambert, 0.0), dummy_corner
         if shading in ("gouraud", "phong"):
             normals = self.corner_normals
             if part_normal_matrices is not None:
@@ -228,12 +228,12 @@ class Renderer:
             with np.errstate(invalid="ignore", divide="ignore"):
                 normals = np.nan_to_num(normals / np.linalg.norm(normals, axis=2, keepdims=True))
             if shading == "phong":
-                return rasterize.SHADE_PHONG, dummy_tri, np.ascontiguousarray(normals)
+                return stages.SHADE_PHONG, dummy_tri, np.ascontiguousarray(normals)
             intensity = ambient + (1.0 - ambient) * np.maximum(normals @ light, 0.0)
             shade = np.zeros_like(normals)
             shade[:, :, 0] = intensity
-            return rasterize.SHADE_GOURAUD, dummy_tri, shade
-        return rasterize.SHADE_NONE, dummy_tri, dummy_corner
+            return stages.SHADE_GOURAUD, dummy_tri, shade
+        return stages.SHADE_NONE, dummy_tri, dummy_corner
 
     def render(self, verts_world: np.ndarray, camera: Camera, want_depth: bool = False,
                part_normal_matrices: np.ndarray | None = None) -> FrameBuffer:

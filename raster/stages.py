@@ -37,12 +37,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .clip import SUBPIXEL_BITS, SUBPIXEL_ONE
+from .clip import HALF, SUBPIXEL_BITS
 from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
                       sample_trilinear)
 
 SHADE_NONE, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG = 0, 1, 2, 3
-HALF = SUBPIXEL_ONE // 2
 #: Base colour (0..255) of a triangle without a material.
 NO_MATERIAL_GREY = 204.0
 

@@ -13,8 +13,8 @@ def make_package(folder: Path) -> Path:
     return cache
 
 
-def plant_cache(cache: Path) -> list[Path]:
-    files = [cache / "rasterize.raster_tiles-373.py311.nbi", cache / "rasterize.raster_tiles-373.py311.1.nbc"]
+def plant_cache(cache: Path, stem: str = "tiles") -> list[Path]:
+    files = [cache / f"{stem}.raster_tile_list-373.py311.nbi", cache / f"{stem}.raster_tile_list-373.py311.1.nbc"]
     for path in files:
         path.write_bytes(b"machine code")
     return files
@@ -48,3 +48,28 @@ def test_the_fingerprint_covers_exactly_the_modules_that_define_numba_functions(
     package = Path(raster.__file__).parent
     defining = {path.name for path in package.glob("*.py") if "@njit" in path.read_text()}
     assert defining == set(numba_cache.KERNEL_MODULES)
+
+
+def test_an_edit_drops_the_edited_module_and_its_dependents_only(tmp_path, monkeypatch):
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    cache = make_package(tmp_path)
+    numba_cache.drop_stale_cache(tmp_path)
+    planted = {stem: plant_cache(cache, stem) for stem in ("clip", "texture", "rasterize", "stages", "tiles")}
+    (tmp_path / "stages.py").write_text("# stages.py, edited\n")
+    assert numba_cache.drop_stale_cache(tmp_path) is True
+    for stem, files in planted.items():
+        assert all(path.exists() == (stem in ("clip", "texture", "rasterize")) for path in files), stem
+    planted = {stem: plant_cache(cache, stem) for stem in ("stages", "tiles")}
+    (tmp_path / "clip.py").write_text("# clip.py, edited\n")  # everything but texture.py reads clip.py
+    assert numba_cache.drop_stale_cache(tmp_path) is True
+    assert all(path.exists() for path in cache.glob("texture.*"))
+    assert not any(cache.glob("stages.*")) and not any(cache.glob("tiles.*")) and not any(cache.glob("rasterize.*"))
+
+
+def test_the_dependencies_are_the_kernel_modules_imports():
+    """Each kernel module's `from .X import` of another kernel module is listed as a dependency."""
+    package = Path(raster.__file__).parent
+    for name, needs in numba_cache.KERNEL_DEPENDENCIES.items():
+        source = (package / name).read_text()
+        imported = {other for other in numba_cache.KERNEL_MODULES if f"from .{other[:-3]} import" in source}
+        assert imported == set(needs), name
