@@ -195,7 +195,7 @@ def corner_value(values, source, channel, extra_bary, extra, corner):
 @njit(cache=True, no_cpython_wrapper=True)
 def corner_triple(values, source, channel, extra_bary, extra, corner_b_c):
     """``corner_value`` at the primitive's corners a (corner 0), b and c (``corner_b_c``)."""
-    return (corner_value(values, source, channel, extra_bary, extra, 0),
+    return (corner_value(values, source, channel, extra_bary, extra, np.int64(0)),
             corner_value(values, source, channel, extra_bary, extra, corner_b_c[0]),
             corner_value(values, source, channel, extra_bary, extra, corner_b_c[1]))
 

@@ -149,8 +149,8 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
     source, extra, vertices, corner_b_c, corners_fixed, area = primitive_corners(prim, geometry)
     inv_area = 1.0 / np.float64(area)
     inv_w = (vert_zw[vertices[0], 1], vert_zw[vertices[1], 1], vert_zw[vertices[2], 1])
-    uv_u = corner_triple(corner_uvs, source, 0, extra_bary, extra, corner_b_c)
-    uv_v = corner_triple(corner_uvs, source, 1, extra_bary, extra, corner_b_c)
+    uv_u = corner_triple(corner_uvs, source, np.int64(0), extra_bary, extra, corner_b_c)
+    uv_v = corner_triple(corner_uvs, source, np.int64(1), extra_bary, extra, corner_b_c)
     material = tri_material[source]
     texture = material_texture[material] if material >= 0 else -1
     base_rgb = (NO_MATERIAL_GREY, NO_MATERIAL_GREY, NO_MATERIAL_GREY)
@@ -162,10 +162,10 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
     no_shade = (0.0, 0.0, 0.0)
     shade_0 = shade_1 = shade_2 = no_shade
     if shading == SHADE_GOURAUD or shading == SHADE_PHONG:
-        shade_0 = corner_triple(corner_normals_or_shade, source, 0, extra_bary, extra, corner_b_c)
+        shade_0 = corner_triple(corner_normals_or_shade, source, np.int64(0), extra_bary, extra, corner_b_c)
     if shading == SHADE_PHONG:
-        shade_1 = corner_triple(corner_normals_or_shade, source, 1, extra_bary, extra, corner_b_c)
-        shade_2 = corner_triple(corner_normals_or_shade, source, 2, extra_bary, extra, corner_b_c)
+        shade_1 = corner_triple(corner_normals_or_shade, source, np.int64(1), extra_bary, extra, corner_b_c)
+        shade_2 = corner_triple(corner_normals_or_shade, source, np.int64(2), extra_bary, extra, corner_b_c)
     corner_shade = (shade_0, shade_1, shade_2)
     footprint = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if texture >= 0 and sampler[4] > FILTER_BILINEAR:
@@ -198,12 +198,12 @@ def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
     if tile_start[tile] == tile_start[tile + 1]:
         return  # nothing touches the tile: all background
-    current = tile_prims[tile_start[tile]]
+    current = np.int64(tile_prims[tile_start[tile]])
     setup = primitive_setup(current, geometry, materials, sampler, lighting)
     for j in range(tile_y0, tile_y1 + 1):
         for i in range(tile_x0, tile_x1 + 1):
             pixel = j * width + i
-            prim = visible[pixel]
+            prim = np.int64(visible[pixel])  # one type for primitive_setup: int64, as in the tile lists
             if prim < 0:  # background, already cleared
                 continue
             if prim != current:
