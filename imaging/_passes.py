@@ -16,11 +16,14 @@ columns, or 16 rows * C), so any overhead per output sample shows.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
+
+from numba import get_num_threads, njit
 
 
-@njit(cache=True, parallel=True)
-def resample_rows(source, first, weights, target, rounding):
+@njit(cache=True, nogil=True)
+def _resample_rows_part(source, first, weights, target, rounding, part, parts):
     """Horizontal pass: ``target[y, i, c] = sum_k weights[i, k] * source[y, first[i] + k, c]``.
 
     source (H, W_in, C) of any dtype (uint8 is read as is, no converted copy),
@@ -41,7 +44,7 @@ def resample_rows(source, first, weights, target, rounding):
     half, low, high = rounding[0], rounding[1], rounding[2]
     block = 16
     blocks = (rows + block - 1) // block
-    for b in prange(blocks):
+    for b in range(part, blocks, parts):
         first_row = b * block
         count = min(rows, first_row + block) - first_row
         lanes = count * channels
@@ -87,8 +90,8 @@ def _write_rows(sums, target, first_row, count, half, low, high):
                     pixel[c] = total[r * channels + c]
 
 
-@njit(cache=True, parallel=True)
-def resample_columns(source, first, weights, target, rounding):
+@njit(cache=True, nogil=True)
+def _resample_columns_part(source, first, weights, target, rounding, part, parts):
     """Vertical pass: ``target[j, n] = sum_k weights[j, k] * source[first[j] + k, n]``.
 
     source (H_in, N) with N = W * C values per row, target (H_out, N), any dtypes;
@@ -100,7 +103,7 @@ def resample_columns(source, first, weights, target, rounding):
     values = target.shape[1]
     taps = weights.shape[1]
     half, low, high = rounding[0], rounding[1], rounding[2]
-    for j in prange(rows_out):
+    for j in range(part, rows_out, parts):
         start = first[j]
         row = np.empty(values, dtype=weights.dtype)
         weight = weights[j, 0]
@@ -164,8 +167,8 @@ def _spline_coefficients(lines, poles, gains):
                 current[n] = pole * (following[n] - current[n])
 
 
-@njit(cache=True, parallel=True)
-def spline_rows(source, indices, poles, gains, cval, first, weights, target, rounding):
+@njit(cache=True, nogil=True)
+def _spline_rows_part(source, indices, poles, gains, cval, first, weights, target, rounding, part, parts):
     """Horizontal pass of the prefiltered B-spline, fused: per block of rows, gather, prefilter, resample.
 
     source (H, W, C) of any dtype; indices (W_padded,) give the source column
@@ -185,7 +188,7 @@ def spline_rows(source, indices, poles, gains, cval, first, weights, target, rou
     taps = weights.shape[1]
     block = 16
     blocks = (rows + block - 1) // block
-    for b in prange(blocks):
+    for b in range(part, blocks, parts):
         first_row = b * block
         count = min(rows, first_row + block) - first_row
         lanes = count * channels
@@ -218,8 +221,8 @@ def spline_rows(source, indices, poles, gains, cval, first, weights, target, rou
         _write_rows(sums, target, first_row, count, rounding[0], rounding[1], rounding[2])
 
 
-@njit(cache=True, parallel=True)
-def spline_columns(source, indices, poles, gains, cval, first, weights, target, rounding):
+@njit(cache=True, nogil=True)
+def _spline_columns_part(source, indices, poles, gains, cval, first, weights, target, rounding, part, parts):
     """Vertical pass of the prefiltered B-spline, fused, on source (H, N) into target (H_out, N).
 
     Parallel over blocks of 64 columns: each thread gathers its block down the
@@ -234,7 +237,7 @@ def spline_columns(source, indices, poles, gains, cval, first, weights, target, 
     half, low, high = rounding[0], rounding[1], rounding[2]
     block = 64
     blocks = (values + block - 1) // block
-    for b in prange(blocks):
+    for b in range(part, blocks, parts):
         lo = b * block
         width = min(values, lo + block) - lo
         lines = np.empty((length, width), dtype=weights.dtype)
@@ -262,3 +265,42 @@ def spline_columns(source, indices, poles, gains, cval, first, weights, target, 
                 for n in range(width):
                     total[n] += weight * coefficients[n]
             _write_line(total, target[j, lo:lo + width], half, low, high)
+
+
+def resample_rows(source, first, weights, target, rounding):
+    """``_resample_rows_part`` over all its blocks, split between numba's thread count of pool threads."""
+    run_parts(_resample_rows_part, (source, first, weights, target, rounding))
+
+
+def resample_columns(source, first, weights, target, rounding):
+    """``_resample_columns_part`` over all its blocks, split between numba's thread count of pool threads."""
+    run_parts(_resample_columns_part, (source, first, weights, target, rounding))
+
+
+def spline_rows(source, indices, poles, gains, cval, first, weights, target, rounding):
+    """``_spline_rows_part`` over all its blocks, split between numba's thread count of pool threads."""
+    run_parts(_spline_rows_part, (source, indices, poles, gains, cval, first, weights, target, rounding))
+
+
+def spline_columns(source, indices, poles, gains, cval, first, weights, target, rounding):
+    """``_spline_columns_part`` over all its blocks, split between numba's thread count of pool threads."""
+    run_parts(_spline_columns_part, (source, indices, poles, gains, cval, first, weights, target, rounding))
+
+
+@lru_cache(maxsize=4)
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """One pool of threads per thread count, made on first use."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="imaging-passes")
+
+
+def run_parts(kernel, arguments: tuple) -> None:
+    """``kernel(*arguments, part, parts)`` for every part: the kernels take interleaved blocks
+    ``part, part + parts, ...`` and release the GIL, so the parts run on threads at once.  NB: not
+    numba's ``prange``: its parallel passes cost seconds of compile time on a cold cache."""
+    parts = get_num_threads()
+    if parts == 1:
+        kernel(*arguments, 0, 1)
+        return
+    done = [_pool(parts).submit(kernel, *arguments, part, parts) for part in range(parts)]
+    for future in done:
+        future.result()

@@ -27,9 +27,12 @@ Gaussian, the five moments in one fused pass), float64.
 """
 from __future__ import annotations
 
+import functools
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .errors import ImageError
 from .resample import INTEGER_MAX, check_array
@@ -134,15 +137,16 @@ def _row_moments(first, second, y, channel, taps, signal, out):
                 moments[x] += weight * (left[x] + right[x])
 
 
-@njit(cache=True, parallel=True)
-def _ssim_valid(first, second, taps, c1, c2, target, chunks):
+@njit(cache=True, nogil=True)
+def _ssim_valid(first, second, taps, c1, c2, target, chunks, chunk):
     """SSIM map where the whole window fits: first, second (H, W, C) -> target (C, H - 2r, W - 2r).
 
-    Each of ``chunks`` threads takes a band of output rows and walks down it with
+    Band ``chunk`` of ``chunks``: this call takes that band of output rows and walks down it with
     a ring of the last 2r + 1 rows' horizontal moments (``_row_moments``), which
     stays in cache; each new input row adds one row of moments and yields one
     output row: the vertical Gaussian of the ring, combined into SSIM at once.
-    One parallel region for all channels.  Cost: ~2 * 5 * 6 multiply-adds per
+    ``_ssim_planes`` runs the bands on a pool of threads (the GIL is released): NB not numba's
+    ``prange``, whose parallel passes cost seconds of compile time.  Cost: ~2 * 5 * 6 multiply-adds per
     pixel and channel, plus 2r rows of moments recomputed per band.
     """
     channels = first.shape[2]
@@ -153,7 +157,7 @@ def _ssim_valid(first, second, taps, c1, c2, target, chunks):
     width_out = target.shape[2]
     centre = taps[radius]
     band = (rows_out + chunks - 1) // chunks
-    for chunk in prange(chunks):
+    if chunk < chunks:
         lo = chunk * band
         hi = min(rows_out, lo + band)
         ring = np.empty((size, 5, width_out))
@@ -194,8 +198,20 @@ def _ssim_planes(first: np.ndarray, second: np.ndarray, taps, c1, c2) -> np.ndar
     target = np.empty((first.shape[2], first.shape[0] - 2 * radius, first.shape[1] - 2 * radius))
     # One band per thread; tiny images get fewer bands than threads.
     chunks = max(1, min(numba.get_num_threads(), target.shape[1] // (4 * radius + 1)))
-    _ssim_valid(first, second, taps, c1, c2, target, chunks)
+    if chunks == 1:
+        _ssim_valid(first, second, taps, c1, c2, target, chunks, 0)
+    else:
+        bands = [_band_pool(chunks).submit(_ssim_valid, first, second, taps, c1, c2, target, chunks, chunk)
+                 for chunk in range(chunks)]
+        for band in bands:
+            band.result()
     return target
+
+
+@functools.lru_cache(maxsize=4)
+def _band_pool(workers: int) -> ThreadPoolExecutor:
+    """One pool of threads per band count, made on first use."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="ssim-bands")
 
 
 def _as_planes(array: np.ndarray) -> np.ndarray:
