@@ -1,14 +1,27 @@
-"""Frames per second of the numba rasterizer against Mesa's llvmpipe (moderngl, EGL), same scenes, same run.
+"""The numba rasterizer against Mesa's llvmpipe (moderngl, EGL): compile time, the edit loop, frame times.
 
-    python benchmarks/bench_raster.py [--repeats N] [--quick] [--model PATH]
+    python benchmarks/bench_raster.py [--repeats N] [--quick] [--model PATH] [--threads 1,2] [--skip ...]
 
-Scenes: the jeep at 784x364 textured with the depth test; the jeep tiled over the
-screen to about 20k, 200k and 2M triangles; the jeep at 1920x1080 and 3840x2160.
-Also the first frame in a fresh process with an empty numba cache (compilation)
-and with a warm one (cache load).  llvmpipe runs with ``LP_NUM_THREADS=2`` (set
-before its context is made), and its time includes reading the frame back.
-Times are medians over the repeats; the machine is shared and noisy, so quote the
-ratio ``ours / llvmpipe``.  Targets (issue 3): <= 3 on the 784x364 jeep and on 2M triangles.
+Sections, each in fresh processes so that one does not warm the next:
+
+1. cold compile per stage: the first frame in a new process with an empty
+   ``NUMBA_CACHE_DIR``, with numba's compile events summed per kernel module
+   (exclusive times: a function's own compile, not its callees'), CPU seconds
+   beside wall seconds (on a shared machine the wall clock also counts others' work);
+2. the edit loop: in a copy of the package with a warm cache, one line of
+   ``raster/stages.py`` changed, then changed back: the next frame in a new
+   process each time (the stale-cache guard recompiles what depends on the edit);
+3. warm frame times against llvmpipe, one table per thread count
+   (``NUMBA_NUM_THREADS = LP_NUM_THREADS``, set before either starts), medians over
+   the repeats, llvmpipe's time including the read-back.  Scenes: the jeep at
+   784x364 textured with the depth test; tiled to ~20k, 200k (and 2M) triangles;
+   the jeep at 1920x1080 (and 3840x2160);
+4. the same 2-thread table beside a busy process (one core spinning), as ratios
+   against the quiet table.
+
+The machine is shared: quote ``ours / llvmpipe`` from the same run and the load
+average the script prints.  Targets (issue 8): cold first frame <= 3 s, edit loop
+<= 4 s, ours / llvmpipe <= 1.0 on every row, busy ratio <= 1.2 x its quiet value.
 """
 from __future__ import annotations
 
@@ -21,6 +34,9 @@ import textwrap
 import time
 from pathlib import Path
 
+if "--threads-child" in sys.argv:  # one thread count per process: llvmpipe and numba read these at start
+    _threads = sys.argv[sys.argv.index("--threads-child") + 1]
+    os.environ["LP_NUM_THREADS"] = os.environ["NUMBA_NUM_THREADS"] = _threads
 os.environ.setdefault("LP_NUM_THREADS", "2")  # llvmpipe reads it when its first context is created
 
 import numpy as np  # noqa: E402
@@ -139,60 +155,120 @@ class Llvmpipe:
         return frame, release
 
 
-FIRST_FRAME_SCRIPT = textwrap.dedent("""
-    import sys, time
-    started = time.perf_counter()
+COLD_SCRIPT = textwrap.dedent("""
+    import json, sys, time
+    started, cpu_started = time.perf_counter(), time.process_time()
     sys.path.insert(0, {repo!r})
+    from numba.core import event
+    exclusive, stack = {{}}, []
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            stack.append([ev.data["dispatcher"].py_func.__module__, time.process_time(), 0.0])
+
+        def on_end(self, ev):
+            module, start, children = stack.pop()
+            spent = time.process_time() - start
+            exclusive[module] = exclusive.get(module, 0.0) + spent - children
+            if stack:
+                stack[-1][2] += spent
+
+    event.register("numba:compile", Listener())
     from raster.camera import default_camera
-    from raster.ms3d import load_ms3d
     from raster.render import Renderer, RenderSettings
-    mesh = load_ms3d({model!r})
-    imported = time.perf_counter()
+    model = {model!r}
+    if model:
+        from raster.ms3d import load_ms3d
+        mesh = load_ms3d(model)
+    else:
+        from raster.jeep import load_default_jeep
+        mesh = load_default_jeep()
     renderer = Renderer(mesh, RenderSettings(texture_filter={filter!r}))
-    camera = default_camera(mesh.positions, 784 / 364)
-    before = time.perf_counter()
-    renderer.render(mesh.positions, camera)
-    after = time.perf_counter()
-    print((after - before) * 1e3, (after - started) * 1e3)
+    before, cpu_before = time.perf_counter(), time.process_time()
+    renderer.render(mesh.positions, default_camera(mesh.positions, 784 / 364))
+    print(json.dumps(dict(frame_s=time.perf_counter() - before, frame_cpu_s=time.process_time() - cpu_before,
+                          total_s=time.perf_counter() - started, total_cpu_s=time.process_time() - cpu_started,
+                          modules=exclusive)))
 """)
 
 
-def first_frame_ms(model_path: str, cache_dir: str, filter_name: str) -> tuple[float, float]:
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
-    script = FIRST_FRAME_SCRIPT.format(repo=str(REPO), model=model_path, filter=filter_name)
-    result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True)
-    frame, total = (float(v) for v in result.stdout.split())
-    return frame, total
+def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: str | None) -> dict:
+    """The first frame in a new process: with ``cache_dir`` numba's cache goes there (empty: compiles),
+    without it to the package's own __pycache__ (the stale-cache guard's case)."""
+    import json
+
+    env = dict(os.environ)
+    env.pop("NUMBA_CACHE_DIR", None)
+    env.pop("PYTHONPATH", None)
+    if cache_dir:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    script = COLD_SCRIPT.format(repo=str(repo), model=model_path, filter=filter_name)
+    result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True,
+                            cwd=str(repo), timeout=900)
+    return json.loads(result.stdout.strip().splitlines()[-1])
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=15)
-    parser.add_argument("--quick", action="store_true", help="skip the 2M-triangle and 4K scenes")
-    parser.add_argument("--model", default=None, help="an .ms3d jeep (default: the Psionic jeep if present, else ours)")
-    parser.add_argument("--filter", choices=sorted(FILTERS), default="bilinear", help="texture filter on both sides")
-    args = parser.parse_args(argv)
+def load_note() -> str:
+    one, five, _ = os.getloadavg()
+    return f"load average {one:.1f} (1 min), {five:.1f} (5 min) on {os.cpu_count()} cores"
 
-    jeep, jeep_name = load_jeep(args.model)
-    model_path = args.model or (str(PSIONIC) if PSIONIC.is_file() else None)
+
+def compile_section(model_path, filter_name) -> None:
+    with tempfile.TemporaryDirectory() as cache_dir:
+        cold = cold_frame(REPO, model_path, filter_name, cache_dir)
+        warm = cold_frame(REPO, model_path, filter_name, cache_dir)
+    print(f"\n## 1. cold compile per stage ({load_note()})\n")
+    print("| kernel module | compile CPU s (exclusive) |")
+    print("|---|---:|")
+    for module, seconds in sorted(cold["modules"].items(), key=lambda item: -item[1]):
+        if seconds >= 0.05:
+            print(f"| {module} | {seconds:.2f} |")
+    print()
+    print("| first frame in a new process | render() wall s | render() CPU s | process start to frame wall s |")
+    print("|---|---:|---:|---:|")
+    print(f"| empty numba cache (compiles) | {cold['frame_s']:.2f} | {cold['frame_cpu_s']:.2f} | {cold['total_s']:.2f} |")
+    print(f"| warm numba cache (loads) | {warm['frame_s']:.2f} | {warm['frame_cpu_s']:.2f} | {warm['total_s']:.2f} |")
+
+
+def edit_loop_section(model_path, filter_name) -> None:
+    """Copy the packages, warm the copy's own cache, edit one stage, render, undo, render."""
+    import shutil
+
+    with tempfile.TemporaryDirectory() as folder:
+        copy = Path(folder)
+        for package in ("raster", "imaging", "interp"):
+            shutil.copytree(REPO / package, copy / package, ignore=shutil.ignore_patterns("__pycache__"))
+        cold_frame(copy, model_path, filter_name, None)  # compiles into copy/raster/__pycache__
+        stage_file = copy / "raster" / "stages.py"
+        original = stage_file.read_text()
+        line = "    return bary_clip[0] * values[0] + bary_clip[1] * values[1] + bary_clip[2] * values[2]"
+        assert line in original, "the edited line of stages.interpolate moved: update the benchmark"
+        stage_file.write_text(original.replace(line, line.replace("bary_clip[2] * values[2]", "values[2] * bary_clip[2]")))
+        edited = cold_frame(copy, model_path, filter_name, None)
+        stage_file.write_text(original)
+        reverted = cold_frame(copy, model_path, filter_name, None)
+        again = cold_frame(copy, model_path, filter_name, None)
+    print(f"\n## 2. the edit loop: one line of raster/stages.py:interpolate ({load_note()})\n")
+    print("| step | process start to frame wall s | CPU s |")
+    print("|---|---:|---:|")
+    for name, run in (("edited", edited), ("reverted", reverted), ("unchanged (warm)", again)):
+        print(f"| {name} | {run['total_s']:.2f} | {run['total_cpu_s']:.2f} |")
+
+
+def frame_table(args) -> list[tuple]:
+    """The warm table in this process (threads fixed by the environment before import)."""
+    jeep, _jeep_name = load_jeep(args.model)
     try:
         gl = Llvmpipe()
-        gl_note = f"llvmpipe: {gl.renderer}, LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS')}"
     except Exception as error:  # moderngl missing, or no EGL: say why and go on with ours alone
+        print(f"# llvmpipe skipped: {type(error).__name__}: {error}", file=sys.stderr)
         gl = None
-        gl_note = f"llvmpipe skipped: {type(error).__name__}: {error}"
-    import numba
-
-    print(f"# {jeep_name}: {jeep.triangle_count} triangles; texture filter {args.filter}, depth test, no lighting")
-    print(f"# numba {numba.__version__}, {numba.get_num_threads()} threads, layer {numba.config.THREADING_LAYER}; {gl_note}")
-
     scenes = [("jeep", jeep, 784, 364)]
     for target in (20_000, 200_000) + (() if args.quick else (2_000_000,)):
         scenes.append((f"tiled {target // 1000}k", tiled(jeep, target), 784, 364))
     scenes.append(("jeep", jeep, 1920, 1080))
     if not args.quick:
         scenes.append(("jeep", jeep, 3840, 2160))
-
     rows = []
     for name, mesh, width, height in scenes:
         camera = default_camera(mesh.positions, width / height,
@@ -211,23 +287,78 @@ def main(argv=None) -> int:
             agreement = f"{10 * np.log10(255 ** 2 / mse):.1f} dB" if mse > 0 else "identical"
         rows.append((name, mesh.triangle_count, f"{width}x{height}", ours, theirs, agreement))
         del renderer
+    return rows
 
-    print()
+
+def run_table(args, threads: int, busy: bool = False) -> list:
+    """``frame_table`` in a child process with ``threads`` threads on both sides; with ``busy``, beside
+    a process that keeps one core spinning."""
+    import json
+
+    command = [sys.executable, __file__, "--threads-child", str(threads), "--repeats", str(args.repeats),
+               "--filter", args.filter] + (["--quick"] if args.quick else []) + (["--model", args.model] if args.model else [])
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, check=True, timeout=3600)
+    finally:
+        if spinner is not None:
+            spinner.kill()
+            spinner.wait()
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def print_table(title: str, rows: list) -> None:
+    print(f"\n## {title}\n")
     print("| scene | triangles | size | ours ms | ours fps | llvmpipe ms | llvmpipe fps | ours / llvmpipe | PSNR ours vs llvmpipe |")
     print("|---|---:|---|---:|---:|---:|---:|---:|---:|")
     for name, triangles, size, ours, theirs, agreement in rows:
         their_text = f"{theirs:.2f} | {1e3 / theirs:.0f} | {ours / theirs:.2f}" if theirs else "- | - | -"
         print(f"| {name} | {triangles:,} | {size} | {ours:.2f} | {1e3 / ours:.0f} | {their_text} | {agreement or '-'} |")
 
-    if model_path:
-        with tempfile.TemporaryDirectory() as cache_dir:
-            cold_frame, cold_total = first_frame_ms(model_path, cache_dir, args.filter)
-            warm_frame, warm_total = first_frame_ms(model_path, cache_dir, args.filter)
-        print()
-        print("| first frame in a new process | first render() ms | process start to frame ms |")
-        print("|---|---:|---:|")
-        print(f"| empty numba cache (compiles) | {cold_frame:.0f} | {cold_total:.0f} |")
-        print(f"| warm numba cache | {warm_frame:.0f} | {warm_total:.0f} |")
+
+def main(argv=None) -> int:
+    import json
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--quick", action="store_true", help="skip the 2M-triangle and 4K scenes")
+    parser.add_argument("--model", default=None, help="an .ms3d jeep (default: the Psionic jeep if present, else ours)")
+    parser.add_argument("--filter", choices=sorted(FILTERS), default="bilinear", help="texture filter on both sides")
+    parser.add_argument("--threads", default="1,2", help="thread counts of the frame tables (default 1,2)")
+    parser.add_argument("--skip", action="append", default=[], choices=("compile", "edit", "frames", "busy"),
+                        help="leave a section out (repeatable)")
+    parser.add_argument("--threads-child", type=int, default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.threads_child is not None:
+        print(json.dumps(frame_table(args)))
+        return 0
+
+    jeep, jeep_name = load_jeep(args.model)
+    model_path = args.model or (str(PSIONIC) if PSIONIC.is_file() else None)
+    import numba
+
+    print(f"# {jeep_name}: {jeep.triangle_count} triangles; texture filter {args.filter}, depth test, no lighting")
+    print(f"# numba {numba.__version__}; llvmpipe through moderngl EGL, LP_NUM_THREADS = NUMBA_NUM_THREADS per table")
+    print(f"# {load_note()} at the start")
+    if "compile" not in args.skip:
+        compile_section(model_path, args.filter)
+    if "edit" not in args.skip:
+        edit_loop_section(model_path, args.filter)
+    quiet = {}
+    if "frames" not in args.skip:
+        for threads in (int(t) for t in args.threads.split(",")):
+            quiet[threads] = run_table(args, threads)
+            print_table(f"3. warm frames, {threads} thread{'s' if threads > 1 else ''} each ({load_note()})",
+                        quiet[threads])
+    if "busy" not in args.skip:
+        busy = run_table(args, 2, busy=True)
+        print_table(f"4. warm frames, 2 threads, beside a busy process ({load_note()})", busy)
+        if 2 in quiet:
+            print("\n| scene | size | ours busy / quiet | llvmpipe busy / quiet |")
+            print("|---|---|---:|---:|")
+            for (name, _t, size, ours_q, gl_q, _a), (_n, _t2, _s, ours_b, gl_b, _b) in zip(quiet[2], busy):
+                gl_text = f"{gl_b / gl_q:.2f}" if gl_q and gl_b else "-"
+                print(f"| {name} | {size} | {ours_b / ours_q:.2f} | {gl_text} |")
     return 0
 
 
