@@ -1,31 +1,25 @@
-"""Triangle setup, tile binning and the tile rasterizer (numba).
+"""Before the pixels: triangles classified, clipped and binned into tiles (numba).
 
-Coverage, in fixed point (``x_fixed = round(x_screen * 256)``, see ``raster.clip``).
-For a triangle ``a, b, c`` and a pixel centre ``p``, the edge function of edge
-``a -> b`` is::
+The frame's stages up to the tile lists, in pipeline order::
 
-    E_ab(p) = (b.x - a.x) (p.y - a.y) - (b.y - a.y) (p.x - a.x)      (exact int64)
+    setup_triangle_range / setup_triangles   culled, drawn as is, or sent to the clipper; pixel bbox
+    clip_triangles                           Sutherland-Hodgman (raster.clip) and a fan per clipped triangle
+    bin_primitives                           per-tile lists of primitives, in submission order
 
-With ``area = E_ab(c) > 0``, ``p`` is inside when all three edge functions are
-positive.  Screen y points down, so a triangle counter-clockwise in NDC (front-
-facing, OpenGL's default) has ``area < 0``: it gets ``b`` and ``c`` swapped; back-
-face culling drops ``area > 0``.  A pixel centre exactly on an
-edge belongs to the triangle only when the edge is a *top* edge (horizontal,
-``b.y == a.y`` and ``b.x > a.x``: the interior lies below it on screen) or a
-*left* edge (``b.y < a.y``: going up the screen, interior to its right).  Two
-triangles sharing an edge traverse it in opposite directions, and exactly one of
-``d`` and ``-d`` is top-left, so a shared edge's pixels are drawn exactly once.
+Then ``raster/tiles.py`` rasterizes each tile with the per-pixel stages of
+``raster/stages.py`` (edge functions, the top-left rule, the depth test, bary_screen ->
+bary_clip, the texel fetch, the light).  Their plain twins: ``reference.py:clip_polygon_reference``
+for the clipper, ``reference.py:reference_render`` for the whole frame.
 
-Barycentrics: ``bary_screen = (E_bc, E_ca, E_ab) / area`` are affine in screen
-space; depth ``(z/w + 1)/2`` is interpolated with them.  Attributes are
-interpolated perspective-correctly with ``bary_clip_k = bary_screen_k / w_k /
-sum_j (bary_screen_j / w_j)`` (1/w and attribute/w are affine in screen space).
+Culling and orientation: screen y points down, so a triangle counter-clockwise in
+NDC (front-facing, OpenGL's default) has a negative doubled area ``E_ab(c)``;
+back-face culling drops ``area > 0``, and the tile walker swaps b and c of the
+others so that every primitive it rasterizes has ``area > 0``.
 
-Parallelism: triangles are binned into square tiles of the image; workers take
-tiles (interleaved, so a model in the middle is shared fairly) and each tile's
-pixels are written by exactly one worker: no write races, and the triangle order
-within a tile is the submission order, so the image does not depend on the
-thread count.  Depth test: float32, less-than, before any attribute work (early z).
+Parallelism: the setup and binning passes run in parallel chunks from
+``PARALLEL_MIN`` triangles up (below, waking threads costs more than the work); the
+lists keep submission order within each tile, so the image does not depend on the
+thread count.
 """
 from __future__ import annotations
 

@@ -294,8 +294,8 @@ class Renderer:
         sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
                    FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap))
         lighting = (shading, tri_intensity, corner_shade, light, float(settings.ambient))
-        frame = (color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height), self._background,
-                 width, height)
+        frame = (color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height),
+                 np.tile(self._background, tile_size), width, height)
         run_tiles(tiles_x * tiles_y, (bins, geometry, materials, sampler, lighting, frame))
         if factor > 1:
             color = downsample_ssaa(color, factor, settings.width, settings.height)

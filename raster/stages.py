@@ -48,20 +48,21 @@ NO_MATERIAL_GREY = 204.0
 
 # -- 1. triangle setup ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def is_top_left(dx, dy):
     """Top edge (horizontal, going right) or left edge (going up the screen), with y pointing down."""
     return dy < 0 or (dy == 0 and dx > 0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def triangle_setup(corners_fixed, i0, j0):
     """Edge functions of the oriented triangle ``corners_fixed = (ax, ay, bx, by, cx, cy)`` at the pixel
     centre ``(i0, j0)``, their steps per column and per row, and the top-left biases.
 
-    Returns ``(edge_first, step_x, step_y, bias)``, each ``(ab, bc, ca)``: a pixel is
-    covered when every ``E + bias >= 0`` (bias 0 on a top-left edge, -1 elsewhere: an
-    exact integer stand-in for ``E > 0 or (E == 0 and top-left)``).
+    Returns ``(edge_first, step_x, step_y, bias, inv_step_x)``, each ``(ab, bc, ca)``: a
+    pixel is covered when every ``E + bias >= 0`` (bias 0 on a top-left edge, -1 elsewhere:
+    an exact integer stand-in for ``E > 0 or (E == 0 and top-left)``); ``inv_step_x = 1 /
+    step_x`` (0 for a horizontal edge) keeps divisions out of the row loop.
     """
     ax, ay, bx, by, cx, cy = corners_fixed
     px0 = (np.int64(i0) << SUBPIXEL_BITS) + HALF
@@ -74,21 +75,24 @@ def triangle_setup(corners_fixed, i0, j0):
     bias = (np.int64(0) if is_top_left(bx - ax, by - ay) else np.int64(-1),
             np.int64(0) if is_top_left(cx - bx, cy - by) else np.int64(-1),
             np.int64(0) if is_top_left(ax - cx, ay - cy) else np.int64(-1))
-    return edge_first, step_x, step_y, bias
+    inv_step_x = (1.0 / step_x[0] if step_x[0] != 0 else 0.0, 1.0 / step_x[1] if step_x[1] != 0 else 0.0,
+                  1.0 / step_x[2] if step_x[2] != 0 else 0.0)
+    return edge_first, step_x, step_y, bias, inv_step_x
 
 
 # -- 2. coverage of a span -----------------------------------------------------------------------
 
-@njit(cache=True)
-def edge_span(edge_at_first, step, first_k, last_k):
+@njit(cache=True, _nrt=False, inline="always")
+def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
 
-    The bound ``-edge / step`` is estimated in floating point and then corrected
+    The bound ``-edge / step`` is estimated in floating point (``inv_step = 1 / step``)
+    and then corrected
     with exact integer tests, so the span is the one the per-pixel test gives.  An
     empty span comes back with ``first_k > last_k``.  Cost: O(1) per row.
     """
     if step > 0:
-        estimate = -edge_at_first / np.float64(step)
+        estimate = -edge_at_first * inv_step
         k = last_k + 1
         if estimate < last_k + 1:
             k = first_k if estimate < first_k else np.int64(np.ceil(estimate))
@@ -98,7 +102,7 @@ def edge_span(edge_at_first, step, first_k, last_k):
             k += 1
         first_k = k
     elif step < 0:
-        estimate = -edge_at_first / np.float64(step)
+        estimate = -edge_at_first * inv_step
         k = first_k - 1
         if estimate > first_k - 1:
             k = last_k if estimate > last_k else np.int64(np.floor(estimate))
@@ -112,20 +116,20 @@ def edge_span(edge_at_first, step, first_k, last_k):
     return first_k, last_k
 
 
-@njit(cache=True)
-def span_coverage(edge_row, step_x, bias, last_k):
+@njit(cache=True, _nrt=False)
+def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
     """The covered pixels ``first_k .. last_k`` of a row of ``last_k + 1`` pixels, from the edge
     functions ``edge_row`` at its first pixel: the three edges' spans intersected."""
     first_k = np.int64(0)
-    first_k, last_k = edge_span(edge_row[0] + bias[0], step_x[0], first_k, last_k)
-    first_k, last_k = edge_span(edge_row[1] + bias[1], step_x[1], first_k, last_k)
-    first_k, last_k = edge_span(edge_row[2] + bias[2], step_x[2], first_k, last_k)
+    first_k, last_k = edge_span(edge_row[0] + bias[0], step_x[0], inv_step_x[0], first_k, last_k)
+    first_k, last_k = edge_span(edge_row[1] + bias[1], step_x[1], inv_step_x[1], first_k, last_k)
+    first_k, last_k = edge_span(edge_row[2] + bias[2], step_x[2], inv_step_x[2], first_k, last_k)
     return first_k, last_k
 
 
 # -- 3. depth test -------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count, prim, depth, visible):
     """Depth-test ``count`` covered pixels of one row from ``first_pixel``; the closer ones record ``prim``.
 
@@ -148,7 +152,7 @@ def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count,
 
 # -- 4. bary_screen -> bary_clip -----------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def bary_screen_at(corners_fixed, inv_area, i, j):
     """``bary_screen`` at the centre of pixel ``(i, j)``: ``(E_bc, E_ca, E_ab) / area`` (exact edge
     functions, so the same values as in the visibility pass)."""
@@ -161,7 +165,7 @@ def bary_screen_at(corners_fixed, inv_area, i, j):
     return bary_screen_a, bary_screen_b, bary_screen_c
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def bary_screen_to_clip(bary_screen, inv_w):
     """Perspective correction: ``bary_clip_k = (bary_screen_k inv_w_k) / q`` with
     ``q = sum_k bary_screen_k inv_w_k`` (= 1/w at the pixel).  Returns ``(bary_clip, inv_q)``."""
@@ -174,13 +178,13 @@ def bary_screen_to_clip(bary_screen, inv_w):
 
 # -- 5. attribute interpolation ------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def interpolate(bary_clip, values):
     """``sum_k bary_clip_k value_k``, summed left to right (the reference's order)."""
     return bary_clip[0] * values[0] + bary_clip[1] * values[1] + bary_clip[2] * values[2]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def corner_value(values, source, channel, extra_bary, extra, corner):
     """Attribute ``channel`` at ``corner`` of a primitive: the source triangle's own corner
     (``extra < 0``), or for a clipped primitive the mix of the source's corners by that corner's clip
@@ -192,7 +196,7 @@ def corner_value(values, source, channel, extra_bary, extra, corner):
             + extra_bary[extra, corner, 2] * values[source, 2, channel])
 
 
-@njit(cache=True, no_cpython_wrapper=True)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def corner_triple(values, source, channel, extra_bary, extra, corner_b_c):
     """``corner_value`` at the primitive's corners a (corner 0), b and c (``corner_b_c``)."""
     return (corner_value(values, source, channel, extra_bary, extra, np.int64(0)),
@@ -202,7 +206,7 @@ def corner_triple(values, source, channel, extra_bary, extra, corner_b_c):
 
 # -- 6. texel fetch ------------------------------------------------------------------------------
 
-@njit(cache=True, no_cpython_wrapper=True)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v):
     """Screen derivatives of ``q = 1/w``, ``u/w`` and ``v/w`` (all affine in screen space), for the
     trilinear footprint: ``(dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy)`` per pixel."""
@@ -224,37 +228,39 @@ def uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v):
     return dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy
 
 
-@njit(cache=True)
-def fetch_texel(sampler, texture, u, v, footprint, inv_q):
-    """The texture's colour at ``(u, v)``, (r, g, b) floats 0..255, with the sampler's filter and wrap.
+@njit(cache=True, _nrt=False, inline="always")
+def fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q):
+    """The texture's colour at ``(u, v)``, (r, g, b) floats 0..255.
 
-    ``sampler = (packed, packed_levels, first_level, level_count, filter, wrap)``;
-    trilinear reads its level of detail from the footprint (``du/dx = (d(u/w)/dx - u dq/dx) / q``).
+    ``texels, texel_levels`` are the atlas's ``packed, packed_levels``; ``sampling = (level0,
+    level_count, filter, wrap)`` of the texture (integers only: no arrays travel in tuples through
+    the per-pixel calls, whose reference counts would cost more than the sampling).  Trilinear
+    reads its level of detail from the footprint (``du/dx = (d(u/w)/dx - u dq/dx) / q``).
     """
-    packed, packed_levels, first_level, level_count, texture_filter, texture_wrap = sampler
-    level0 = first_level[texture]
+    level0, level_count, texture_filter, texture_wrap = sampling
     if texture_filter == FILTER_NEAREST:
-        return sample_nearest(packed, packed_levels, level0, u, v, texture_wrap)
+        return sample_nearest(texels, texel_levels, level0, u, v, texture_wrap)
     if texture_filter == FILTER_BILINEAR:
-        return sample_bilinear(packed, packed_levels, level0, u, v, texture_wrap)
+        return sample_bilinear(texels, texel_levels, level0, u, v, texture_wrap)
     dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy = footprint
     du_dx = (dsu_dx - u * dq_dx) * inv_q
     du_dy = (dsu_dy - u * dq_dy) * inv_q
     dv_dx = (dsv_dx - v * dq_dx) * inv_q
     dv_dy = (dsv_dy - v * dq_dy) * inv_q
-    lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, np.float64(packed_levels[level0, 1]),
-                          np.float64(packed_levels[level0, 2]))
-    return sample_trilinear(packed, packed_levels, level0, level_count[texture], u, v, lod, texture_wrap)
+    lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, np.float64(texel_levels[level0, 1]),
+                          np.float64(texel_levels[level0, 2]))
+    return sample_trilinear(texels, texel_levels, level0, level_count, u, v, lod, texture_wrap)
 
 
 # -- 7. shading ----------------------------------------------------------------------------------
 
-@njit(cache=True)
-def shade_intensity(lighting, bary_clip, flat_intensity, corner_shade):
+@njit(cache=True, _nrt=False)
+def shade_intensity(shading, light, bary_clip, flat_intensity, corner_shade):
     """The light's factor at a pixel: 1 (none), the face's (flat), the corners' intensities
     interpolated (gouraud), or ``ambient + (1 - ambient) max(0, n.l / |n|)`` for the interpolated
-    normal (phong).  ``corner_shade`` holds the corners' intensities (gouraud, channel 0) or normals."""
-    shading, _tri_intensity, _corner_shade, light_direction, ambient = lighting
+    normal (phong).  ``light = (l_x, l_y, l_z, ambient)`` (unit direction towards the light);
+    ``corner_shade`` holds the corners' intensities (gouraud, channel 0) or normals (phong)."""
+    light_x, light_y, light_z, ambient = light
     if shading == SHADE_FLAT:
         return flat_intensity
     if shading == SHADE_GOURAUD:
@@ -266,13 +272,12 @@ def shade_intensity(lighting, bary_clip, flat_intensity, corner_shade):
         length = np.sqrt(normal_x * normal_x + normal_y * normal_y + normal_z * normal_z)
         lambert = 0.0
         if length > 0.0:
-            lambert = (normal_x * light_direction[0] + normal_y * light_direction[1]
-                       + normal_z * light_direction[2]) / length
+            lambert = (normal_x * light_x + normal_y * light_y + normal_z * light_z) / length
         return ambient + (1.0 - ambient) * max(lambert, 0.0)
     return 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def clamp_byte(value):
     """``round(value)`` into 0..255 (NaN -> 0)."""
     if not (value > 0.0):

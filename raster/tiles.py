@@ -10,7 +10,7 @@ so no function takes more than a handful of parameters)::
     materials = (corner_uvs, tri_material, material_texture, material_colour)
     sampler   = (packed, packed_levels, first_level, level_count, texture_filter, texture_wrap)
     lighting  = (shading, tri_intensity, corner_shade, light_direction, ambient)
-    frame     = (color (H*W*3,) uint8, depth (H*W,) float32, visible (H*W,) int32, background (3,) uint8, width, height)
+    frame     = (color (H*W*3,) uint8, depth (H*W,) float32, visible (H*W,) int32, background_row (3 * tile_size,) uint8, width, height)
 
 Parallelism: ``raster_tile_list`` releases the GIL, and ``raster.render`` hands
 interleaved lists of tiles to a pool of Python threads, whichever is free (a thread
@@ -44,7 +44,7 @@ from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAU
                      shade_intensity, span_coverage, triangle_setup, uv_footprint)
 
 
-@njit(cache=True, no_cpython_wrapper=True)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def primitive_corners(prim, geometry):
     """Vertices of primitive ``prim`` (a mesh triangle, or past them a clipped extra) oriented so that
     ``area > 0``.
@@ -85,27 +85,27 @@ def primitive_corners(prim, geometry):
     return source, extra, (va, vb, vc), (kb, kc), (ax, ay, bx, by, cx, cy), area
 
 
-@njit(cache=True, no_cpython_wrapper=True)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def clear_tile(frame, tile_box):
-    """Depth 1, no primitive, the background colour, over the tile's pixels (plain loops: in parallel,
-    while the tile is in cache)."""
-    color, depth, visible, background, width, _height = frame
+    """Depth 1, no primitive, the background colour, over the tile's pixels (plain loops over rows,
+    which LLVM turns into fills and copies: in parallel, while the tile is in cache)."""
+    color, depth, visible, background_row, width, _height = frame
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
+    span = tile_x1 - tile_x0 + 1
     for j in range(tile_y0, tile_y1 + 1):
-        for i in range(tile_x0, tile_x1 + 1):
-            pixel = j * width + i
-            depth[pixel] = 1.0
-            visible[pixel] = -1
-            color[3 * pixel] = background[0]
-            color[3 * pixel + 1] = background[1]
-            color[3 * pixel + 2] = background[2]
+        first = j * width + tile_x0
+        for k in range(span):
+            depth[first + k] = 1.0
+            visible[first + k] = -1
+        for k in range(3 * span):
+            color[3 * first + k] = background_row[k]
 
 
-@njit(cache=True, no_cpython_wrapper=True)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def visibility_pass(tile, bins, geometry, frame, tile_box):
     """Pass 1: every primitive of the tile's list, in submission order, depth-tested into ``visible``."""
     tile_start, tile_prims, _tiles_x, _tile_size = bins
-    _color, depth, visible, _background, width, height = frame
+    _color, depth, visible, _background_row, width, height = frame
     vert_zw = geometry[5]
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
     for item in range(tile_start[tile], tile_start[tile + 1]):
@@ -121,11 +121,11 @@ def visibility_pass(tile, bins, geometry, frame, tile_box):
         j1 = min(j1, tile_y1)
         if i0 > i1 or j0 > j1:
             continue
-        edge_row, step_x, step_y, bias = triangle_setup(corners_fixed, i0, j0)
+        edge_row, step_x, step_y, bias, inv_step_x = triangle_setup(corners_fixed, i0, j0)
         inv_area = 1.0 / np.float64(area)
         depth_abc = (vert_zw[vertices[0], 0], vert_zw[vertices[1], 0], vert_zw[vertices[2], 0])
         for j in range(j0, j1 + 1):
-            first_k, last_k = span_coverage(edge_row, step_x, bias, np.int64(i1 - i0))
+            first_k, last_k = span_coverage(edge_row, step_x, inv_step_x, bias, np.int64(i1 - i0))
             if first_k <= last_k:
                 edge_first = (edge_row[0] + first_k * step_x[0], edge_row[1] + first_k * step_x[1],
                               edge_row[2] + first_k * step_x[2])
@@ -134,7 +134,7 @@ def visibility_pass(tile, bins, geometry, frame, tile_box):
             edge_row = (edge_row[0] + step_y[0], edge_row[1] + step_y[1], edge_row[2] + step_y[2])
 
 
-@njit(cache=True, no_cpython_wrapper=True)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def primitive_setup(prim, geometry, materials, sampler, lighting):
     """What every pixel of one primitive shares: corners, 1/w, texture coordinates, material, the
     lighting inputs at its corners and (trilinear) the footprint's derivatives.
@@ -173,28 +173,17 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
     return corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity, corner_shade, footprint
 
 
-@njit(cache=True, no_cpython_wrapper=True)
-def shade_pixel(i, j, setup, sampler, lighting):
-    """Colour (r, g, b) 0..255 floats, before rounding, of pixel ``(i, j)`` of the primitive ``setup``
-    describes: bary_screen -> bary_clip -> attributes -> texel -> light."""
-    (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity, corner_shade,
-     footprint) = setup
-    bary_screen = bary_screen_at(corners_fixed, inv_area, i, j)
-    bary_clip, inv_q = bary_screen_to_clip(bary_screen, inv_w)
-    red, green, blue = base_rgb
-    if texture >= 0:
-        u = interpolate(bary_clip, uv_u)
-        v = interpolate(bary_clip, uv_v)
-        red, green, blue = fetch_texel(sampler, texture, u, v, footprint, inv_q)
-    intensity = shade_intensity(lighting, bary_clip, flat_intensity, corner_shade)
-    return red * intensity, green * intensity, blue * intensity
-
-
-@njit(cache=True, no_cpython_wrapper=True)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile_box):
-    """Pass 2: shade each visible pixel of the tile once, sharing a primitive's setup across its pixels."""
+    """Pass 2: shade each visible pixel of the tile once, sharing a primitive's setup across its pixels:
+    bary_screen -> bary_clip -> attributes -> texel -> light -> byte.  The bundles are unpacked here,
+    once: the per-pixel calls take numbers and the two texel arrays only (arrays unpacked from
+    tuples in a per-pixel call cost reference counting at every pixel)."""
     tile_start, tile_prims, _tiles_x, _tile_size = bins
-    color, _depth, visible, _background, width, _height = frame
+    color, _depth, visible, _background_row, width, _height = frame
+    texels, texel_levels, first_level, level_count, texture_filter, texture_wrap = sampler
+    shading, _tri_intensity, _corner_shade, light_direction, ambient = lighting
+    light = (light_direction[0], light_direction[1], light_direction[2], ambient)
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
     if tile_start[tile] == tile_start[tile + 1]:
         return  # nothing touches the tile: all background
@@ -209,13 +198,23 @@ def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile
             if prim != current:
                 current = prim
                 setup = primitive_setup(prim, geometry, materials, sampler, lighting)
-            red, green, blue = shade_pixel(i, j, setup, sampler, lighting)
-            color[3 * pixel] = clamp_byte(red)
-            color[3 * pixel + 1] = clamp_byte(green)
-            color[3 * pixel + 2] = clamp_byte(blue)
+            (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity, corner_shade,
+             footprint) = setup
+            bary_screen = bary_screen_at(corners_fixed, inv_area, i, j)
+            bary_clip, inv_q = bary_screen_to_clip(bary_screen, inv_w)
+            red, green, blue = base_rgb
+            if texture >= 0:
+                u = interpolate(bary_clip, uv_u)
+                v = interpolate(bary_clip, uv_v)
+                sampling = (first_level[texture], level_count[texture], texture_filter, texture_wrap)
+                red, green, blue = fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q)
+            intensity = shade_intensity(shading, light, bary_clip, flat_intensity, corner_shade)
+            color[3 * pixel] = clamp_byte(red * intensity)
+            color[3 * pixel + 1] = clamp_byte(green * intensity)
+            color[3 * pixel + 2] = clamp_byte(blue * intensity)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, _nrt=False, nogil=True)
 def raster_tile_list(tile_list, bins, geometry, materials, sampler, lighting, frame):
     """Clear, make visible and shade the tiles in ``tile_list`` (int64), one after another.  Releases
     the GIL: ``raster.render`` runs one list per worker thread."""

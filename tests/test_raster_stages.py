@@ -42,10 +42,10 @@ def test_setup_and_span_coverage_cover_the_reference_pixels_exactly(corners_fixe
     width = height = 12
     expected = reference.covered(reference.edge_functions(corners_fixed, *pixel_centres(width, height)),
                                  corners_fixed)
-    edge_row, step_x, step_y, bias = stages.triangle_setup(corners_fixed, 0, 0)
+    edge_row, step_x, step_y, bias, inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
     got = np.zeros((height, width), bool)
     for j in range(height):
-        first_k, last_k = stages.span_coverage(edge_row, step_x, bias, width - 1)
+        first_k, last_k = stages.span_coverage(edge_row, step_x, inv_step_x, bias, width - 1)
         got[j, first_k:last_k + 1] = True
         edge_row = tuple(e + s for e, s in zip(edge_row, step_y))
     np.testing.assert_array_equal(got, expected)
@@ -55,7 +55,7 @@ def test_setup_and_span_coverage_cover_the_reference_pixels_exactly(corners_fixe
        length=st.integers(-1, 60))
 def test_edge_span_is_the_per_pixel_test(edge, step, first, length):
     last = first + length
-    first_k, last_k = stages.edge_span(edge, step, first, last)
+    first_k, last_k = stages.edge_span(edge, step, 1.0 / step if step else 0.0, first, last)
     inside = [k for k in range(first, last + 1) if edge + k * step >= 0]
     if inside:
         assert (first_k, last_k) == (inside[0], inside[-1]) and inside == list(range(inside[0], inside[-1] + 1))
@@ -74,7 +74,7 @@ def test_depth_test_span_keeps_the_reference_winners(corners_fixed, seed):
     depth_row = rng.uniform(0, 1, width).astype(np.float32)
     old_row = depth_row.copy()
     visible_row = np.full(width, -1, np.int32)
-    edge_first, step_x, _step_y, _bias = stages.triangle_setup(corners_fixed, 0, 0)
+    edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
     stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
     pixel_x, pixel_y = pixel_centres(width, 1)
     e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
@@ -108,9 +108,8 @@ def test_interpolate_is_the_reference_sum(bary, values):
 def test_fetch_texel_reads_what_the_reference_samples(tex_width, tex_height, seed, filter_name, wrap, u, v):
     texture = np.random.default_rng(seed).integers(0, 256, (tex_height, tex_width, 3), dtype=np.uint8)
     atlas = pack_textures([texture], mipmaps=False)
-    sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
-               FILTERS.index(filter_name), WRAPS.index(wrap))
-    got = stages.fetch_texel(sampler, 0, u, v, (0.0,) * 6, 1.0)
+    sampling = (0, 1, FILTERS.index(filter_name), WRAPS.index(wrap))
+    got = stages.fetch_texel(atlas.packed, atlas.packed_levels, sampling, u, v, (0.0,) * 6, 1.0)
     expected = reference.sample([texture], np.zeros(1, np.int64), np.array([u]), np.array([v]), filter_name, wrap)[0]
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
 
@@ -126,10 +125,9 @@ def test_shade_intensity_is_the_reference_light(shading, seed):
     ambient = float(rng.uniform(0, 1))
     flat = float(rng.uniform(0, 1))
     code = ["none", "flat", "gouraud", "phong"].index(shading)
-    lighting = (code, np.ones(1), np.zeros((1, 3, 3)), light, ambient)
     shade_channels = (tuple(corner_intensity), (0.0,) * 3, (0.0,) * 3) if shading == "gouraud" else tuple(
         tuple(normals[:, k]) for k in range(3))
-    got = stages.shade_intensity(lighting, tuple(bary_clip), flat, shade_channels)
+    got = stages.shade_intensity(code, (*light, ambient), tuple(bary_clip), flat, shade_channels)
     expected = reference.shade(shading, bary_clip[None], flat, corner_intensity, normals, light, ambient)[0]
     assert abs(got - expected) <= 1e-12
 
