@@ -82,7 +82,7 @@ def triangle_setup(corners_fixed, i0, j0):
 
 # -- 2. coverage of a span -----------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
 
