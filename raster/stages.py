@@ -29,8 +29,11 @@ Attributes use ``bary_clip_k = bary_screen_k inv_w_k / sum_j bary_screen_j inv_w
 
 Compile-time budget: these functions hold no string formatting, no raise, no
 array slicing with shape checks, and take one type each (called from one place),
-so a cold compile builds each once.  Tuples bundle what travels together; see
-``raster/rasterize.py`` for the bundles.
+so a cold compile builds each once.  Tuples bundle what travels together (see
+``raster/tiles.py`` for the bundles), but the per-pixel stages take numbers and bare
+arrays: an array unpacked from a tuple is reference-counted at every call.  The
+stage and tile kernels allocate nothing, so they run without numba's runtime
+(``_nrt=False``), which drops what reference counting is left.
 """
 from __future__ import annotations
 
