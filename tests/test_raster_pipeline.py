@@ -263,3 +263,45 @@ def test_render_model_through_the_cli_exits_2_on_bad_input(tmp_path, capsys):
     assert status == 2
     error_lines = capsys.readouterr().err.strip().splitlines()
     assert len(error_lines) == 1 and "missing.ms3d" in error_lines[0]
+
+
+def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monkeypatch, capsys):
+    import numba
+
+    from raster import numba_cache
+    from tweenlab import commands
+
+    monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: False)
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)
+    assert commands.compile_notice() is True
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("compiling tweenlab's kernels for this machine (once, ~")
+    monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: True)
+    assert commands.compile_notice() is False
+    monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: False)
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
+    assert commands.compile_notice() is False
+    assert capsys.readouterr().err == ""
+
+
+def test_is_cached_sees_the_tile_kernel_after_a_render():
+    import numba
+
+    from raster import numba_cache, tiles
+
+    if numba.config.DISABLE_JIT:
+        pytest.skip("no machine code to cache without the JIT")
+    from raster.jeep import load_default_jeep
+
+    mesh = load_default_jeep()
+    Renderer(mesh, RenderSettings(width=32, height=16)).render(mesh.positions, default_camera(mesh.positions, 2.0))
+    assert numba_cache.is_cached(tiles.raster_tile_list)
+
+
+def test_render_model_without_the_jit_does_not_claim_compilation(tmp_path):
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    result = subprocess.run([sys.executable, "-m", "tweenlab", "render-model", "--width", "40", "--height", "20",
+                             "--out", str(tmp_path / "f.png")], env=env, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "numba compilation" not in result.stdout and "NUMBA_DISABLE_JIT=1" in result.stdout
+    assert "compiling" not in result.stderr
