@@ -16,6 +16,7 @@ columns, or 16 rows * C), so any overhead per output sample shows.
 from __future__ import annotations
 
 import numpy as np
+import os
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 
@@ -288,8 +289,9 @@ def spline_columns(source, indices, poles, gains, cval, first, weights, target, 
 
 
 @lru_cache(maxsize=4)
-def _pool(workers: int) -> ThreadPoolExecutor:
-    """One pool of threads per thread count, made on first use."""
+def _pool(workers: int, process: int) -> ThreadPoolExecutor:
+    """One pool of threads per thread count, made on first use; keyed on the
+    process too (a forked child must not use its parent's pool, whose threads it does not have)."""
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="imaging-passes")
 
 
@@ -301,6 +303,6 @@ def run_parts(kernel, arguments: tuple) -> None:
     if parts == 1:
         kernel(*arguments, 0, 1)
         return
-    done = [_pool(parts).submit(kernel, *arguments, part, parts) for part in range(parts)]
+    done = [_pool(parts, os.getpid()).submit(kernel, *arguments, part, parts) for part in range(parts)]
     for future in done:
         future.result()

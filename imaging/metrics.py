@@ -28,6 +28,7 @@ Gaussian, the five moments in one fused pass), float64.
 from __future__ import annotations
 
 import functools
+import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -201,7 +202,8 @@ def _ssim_planes(first: np.ndarray, second: np.ndarray, taps, c1, c2) -> np.ndar
     if chunks == 1:
         _ssim_valid(first, second, taps, c1, c2, target, chunks, 0)
     else:
-        bands = [_band_pool(chunks).submit(_ssim_valid, first, second, taps, c1, c2, target, chunks, chunk)
+        pool = _band_pool(chunks, os.getpid())
+        bands = [pool.submit(_ssim_valid, first, second, taps, c1, c2, target, chunks, chunk)
                  for chunk in range(chunks)]
         for band in bands:
             band.result()
@@ -209,8 +211,9 @@ def _ssim_planes(first: np.ndarray, second: np.ndarray, taps, c1, c2) -> np.ndar
 
 
 @functools.lru_cache(maxsize=4)
-def _band_pool(workers: int) -> ThreadPoolExecutor:
-    """One pool of threads per band count, made on first use."""
+def _band_pool(workers: int, process: int) -> ThreadPoolExecutor:
+    """One pool of threads per band count, made on first use; keyed on the
+    process too (a forked child must not use its parent's pool, whose threads it does not have)."""
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="ssim-bands")
 
 

@@ -22,6 +22,7 @@ of an untextured material.
 from __future__ import annotations
 
 import functools
+import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -112,8 +113,10 @@ def downsample_ssaa(color_hi: np.ndarray, factor: int, width: int, height: int) 
 
 
 @functools.lru_cache(maxsize=4)
-def tile_pool(workers: int) -> ThreadPoolExecutor:
-    """One pool of ``workers`` threads per worker count, made on first use and shared by all Renderers."""
+def tile_pool(workers: int, process: int) -> ThreadPoolExecutor:
+    """One pool of ``workers`` threads per worker count, made on first use and shared by all
+    Renderers; keyed on the process too (a forked child must not use its parent's pool, whose
+    threads it does not have)."""
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="raster-tiles")
 
 
@@ -127,7 +130,8 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
         return
     list_count = min(tile_count, 4 * workers)
     lists = [np.arange(start, tile_count, list_count, dtype=np.int64) for start in range(list_count)]
-    done = [tile_pool(workers).submit(tiles.raster_tile_list, tile_list, *bundles) for tile_list in lists]
+    pool = tile_pool(workers, os.getpid())
+    done = [pool.submit(tiles.raster_tile_list, tile_list, *bundles) for tile_list in lists]
     for future in done:
         future.result()
 

@@ -10,7 +10,8 @@ so no function takes more than a handful of parameters)::
     materials = (corner_uvs, tri_material, material_texture, material_colour)
     sampler   = (packed, packed_levels, first_level, level_count, texture_filter, texture_wrap)
     lighting  = (shading, tri_intensity, corner_shade, light_direction, ambient)
-    frame     = (color (H*W*3,) uint8, depth (H*W,) float32, visible (H*W,) int32, background_row (3 * tile_size,) uint8, width, height)
+    frame     = (color (H*W*3,) uint8, depth (H*W,) float32, visible (H*W,) int32,
+                 background_row (3 * tile_size,) uint8, width, height)
 
 Parallelism: ``raster_tile_list`` releases the GIL, and ``raster.render`` hands
 interleaved lists of tiles to a pool of Python threads, whichever is free (a thread
