@@ -123,17 +123,24 @@ def tile_pool(workers: int, process: int) -> ThreadPoolExecutor:
 def run_tiles(tile_count: int, bundles: tuple) -> None:
     """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
     else ``4 x threads`` interleaved lists (tile ``t`` in list ``t mod lists``, so a model in the middle
-    is shared) handed to the pool's threads as they come free."""
+    is shared) taken one by one, as each comes free, by the calling thread and ``threads - 1`` pool
+    threads (a thread the OS has put aside takes fewer lists)."""
     workers = get_num_threads()
     if workers == 1 or tile_count < 2:
         tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles)
         return
     list_count = min(tile_count, 4 * workers)
-    lists = [np.arange(start, tile_count, list_count, dtype=np.int64) for start in range(list_count)]
-    pool = tile_pool(workers, os.getpid())
-    done = [pool.submit(tiles.raster_tile_list, tile_list, *bundles) for tile_list in lists]
-    for future in done:
-        future.result()
+    lists = iter([np.arange(start, tile_count, list_count, dtype=np.int64) for start in range(list_count)])
+
+    def take_lists():
+        for tile_list in lists:  # next() on a shared iterator: each list goes to exactly one thread
+            tiles.raster_tile_list(tile_list, *bundles)
+
+    pool = tile_pool(workers - 1, os.getpid())
+    helpers = [pool.submit(take_lists) for _ in range(workers - 1)]
+    take_lists()
+    for helper in helpers:
+        helper.result()
 
 
 class Renderer:
