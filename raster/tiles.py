@@ -95,11 +95,11 @@ def clear_tile(frame, tile_box):
     span = tile_x1 - tile_x0 + 1
     for j in range(tile_y0, tile_y1 + 1):
         first = j * width + tile_x0
-        for k in range(span):
-            depth[first + k] = 1.0
-            visible[first + k] = -1
+        depth[first:first + span] = 1.0  # a scalar into a slice: a fill, no shape check to compile
+        visible[first:first + span] = -1
+        row = color[3 * first:3 * (first + span)]
         for k in range(3 * span):
-            color[3 * first + k] = background_row[k]
+            row[k] = background_row[k]
 
 
 @njit(cache=True, _nrt=False, no_cpython_wrapper=True)
@@ -140,8 +140,10 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
     """What every pixel of one primitive shares: corners, 1/w, texture coordinates, material, the
     lighting inputs at its corners and (trilinear) the footprint's derivatives.
 
-    Returns ``(corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity,
-    corner_shade, footprint)``; ``corner_shade`` is 3 channels x 3 corners (gouraud uses channel 0).
+    Returns ``(corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb,
+    flat_intensity, corner_shade, footprint)``; ``sampling = (level0, level_count, filter, wrap)``
+    of the texture (see ``stages.fetch_texel``); ``corner_shade`` is 3 channels x 3 corners
+    (gouraud uses channel 0).
     """
     corner_uvs, tri_material, material_texture, material_colour = materials
     extra_bary = geometry[3]
@@ -168,10 +170,15 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
         shade_1 = corner_triple(corner_normals_or_shade, source, np.int64(1), extra_bary, extra, corner_b_c)
         shade_2 = corner_triple(corner_normals_or_shade, source, np.int64(2), extra_bary, extra, corner_b_c)
     corner_shade = (shade_0, shade_1, shade_2)
+    _texels, _texel_levels, first_level, level_count, texture_filter, texture_wrap = sampler
     footprint = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if texture >= 0 and sampler[4] > FILTER_BILINEAR:
-        footprint = uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v)
-    return corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity, corner_shade, footprint
+    sampling = (np.int64(0), np.int64(1), texture_filter, texture_wrap)
+    if texture >= 0:
+        sampling = (first_level[texture], level_count[texture], texture_filter, texture_wrap)
+        if texture_filter > FILTER_BILINEAR:
+            footprint = uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v)
+    return (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity, corner_shade,
+            footprint)
 
 
 @njit(cache=True, _nrt=False, no_cpython_wrapper=True)
@@ -182,7 +189,7 @@ def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile
     tuples in a per-pixel call cost reference counting at every pixel)."""
     tile_start, tile_prims, _tiles_x, _tile_size = bins
     color, _depth, visible, _background_row, width, _height = frame
-    texels, texel_levels, first_level, level_count, texture_filter, texture_wrap = sampler
+    texels, texel_levels, _first_level, _level_count, _texture_filter, _texture_wrap = sampler
     shading, _tri_intensity, _corner_shade, light_direction, ambient = lighting
     light = (light_direction[0], light_direction[1], light_direction[2], ambient)
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
@@ -199,15 +206,14 @@ def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile
             if prim != current:
                 current = prim
                 setup = primitive_setup(prim, geometry, materials, sampler, lighting)
-            (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, base_rgb, flat_intensity, corner_shade,
-             footprint) = setup
+            (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity,
+             corner_shade, footprint) = setup
             bary_screen = bary_screen_at(corners_fixed, inv_area, i, j)
             bary_clip, inv_q = bary_screen_to_clip(bary_screen, inv_w)
             red, green, blue = base_rgb
             if texture >= 0:
                 u = interpolate(bary_clip, uv_u)
                 v = interpolate(bary_clip, uv_v)
-                sampling = (first_level[texture], level_count[texture], texture_filter, texture_wrap)
                 red, green, blue = fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q)
             intensity = shade_intensity(shading, light, bary_clip, flat_intensity, corner_shade)
             color[3 * pixel] = clamp_byte(red * intensity)
