@@ -147,14 +147,14 @@ def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtla
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _texel(packed, levels, level, row, column):
     """Texel (row, column) of a level of the blocked layout (see ``pack_textures``)."""
     block = (row >> 2) * levels[level, 3] + (column >> 2)
     return packed[levels[level, 0] + (block << 4) + ((row & 3) << 2) + (column & 3)]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _safe_coordinate(value):
     """NaN -> 0 and clamp to +-UV_LIMIT, so flooring is defined."""
     if not (value == value):
@@ -166,7 +166,7 @@ def _safe_coordinate(value):
     return value
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wrap_coordinate(value, wrap):
     """``repeat``: the fractional part ``value - floor(value)`` in [0, 1] (1 only by rounding, for a tiny
     negative value); ``clamp``: the value as is (the indices are clamped).  No integer modulo: it is
@@ -177,7 +177,7 @@ def _wrap_coordinate(value, wrap):
     return value
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fix_index(index, size, wrap):
     """An index at most one period outside ``[0, size)`` (repeat), or anywhere (clamp), brought inside."""
     if wrap == WRAP_REPEAT:
@@ -193,7 +193,7 @@ def _fix_index(index, size, wrap):
     return index
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _unpack(texel):
     """(r, g, b) floats of a packed ``r | g << 8 | b << 16`` texel."""
     value = np.int64(texel)
