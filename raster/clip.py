@@ -108,10 +108,14 @@ def to_screen(x, y, z, w, width, height):
 
 
 @njit(cache=True)
-def project_vertex_range(start, stop, verts_world, world_to_clip, width, height, guard_x, guard_y,
-                         verts_clip, vert_fixed, vert_zw, vert_code):
+def project_vertex_range(start, stop, verts_world, world_to_clip, viewport, projected):
     """For vertices ``start .. stop-1``: ``verts_clip = world_to_clip @ [p, 1]``, the outcode, and (inside
-    the guard band) the fixed-point screen position and ``(depth, 1/w)``.  O(stop - start), serial."""
+    the guard band) the fixed-point screen position and ``(depth, 1/w)``.  O(stop - start), serial.
+
+    ``viewport = (width, height, guard_x, guard_y)``; ``projected = (verts_clip (V, 4), vert_fixed
+    (V, 2) int64, vert_zw (V, 2), vert_code (V,) int32)``, written here."""
+    width, height, guard_x, guard_y = viewport
+    verts_clip, vert_fixed, vert_zw, vert_code = projected
     for vertex in range(start, stop):
         px = verts_world[vertex, 0]
         py = verts_world[vertex, 1]
@@ -137,14 +141,12 @@ def project_vertex_range(start, stop, verts_world, world_to_clip, width, height,
 
 
 @njit(cache=True, parallel=True)
-def project_vertices(chunk_count, verts_world, world_to_clip, width, height, guard_x, guard_y,
-                     verts_clip, vert_fixed, vert_zw, vert_code):
+def project_vertices(chunk_count, verts_world, world_to_clip, viewport, projected):
     """``project_vertex_range`` over all vertices in ``chunk_count`` chunks, in parallel."""
     total = verts_world.shape[0]
     for chunk in prange(chunk_count):
         project_vertex_range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count, verts_world,
-                             world_to_clip, width, height, guard_x, guard_y, verts_clip, vert_fixed, vert_zw,
-                             vert_code)
+                             world_to_clip, viewport, projected)
 
 
 @njit(cache=True)

@@ -62,22 +62,28 @@ def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
 
 
 @njit(cache=True, parallel=True)
-def setup_triangles(chunk_count, triangles, vert_fixed, vert_code, width, height, cull_backfaces, status, bbox):
+def setup_triangles(chunk_count, triangles, screen, image, classified):
     """``setup_triangle_range`` over all triangles in ``chunk_count`` chunks, in parallel."""
     total = triangles.shape[0]
     for chunk in prange(chunk_count):
-        setup_triangle_range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count, triangles,
-                             vert_fixed, vert_code, width, height, cull_backfaces, status, bbox)
+        setup_triangle_range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count, triangles, screen,
+                             image, classified)
 
 
 @njit(cache=True)
-def setup_triangle_range(start, stop, triangles, vert_fixed, vert_code, width, height, cull_backfaces, status, bbox):
+def setup_triangle_range(start, stop, triangles, screen, image, classified):
     """Classify triangles ``start .. stop-1``: culled, drawn as is, or sent to the clipper; store the pixel bbox.
+
+    ``screen = (vert_fixed, vert_code)`` from the projection, ``image = (width, height,
+    cull_backfaces)``, ``classified = (status (T,) int8, bbox (T, 4) int32)``, written here.
 
     Culled: a non-finite vertex, all three vertices outside one plane of the view
     volume, zero area in fixed point, back-facing (when culling), or no pixel
     centre inside its bounding box.  O(stop - start), serial.
     """
+    vert_fixed, vert_code = screen
+    width, height, cull_backfaces = image
+    status, bbox = classified
     for tri in range(start, stop):
         a = triangles[tri, 0]
         b = triangles[tri, 1]
@@ -110,8 +116,7 @@ def setup_triangle_range(start, stop, triangles, vert_fixed, vert_code, width, h
 
 
 @njit(cache=True)
-def clip_triangles(clip_list, triangles, verts_clip, width, height, guard_x, guard_y, cull_backfaces,
-                   first_vertex, extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox):
+def clip_triangles(clip_list, triangles, verts_clip, viewport, cull_backfaces, first_vertex, extras):
     """Clip the triangles listed in ``clip_list`` (Sutherland-Hodgman, see ``clip.clip_polygon``) and
     fan-triangulate what is left into extra primitives.
 
@@ -120,8 +125,11 @@ def clip_triangles(clip_list, triangles, verts_clip, width, height, guard_x, gua
     ``extra_bary[e, corner, j]``: the weight of source corner ``j`` in its corner, so
     the rasterizer reads the source's attributes.  Capacity: ``MAX_FAN`` primitives
     and ``MAX_FAN + 2`` vertices per listed triangle.  Serial: clipped triangles are
-    few.  Returns ``(vertex_count, primitive_count)``.
+    few.  ``viewport = (width, height, guard_x, guard_y)``, ``extras = (extra_fixed, extra_zw,
+    extra_tris, extra_src, extra_bary, extra_bbox)``.  Returns ``(vertex_count, primitive_count)``.
     """
+    width, height, guard_x, guard_y = viewport
+    extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox = extras
     polygon = np.zeros((POLYGON_ROWS, 7))
     scratch = np.zeros((POLYGON_ROWS, 7))
     vertex_count = 0
@@ -188,7 +196,11 @@ def _prim_bbox(prim, status, bbox, extra_bbox, triangle_count):
 
 
 @njit(cache=True)
-def _count_chunk(chunk, chunk_count, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts):
+def _count_chunk(chunk, chunk_count, prims, grid, counts):
+    """``counts[chunk, tile]`` for the primitives of one chunk.  ``prims = (status, bbox, extra_bbox,
+    extra_count)``, ``grid = (tile_size, tiles_x)``."""
+    status, bbox, extra_bbox, extra_count = prims
+    tile_size, tiles_x = grid
     triangle_count = status.shape[0]
     total = triangle_count + extra_count
     for prim in range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count):
@@ -200,7 +212,10 @@ def _count_chunk(chunk, chunk_count, status, bbox, extra_bbox, extra_count, tile
 
 
 @njit(cache=True)
-def _fill_chunk(chunk, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims):
+def _fill_chunk(chunk, prims, grid, offsets, tile_prims):
+    """One chunk's primitives into the tile lists, from ``offsets[chunk]`` on."""
+    status, bbox, extra_bbox, extra_count = prims
+    tile_size, tiles_x = grid
     triangle_count = status.shape[0]
     total = triangle_count + extra_count
     chunk_count = offsets.shape[0]
@@ -216,28 +231,28 @@ def _fill_chunk(chunk, status, bbox, extra_bbox, extra_count, tile_size, tiles_x
 
 
 @njit(cache=True, parallel=True)
-def bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts):
+def bin_count(prims, grid, counts):
     """``counts[chunk, tile]``: how many primitives of each chunk touch each tile (parallel over chunks)."""
     for chunk in prange(counts.shape[0]):
-        _count_chunk(chunk, counts.shape[0], status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts)
+        _count_chunk(chunk, counts.shape[0], prims, grid, counts)
 
 
 @njit(cache=True, parallel=True)
-def bin_fill(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims):
+def bin_fill(prims, grid, offsets, tile_prims):
     """Write each primitive's index into the lists of the tiles it touches; ``offsets[chunk, tile]`` is
     where that chunk's part of the tile's list starts, so the lists keep submission order."""
     for chunk in prange(offsets.shape[0]):
-        _fill_chunk(chunk, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
+        _fill_chunk(chunk, prims, grid, offsets, tile_prims)
 
 
 @njit(cache=True)
-def bin_serial(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts, pass_number, offsets, tile_prims):
+def bin_serial(prims, grid, counts, pass_number, offsets, tile_prims):
     """Both passes as one chunk on the calling thread (pass 0: count, pass 1: fill): for small meshes
     waking the thread pool costs more than the work."""
     if pass_number == 0:
-        _count_chunk(0, 1, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts)
+        _count_chunk(np.int64(0), np.int64(1), prims, grid, counts)
     else:
-        _fill_chunk(0, status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
+        _fill_chunk(np.int64(0), prims, grid, offsets, tile_prims)
 
 
 def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
@@ -250,10 +265,12 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     parallel = total >= PARALLEL_MIN
     chunk_count = 4 * get_num_threads() if parallel else 1
     counts = np.zeros((chunk_count, tile_count), np.int64)
+    prims = (status, bbox, extra_bbox, int(extra_count))
+    grid = (int(tile_size), int(tiles_x))
     if parallel:
-        bin_count(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts)
+        bin_count(prims, grid, counts)
     else:
-        bin_serial(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts, 0, counts, counts[0])
+        bin_serial(prims, grid, counts, 0, counts, counts[0])
     order = counts.T.ravel()  # tile-major, chunk-minor: chunk 0's primitives first within each tile
     starts = np.zeros(order.size + 1, np.int64)
     np.cumsum(order, out=starts[1:])
@@ -261,7 +278,7 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     tile_start = np.append(starts[:-1:chunk_count], starts[-1]) if tile_count else np.zeros(1, np.int64)
     tile_prims = np.empty(int(starts[-1]), np.int64)
     if parallel:
-        bin_fill(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, offsets, tile_prims)
+        bin_fill(prims, grid, offsets, tile_prims)
     else:
-        bin_serial(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, counts, 1, offsets, tile_prims)
+        bin_serial(prims, grid, counts, 1, offsets, tile_prims)
     return tile_start, tile_prims, tiles_x, tiles_y

@@ -260,19 +260,19 @@ class Renderer:
         scratch = self._scratch_arrays()
         vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
         chunks = 4 * get_num_threads()
-        projected = (verts_world, world_to_clip, width, height, guard_x, guard_y,
-                     scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
+        viewport = (width, height, float(guard_x), float(guard_y))
+        projected = (scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
         if vertex_count >= rasterize.PARALLEL_MIN:
-            clip_module.project_vertices(chunks, *projected)
+            clip_module.project_vertices(chunks, verts_world, world_to_clip, viewport, projected)
         else:
-            clip_module.project_vertex_range(0, vertex_count, *projected)
+            clip_module.project_vertex_range(0, vertex_count, verts_world, world_to_clip, viewport, projected)
         cull = bool(settings.cull_backfaces)
-        classified = (self.triangles, scratch.vert_fixed, scratch.vert_code, width, height, cull,
-                      scratch.status, scratch.bbox)
+        screen, image = (scratch.vert_fixed, scratch.vert_code), (width, height, cull)
+        classified = (scratch.status, scratch.bbox)
         if triangle_count >= rasterize.PARALLEL_MIN:
-            rasterize.setup_triangles(chunks, *classified)
+            rasterize.setup_triangles(chunks, self.triangles, screen, image, classified)
         else:
-            rasterize.setup_triangle_range(0, triangle_count, *classified)
+            rasterize.setup_triangle_range(0, triangle_count, self.triangles, screen, image, classified)
         vert_fixed, vert_zw = scratch.vert_fixed, scratch.vert_zw
         clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
         capacity = clip_list.size
@@ -285,8 +285,8 @@ class Renderer:
         extra_count = 0
         if capacity:
             vertex_count, extra_count = rasterize.clip_triangles(
-                clip_list, self.triangles, scratch.verts_clip, width, height, guard_x, guard_y, cull,
-                self.mesh.vertex_count, extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox)
+                clip_list, self.triangles, scratch.verts_clip, viewport, cull, self.mesh.vertex_count,
+                (extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox))
             if vertex_count:
                 vert_fixed = np.concatenate([vert_fixed, extra_fixed[:vertex_count]])
                 vert_zw = np.concatenate([vert_zw, extra_zw[:vertex_count]])
