@@ -6,7 +6,8 @@ One frame, stage by stage (numpy for whole arrays, numba for the loops)::
     verts_clip  --classify-------> draw / clip    rasterize.setup_triangles (parallel over triangles)
     clip list   --Sutherland-Hodgman--> extras    rasterize.clip_triangles (serial, few triangles)
     primitives  --bbox---------> tile lists      rasterize.bin_primitives (parallel count + fill)
-    tiles       --edge functions, z, texture--> color, depth   rasterize.raster_tiles (parallel over tiles)
+    tiles       --edge functions, z, texture--> color, depth   tiles.raster_tiles (parallel over tiles;
+                                                               its stages in raster/stages.py)
     (ssaa k)    --k x k box filter--> the output size
 
 Shading (one directional light towards ``light_direction``, world space, plus ambient)::
@@ -21,16 +22,18 @@ of an untextured material.
 from __future__ import annotations
 
 import functools
+import os
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from numba import get_num_threads, parallel_chunksize
+from numba import get_num_threads
 
 from imaging import resize  # raster may import imaging (never tweenlab)
 
 from . import clip as clip_module
-from . import rasterize
+from . import rasterize, stages, tiles
 from .camera import Camera
 from .mesh import Mesh
 from .texture import FILTERS, WRAPS, TextureAtlas, pack_textures
@@ -151,6 +154,37 @@ def _one_at_a_time(method):
     return exclusive
 
 
+@functools.lru_cache(maxsize=4)
+def tile_pool(workers: int, process: int) -> ThreadPoolExecutor:
+    """One pool of ``workers`` threads per worker count, made on first use and shared by all
+    Renderers; keyed on the process too (a forked child must not use its parent's pool, whose
+    threads it does not have)."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="raster-tiles")
+
+
+def run_tiles(tile_count: int, bundles: tuple) -> None:
+    """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
+    else ``4 x threads`` interleaved lists (tile ``t`` in list ``t mod lists``, so a model in the middle
+    is shared) taken one by one, as each comes free, by the calling thread and ``threads - 1`` pool
+    threads (a thread the OS has put aside takes fewer lists)."""
+    workers = get_num_threads()
+    if workers == 1 or tile_count < 2:
+        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles)
+        return
+    list_count = min(tile_count, 4 * workers)
+    lists = iter([np.arange(start, tile_count, list_count, dtype=np.int64) for start in range(list_count)])
+
+    def take_lists():
+        for tile_list in lists:  # next() on a shared iterator: each list goes to exactly one thread
+            tiles.raster_tile_list(tile_list, *bundles)
+
+    pool = tile_pool(workers - 1, os.getpid())
+    helpers = [pool.submit(take_lists) for _ in range(workers - 1)]
+    take_lists()
+    for helper in helpers:
+        helper.result()
+
+
 class Renderer:
     """Renders one mesh many times: textures, mipmaps and per-triangle tables are prepared once.
 
@@ -240,7 +274,7 @@ class Renderer:
             lengths = np.linalg.norm(normals, axis=1)
             with np.errstate(invalid="ignore", divide="ignore"):
                 lambert = np.nan_to_num((normals @ light) / lengths)
-            return rasterize.SHADE_FLAT, ambient + (1.0 - ambient) * np.maximum(lambert, 0.0), dummy_corner
+            return stages.SHADE_FLAT, ambient + (1.0 - ambient) * np.maximum(lambert, 0.0), dummy_corner
         if shading in ("gouraud", "phong"):
             normals = self.corner_normals
             if part_normal_matrices is not None:
@@ -249,12 +283,12 @@ class Renderer:
             with np.errstate(invalid="ignore", divide="ignore"):
                 normals = np.nan_to_num(normals / np.linalg.norm(normals, axis=2, keepdims=True))
             if shading == "phong":
-                return rasterize.SHADE_PHONG, dummy_tri, np.ascontiguousarray(normals)
+                return stages.SHADE_PHONG, dummy_tri, np.ascontiguousarray(normals)
             intensity = ambient + (1.0 - ambient) * np.maximum(normals @ light, 0.0)
             shade = np.zeros_like(normals)
             shade[:, :, 0] = intensity
-            return rasterize.SHADE_GOURAUD, dummy_tri, shade
-        return rasterize.SHADE_NONE, dummy_tri, dummy_corner
+            return stages.SHADE_GOURAUD, dummy_tri, shade
+        return stages.SHADE_NONE, dummy_tri, dummy_corner
 
     @_one_at_a_time
     def render(self, verts_world: np.ndarray, camera: Camera, want_depth: bool = False,
@@ -271,19 +305,19 @@ class Renderer:
         scratch = self._scratch_arrays()
         vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
         chunks = 4 * get_num_threads()
-        projected = (verts_world, world_to_clip, width, height, guard_x, guard_y,
-                     scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
+        viewport = (width, height, float(guard_x), float(guard_y))
+        projected = (scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
         if vertex_count >= rasterize.PARALLEL_MIN:
-            clip_module.project_vertices(chunks, *projected)
+            clip_module.project_vertices(chunks, verts_world, world_to_clip, viewport, projected)
         else:
-            clip_module.project_vertex_range(0, vertex_count, *projected)
+            clip_module.project_vertex_range(0, vertex_count, verts_world, world_to_clip, viewport, projected)
         cull = bool(settings.cull_backfaces)
-        classified = (self.triangles, scratch.vert_fixed, scratch.vert_code, width, height, cull,
-                      scratch.status, scratch.bbox)
+        screen, image = (scratch.vert_fixed, scratch.vert_code), (width, height, cull)
+        classified = (scratch.status, scratch.bbox)
         if triangle_count >= rasterize.PARALLEL_MIN:
-            rasterize.setup_triangles(chunks, *classified)
+            rasterize.setup_triangles(chunks, self.triangles, screen, image, classified)
         else:
-            rasterize.setup_triangle_range(0, triangle_count, *classified)
+            rasterize.setup_triangle_range(0, triangle_count, self.triangles, screen, image, classified)
         vert_fixed, vert_zw = scratch.vert_fixed, scratch.vert_zw
         clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
         capacity = clip_list.size
@@ -296,8 +330,8 @@ class Renderer:
         extra_count = 0
         if capacity:
             vertex_count, extra_count = rasterize.clip_triangles(
-                clip_list, self.triangles, scratch.verts_clip, width, height, guard_x, guard_y, cull,
-                self.mesh.vertex_count, extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox)
+                clip_list, self.triangles, scratch.verts_clip, viewport, cull, self.mesh.vertex_count,
+                (extra_fixed, extra_zw, extra_tris, extra_src, extra_bary, extra_bbox))
             if vertex_count:
                 vert_fixed = np.concatenate([vert_fixed, extra_fixed[:vertex_count]])
                 vert_zw = np.concatenate([vert_zw, extra_zw[:vertex_count]])
@@ -310,15 +344,15 @@ class Renderer:
         color = np.empty((height, width, 3), np.uint8)  # cleared tile by tile in raster_tiles
         depth = np.empty((height, width), np.float32)
         atlas = self.atlas
-        with parallel_chunksize(1):  # tiles go to whichever thread is free (see raster_tiles)
-            rasterize.raster_tiles(
-                tile_start, tile_prims, tiles_x, tiles_y, tile_size,
-                self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw,
-                self.corner_uvs, self.tri_material, self.material_texture, self.material_colour,
-                shading, tri_intensity, corner_shade, light, float(settings.ambient),
-                atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
-                FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap),
-                width, height, np.tile(self._background, tile_size), color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height))
+        bins = (tile_start, tile_prims, tiles_x, tile_size)
+        geometry = (self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw)
+        materials = (self.corner_uvs, self.tri_material, self.material_texture, self.material_colour)
+        sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
+                   FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap))
+        lighting = (shading, tri_intensity, corner_shade, light, float(settings.ambient))
+        frame = (color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height),
+                 np.tile(self._background, tile_size), width, height)
+        run_tiles(tiles_x * tiles_y, (bins, geometry, materials, sampler, lighting, frame))
         if factor > 1:
             color = downsample_ssaa(color, factor, settings.width, settings.height)
             if want_depth:

@@ -98,6 +98,11 @@ def run(args) -> int:
         return 0
     _check_frame_budget(settings)
     out_dir = Path(args.out)
+    from imaging.metrics import _ssim_valid
+
+    from . import compile_notice
+
+    compile_notice(_ssim_valid)
     # Claim the folder (a lock, a manifest) before the work: a second run on it is refused at once,
     # and --force removes what the previous run wrote.  A failed run leaves no folder it created.
     with claimed_output_dir(out_dir, "experiment", settings.as_json(), force=args.force,

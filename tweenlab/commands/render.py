@@ -66,6 +66,9 @@ def run(args) -> int:
 
         check_scheduler(args.scheduler)
         require_distributed()
+    from . import compile_notice
+
+    compile_notice()
     result = render_sequence(
         spec, args.out,
         method=args.method or spec.method or "catmull-rom",
