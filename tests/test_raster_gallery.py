@@ -159,5 +159,5 @@ def test_render_model_without_each_idea(tmp_path, name, capsys):
                  "--out", str(out)]) == 0
     assert out.stat().st_size > 0
     assert f"without {name}" in capsys.readouterr().out
-    assert main(["render-model", "--without", name, "--out", str(out)]) == 2
+    assert main(["render-model", "--without", name, "--out", str(tmp_path / "fast.png")]) == 2
     assert "--renderer reference" in capsys.readouterr().err
