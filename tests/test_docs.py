@@ -124,3 +124,36 @@ def test_figures_are_what_make_pictures_makes():
     done = subprocess.run([sys.executable, str(REPO / "docs" / "make_pictures.py"), "--check", "--only", "experiment",
                            "--only", "imaging"], capture_output=True, text=True, timeout=900, cwd=REPO)
     assert done.returncode == 0, done.stderr[-3000:]
+
+
+def _defined_names(source: Path) -> set[str]:
+    """Functions, classes and module-level names a Python file defines (nested ones included)."""
+    import ast
+
+    names = set()
+    for node in ast.walk(ast.parse(source.read_text(encoding="utf-8"))):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, ast.Assign):
+            names.update(target.id for target in node.targets if isinstance(target, ast.Name))
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.add(node.target.id)
+    return names
+
+
+def test_every_file_function_the_docs_name_exists():
+    """``path.py:name`` in README.md and docs/ (the lessons' "where it lives") names a real definition: a
+    refactor that renames a stage must update the page that sends a student there.  A bare ``stages.py``
+    is looked up in each package folder."""
+    import re
+
+    reference = re.compile(r"([\w/]+\.py):([A-Za-z_]\w*)")
+    missing = []
+    for page in [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))]:
+        for match in reference.finditer(page.read_text(encoding="utf-8")):
+            path, name = match.groups()
+            candidates = [REPO / path] + [REPO / package / path for package in ("raster", "interp", "imaging", "tweenlab")]
+            source = next((candidate for candidate in candidates if candidate.is_file()), None)
+            if source is None or name not in _defined_names(source):
+                missing.append(f"{page.relative_to(REPO)}: {path}:{name}")
+    assert not missing, "names no definition: " + "; ".join(missing)
