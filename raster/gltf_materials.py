@@ -2,9 +2,13 @@
 
 ``pbrMetallicRoughness.baseColorFactor`` is the diffuse colour; ``baseColorTexture`` gives the image
 (PNG/JPEG from a bufferView, a data URI or a file beside the model) and the UV set (``texCoord``).
-NB: our renderer shows the texel itself, not factor x texel.  Samplers map onto our modes: wrap
+The factor is baked into the texture at load time (``bake_factor``: texel x factor in the
+texture's own dtype, rounded half up, clipped to its range), so the renderer, which shows the texel,
+draws glTF's base colour; an untextured material gets the factor as its diffuse colour (which the
+renderer shows), a missing image's checker is left unbaked (it marks the gap).  Samplers map onto our modes: wrap
 10497 -> repeat, 33071 -> clamp, 33648 (mirrored) -> repeat with a warning; magFilter 9728 ->
-nearest, a mipmapped minFilter -> trilinear, else bilinear.  An image that is missing, refused or
+nearest, a mipmapped minFilter -> trilinear, else bilinear; a texture without a sampler has no
+modes of its own (the commands use bilinear / repeat).  An image that is missing, refused or
 undecodable gives a warning and the checker (``texture_missing``).  Our own material fields, as
 ``save_gltf`` writes them in ``extras.tweenlab``, are restored.
 """
@@ -87,11 +91,32 @@ def read_materials(document: Document):
                     images[source] = _read_image(document, source)
                 image, missing, label = images[source]
                 missing = missing or was_missing
+                if not missing:
+                    image = bake_factor(image, factor)
                 material.texture, material.texture_missing, material.texture_file = image, missing, label
         materials.append(material)
         uv_sets.append(uv_set)
         modes.append(mode)
     return materials, uv_sets, modes
+
+
+def bake_factor(texture: np.ndarray, factor: np.ndarray) -> np.ndarray:
+    """glTF's base colour ``texel x baseColorFactor`` as a texture of the same shape and dtype.
+
+    Integer textures: ``floor(texel * factor + 0.5)`` clipped to the dtype's range (round half up, so
+    the result is within half a level of the exact product); float textures: the plain product.
+    A 3-channel texture takes the factor's RGB; 4 channels take all four.  All-ones factors return
+    the texture itself (no copy).  Cost: one multiply per texel channel.
+    """
+    channels = texture.shape[-1] if texture.ndim == 3 else 1
+    scale = np.asarray(factor, np.float64)[:channels] if texture.ndim == 3 else np.asarray(factor, np.float64)[:1]
+    if np.all(scale == 1.0):
+        return texture
+    product = texture.astype(np.float64) * scale
+    if np.issubdtype(texture.dtype, np.integer):
+        info = np.iinfo(texture.dtype)
+        product = np.clip(np.floor(product + 0.5), info.min, info.max)
+    return np.ascontiguousarray(product.astype(texture.dtype))
 
 
 def _restore_extras(document: Document, material: Material, spec: dict, where: str) -> bool:
@@ -102,7 +127,7 @@ def _restore_extras(document: Document, material: Material, spec: dict, where: s
     if not isinstance(ours, dict):
         return False
     where = f"{where}.extras.tweenlab"
-    for key in ("ambient", "specular", "emissive"):
+    for key in ("diffuse", "ambient", "specular", "emissive"):
         value = document.numbers(ours, key, where, 4, None)
         if value is not None:
             setattr(material, key, value.astype(np.float32))
@@ -113,9 +138,11 @@ def _restore_extras(document: Document, material: Material, spec: dict, where: s
     return bool(document.get(ours, "texture_missing", where, bool, False))
 
 
-def _sampler_mode(document: Document, index: int | None) -> tuple[str, str]:
+def _sampler_mode(document: Document, index: int | None) -> tuple[str, str] | None:
+    """(filter, wrap) of samplers[index]; None for a texture that names no sampler (the commands then
+    use their own defaults, bilinear / repeat)."""
     if index is None:
-        return "trilinear", "repeat"
+        return None
     where = f"samplers[{index}]"
     spec = document.array("samplers")[index]
     wraps = []

@@ -9,7 +9,9 @@ a vertex whose corners disagree is split (one glTF vertex per distinct corner), 
 back with the same triangles, corner UVs and corner normals, and more vertices only where split.
 Positions come back exact to float32 rounding of ``position - pivot``.
 
-Materials: diffuse -> baseColorFactor; a texture -> a PNG image (in the GLB's binary chunk, or the
+Materials: diffuse -> baseColorFactor for an untextured material; a textured one writes factor 1
+(the texture is its base colour, as our renderer draws it; glTF multiplies the two) and keeps its
+diffuse in extras; a texture -> a PNG image (in the GLB's binary chunk, or the
 ``.bin`` beside a ``.gltf``) named after ``texture_file``; our other material fields ride in the
 material's ``extras.tweenlab`` so that our loader restores them (other tools ignore extras).
 
@@ -132,9 +134,11 @@ def build_gltf(mesh: Mesh, animation: Clip | None = None) -> tuple[dict, bytes]:
     materials = []
     for index, material in enumerate(mesh.materials):
         spec = {"name": material.name,
-                "pbrMetallicRoughness": {"baseColorFactor": [float(v) for v in material.diffuse],
+                "pbrMetallicRoughness": {"baseColorFactor": [float(v) for v in material.diffuse]
+                                         if material.texture is None else [1.0, 1.0, 1.0, 1.0],
                                          "metallicFactor": 0.0, "roughnessFactor": 1.0},
                 "extras": {"tweenlab": {
+                    "diffuse": [float(v) for v in material.diffuse],
                     "ambient": [float(v) for v in material.ambient], "specular": [float(v) for v in material.specular],
                     "emissive": [float(v) for v in material.emissive], "shininess": float(material.shininess),
                     "transparency": float(material.transparency), "alphamap_file": material.alphamap_file,

@@ -61,6 +61,14 @@ def _check_frame_budget(args) -> None:
         raise RenderModelError(str(error)) from None
 
 
+def _texture_modes(args, scene) -> tuple[str, str]:
+    """(filter, wrap): the options when given, else the glTF file's sampler (``GltfScene.sampler_modes``,
+    the first textured material's) when it has one, else bilinear / repeat (MS3D, OBJ, the embedded jeep)."""
+    from_file = getattr(scene, "sampler_modes", None) or ("bilinear", "repeat")
+    return (args.texture_filter if args.texture_filter is not None else from_file[0],
+            args.texture_wrap if args.texture_wrap is not None else from_file[1])
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "render-model",
@@ -79,9 +87,10 @@ def register(subparsers) -> None:
                              "or gltf:NAME|INDEX for a camera in a glTF file")
     parser.add_argument("--shading", choices=("none", "flat", "gouraud", "phong"), default="none",
                         help="lighting (default none: texture only)")
-    parser.add_argument("--texture-filter", choices=("nearest", "bilinear", "trilinear"), default="bilinear",
-                        help="texture sampling (default bilinear)")
-    parser.add_argument("--texture-wrap", choices=("repeat", "clamp"), default="repeat", help="texture wrap (default repeat)")
+    parser.add_argument("--texture-filter", choices=("nearest", "bilinear", "trilinear"), default=None,
+                        help="texture sampling (default: a glTF file's own sampler when it names one, else bilinear)")
+    parser.add_argument("--texture-wrap", choices=("repeat", "clamp"), default=None,
+                        help="texture wrap (default: a glTF file's own sampler when it names one, else repeat)")
     parser.add_argument("--ssaa", type=int, default=1, help="supersampling factor k: render k x k larger, box-filter down")
     parser.add_argument("--part-rotate", action="append", default=[], metavar="NAME:DEGREES",
                         help="turn a part about the x axis through its pivot (repeatable)")
@@ -133,8 +142,9 @@ def run(args) -> int:
         (mesh, scene), model_name = load_posed(args.model, args.animation, args.at, tuple(getattr(args, "asset_path", ()))), str(args.model)
         if args.animation is not None:
             model_name += f" (animation {args.animation!r} at " + (f"{args.at:g} s)" if args.at is not None else "its start)")
+    texture_filter, texture_wrap = _texture_modes(args, scene)
     settings = RenderSettings(width=args.width, height=args.height, shading=args.shading,
-                              texture_filter=args.texture_filter, texture_wrap=args.texture_wrap, ssaa=args.ssaa,
+                              texture_filter=texture_filter, texture_wrap=texture_wrap, ssaa=args.ssaa,
                               background=background, cull_backfaces=args.cull_backfaces)
     verts_world = pose_vertices(mesh, rotations, translation)
     camera = default_camera(verts_world, args.width / args.height, source=mesh.source or str(args.model))
@@ -164,7 +174,7 @@ def run(args) -> int:
     poses = ", ".join(f"{name} {degrees:g} deg" for name, degrees in rotations.items()) or "rest pose"
     print(f"rendered {model_name}: {mesh.vertex_count} vertices, {mesh.triangle_count} triangles, "
           f"{len(mesh.part_names)} parts ({poses}); {args.width}x{args.height}, shading {args.shading}, "
-          f"texture {args.texture_filter}, ssaa {args.ssaa} -> {args.out}" + (f" (depth {args.depth_out})" if want_depth else ""))
+          f"texture {texture_filter}/{texture_wrap}, ssaa {args.ssaa} -> {args.out}" + (f" (depth {args.depth_out})" if want_depth else ""))
     print(f"camera: {camera.describe()}")
     print(f"first frame {first_ms:.1f} ms (includes numba compilation or cache load)")
     if times_ms:
