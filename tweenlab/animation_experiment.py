@@ -16,8 +16,8 @@
   A STEP channel in the file is still re-interpolated: the experiment asks how well each method
   recovers what the file does between the kept keys, and reports it.
 * Measures, table, sheet and results.json: those of the jeep experiment
-  (``tweenlab.experiment``); the wheel-radius column is empty (no wheels), the seed's figures
-  do not apply.  The camera frames the animation's bounding box over its whole duration.
+  (``tweenlab.experiment``) without the wheel-radius column (no wheels) and without the seed's
+  figures (they do not apply); ``--report`` reads it with ``tweenlab.animation_report``.  The camera frames the animation's bounding box over its whole duration.
 """
 from __future__ import annotations
 
@@ -232,7 +232,7 @@ def run_animation_experiment(settings: ExperimentSettings, choice: AnimationSett
     result = ExperimentResult(
         settings, methods, times, is_key, camera.describe(), f"{scene.path.name} animation {animation.name!r}",
         mesh.vertex_count, mesh.triangle_count, float(np.median(render_seconds)) if render_seconds else float("nan"),
-        reference_images, method_images, sheet_index, wheel_crop=None,
+        reference_images, method_images, sheet_index, wheel_crop=None, animation=animation.name,
     )
     result.elapsed_seconds = time_module.perf_counter() - started
     return result

@@ -163,6 +163,14 @@ class ExperimentResult:
     sheet_index: int = 0
     wheel_crop: tuple[int, int, int, int] | None = None
     elapsed_seconds: float = 0.0
+    #: The glTF animation in-betweened (``tweenlab.animation_experiment``); None for the wheel experiment.
+    animation: str | None = None
+
+    @property
+    def is_wheel_study(self) -> bool:
+        """True for the seed's study (wheels turning, the model driving): the seed's Table 1, its sentence
+        and the wheel-radius column apply; False for a file's own animation, where none of them does."""
+        return self.animation is None
 
     @property
     def interpolated_indices(self) -> list[int]:
@@ -503,7 +511,8 @@ def results_document(result: ExperimentResult) -> dict:
         "triangles": result.triangle_count,
         "sheet_frame": result.sheet_index,
         "motion": "per key interval every wheel turns --angle degrees about its axle rolling forward "
-                  "(rotation -angle about +x) and the model moves --step units towards -z",
+                  "(rotation -angle about +x) and the model moves --step units towards -z" if result.is_wheel_study
+                  else f"the file's animation {result.animation!r}, evaluated exactly at every frame time",
     })
     document = {
         "settings": settings,
@@ -518,12 +527,13 @@ def results_document(result: ExperimentResult) -> dict:
             }
             for name, method in result.methods.items()
         },
-        "seed": {"psnr": {name: list(values) for name, values in SEED_PSNR.items()}, "mean_psnr": SEED_MEAN_PSNR},
-        "comparison": seed_comparison(result),
         "cost": cost_rows(result),
         "render_seconds_median": result.render_seconds_median,
         "elapsed_seconds": result.elapsed_seconds,
     }
+    if result.is_wheel_study:  # the seed's figures only beside the seed's study
+        document["seed"] = {"psnr": {name: list(values) for name, values in SEED_PSNR.items()}, "mean_psnr": SEED_MEAN_PSNR}
+        document["comparison"] = seed_comparison(result)
     return _jsonable(document)
 
 
@@ -547,6 +557,8 @@ def _fmt(value, digits: int = 4) -> str:
 def table_markdown(result: ExperimentResult) -> str:
     """The summary table, the seed's Table 1 beside ours frame by frame, and the cost table."""
     settings = result.settings
+    if not result.is_wheel_study:
+        return _animation_table_markdown(result)
     lines = [
         f"Model: {result.model_name} ({result.vertex_count} vertices, {result.triangle_count} triangles); "
         f"{settings.keys} keys, {settings.inbetweens} in-betweens per interval, {settings.width}x{settings.height}, "
@@ -597,6 +609,40 @@ def table_markdown(result: ExperimentResult) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _animation_table_markdown(result: ExperimentResult) -> str:
+    """The table for a file's own animation: no seed column or sentence, no wheel column (no wheels)."""
+    settings = result.settings
+    lines = [
+        f"Model: {result.model_name} ({result.vertex_count} vertices, {result.triangle_count} triangles); "
+        f"{settings.keys} kept keys, {settings.inbetweens} in-betweens per interval, {settings.width}x{settings.height}, "
+        f"shading={settings.shading}, ssaa={settings.ssaa}; the reference is the file's animation at every frame time.",
+        "",
+        "Means over the interpolated frames.",
+        "",
+        "| method | mean PSNR dB | mean SSIM | mean MSE | mean max vertex error | mean RMS vertex error |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, method in result.methods.items():
+        mean = method.mean
+        lines.append(f"| {name} | {_fmt(mean['psnr'], 2)} | {_fmt(mean['ssim'], 4)} | {_fmt(mean['mse'], 3)} | "
+                     f"{_fmt(mean['max_vertex_error'], 4)} | {_fmt(mean['rms_vertex_error'], 4)} |")
+    lines += ["", "PSNR (dB) per interpolated frame:", ""]
+    names = list(result.methods)
+    lines.append("| frame | t | " + " | ".join(names) + " |")
+    lines.append("|---|---|" + "---|" * len(names))
+    for row, index in enumerate(result.interpolated_indices):
+        cells = [_fmt(result.methods[name].frames[row]["psnr"], 2) for name in names]
+        lines.append(f"| {index} | {result.times[index]:.4g} | " + " | ".join(cells) + " |")
+    lines += ["", "Cost: interpolation alone per in-between (its share of building the track included), per vertex, "
+              "beside the median render time of one frame.", "",
+              "| method | interp ms / in-between | interp ns / vertex | render ms / frame | interp / render |",
+              "|---|---|---|---|---|"]
+    for name, row in cost_rows(result).items():
+        lines.append(f"| {name} | {_fmt(row['interp_ms_per_inbetween'], 3)} | {_fmt(row['interp_ns_per_vertex'], 2)} | "
+                     f"{_fmt(row['render_ms_per_frame'], 2)} | {_fmt(row['interp_over_render'], 3)} |")
+    return "\n".join(lines) + "\n"
+
+
 def seed_sentence(result: ExperimentResult, comparison: dict | None = None) -> str:
     """One honest sentence: why our figures differ from the seed's, and whether its ranking holds."""
     comparison = comparison or seed_comparison(result)
@@ -627,6 +673,14 @@ def table_csv(result: ExperimentResult) -> str:
 
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
+    if not result.is_wheel_study:  # a file's own animation: no wheels, no seed figures
+        fields = [key for key in FRAME_FIELDS if key != "wheel_radius_change_pct"]
+        writer.writerow(["method", *fields])
+        for name, method in result.methods.items():
+            for frame in method.frames:
+                writer.writerow([name, *(_csv_value(frame[key]) for key in fields)])
+            writer.writerow([name, "mean", "", *(_csv_value(method.mean[key]) for key in fields[2:])])
+        return buffer.getvalue()
     writer.writerow(["method", *FRAME_FIELDS, "seed_psnr"])
     for name, method in result.methods.items():
         for row, frame in enumerate(method.frames):

@@ -29,7 +29,11 @@ def _pct(value: float) -> str:
 
 
 def reading(result: ExperimentResult) -> list[str]:
-    """The plain-words reading, one paragraph per list entry."""
+    """The plain-words reading, one paragraph per list entry (a file's own animation: ``animation_report``)."""
+    if not result.is_wheel_study:
+        from .animation_report import reading as animation_reading
+
+        return animation_reading(result)
     methods = result.methods
     means = {name: method.mean for name, method in methods.items()}
     paragraphs = []
@@ -180,6 +184,10 @@ def key_frame_lines(result: ExperimentResult) -> list[str]:
 
 def write_report(result: ExperimentResult, out_dir: str | Path) -> Path:
     """Write ``out_dir/report.md`` (and ``out_dir/plots/*.png`` when matplotlib is installed)."""
+    if not result.is_wheel_study:
+        from .animation_report import write_report as write_animation_report
+
+        return write_animation_report(result, out_dir)
     from imaging import atomic_output
 
     from .plots import PlotsUnavailable, write_plots

@@ -105,10 +105,6 @@ def run(args) -> int:
         if args.animation is not None or args.keep_every is not None:
             from ..animation_experiment import AnimationSettings, run_animation_experiment
 
-            if args.report:
-                from ..experiment import ExperimentError
-
-                raise ExperimentError("--report: the written reading is about the jeep's wheels; not for --animation")
             choice = AnimationSettings(args.animation if args.animation is not None else "0", args.keep_every, args.keys)
             result = run_animation_experiment(settings, choice, progress=not args.quiet)
         else:

@@ -82,7 +82,8 @@ def settings_section(results: dict) -> str:
 def summary_table(results: dict) -> str:
     seed_mean = results.get("seed", {}).get("mean_psnr", {})
     cost = results.get("cost", {})
-    headers = [("method", "text"), *((label, "num") for _, label, _ in MEAN_COLUMNS[:1]), ("seed PSNR dB", "num"),
+    headers = [("method", "text"), *((label, "num") for _, label, _ in MEAN_COLUMNS[:1]),
+               *((("seed PSNR dB", "num"),) if "seed" in results else ()),
                *((label, "num") for _, label, _ in MEAN_COLUMNS[1:]), ("interp ms / in-between", "num"),
                ("velocity jump", "num"), ("acceleration jump", "num")]
     rows = []
@@ -91,7 +92,7 @@ def summary_table(results: dict) -> str:
         cells = [(name, name)]
         for column, (field_name, _, digits) in enumerate(MEAN_COLUMNS):
             cells.append((fmt(mean.get(field_name), digits), sort_key(mean.get(field_name))))
-            if column == 0:
+            if column == 0 and "seed" in results:
                 seed = seed_mean.get(name)
                 cells.append((fmt(seed, 2), sort_key(seed)))
         interp_ms = cost.get(name, {}).get("interp_ms_per_inbetween")
@@ -100,8 +101,9 @@ def summary_table(results: dict) -> str:
         for field_name in ("velocity_jump", "acceleration_jump"):
             cells.append((fmt(jumps.get(field_name), 4), sort_key(jumps.get(field_name))))
         rows.append(cells)
-    caption = ("Means over the interpolated frames; seed PSNR is the seed's Table 1 (its Psionic jeep on OpenGL). "
-               "Jumps: the largest change of vertex velocity and acceleration across an interior key. "
+    caption = ("Means over the interpolated frames"
+               + ("; seed PSNR is the seed's Table 1 (its Psionic jeep on OpenGL). " if "seed" in results else ". ")
+               + "Jumps: the largest change of vertex velocity and acceleration across an interior key. "
                "Click a header to sort.")
     return table(headers, rows, caption, table_id="summary")
 
