@@ -67,7 +67,7 @@ def test_sweep_errors_name_file_and_field(tmp_path):
     with pytest.raises(SweepError, match=r"bad\.toml: --methods: unknown method 'cubic'"):
         load_sweep(path)
     path.write_text(SWEEP.replace("[render]", 'animations = ["drive"]\n[render]'))
-    with pytest.raises(SweepError, match=r"grid\.animations: pending"):
+    with pytest.raises(SweepError, match=r"grid\.spacings: does not apply to glTF animations"):
         load_sweep(path)
     path.write_text(SWEEP)
     runs = load_sweep(path)
