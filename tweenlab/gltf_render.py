@@ -16,12 +16,19 @@ Frames are the file's animation evaluated at ``start + k / fps`` up to ``end`` (
 interpolated by us: the samplers are).  Textures are sampled with the file's filter and wrap
 (``GltfScene.sampler_modes``).  Without a camera, one fixed camera frames the
 animation's bounding box over its whole range.  Such a spec has no ``[[keys]]``.
+The output folder is claimed as ``render_sequence`` claims it (``tweenlab.outputs``: a lock and a
+manifest of what decides the frames -- the spec's fields, the model file's digest, the animation,
+the times, size, shading, camera); ``--resume`` keeps only frames that decode at the right size and
+only when that record equals the manifest's; ``--force`` removes only the files a render writes.
+``--scheduler``, ``--video``/``--crf``, ``--html``, ``--jobs``, ``--max-frames`` and ``--asset-path``
+behave as for an ordinary spec.
 ``render_animation_spec`` is the hook ``tweenlab render`` calls first; it returns None for every
 other spec, which then goes to ``tweenlab.spec`` as before.
 """
 from __future__ import annotations
 
 import math
+import sys
 import tomllib
 from pathlib import Path
 
@@ -73,8 +80,9 @@ def _render(source: Path, document: dict, args) -> int:
     from raster.gltf import find_animation, load_gltf_scene, pose_at, scene_camera
 
     from .gltf_model import CAMERA_PREFIX, is_gltf
-    from .sequence import (ANIMATION_FORMATS, FRAME_PATTERN, default_workers, prepare_output_dir, render_frames,
-                           render_settings, write_animation)
+    from .sequence import (ANIMATION_FORMATS, FRAME_PATTERN, RENDER_OUTPUTS, LazyFrames, Schedule, SequenceError,
+                           SequenceResult, default_workers, render_frames, render_settings, write_animation)
+    from .outputs import claim_output_dir, keep_verified_frames
 
     unknown = sorted(set(document) - FIELDS)
     if unknown:
@@ -103,15 +111,28 @@ def _render(source: Path, document: dict, args) -> int:
     if background is not None:
         background = tuple(int(v) for v in _triple(source, background, "background"))
 
-    scene = load_gltf_scene(model_path)
+    if getattr(args, "jobs", None) is not None and args.jobs < 1:
+        raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
+    video = _video_request(args)  # checked (and the extra imported) before any frame is rendered
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler is not None:
+        from .distributed import check_scheduler, require_distributed
+
+        check_scheduler(scheduler)
+        require_distributed()
+    asset_paths = tuple(getattr(args, "asset_path", ()) or ())
+    scene = load_gltf_scene(model_path, asset_paths)
     animation = find_animation(scene, which)
     start = _number(source, document, "start", animation.start)
     end = _number(source, document, "end", animation.end)
     if not end >= start:
         raise AnimationSpecError(f"{source}: end: {end} is before start {start}")
     count = int(math.floor((end - start) * fps + 1e-9)) + 1
-    if count > MAX_FRAMES:
-        raise AnimationSpecError(f"{source}: fps: {count} frames from {start} to {end} s is over {MAX_FRAMES}")
+    max_frames = MAX_FRAMES if getattr(args, "max_frames", None) is None else args.max_frames
+    if max_frames < 1:
+        raise SequenceError(f"--max-frames {max_frames}: must be at least 1")
+    if count > max_frames:
+        raise AnimationSpecError(f"{source}: fps: {count} frames from {start} to {end} s is over {max_frames}")
     times = start + np.arange(count) / fps
     frames_world = [pose_at(scene, animation, float(t)) for t in times]
     sweep = np.concatenate([pose_at(scene, animation, float(t)) for t in np.linspace(start, end, 17)] + frames_world[:1])
@@ -139,15 +160,88 @@ def _render(source: Path, document: dict, args) -> int:
         import dataclasses
 
         settings = dataclasses.replace(settings, texture_filter=scene.sampler_modes[0], texture_wrap=scene.sampler_modes[1])
-    out_dir = prepare_output_dir(args.out, force=args.force, resume=args.resume)
-    paths = [out_dir / FRAME_PATTERN.format(index) for index in range(count)]
-    jobs = [(index, verts, camera, path) for index, (verts, path) in enumerate(zip(frames_world, paths))
-            if not (args.resume and path.is_file())]
-    render_frames(scene.mesh, settings, jobs, workers=default_workers() if args.jobs is None else args.jobs,
-                  progress=not args.quiet, description=f"render {animation.name}")
-    name, _ = ANIMATION_FORMATS[args.animation]
-    durations = np.full(count, 1000.0 / fps)
-    stored = write_animation([load_image(path) for path in paths], out_dir / name, durations)
+    record = _render_record(source, document, model_path, animation.name, fps, start, end, count, settings, camera,
+                            asset_paths)
+    claim = claim_output_dir(args.out, "render", record, force=args.force, resume=args.resume,
+                             own_patterns=RENDER_OUTPUTS)
+    try:
+        out_dir = claim.path
+        paths = [out_dir / FRAME_PATTERN.format(index) for index in range(count)]
+        kept = keep_verified_frames(paths, (width, height)) if args.resume else set()
+        jobs = [(index, verts, camera, path) for index, (verts, path) in enumerate(zip(frames_world, paths))
+                if index not in kept]
+        workers = default_workers() if args.jobs is None else args.jobs
+        description = f"render {animation.name}"
+        if scheduler is not None:
+            from .distributed import render_frames_dask
+
+            render_frames_dask(scene.mesh, settings, jobs, scheduler, progress=not args.quiet, description=description,
+                               workers=workers)
+        else:
+            render_frames(scene.mesh, settings, jobs, workers=workers, progress=not args.quiet, description=description)
+        name, _ = ANIMATION_FORMATS[args.animation]
+        durations = np.full(count, 1000.0 / fps)
+        stored = write_animation(LazyFrames(paths), out_dir / name, durations)
+        result = SequenceResult(paths, len(jobs), count - len(jobs), out_dir / name,
+                                Schedule(times, np.zeros(count, bool), durations), stored)
+        if getattr(args, "html", False) or getattr(args, "html_inline", False):
+            from types import SimpleNamespace
+
+            from .html import write_render_page
+
+            shown = SimpleNamespace(source=source, title=document.get("title"), width=width, height=height, keys=())
+            write_render_page(out_dir, result, shown, inline=args.html_inline,
+                              settings={"animation": f"{model_path.name}: {animation.name}", "fps": f"{fps:g}"})
+        if video is not None:
+            from .video import write_video
+
+            video_path, crf, codec = video
+            writer = write_video(paths, video_path, fps, crf=crf, codec=codec)
+    except BaseException:
+        claim.abandon()
+        raise
+    claim.finish()
     print(f"{count} frames of {model_path.name} animation {animation.name!r} ({start:g} .. {end:g} s at {fps:g} fps) in "
           f"{args.out}: rendered {len(jobs)}, kept {count - len(jobs)}; animation {out_dir / name} ({stored} frames stored)")
+    if video is not None:
+        if writer.padding_note:
+            print(f"tweenlab render: {writer.padding_note}", file=sys.stderr)
+        print(f"video {video_path}: {writer.frames} frames at {fps:g} fps ({writer.codec}, crf {crf})")
     return 0
+
+
+def _video_request(args):
+    """(path, crf, codec) of ``--video``, or None; raises VideoError (the missing extra, a bad suffix, --crf alone)."""
+    from .video import DEFAULT_CRF, VideoError, check_video_path, require_av
+
+    video, crf = getattr(args, "video", None), getattr(args, "crf", None)
+    if video is None:
+        if crf is not None:
+            raise VideoError("--crf: give --video too")
+        return None
+    crf = DEFAULT_CRF if crf is None else crf
+    if not 0 <= crf <= 51:
+        raise VideoError(f"--crf {crf}: must be 0..51")
+    codec, _ = check_video_path(Path(video), None)
+    require_av()
+    return Path(video), crf, codec
+
+
+def _render_record(source: Path, document: dict, model_path: Path, animation: str, fps: float, start: float, end: float,
+                   count: int, settings, camera, asset_paths) -> dict:
+    """What decides this render's frames, for the folder's manifest (``--resume`` refuses when it differs):
+    the spec's fields, the model file's digest, the animation, the frame times, the render settings, the camera."""
+    import hashlib
+    import json
+
+    digest = hashlib.sha256()
+    with open(model_path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return {"spec": str(source), "spec_digest": hashlib.sha256(json.dumps(document, sort_keys=True, default=str)
+                                                               .encode()).hexdigest(),
+            "model": str(model_path), "model_digest": digest.hexdigest(), "animation": animation, "fps": fps,
+            "start": start, "end": end, "frames": count, "size": [settings.width, settings.height],
+            "shading": settings.shading, "ssaa": settings.ssaa, "background": [int(v) for v in settings.background],
+            "texture": [settings.texture_filter, settings.texture_wrap],
+            "camera": camera.describe(), "asset_paths": [str(folder) for folder in asset_paths]}
