@@ -3,9 +3,7 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 
-import numpy as np
 
 from test_gltf_experiment import _swinging_quad
 from tweenlab.cli import main

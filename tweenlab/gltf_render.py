@@ -75,7 +75,6 @@ def render_animation_spec(args):
 
 
 def _render(source: Path, document: dict, args) -> int:
-    from imaging import load_image
     from raster.camera import Camera, default_camera
     from raster.gltf import find_animation, load_gltf_scene, pose_at, scene_camera
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "sweep",
-        help="run the experiment over a grid (models, angles, key spacings, in-betweens, methods, end rules)",
+        help="run the experiment over a grid (models, angles or glTF animations, key spacings, in-betweens, methods, end rules)",
         description="Run tweenlab experiment for every grid point of a TOML sweep file (see tweenlab/sweep.py); "
                     "one row per run, method and frame in DIR/table.csv and table.json; an interrupted sweep resumes.",
     )
