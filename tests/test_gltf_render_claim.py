@@ -67,3 +67,30 @@ def test_html_and_a_refused_video_for_an_animation_spec(tmp_path, capsys):
     assert "frame_0003.png" in page or "data:image/png" in page
     assert _render(spec, tmp_path / "v", "--video", str(tmp_path / "out.avi")) == 2  # a suffix no codec writes
     assert not (tmp_path / "v").exists()  # refused before the folder was claimed
+
+
+def test_a_video_of_an_animation_spec_decodes_to_its_frames(tmp_path, capsys):
+    import pytest
+
+    pytest.importorskip("av")
+    from PIL import Image
+
+    from imaging import psnr
+    from tweenlab.video import probe_video
+
+    spec, out, video = _setup(tmp_path), tmp_path / "frames", tmp_path / "drive.mp4"
+    assert _render(spec, out, "--video", str(video)) == 0
+    info, decoded = probe_video(video, keep_frames=True)
+    assert info.frames == 4 and info.fps == 4.0  # one video frame per rendered frame, at the spec's rate
+    rendered = [np.asarray(Image.open(out / f"frame_{index:04d}.png").convert("RGB")) for index in range(4)]
+    for index, picture in enumerate(decoded):
+        scores = [psnr(picture[:frame.shape[0], :frame.shape[1]], frame) for frame in rendered]
+        # Each decoded frame is its own rendered frame (the order and timing kept), within the codec's error:
+        # yuv420's halved chroma costs more on a 48 x 24 textured frame than test_video's 40 dB at its sizes.
+        assert int(np.argmax(scores)) == index and scores[index] >= 30.0, scores
+
+
+def test_a_bad_scheduler_is_refused_before_the_folder_is_claimed(tmp_path, capsys):
+    spec, out = _setup(tmp_path), tmp_path / "frames"
+    assert _render(spec, out, "--scheduler", "http://nowhere") == 2
+    assert "--scheduler 'http://nowhere'" in capsys.readouterr().err and not out.exists()
