@@ -39,7 +39,7 @@ def test_animation_tables_drop_the_seed_and_wheels_and_the_report_reads_the_numb
     assert "bspline misses its keys" in report
     # The HTML page carries the same reading and no seed column.
     page = (out / "report.html").read_text()
-    assert "seed PSNR dB" not in page and "Where the error peaks in time" in page
+    assert "seed PSNR dB" not in page and "wheel radius %" not in page and "Where the error peaks in time" in page
 
 
 def test_the_wheel_experiment_keeps_the_seed_columns(tmp_path):

@@ -82,15 +82,18 @@ def settings_section(results: dict) -> str:
 def summary_table(results: dict) -> str:
     seed_mean = results.get("seed", {}).get("mean_psnr", {})
     cost = results.get("cost", {})
-    headers = [("method", "text"), *((label, "num") for _, label, _ in MEAN_COLUMNS[:1]),
+    # A column no method has a value for (the wheel radius of a model without wheels) is left out.
+    columns = [column for column in MEAN_COLUMNS
+               if any(method["mean"].get(column[0]) is not None for method in results["methods"].values())]
+    headers = [("method", "text"), *((label, "num") for _, label, _ in columns[:1]),
                *((("seed PSNR dB", "num"),) if "seed" in results else ()),
-               *((label, "num") for _, label, _ in MEAN_COLUMNS[1:]), ("interp ms / in-between", "num"),
+               *((label, "num") for _, label, _ in columns[1:]), ("interp ms / in-between", "num"),
                ("velocity jump", "num"), ("acceleration jump", "num")]
     rows = []
     for name, method in results["methods"].items():
         mean = method["mean"]
         cells = [(name, name)]
-        for column, (field_name, _, digits) in enumerate(MEAN_COLUMNS):
+        for column, (field_name, _, digits) in enumerate(columns):
             cells.append((fmt(mean.get(field_name), digits), sort_key(mean.get(field_name))))
             if column == 0 and "seed" in results:
                 seed = seed_mean.get(name)
