@@ -132,3 +132,21 @@ def test_a_sweep_on_the_cluster_gives_the_local_table(tmp_path, cluster):
     run_sweep(path, tmp_path / "local", workers=1, progress=False)
     run_sweep(path, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
     assert untimed(tmp_path / "dask") == untimed(tmp_path / "local") and len(untimed(tmp_path / "local")) == 24
+
+
+@pytest.mark.slow
+def test_a_gltf_animation_spec_on_the_cluster_gives_the_local_frames(tmp_path, cluster):
+    import numpy as np
+
+    from raster.gltf_writer import Clip, ClipChannel, save_gltf
+    from raster.jeep import load_default_jeep
+
+    times = np.array([0.0, 1.0])
+    clip = Clip("drive", [ClipChannel("root", "translation", times, [[0, 0, 0], [0, 0, -12]])])
+    save_gltf(load_default_jeep(), tmp_path / "drive.glb", animation=clip)
+    spec = tmp_path / "drive.toml"
+    spec.write_text('model = "drive.glb"\nanimation = "drive"\nfps = 4\nwidth = 64\nheight = 32\n')
+    assert main(["render", str(spec), "--out", str(tmp_path / "local"), "--jobs", "1", "--quiet"]) == 0
+    assert main(["render", str(spec), "--out", str(tmp_path / "dask"), "--scheduler", cluster.scheduler_address,
+                 "--quiet"]) == 0
+    assert frame_bytes(tmp_path / "dask") == frame_bytes(tmp_path / "local") and len(frame_bytes(tmp_path / "local")) == 5
