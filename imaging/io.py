@@ -19,6 +19,7 @@ from __future__ import annotations
 import errno
 import io
 import os
+import re
 import stat
 import warnings
 from dataclasses import dataclass
@@ -147,13 +148,34 @@ def open_image_checked(path: str | os.PathLike, budget: ImageBudget | None = Non
 
     budget = ImageBudget.default() if budget is None else budget
     name = os.fspath(path)
-    data = read_regular_file(name, budget.file_bytes, "image file")
+    return open_image_bytes_checked(read_regular_file(name, budget.file_bytes, "image file"), name, budget)
+
+
+def open_image_bytes_checked(data: bytes | memoryview, name: str, budget: ImageBudget | None = None):
+    """A Pillow image of the encoded bytes ``data`` (an image embedded in a model: a glTF bufferView or
+    data URI), checked like a file by ``open_image_checked``: at most ``budget.file_bytes`` long, and its
+    header within ``budget`` before a pixel is decoded.  ``name`` says where the bytes came from."""
+    from PIL import Image, UnidentifiedImageError
+
+    budget = ImageBudget.default() if budget is None else budget
+    if len(data) > budget.file_bytes:
+        raise ImageError(f"{name}: the image has {len(data)} bytes, over the limit of {budget.file_bytes} bytes")
     try:
         # Pillow's own bomb check stays on as a second net; ours comes first, with the budget's numbers.
         image = Image.open(io.BytesIO(data))
     except UnidentifiedImageError:
         raise ImageError(f"{name}: not an image file Pillow can read") from None
-    except (OSError, ValueError, Image.DecompressionBombError) as failure:
+    except Image.DecompressionBombError as failure:
+        # Pillow refuses, from the header, an image of over 2 x Image.MAX_IMAGE_PIXELS before we see its
+        # size: say it in the budget's words (its message holds the pixel count).
+        claimed = re.search(r"\((\d+) pixels\)", str(failure))
+        pixels = int(claimed.group(1)) if claimed else None
+        over = (f"exceeds the budget of {budget.max_pixels} pixels and " if pixels is None or pixels > budget.max_pixels
+                else "")
+        raise ImageError(f"{name}: image of {pixels if pixels is not None else 'too many'} pixels {over}exceeds "
+                         f"Pillow's decompression-bomb limit of {2 * Image.MAX_IMAGE_PIXELS} pixels; refused from its "
+                         "header") from None
+    except (OSError, ValueError, SyntaxError) as failure:
         raise ImageError(f"{name}: cannot read the image ({failure})") from None
     width, height = image.size
     try:

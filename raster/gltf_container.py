@@ -9,8 +9,10 @@ of a bad field, which is what our error messages must say.
   (length u32, type u32, data): the first is JSON (``JSON``), an optional second is the
   binary buffer (``BIN\\0``) that ``buffers[0]`` refers to when it has no ``uri``.
 * Buffers: a ``data:`` URI (base64), a file beside the model (percent-encoded relative URI),
-  or the GLB's BIN chunk.  Files are read only when they resolve inside the model's folder
-  (or an asset folder the caller gives), are regular files and are below a size cap.
+  or the GLB's BIN chunk.  Files follow the one path rule of ``raster.loaders``
+  (``resolve_reference``: inside the model's folder or an asset folder, else refused unopened)
+  and are read by ``imaging.io.read_regular_file`` (regular files only, capped, non-blocking);
+  the .gltf/.glb itself by ``read_model_bytes``.
 * Accessors: ``count`` elements of ``type`` (SCALAR .. MAT4) of ``componentType`` read from a
   bufferView at ``byteOffset`` with the view's ``byteStride`` (or packed); matrix columns of
   1- and 2-byte components are padded to 4 bytes; ``normalized`` integers map to [0, 1]
@@ -27,7 +29,7 @@ import binascii
 import json
 import math
 import os
-import stat
+import re
 import struct
 import urllib.parse
 import warnings
@@ -36,7 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .loaders import ModelWarning
+from imaging.io import read_regular_file
+
+from .loaders import ModelWarning, ReferencePathWarning, read_model_bytes, resolve_reference_or_refusal
 from .mesh import ModelFormatError
 
 GLB_MAGIC = 0x46546C67  # b"glTF" little-endian
@@ -62,7 +66,7 @@ ACCESSOR_TYPES = {
     "MAT3": (3, 3),
     "MAT4": (4, 4),
 }
-#: Largest file (buffer or image) read from beside a model.
+#: Largest buffer (a file beside the model, or a data URI) read; images have ``imaging.io.ImageBudget``.
 MAX_EXTERNAL_BYTES = 1 << 30
 #: An accessor without a bufferView (zeros, maybe sparse) may not hold more bytes than this
 #: multiple of the model's binary data plus a floor: its size must be justified by the file.
@@ -320,55 +324,54 @@ def normalize_integers(values: np.ndarray) -> np.ndarray:
 # -------------------------------------------------------------------- files
 
 
-def read_inside(model_path: Path, uri: str, what: str, asset_folders=(), cap: int = MAX_EXTERNAL_BYTES) -> bytes | None:
-    """The bytes of the file a relative ``uri`` names, or None after a warning naming the path.
-
-    Read only when the resolved path lies inside the model's folder (or one of ``asset_folders``),
-    is a regular file and is at most ``cap`` bytes; anything else is refused without opening it.
-    NB: mirrors the path rule helper 9 writes in raster/loaders.py; the lead unifies them.
-    """
-    relative = urllib.parse.unquote(uri)
-    roots = [folder.resolve() for folder in [model_path.parent, *map(Path, asset_folders)]]
-    candidate = None
-    for base in roots:
-        resolved = (base / relative).resolve()
-        if not any(root in resolved.parents for root in roots):
-            continue
-        if candidate is None or resolved.exists():
-            candidate = resolved
-        if resolved.exists():
-            break
-    if candidate is None:
-        warnings.warn(f"{model_path}: {what} {uri!r} is outside the model's folder; refused, not opened",
-                      GltfWarning, stacklevel=3)
-        return None
-    try:
-        info = os.stat(candidate)
-    except OSError:
-        warnings.warn(f"{model_path}: {what} {uri!r} not found at {candidate}", GltfWarning, stacklevel=3)
-        return None
-    if not stat.S_ISREG(info.st_mode):
-        warnings.warn(f"{model_path}: {what} {candidate} is not a regular file; refused, not opened", GltfWarning, stacklevel=3)
-        return None
-    if info.st_size > cap:
-        warnings.warn(f"{model_path}: {what} {candidate} is {info.st_size} bytes, over the {cap}-byte cap; refused",
-                      GltfWarning, stacklevel=3)
-        return None
-    try:
-        return candidate.read_bytes()
-    except OSError as error:
-        warnings.warn(f"{model_path}: cannot read {what} {candidate}: {error}", GltfWarning, stacklevel=3)
-        return None
+#: A URI scheme (``http:``, ``file:``...); one letter is a Windows drive, which the path rule handles.
+_URI_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]+:")
 
 
-def decode_data_uri(document: Document, uri: str, where: str) -> bytes | None:
-    """The bytes of a ``data:[mime][;base64],...`` URI; None when ``uri`` is not a data URI."""
+def resolve_uri(document: Document, uri: str, where: str) -> tuple[Path | None, bool]:
+    """(the regular file a relative ``uri`` names, refused) by ``raster.loaders``' one path rule.
+
+    The URI is percent-decoded and resolved by ``resolve_reference``: only inside the model's folder or
+    the document's asset folders; a path outside them (``../../etc/passwd``, ``/etc/passwd``, a symlink
+    out) is refused with a ``ReferencePathWarning`` and never opened; a FIFO or device is not a regular
+    file and is not found.  A URI with a scheme (``http:``, ``file:``) is refused the same way: we read
+    files beside the model and ``data:`` URIs only.  ``refused`` is True when a warning was given."""
+    if _URI_SCHEME.match(uri):
+        warnings.warn(f"{document.path}: {where} {_short(uri)}: only data: URIs and files beside the model are "
+                      "read, not URIs with a scheme; refused, not opened", ReferencePathWarning, stacklevel=3)
+        return None, True
+    return resolve_reference_or_refusal(document.path, urllib.parse.unquote(uri), document.asset_folders,
+                                        what=where)
+
+
+def read_buffer_file(document: Document, uri: str, where: str) -> bytes:
+    """The bytes of the external buffer file ``uri`` names (``resolve_uri``), read by
+    ``imaging.io.read_regular_file`` under ``MAX_EXTERNAL_BYTES``; a ``ModelFormatError`` when it is
+    missing, refused, not a regular file or too long."""
+    resolved, refused = resolve_uri(document, uri, where)
+    if resolved is None:
+        why = "refused (see the warning)" if refused else "not found as a regular file in the model's folder or the asset paths"
+        raise document.error(where, f"buffer file {uri!r} is {why}")
+    return read_regular_file(resolved, MAX_EXTERNAL_BYTES, f"buffer file ({where})", error=ModelFormatError)
+
+
+def decode_data_uri(document: Document, uri: str, where: str, max_bytes: int | None = None) -> bytes | None:
+    """The bytes of a ``data:[mime][;base64],...`` URI; None when ``uri`` is not a data URI.
+
+    The decoded length is known from the payload's length before decoding (base64: 3 bytes per 4
+    characters; percent-encoded: at most one byte a character), so a payload over ``max_bytes``
+    (default ``MAX_EXTERNAL_BYTES``) is refused before a byte is allocated for it."""
     if not uri.startswith("data:"):
         return None
+    limit = MAX_EXTERNAL_BYTES if max_bytes is None else max_bytes
     header, comma, payload = uri.partition(",")
     if not comma:
         raise document.error(where, "data URI without a comma")
-    if header.endswith(";base64"):
+    base64_encoded = header.endswith(";base64")
+    decoded_bound = len(payload) // 4 * 3 if base64_encoded else len(payload)
+    if decoded_bound > limit:
+        raise document.error(where, f"data URI decodes to up to {decoded_bound} bytes, over the limit of {limit} bytes")
+    if base64_encoded:
         try:
             return base64.b64decode(payload, validate=True)
         except (binascii.Error, ValueError) as error:
@@ -405,10 +408,7 @@ def _parse_glb(path: Path, data: bytes) -> tuple[bytes, bytes | None]:
 def read_document(path: str | os.PathLike, asset_folders=()) -> Document:
     """Parse a .gltf or .glb file and load its buffers (external buffers must exist: a missing .bin raises)."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise ModelFormatError(f"{path}: cannot read the model: {error}") from None
+    data = read_model_bytes(path, "glTF model")  # a regular file under the cap, read without blocking
     glb_bin = None
     if data[:4] == b"glTF":
         json_view, glb_bin = _parse_glb(path, data)
@@ -440,9 +440,7 @@ def read_document(path: str | os.PathLike, asset_folders=()) -> Document:
         else:
             content = decode_data_uri(document, uri, f"{where}.uri")
             if content is None:
-                content = read_inside(path, uri, f"{where}.uri", document.asset_folders)
-                if content is None:
-                    raise document.error(f"{where}.uri", f"buffer file {uri!r} is missing or refused (see the warning)")
+                content = read_buffer_file(document, uri, f"{where}.uri")
         if length < 1 or length > len(content):
             raise document.error(f"{where}.byteLength", f"{length} bytes, but the data holds {len(content)}")
         document.buffers.append(memoryview(content)[:length])

@@ -1,7 +1,8 @@
 """glTF materials and images: baseColorFactor, baseColorTexture with its UV set and sampler.
 
 ``pbrMetallicRoughness.baseColorFactor`` is the diffuse colour; ``baseColorTexture`` gives the image
-(PNG/JPEG from a bufferView, a data URI or a file beside the model) and the UV set (``texCoord``).
+(PNG/JPEG from a bufferView, a data URI or a file beside the model, each within the image budget
+``imaging.io.ImageBudget`` checked from its header) and the UV set (``texCoord``).
 NB: our renderer shows the texel itself, not factor x texel.  Samplers map onto our modes: wrap
 10497 -> repeat, 33071 -> clamp, 33648 (mirrored) -> repeat with a warning; magFilter 9728 ->
 nearest, a mipmapped minFilter -> trilinear, else bilinear.  An image that is missing, refused or
@@ -10,58 +11,63 @@ undecodable gives a warning and the checker (``texture_missing``).  Our own mate
 """
 from __future__ import annotations
 
-import io
+import os
 import warnings
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
 
-from .gltf_container import Document, GltfWarning, decode_data_uri, read_inside
-from .loaders import checker_texture, image_to_array
-from .mesh import Material
+from imaging.io import ImageBudget
+
+from .gltf_container import Document, GltfWarning, decode_data_uri, resolve_uri
+from .loaders import MissingTextureWarning, checker_texture, read_texture, read_texture_bytes
+from .mesh import Material, ModelFormatError
 
 WRAP_MODES = {10497: "repeat", 33071: "clamp", 33648: "repeat"}
-#: Largest texture image decoded, in pixels (Pillow's decompression-bomb guard is the other limit).
-MAX_IMAGE_PIXELS = 1 << 26
 
 
-def _read_image(document: Document, index: int) -> tuple[np.ndarray, bool, str]:
-    """(image, missing, texture_file) for images[index]."""
+def _read_image(document: Document, index: int, budget: ImageBudget) -> tuple[np.ndarray, bool, str]:
+    """(image, missing, texture_file) for images[index].
+
+    A file goes through ``raster.loaders``' path rule (``resolve_uri``) and ``read_texture``; bytes from a
+    bufferView or a data URI through ``read_texture_bytes``: either way the image's header is checked
+    against ``budget`` (``imaging.io.ImageBudget``) before a pixel is decoded, and a data URI longer than
+    the budget's ``file_bytes`` is refused before it is decoded from base64."""
     where = f"images[{index}]"
     spec = document.array("images")[index]
     uri = document.get(spec, "uri", where, str, None)
     name = document.get(spec, "name", where, str, "")
     label = name or (uri if uri and not uri.startswith("data:") else "") or where
-    data = None
+    model = os.fspath(document.path)
+    if uri is not None and uri.startswith("data:"):
+        try:
+            data = decode_data_uri(document, uri, f"{where}.uri", budget.file_bytes)
+        except ModelFormatError as error:  # an image is not fatal: the checker stands in
+            warnings.warn(f"{error}; using a checker fallback", MissingTextureWarning, stacklevel=4)
+            return checker_texture(), True, label
+        image, missing = read_texture_bytes(data, f"{where}.uri (data URI)", model=model, budget=budget)
+        return image, missing, label
     if uri is not None:
-        data = decode_data_uri(document, uri, f"{where}.uri")
-        if data is None:
-            data = read_inside(document.path, uri, f"{where}.uri", document.asset_folders)
-    elif "bufferView" in spec:
+        resolved, refused = resolve_uri(document, uri, f"{where}.uri")
+        if resolved is None:
+            if not refused:  # a refusal was one warning already
+                warnings.warn(f"{document.path}: {where}: image {label!r} not found in the model's folder or the "
+                              "asset paths; using a checker fallback", GltfWarning, stacklevel=4)
+            return checker_texture(), True, label
+        image, missing = read_texture(resolved, model=model, budget=budget)
+        return image, missing, label
+    if "bufferView" in spec:
         view = document.index(spec, "bufferView", where, "bufferViews")
-        data = bytes(document.buffer_view_bytes(view)[0])
-    else:
-        raise document.error(where, "has neither uri nor bufferView")
-    if data is None:
-        warnings.warn(f"{document.path}: {where}: image {label!r} missing or refused; using a checker fallback",
-                      GltfWarning, stacklevel=4)
-        return checker_texture(), True, label
-    try:
-        with Image.open(io.BytesIO(data)) as image:
-            if image.width * image.height > MAX_IMAGE_PIXELS:
-                raise ValueError(f"{image.width}x{image.height} is over {MAX_IMAGE_PIXELS} pixels")
-            image.load()
-            return image_to_array(image), False, label
-    except (OSError, UnidentifiedImageError, ValueError, Image.DecompressionBombError, SyntaxError) as error:
-        warnings.warn(f"{document.path}: {where}: cannot decode image {label!r} ({error}); using a checker fallback",
-                      GltfWarning, stacklevel=4)
-        return checker_texture(), True, label
+        data, _ = document.buffer_view_bytes(view)
+        image, missing = read_texture_bytes(data, f"{where} (bufferViews[{view}])", model=model, budget=budget)
+        return image, missing, label
+    raise document.error(where, "has neither uri nor bufferView")
 
 
 def read_materials(document: Document):
     """(materials, texCoord set per material, (filter, wrap) per material or None)."""
     materials, uv_sets, modes = [], [], []
     images: dict[int, tuple] = {}
+    budget = ImageBudget.default()
     for index, spec in enumerate(document.array("materials")):
         where = f"materials[{index}]"
         name = document.get(spec, "name", where, str, "") or f"material{index}"
@@ -84,7 +90,7 @@ def read_materials(document: Document):
                               GltfWarning, stacklevel=3)
             else:
                 if source not in images:
-                    images[source] = _read_image(document, source)
+                    images[source] = _read_image(document, source, budget)
                 image, missing, label = images[source]
                 missing = missing or was_missing
                 material.texture, material.texture_missing, material.texture_file = image, missing, label

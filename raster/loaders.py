@@ -27,7 +27,7 @@ import numpy as np
 from PIL import Image, UnidentifiedImageError
 
 from imaging.errors import ImageError
-from imaging.io import ImageBudget, open_image_checked, read_regular_file
+from imaging.io import ImageBudget, open_image_bytes_checked, open_image_checked, read_regular_file
 
 from .mesh import Material, Mesh, ModelFormatError
 
@@ -131,13 +131,26 @@ def read_texture(path: str | os.PathLike | None, *, model: str = "",
     if path is None:
         warnings.warn(f"{where}texture not found; using a checker fallback", MissingTextureWarning, stacklevel=3)
         return checker_texture(), True
+    return _decode_texture(lambda: open_image_checked(path, budget), os.fspath(path), where)
+
+
+def read_texture_bytes(data: bytes | memoryview, name: str, *, model: str = "",
+                       budget: ImageBudget | None = None) -> tuple[np.ndarray, bool]:
+    """(image, missing) for an encoded image held in memory (a glTF bufferView or data URI) called ``name``:
+    the same checks and fallback as ``read_texture`` (its length and header within ``budget`` before decoding)."""
+    where = f"{model}: " if model else ""
+    return _decode_texture(lambda: open_image_bytes_checked(data, name, budget), name, where)
+
+
+def _decode_texture(open_checked, name: str, where: str) -> tuple[np.ndarray, bool]:
     try:
-        with open_image_checked(path, budget) as image:
+        with open_checked() as image:
             image.load()
             return image_to_array(image), False
-    except (OSError, UnidentifiedImageError, ValueError, ImageError, MemoryError, Image.DecompressionBombError) as error:
-        warnings.warn(f"{where}cannot read texture {os.fspath(path)!r} ({error}); using a checker fallback",
-                      MissingTextureWarning, stacklevel=3)
+    except (OSError, UnidentifiedImageError, ValueError, SyntaxError, ImageError, MemoryError,
+            Image.DecompressionBombError) as error:
+        warnings.warn(f"{where}cannot read texture {name!r} ({error}); using a checker fallback",
+                      MissingTextureWarning, stacklevel=4)
         return checker_texture(), True
 
 

@@ -57,10 +57,14 @@ def _triple(source, value, name):
 
 def render_animation_spec(args):
     """Render ``args.spec`` when it names a glTF animation; None when it is an ordinary keyframe spec."""
+    from imaging.io import read_regular_file
+
+    from .spec import MAX_SPEC_BYTES, SpecError
+
     source = Path(args.spec)
-    try:
-        document = tomllib.loads(source.read_bytes().decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError, OSError):
+    try:  # a regular file under the cap, read without blocking (a FIFO as the spec must not hang here)
+        document = tomllib.loads(read_regular_file(source, MAX_SPEC_BYTES, "keyframe file", error=SpecError).decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError, OSError, SpecError):
         return None  # tweenlab.spec reports these in its own words
     if "animation" not in document:
         return None
