@@ -51,3 +51,21 @@ def test_render_spec_errors_name_the_field(tmp_path, capsys):
         spec.write_text(text)
         assert main(["render", str(spec), "--out", str(tmp_path / "o"), "--quiet"]) == 2
         assert field in capsys.readouterr().err
+
+
+def test_render_spec_frame_count_is_held_to_the_one_frame_limit(tmp_path, capsys):
+    from tweenlab.sequence import MAX_FRAMES
+
+    _drive(tmp_path)
+    spec = tmp_path / "many.toml"
+    out = tmp_path / "o"
+    for text, options, fragments in [
+        ("fps = 1e308\n", [], ["fps 1e+308 from 0 to 1 s make 1e+308 frames", f"over the limit of {MAX_FRAMES} frames", "tweenlab.sequence.MAX_FRAMES"]),
+        ("fps = 24\nend = 1000\n", [], ["make 24001 frames", "raise it with --max-frames"]),
+        ("fps = 4\nend = 0.5\n", ["--max-frames", "2"], ["make 3 frames, over the limit of 2 frames (--max-frames"]),
+    ]:
+        spec.write_text('model = "drive.glb"\nanimation = "drive"\nwidth = 16\nheight = 8\n' + text)
+        assert main(["render", str(spec), "--out", str(out), "--quiet", *options]) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and all(fragment in lines[0] for fragment in fragments), lines
+        assert not list(out.glob("frame_*.png"))

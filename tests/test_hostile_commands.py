@@ -117,6 +117,8 @@ def test_a_spec_translation_of_1e308_is_one_line(tmp_path, capsys):
     status, lines = run_cli(["render", spec_file(tmp_path, translate="1e308"), "--out", tmp_path / "out"], capsys)
     assert status == 2 and len(lines) == 1, lines
     assert "1e+308" in lines[0] and "overflow" in lines[0]
+    # named by the spec's own field, at parse time (not as "the points to frame" of a camera)
+    assert "drive.toml: keys[1].translation[0] = 1e+308 is beyond +-1e+150" in lines[0], lines
 
 
 @pytest.mark.parametrize("data_range", [1e308, [1, 2], "wide", float("nan"), 0])

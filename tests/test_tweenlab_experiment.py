@@ -209,3 +209,51 @@ def test_psionic_jeep(psionic_jeep_path):
     assert run.vertex_count >= 1190 and run.triangle_count == 2032
     assert run.methods["catmull-rom"].mean["rms_vertex_error"] < run.methods["linear"].mean["rms_vertex_error"]
     assert run.methods["pose"].mean["max_vertex_error"] < 1e-9
+
+
+def test_the_experiments_frame_limit_is_the_renders():
+    from tweenlab.sequence import MAX_FRAMES
+
+    # (keys - 1)(n + 1) + 1 frames per method: exactly MAX_FRAMES is allowed, one more is not
+    ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 2).validate()
+    with pytest.raises(ExperimentError) as caught:
+        ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1).validate()
+    message = str(caught.value)
+    assert f"make {MAX_FRAMES + 1} frames, over the limit of {MAX_FRAMES} frames" in message
+    assert "tweenlab.sequence.MAX_FRAMES" in message and "raise it with --max-frames" in message
+    ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1, max_frames=MAX_FRAMES + 1).validate()
+    with pytest.raises(ExperimentError, match="--max-frames: 0"):
+        ExperimentSettings(max_frames=0).validate()
+
+
+from hypothesis import given, settings as hypothesis_settings, strategies as st  # noqa: E402
+
+
+@hypothesis_settings(max_examples=200, deadline=None)
+@given(keys=st.integers(2, 60), inbetweens=st.integers(1, 300), max_frames=st.integers(1, 2000))
+def test_the_experiment_refuses_exactly_what_the_render_would(keys, inbetweens, max_frames):
+    from tweenlab.sequence import SequenceError, schedule
+
+    try:
+        schedule(np.arange(keys, dtype=float), inbetweens=inbetweens, max_frames=max_frames)
+        render_refuses = None
+    except SequenceError as error:
+        render_refuses = str(error)
+    try:
+        ExperimentSettings(keys=keys, inbetweens=inbetweens, max_frames=max_frames).validate()
+        experiment_refuses = None
+    except ExperimentError as error:
+        experiment_refuses = str(error)
+    assert (render_refuses is None) == (experiment_refuses is None)
+    if render_refuses is not None:  # the same words after what was asked
+        assert render_refuses.split(" make ", 1)[1] == experiment_refuses.split(" make ", 1)[1]
+
+
+def test_the_experiment_command_refuses_too_many_frames_in_one_line(tmp_path, capsys):
+    from tweenlab import cli
+
+    status = cli.main(["experiment", "--keys", "3", "--inbetweens", "5000", "--out", str(tmp_path / "x"), "--quiet"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(lines) == 1, lines
+    assert "--keys 3 with --inbetweens 5000 make 10003 frames" in lines[0] and "--max-frames" in lines[0]
+    assert not (tmp_path / "x").exists()  # refused before the folder is claimed

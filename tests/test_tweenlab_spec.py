@@ -195,3 +195,37 @@ def test_controls_parse():
 
     assert animation.video.path == "clip.webm" and animation.video.crf == DEFAULT_CRF and animation.video.codec is None
     assert parse_spec(GOOD, "plain.toml").animation.is_plain
+
+
+HUGE = {
+    "translation": ("[[keys]]\ntime = 1.0\ntranslation = [0.0, 0.0, 1e308]\n", "keys[2].translation[2] = 1e+308"),
+    "camera eye": ("[camera]\neye = [1e308, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\n", "camera.eye[0] = 1e+308"),
+    "camera key target": ("[camera]\n[[camera.keys]]\ntime = 0.0\neye = [1.0, 2.0, 3.0]\ntarget = [0.0, -2e200, 0.0]\n",
+                          "camera.keys[0].target[1] = -2e+200"),
+    "time": ("[[keys]]\ntime = 1e160\n", "keys[2].time = 1e+160"),
+    "rotation": ("[[keys]]\ntime = 1.0\nrotations = { frw = 1e300 }\n", "keys[2].rotations.frw = 1e+300"),
+    "integer too big for a float": ("[[keys]]\ntime = 1.0\ntranslation = [0, 0, 1" + "0" * 400 + "]\n",
+                                    "keys[2].translation[2] = an integer of 401 digits"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(HUGE))
+def test_huge_numbers_are_refused_at_parse_time_by_their_field(name):
+    from raster.camera import COORDINATE_LIMIT
+
+    extra, named = HUGE[name]
+    with pytest.raises(SpecError) as caught:
+        parse_spec(GOOD + extra, "spec.toml")
+    message = str(caught.value)
+    assert message.startswith(f"spec.toml: {named} is beyond +-{COORDINATE_LIMIT:g}"), message
+    assert "\n" not in message
+
+
+def test_numbers_up_to_the_coordinate_limit_are_accepted():
+    from raster.camera import COORDINATE_LIMIT
+
+    text = GOOD.replace("translation = [0.0, 0.0, -1.0]", f"translation = [0.0, 0.0, {-COORDINATE_LIMIT!r}]")
+    assert parse_spec(text, "spec.toml").keys[1].translation == (0.0, 0.0, -COORDINATE_LIMIT)
+    nudged = GOOD.replace("translation = [0.0, 0.0, -1.0]", f"translation = [0.0, 0.0, {-COORDINATE_LIMIT * (1 + 1e-15)!r}]")
+    with pytest.raises(SpecError, match=r"keys\[1\].translation\[2\]"):
+        parse_spec(nudged, "spec.toml")

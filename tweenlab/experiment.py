@@ -30,6 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from .motion import WHEEL_PARTS, Pose, RollingMotion, check_parts, pose_mesh, vertex_errors, wheel_radius_change_pct
+from .sequence import MAX_FRAMES, check_frame_limit
 
 #: The seed's Table 1: PSNR (dB) of its six interpolated frames (784x364, Psionic jeep, OpenGL).
 SEED_PSNR = {
@@ -83,6 +84,7 @@ class ExperimentSettings:
     pose_method: str = "catmull-rom"
     fps: float = 4.0
     asset_paths: tuple[str, ...] = ()  # folders the model's textures may come from besides its own
+    max_frames: int = MAX_FRAMES  # frames per method (tweenlab.sequence.MAX_FRAMES, --max-frames raises it)
 
     def validate(self) -> None:
         """Raise ``ExperimentError`` naming the first bad option."""
@@ -107,8 +109,11 @@ class ExperimentSettings:
             raise ExperimentError(f"--keys: {self.keys!r} keys; in-betweening needs at least 2")
         if not isinstance(self.inbetweens, int) or self.inbetweens < 1:
             raise ExperimentError(f"--inbetweens: {self.inbetweens!r}; the experiment needs at least 1 per interval")
-        if self.keys * (self.inbetweens + 1) > 2000:
-            raise ExperimentError(f"--keys {self.keys} x --inbetweens {self.inbetweens}: more than 2000 frames")
+        if isinstance(self.max_frames, bool) or not isinstance(self.max_frames, int) or self.max_frames < 1:
+            raise ExperimentError(f"--max-frames: {self.max_frames!r} must be a whole number >= 1")
+        # The frames of one method's sequence, as interp.inbetween_times makes them: the render's limit.
+        check_frame_limit((self.keys - 1) * (self.inbetweens + 1) + 1, self.max_frames,
+                          f"--keys {self.keys} with --inbetweens {self.inbetweens}", ExperimentError)
         for name, value in (("--width", self.width), ("--height", self.height)):
             if not isinstance(value, int) or not 8 <= value <= 8192:
                 raise ExperimentError(f"{name}: {value!r} must be a whole number of pixels in 8..8192")

@@ -27,11 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .sequence import MAX_FRAMES, check_frame_limit  # the one frame limit (``--max-frames`` raises it)
+from .spec import MAX_SIDE
+
 FIELDS = {"model", "animation", "fps", "start", "end", "width", "height", "shading", "ssaa", "background", "camera",
           "title"}
 CAMERA_FIELDS = {"eye", "target", "up", "fov", "near", "far"}
-MAX_SIDE = 8192
-MAX_FRAMES = 100_000
 
 
 class AnimationSpecError(ValueError):
@@ -113,9 +114,11 @@ def _render(source: Path, document: dict, args) -> int:
     end = _number(source, document, "end", animation.end)
     if not end >= start:
         raise AnimationSpecError(f"{source}: end: {end} is before start {start}")
-    count = int(math.floor((end - start) * fps + 1e-9)) + 1
-    if count > MAX_FRAMES:
-        raise AnimationSpecError(f"{source}: fps: {count} frames from {start} to {end} s is over {MAX_FRAMES}")
+    max_frames = getattr(args, "max_frames", None) or MAX_FRAMES
+    span_frames = (end - start) * fps  # a Python float: inf on overflow, no warning
+    frames_float = math.floor(span_frames + 1e-9) + 1 if math.isfinite(span_frames) else math.inf  # int if finite
+    check_frame_limit(frames_float, max_frames, f"{source}: fps {fps:g} from {start:g} to {end:g} s", AnimationSpecError)
+    count = int(frames_float)
     times = start + np.arange(count) / fps
     frames_world = [pose_at(scene, animation, float(t)) for t in times]
     sweep = np.concatenate([pose_at(scene, animation, float(t)) for t in np.linspace(start, end, 17)] + frames_world[:1])

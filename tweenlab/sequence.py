@@ -32,9 +32,30 @@ from .workers import exit_with_parent
 FRAME_PATTERN = "frame_{:04d}.png"
 ANIMATION_FORMATS = {"gif": ("animation.gif", "GIF"), "apng": ("animation.apng", "PNG")}
 INTERPOLATE = ("vertices", "pose")
-#: Most frames a sequence may have (checked from the schedule's arithmetic, before any allocation);
-#: ``tweenlab render --max-frames N`` raises it.  5000 frames = 3.5 minutes at 24 fps.
+#: Most frames one rendered sequence may have (checked from the arithmetic, before any allocation), the
+#: one frame limit of the project: ``tweenlab render`` (keyframe and glTF animation specs) and ``tweenlab
+#: experiment`` (per method) import it, and ``--max-frames N`` raises it on both.  5000 frames = 3.5
+#: minutes at 24 fps.
 MAX_FRAMES = 5000
+
+
+def check_frame_limit(count: float, max_frames: int, asked: str, error: type[ValueError] | None = None) -> None:
+    """Refuse ``count`` frames (an int, or a float that may be inf) over ``max_frames``, in the one wording:
+    what was ``asked``, how many frames it makes, the limit, what it is and how to raise it.  ``error``
+    defaults to ``SequenceError``."""
+    if count <= max_frames:  # an infinite or NaN count is refused too
+        return
+    if isinstance(count, int) and count < 10**12:
+        shown = str(count)
+    else:
+        try:
+            shown = f"{float(count):.4g}"
+        except OverflowError:  # an int past float64
+            shown = "more than 1.8e+308"
+    what = "tweenlab.sequence.MAX_FRAMES" if max_frames == MAX_FRAMES else "--max-frames"
+    raise (error or SequenceError)(
+        f"{asked} make {shown} frames, over the limit of {max_frames} frames ({what}, the most frames one "
+        "sequence may have; raise it with --max-frames)")
 
 
 class SequenceError(ValueError):
@@ -114,10 +135,7 @@ def _check_frame_count(key_times: np.ndarray, inbetweens, fps, seconds_per_unit:
         with np.errstate(all="ignore"):
             count = float((key_times[-1] - key_times[0]) * seconds_per_unit * fps_value) + 1
         asked = f"fps {fps_value:g} over {float(key_times[-1] - key_times[0]) * seconds_per_unit:g} s"
-    if not count <= max_frames:  # also catches an infinite count
-        shown = f"{count:.4g}" if isinstance(count, float) else str(count)
-        raise SequenceError(f"{asked} make {shown} frames, over the limit of {max_frames} frames "
-                            "(raise it with --max-frames)")
+    check_frame_limit(count, max_frames, asked)
 
 
 # --------------------------------------------------------------------------- animation files

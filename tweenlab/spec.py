@@ -286,6 +286,27 @@ def _camera(checker: "_Checker", table: Any) -> CameraSpec:
     return CameraSpec(eye, target, up, fov, near, far, tuple(camera_keys))
 
 
+def spec_number(value: Any, where: str, source: str | Path, error: type[ValueError] = SpecError) -> float:
+    """``value`` as a float if it is a finite number of magnitude at most ``raster.camera.COORDINATE_LIMIT``
+    (1e150); else ``error`` naming the file, the field and its index: ``spec.toml: keys[1].translation[0] =
+    1e+308 is beyond +-1e+150``.
+
+    Every number of a spec (times, translations, camera points, angles, scales...) is held to the limit
+    a camera coordinate has, so that the squares and products made from them later stay finite in float64:
+    a huge value is refused here, by its name, not later as a NaN camera or "the points to frame".  A TOML
+    integer too large for a float is refused the same way (no OverflowError)."""
+    from raster.camera import COORDINATE_LIMIT
+
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (isinstance(value, float)
+                                                                         and not math.isfinite(value)):
+        raise error(f"{source}: {where}: must be a finite number, got {value!r}")
+    if abs(value) > COORDINATE_LIMIT:
+        shown = f"{value:g}" if isinstance(value, float) else f"an integer of {len(str(abs(value)))} digits"
+        raise error(f"{source}: {where} = {shown} is beyond +-{COORDINATE_LIMIT:g} (raster.camera.COORDINATE_LIMIT, "
+                    "where lengths and projections overflow float64)")
+    return float(value)
+
+
 @dataclass
 class _Checker:
     """Small field checks, each raising ``SpecError`` with the file and the field's dotted name."""
@@ -302,9 +323,8 @@ class _Checker:
                 self.fail(dotted, f"unknown field; expected one of {', '.join(sorted(allowed))}")
 
     def finite(self, value: Any, where: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.fail(where, f"must be a finite number, got {value!r}")
-        return float(value)
+        """``value`` as a float if it is a number within +-``COORDINATE_LIMIT`` (see ``spec_number``)."""
+        return spec_number(value, where, self.source)
 
     def number(self, table: dict, name: str, where: str) -> float:
         dotted = f"{where}.{name}" if where else name
