@@ -1,7 +1,8 @@
 """glTF 2.0 in one import: loading, posing, cameras and writing (the modules below hold the code).
 
 * ``gltf_container``: JSON, GLB chunks, buffers, accessors decoded into numpy (byteStride,
-  normalized integers, sparse), the path rule for files beside the model.
+  normalized integers, sparse); files beside the model follow ``raster.loaders``' one path rule
+  (``resolve_reference``) and are read by ``imaging.io.read_regular_file``.
 * ``gltf_scene``: nodes and hierarchy, meshes and primitives, materials and images, skins,
   cameras -> ``GltfScene`` whose ``mesh`` is our rest-pose ``Mesh``.
 * ``gltf_pose``: node matrices, morph targets, linear blend skinning (numba).
