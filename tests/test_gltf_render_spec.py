@@ -60,7 +60,9 @@ def test_render_spec_frame_count_is_held_to_the_one_frame_limit(tmp_path, capsys
     spec = tmp_path / "many.toml"
     out = tmp_path / "o"
     for text, options, fragments in [
-        ("fps = 1e308\n", [], ["fps 1e+308 from 0 to 1 s make 1e+308 frames", f"over the limit of {MAX_FRAMES} frames", "tweenlab.sequence.MAX_FRAMES"]),
+        ("fps = 1e140\n", [], ["fps 1e+140 from 0 to 1 s make 1e+140 frames", f"over the limit of {MAX_FRAMES} frames",
+                              "tweenlab.sequence.MAX_FRAMES"]),
+        ("end = 10\n", ["--fps", "1e308"], ["fps 1e+308 from 0 to 10 s make inf frames"]),
         ("fps = 24\nend = 1000\n", [], ["make 24001 frames", "raise it with --max-frames"]),
         ("fps = 4\nend = 0.5\n", ["--max-frames", "2"], ["make 3 frames, over the limit of 2 frames (--max-frames"]),
     ]:
@@ -69,3 +71,14 @@ def test_render_spec_frame_count_is_held_to_the_one_frame_limit(tmp_path, capsys
         lines = capsys.readouterr().err.strip().splitlines()
         assert len(lines) == 1 and all(fragment in lines[0] for fragment in fragments), lines
         assert not list(out.glob("frame_*.png"))
+
+
+def test_render_spec_huge_numbers_are_named_by_their_field(tmp_path, capsys):
+    _drive(tmp_path)
+    spec = tmp_path / "huge.toml"
+    for text, named in [("[camera]\neye = [1e308, 0.0, 0.0]\n", "camera.eye[0] = 1e+308 is beyond +-1e+150"),
+                        ("end = 1" + "0" * 400 + "\n", "end = an integer of 401 digits is beyond +-1e+150")]:
+        spec.write_text('model = "drive.glb"\nanimation = "drive"\nwidth = 16\nheight = 8\n' + text)
+        assert main(["render", str(spec), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and named in lines[0], lines

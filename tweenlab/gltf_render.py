@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .sequence import MAX_FRAMES, check_frame_limit  # the one frame limit (``--max-frames`` raises it)
-from .spec import MAX_SIDE
+from .spec import MAX_SIDE, spec_number
 
 FIELDS = {"model", "animation", "fps", "start", "end", "width", "height", "shading", "ssaa", "background", "camera",
           "title"}
@@ -40,20 +40,21 @@ class AnimationSpecError(ValueError):
 
 
 def _number(source, document, name, default, low=None):
+    """A finite number within ``raster.camera.COORDINATE_LIMIT`` (``tweenlab.spec.spec_number``), at least ``low``."""
     value = document.get(name, default)
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (
-            low is not None and value < low):
-        raise AnimationSpecError(f"{source}: {name}: {value!r} must be a finite number" + (f" >= {low}" if low is not None else ""))
-    return float(value)
+    number = spec_number(value, name, source, AnimationSpecError)
+    if low is not None and number < low:
+        raise AnimationSpecError(f"{source}: {name}: {value!r} must be a finite number >= {low}")
+    return number
 
 
 def _triple(source, value, name):
-    if not isinstance(value, list) or len(value) != 3 or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+    """Three numbers, each held to ``spec_number``'s limit and named by its index (``camera.eye[0]``)."""
+    if not isinstance(value, list) or len(value) != 3:
         raise AnimationSpecError(f"{source}: {name}: {value!r} must be three finite numbers")
-    return tuple(float(v) for v in value)
+    return tuple(spec_number(item, f"{name}[{index}]", source, AnimationSpecError) for index, item in enumerate(value))
 
 
 def render_animation_spec(args):
