@@ -138,3 +138,73 @@ def test_cameras_are_refused_by_name_or_have_finite_matrices(eye, near, far):
             return
     assert max(abs(value) for value in eye) <= COORDINATE_LIMIT
     assert np.isfinite(camera.view_projection(64 / 48)).all()
+
+
+@pytest.fixture(scope="module")
+def jeep_gltf(sandbox) -> tuple[dict, bytes]:
+    """The embedded jeep as glTF: (its JSON document with the .bin beside it in the sandbox, its .glb bytes)."""
+    import json
+
+    from raster.gltf_writer import save_gltf
+    from raster.jeep import build_jeep
+
+    mesh = build_jeep()
+    document = json.loads(save_gltf(mesh, sandbox / "jeep.gltf").read_text())
+    glb = save_gltf(mesh, sandbox.parent / "jeep.glb").read_bytes()
+    return document, glb
+
+
+@settings(max_examples=80, suppress_health_check=[HealthCheck.function_scoped_fixture], deadline=None)
+@given(name=NAMES, as_image=st.booleans(), quoted=st.booleans())
+def test_gltf_uris_never_escape_the_folder(sandbox, jeep_gltf, name, as_image, quoted, monkeypatch):
+    import json
+    import urllib.parse
+
+    tree = json.loads(json.dumps(jeep_gltf[0]))
+    uri = urllib.parse.quote(name) if quoted else name
+    if as_image:
+        tree["images"][0] = {"uri": uri}
+    else:
+        tree["buffers"][0]["uri"] = uri
+    path = sandbox / "fuzz.gltf"
+    path.write_text(json.dumps(tree))
+    opened = []
+    real_open = os.open
+    monkeypatch.setattr(os, "open", lambda name, *a, **k: (opened.append(os.fspath(name)), real_open(name, *a, **k))[1])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            from raster.loaders import load_model
+
+            load_model(path)
+    except ModelFormatError:
+        pass
+    finally:
+        monkeypatch.undo()
+    roots = reference_roots(path)
+    assert all(inside(Path(name), roots) for name in opened), opened
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits=st.lists(st.tuples(st.floats(0, 1, exclude_max=True), st.integers(0, 255)), min_size=1, max_size=6),
+       in_json=st.booleans(), cut=st.one_of(st.none(), st.floats(0, 1)))
+def test_mutated_glb_files_fail_only_with_model_format_errors(sandbox, jeep_gltf, edits, in_json, cut):
+    from raster.gltf import load_gltf_scene, pose_at
+
+    data = bytearray(jeep_gltf[1])
+    json_end = 20 + int.from_bytes(data[12:16], "little")
+    for where, value in edits:
+        data[int(12 + where * (json_end - 12)) if in_json else int(where * len(data))] = value
+    if cut is not None:
+        data = data[:int(cut * len(data))]
+    path = sandbox.parent / "mutant.glb"
+    path.write_bytes(bytes(data))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            scene = load_gltf_scene(path)
+            for animation in scene.animations:
+                pose_at(scene, animation, animation.start)
+    except ModelFormatError:
+        return
+    assert np.isfinite(scene.mesh.positions).all()
