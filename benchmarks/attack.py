@@ -24,9 +24,11 @@ Families (each case is one load, one command line or one interruption):
   interruptions     SIGKILL of ``tweenlab render`` (main process, then process group) and --resume
   concurrency       two experiments racing on one folder; two threads on one Renderer
 
-Columns: cases; tracebacks (an exception that is not the project's ValueError, or "Traceback" on
-stderr); hangs (a case past its time limit, or a worker alive 5 s after its parent died);
-memory spikes (a subprocess whose peak RSS grew by more than --spike MiB, default 512);
+Columns: cases; tracebacks (an exception that is not the project's ValueError, "Traceback" on
+stderr, or a subprocess killed by a signal other than SIGKILL); hangs (a case past its time limit, or
+a worker alive 5 s after its parent died); memory spikes (peak RSS grown by more than --spike MiB,
+default 512, in a subprocess or over one in-process glTF case; or a subprocess SIGKILLed, as the
+kernel's OOM killer does);
 half-written (temporary or truncated files left after the run that should clean them, or outputs of
 two runs mixed); outside opens (files opened outside the model's folder and the interpreter's own
 files, seen by an audit hook); multi-line (a command's error over more than one stderr line).
@@ -373,19 +375,34 @@ PEAK_CODE = ("import resource, sys\ncode = 0\n"
              "sys.stderr.write(f'\\n@peak {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}\\n'); sys.exit(code)\n")
 
 
+#: Address space each command-line case may take (bytes): a runaway case fails (and counts as a spike,
+#: its peak RSS being far over --spike) instead of bringing the kernel's OOM killer onto a shared machine.
+CASE_ADDRESS_SPACE = 6 * 2**30
+
+
+def _cap_address_space() -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (CASE_ADDRESS_SPACE, CASE_ADDRESS_SPACE))
+
+
 def run_case(argv: list[str], cwd: Path, limit: float, spike_mib: float, baseline_kib: int, code: str | None = None):
     """(tracebacks, hangs, memory spikes, multi-line) of one command line (``python -m tweenlab ARGV``) or snippet."""
     command = [sys.executable, "-c", PEAK_CODE, code] if code is not None else [sys.executable, "-c", PEAK, "tweenlab", *argv]
     try:
-        result = subprocess.run(command, cwd=cwd, env=ENV, capture_output=True, text=True, timeout=limit)
+        result = subprocess.run(command, cwd=cwd, env=ENV, capture_output=True, text=True, timeout=limit,
+                                preexec_fn=_cap_address_space)
     except subprocess.TimeoutExpired:
         return 0, 1, 0, 0
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     peak = next((int(line.split()[1]) for line in lines if line.startswith("@peak")), 0)
     messages = [line for line in lines if not line.startswith("@peak") and not line.startswith("render ")
                 and "it/s]" not in line and "frame/s]" not in line and "file/s]" not in line]
-    traceback = int(any("Traceback" in line for line in lines))
-    spike = int((peak - baseline_kib) / 1024 > spike_mib)
+    # A process killed by a signal wrote no traceback and no peak: SIGKILL is what the kernel's OOM killer
+    # sends (a memory spike); any other signal is a crash (counted with the tracebacks).
+    killed = result.returncode < 0
+    traceback = int(any("Traceback" in line for line in lines) or (killed and result.returncode != -signal.SIGKILL))
+    spike = int((peak - baseline_kib) / 1024 > spike_mib or result.returncode == -signal.SIGKILL)
     multi = int(result.returncode != 0 and len(messages) > 1 and not traceback)
     return traceback, 0, spike, multi
 
