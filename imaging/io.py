@@ -144,8 +144,6 @@ def open_image_checked(path: str | os.PathLike, budget: ImageBudget | None = Non
     Raises ``ImageError`` for a file that is not a regular file, too long, not an image, or over budget.
     The caller decodes it (``image.load()``) inside a ``with`` block.
     """
-    from PIL import Image, UnidentifiedImageError
-
     budget = ImageBudget.default() if budget is None else budget
     name = os.fspath(path)
     return open_image_bytes_checked(read_regular_file(name, budget.file_bytes, "image file"), name, budget)

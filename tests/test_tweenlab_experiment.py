@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings as hypothesis_settings, strategies as st
 
 import interp
 from tweenlab.experiment import (DEFAULT_METHODS, FRAME_FIELDS, ExperimentError, ExperimentSettings, run_experiment,
@@ -224,9 +225,6 @@ def test_the_experiments_frame_limit_is_the_renders():
     ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1, max_frames=MAX_FRAMES + 1).validate()
     with pytest.raises(ExperimentError, match="--max-frames: 0"):
         ExperimentSettings(max_frames=0).validate()
-
-
-from hypothesis import given, settings as hypothesis_settings, strategies as st  # noqa: E402
 
 
 @hypothesis_settings(max_examples=200, deadline=None)
