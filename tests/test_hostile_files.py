@@ -387,12 +387,15 @@ def spy_on_open(monkeypatch) -> list[str]:
 
 @pytest.mark.parametrize("uri", ["../../etc/passwd", "/etc/passwd", "..%2F..%2Fetc%2Fpasswd", "file:///etc/passwd"])
 def test_a_gltf_buffer_uri_outside_the_folder_is_refused_unopened(tmp_path, uri, monkeypatch):
+    import raster.gltf_scene  # noqa: F401 - imported (and its bytecode cached) before the spy starts
+
     model = quad_gltf(tmp_path, buffer_uri=uri)
     opened = spy_on_open(monkeypatch)
     with pytest.warns(ReferencePathWarning, match="buffers\\[0\\].uri.*refused, not opened"), \
             pytest.raises(ModelFormatError, match=r"buffers\[0\].uri: buffer file .* is refused"):
         load_model(model)
-    assert opened == [os.fspath(model)]  # the model itself, nothing it named
+    # the model itself, nothing it named (the interpreter's own bytecode files aside)
+    assert [path for path in opened if not path.startswith(str(REPO))] == [os.fspath(model)]
 
 
 @posix_only
