@@ -34,11 +34,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .sequence import MAX_FRAMES, check_frame_limit  # the one frame limit (``--max-frames`` raises it)
+from .spec import MAX_SIDE, spec_number
+
 FIELDS = {"model", "animation", "fps", "start", "end", "width", "height", "shading", "ssaa", "background", "camera",
           "title"}
 CAMERA_FIELDS = {"eye", "target", "up", "fov", "near", "far"}
-MAX_SIDE = 8192
-MAX_FRAMES = 100_000
 
 
 class AnimationSpecError(ValueError):
@@ -46,28 +47,33 @@ class AnimationSpecError(ValueError):
 
 
 def _number(source, document, name, default, low=None):
+    """A finite number within ``raster.camera.COORDINATE_LIMIT`` (``tweenlab.spec.spec_number``), at least ``low``."""
     value = document.get(name, default)
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (
-            low is not None and value < low):
-        raise AnimationSpecError(f"{source}: {name}: {value!r} must be a finite number" + (f" >= {low}" if low is not None else ""))
-    return float(value)
+    number = spec_number(value, name, source, AnimationSpecError)
+    if low is not None and number < low:
+        raise AnimationSpecError(f"{source}: {name}: {value!r} must be a finite number >= {low}")
+    return number
 
 
 def _triple(source, value, name):
-    if not isinstance(value, list) or len(value) != 3 or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+    """Three numbers, each held to ``spec_number``'s limit and named by its index (``camera.eye[0]``)."""
+    if not isinstance(value, list) or len(value) != 3:
         raise AnimationSpecError(f"{source}: {name}: {value!r} must be three finite numbers")
-    return tuple(float(v) for v in value)
+    return tuple(spec_number(item, f"{name}[{index}]", source, AnimationSpecError) for index, item in enumerate(value))
 
 
 def render_animation_spec(args):
     """Render ``args.spec`` when it names a glTF animation; None when it is an ordinary keyframe spec."""
+    from imaging.io import read_regular_file
+
+    from .spec import MAX_SPEC_BYTES, SpecError
+
     source = Path(args.spec)
-    try:
-        document = tomllib.loads(source.read_bytes().decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError, OSError):
+    try:  # a regular file under the cap, read without blocking (a FIFO as the spec must not hang here)
+        document = tomllib.loads(read_regular_file(source, MAX_SPEC_BYTES, "keyframe file", error=SpecError).decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError, OSError, SpecError):
         return None  # tweenlab.spec reports these in its own words
     if "animation" not in document:
         return None
@@ -126,12 +132,13 @@ def _render(source: Path, document: dict, args) -> int:
     end = _number(source, document, "end", animation.end)
     if not end >= start:
         raise AnimationSpecError(f"{source}: end: {end} is before start {start}")
-    count = int(math.floor((end - start) * fps + 1e-9)) + 1
     max_frames = MAX_FRAMES if getattr(args, "max_frames", None) is None else args.max_frames
     if max_frames < 1:
         raise SequenceError(f"--max-frames {max_frames}: must be at least 1")
-    if count > max_frames:
-        raise AnimationSpecError(f"{source}: fps: {count} frames from {start} to {end} s is over {max_frames}")
+    span_frames = (end - start) * fps  # a Python float: inf on overflow, no warning
+    frames_float = math.floor(span_frames + 1e-9) + 1 if math.isfinite(span_frames) else math.inf  # int if finite
+    check_frame_limit(frames_float, max_frames, f"{source}: fps {fps:g} from {start:g} to {end:g} s", AnimationSpecError)
+    count = int(frames_float)
     times = start + np.arange(count) / fps
     frames_world = [pose_at(scene, animation, float(t)) for t in times]
     sweep = np.concatenate([pose_at(scene, animation, float(t)) for t in np.linspace(start, end, 17)] + frames_world[:1])
