@@ -215,14 +215,16 @@ def test_psionic_jeep(psionic_jeep_path):
 def test_the_experiments_frame_limit_is_the_renders():
     from tweenlab.sequence import MAX_FRAMES
 
-    # (keys - 1)(n + 1) + 1 frames per method: exactly MAX_FRAMES is allowed, one more is not
-    ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 2).validate()
+    # (keys - 1)(n + 1) + 1 frames per method: exactly MAX_FRAMES is allowed, one more is not (small frames,
+    # so that the bytes held in memory are not what refuses)
+    small = dict(width=16, height=8)
+    ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 2, **small).validate()
     with pytest.raises(ExperimentError) as caught:
-        ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1).validate()
+        ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1, **small).validate()
     message = str(caught.value)
     assert f"make {MAX_FRAMES + 1} frames, over the limit of {MAX_FRAMES} frames" in message
     assert "tweenlab.sequence.MAX_FRAMES" in message and "raise it with --max-frames" in message
-    ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1, max_frames=MAX_FRAMES + 1).validate()
+    ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1, max_frames=MAX_FRAMES + 1, **small).validate()
     with pytest.raises(ExperimentError, match="--max-frames: 0"):
         ExperimentSettings(max_frames=0).validate()
 
@@ -238,7 +240,7 @@ def test_the_experiment_refuses_exactly_what_the_render_would(keys, inbetweens, 
     except SequenceError as error:
         render_refuses = str(error)
     try:
-        ExperimentSettings(keys=keys, inbetweens=inbetweens, max_frames=max_frames).validate()
+        ExperimentSettings(keys=keys, inbetweens=inbetweens, max_frames=max_frames, width=16, height=8).validate()
         experiment_refuses = None
     except ExperimentError as error:
         experiment_refuses = str(error)
@@ -255,3 +257,21 @@ def test_the_experiment_command_refuses_too_many_frames_in_one_line(tmp_path, ca
     assert status == 2 and len(lines) == 1, lines
     assert "--keys 3 with --inbetweens 5000 make 10003 frames" in lines[0] and "--max-frames" in lines[0]
     assert not (tmp_path / "x").exists()  # refused before the folder is claimed
+
+
+def test_the_frames_held_in_memory_are_bounded_before_any_work(monkeypatch):
+    """Frames x (methods + reference) x W x H x 3 bytes over the limit is refused by name; the variable raises it."""
+    from tweenlab.experiment import HELD_BYTES_LIMIT, HELD_BYTES_VARIABLE, ExperimentError, ExperimentSettings
+
+    # 1001 frames x 7 sequences of 784x364 RGB = 5.6 GiB: over the 4 GiB default, under the frame limit.
+    big = ExperimentSettings(keys=2, inbetweens=999)
+    assert 1001 * 7 * 784 * 364 * 3 > HELD_BYTES_LIMIT
+    with pytest.raises(ExperimentError, match=r"5\.6 GiB in memory, over its limit of 4\.0 GiB.*TWEENLAB_MAX_HELD_BYTES"):
+        big.validate()
+    monkeypatch.setenv(HELD_BYTES_VARIABLE, "8e9")
+    big.validate()  # raised: accepted
+    monkeypatch.setenv(HELD_BYTES_VARIABLE, "lots")
+    with pytest.raises(ExperimentError, match="TWEENLAB_MAX_HELD_BYTES = 'lots'"):
+        big.validate()
+    monkeypatch.delenv(HELD_BYTES_VARIABLE)
+    ExperimentSettings(keys=2, inbetweens=999, width=98, height=46).validate()  # small frames: the same count fits

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import sys
 import time as time_module
 from dataclasses import dataclass, field
@@ -55,6 +56,10 @@ MEAN_FIELDS = FRAME_FIELDS[2:]
 TIMING_REPEATS = 5
 #: Difference images on the sheet are |reference - frame| times this, so a 1-level error is visible.
 DIFFERENCE_GAIN = 8
+#: The experiment holds every frame of the reference and of each method (RGB, 8 bits) until it writes them:
+#: at most this many bytes, checked before any work; $TWEENLAB_MAX_HELD_BYTES raises it.
+HELD_BYTES_LIMIT = 4 * 2**30
+HELD_BYTES_VARIABLE = "TWEENLAB_MAX_HELD_BYTES"
 
 
 class ExperimentError(ValueError):
@@ -119,6 +124,7 @@ class ExperimentSettings:
                 raise ExperimentError(f"{name}: {value!r} must be a whole number of pixels in 8..8192")
         if not isinstance(self.ssaa, int) or not 1 <= self.ssaa <= 8:
             raise ExperimentError(f"--ssaa: {self.ssaa!r} must be 1..8")
+        self._check_held_bytes()
         if self.shading not in SHADINGS:
             raise ExperimentError(f"--shading: {self.shading!r} is not one of {', '.join(SHADINGS)}")
         for name, value in (("--angle", self.angle), ("--step", self.step), ("fps", self.fps)):
@@ -126,6 +132,18 @@ class ExperimentSettings:
                 raise ExperimentError(f"{name}: {value!r} must be finite")
         if not self.fps > 0:
             raise ExperimentError(f"fps: {self.fps!r} must be positive")
+
+    def _check_held_bytes(self) -> None:
+        """Refuse a run whose frames (reference + each method, W x H x 3 bytes each) exceed HELD_BYTES_LIMIT."""
+        limit = held_bytes_limit()
+        frames = (self.keys - 1) * (self.inbetweens + 1) + 1
+        held = frames * (len(self.methods) + 1) * self.width * self.height * 3
+        if held > limit:
+            raise ExperimentError(
+                f"--keys {self.keys}, --inbetweens {self.inbetweens}, {len(self.methods)} methods at "
+                f"{self.width}x{self.height}: the experiment would hold {frames} frames x {len(self.methods) + 1} "
+                f"sequences = {held / 2**30:.1f} GiB in memory, over its limit of {limit / 2**30:.1f} GiB "
+                f"(tweenlab.experiment.HELD_BYTES_LIMIT; raise it with ${HELD_BYTES_VARIABLE}=BYTES)")
 
     def as_json(self) -> dict:
         values = dataclasses.asdict(self)
@@ -347,6 +365,20 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
     )
     result.elapsed_seconds = time_module.perf_counter() - started
     return result
+
+
+def held_bytes_limit() -> int:
+    """HELD_BYTES_LIMIT, or $TWEENLAB_MAX_HELD_BYTES when set (a positive number of bytes, e.g. 8e9)."""
+    text = os.environ.get(HELD_BYTES_VARIABLE)
+    if text is None:
+        return HELD_BYTES_LIMIT
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 1):
+        raise ExperimentError(f"${HELD_BYTES_VARIABLE} = {text!r}: expected a positive number of bytes")
+    return int(value)
 
 
 def framing_camera(points_world: np.ndarray, aspect: float, fill: float = 0.9):
