@@ -28,3 +28,18 @@ def psionic_jeep_path() -> Path:
     if not PSIONIC_MS3D.is_file():
         pytest.skip(f"the seed's Psionic jeep is not at {PSIONIC_MS3D} (it lives in ../shared/assets, never in the repo)")
     return PSIONIC_MS3D
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """A headless Chromium (Playwright ``Browser``) for the report pages' tests (tests/test_html_*.py), closed after the
+    module; without Playwright or Chromium a skip with the reason, or a failure under CI (``browser_required``)."""
+    from tweenlab.html.browser import browser_missing, browser_required, launch
+
+    reason = browser_missing()
+    if reason:
+        if browser_required():
+            pytest.fail(f"CI must run the browser tests: {reason}")
+        pytest.skip(reason)
+    with launch() as chromium:
+        yield chromium

@@ -16,8 +16,7 @@ import pytest
 from imaging import load_image, save_image
 from tweenlab.cli import main
 from tweenlab.html import HtmlReportError, write_compare_page
-from tweenlab.html.browser import (SCREENSHOT_WIDTHS, broken_images, browser_missing, browser_required, launch,
-                                   open_page, overflow, wait_for_images)
+from tweenlab.html.browser import SCREENSHOT_WIDTHS, broken_images, open_page, overflow, wait_for_images
 from tweenlab.html.page import inline_markdown
 
 METHODS = ("linear", "bicubic (matlab)", "lanczos3")
@@ -38,17 +37,6 @@ def run(tmp_path_factory):
     assert main(["compare-upscale", str(photos), "--scale", *map(str, SCALES), "--methods", *METHODS,
                  "--peers", "none", "--repeats", "1", "--out", str(out), "--quiet"]) == 0
     return out, json.loads((out / "results.json").read_text())
-
-
-@pytest.fixture(scope="module")
-def browser():
-    reason = browser_missing()
-    if reason:
-        if browser_required():
-            pytest.fail(f"CI must run the browser tests: {reason}")
-        pytest.skip(reason)
-    with launch() as chromium:
-        yield chromium
 
 
 class Page(HTMLParser):

@@ -21,8 +21,7 @@ import pytest
 from tweenlab.cli import main
 from tweenlab.experiment import DIFFERENCE_GAIN, SEED_PSNR
 from tweenlab.html import HtmlReportError, write_experiment_page
-from tweenlab.html.browser import (SCREENSHOT_WIDTHS, broken_images, browser_missing, browser_required, launch,
-                                   open_page, overflow)
+from tweenlab.html.browser import SCREENSHOT_WIDTHS, broken_images, open_page, overflow
 from tweenlab.html.experiment_page import seed_settings
 
 SMALL = ["--width", "196", "--height", "91", "--quiet"]
@@ -33,17 +32,6 @@ def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("experiment") / "run"
     assert main(["experiment", "--out", str(out), *SMALL]) == 0
     return out, json.loads((out / "results.json").read_text())
-
-
-@pytest.fixture(scope="module")
-def browser():
-    reason = browser_missing()
-    if reason:
-        if browser_required():
-            pytest.fail(f"CI must run the browser tests: {reason}")
-        pytest.skip(reason)
-    with launch() as chromium:
-        yield chromium
 
 
 class Elements(HTMLParser):

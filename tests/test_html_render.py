@@ -8,8 +8,7 @@ from html.parser import HTMLParser
 import pytest
 
 from tweenlab.cli import main
-from tweenlab.html.browser import (SCREENSHOT_WIDTHS, broken_images, browser_missing, browser_required, launch,
-                                   open_page, overflow)
+from tweenlab.html.browser import SCREENSHOT_WIDTHS, broken_images, open_page, overflow
 
 SPEC = """
 title = "a short roll <test>"
@@ -34,17 +33,6 @@ def run(tmp_path_factory):
     out = folder / "out"
     assert main(["render", str(spec), "--out", str(out), "--html", "--quiet", "--jobs", "1"]) == 0
     return out, spec
-
-
-@pytest.fixture(scope="module")
-def browser():
-    reason = browser_missing()
-    if reason:
-        if browser_required():
-            pytest.fail(f"CI must run the browser tests: {reason}")
-        pytest.skip(reason)
-    with launch() as chromium:
-        yield chromium
 
 
 def embedded(path) -> dict:
