@@ -33,12 +33,13 @@ from .experiment import (
     ExperimentResult,
     ExperimentSettings,
     MethodResult,
+    frame_record,
     framing_camera,
     mean_fields,
+    method_frame_images,
     mid_interval_index,
-    TIMING_REPEATS,
+    timed_evaluations,
 )
-from .motion import vertex_errors
 
 DESCRIPTIONS = {
     "linear": "posed vertices, linear: C0, passes through the keys",
@@ -121,7 +122,6 @@ def run_animation_experiment(settings: ExperimentSettings, choice: AnimationSett
                              progress: bool = True) -> ExperimentResult:
     """The experiment on ``choice.animation`` of the glTF model ``settings.model`` (nothing written)."""
     import interp
-    from imaging import mse, psnr_from_mse, ssim
     from raster.camera import parse_camera
     from raster.gltf import find_animation, load_gltf_scene, pose_at
     from raster.render import Renderer
@@ -189,34 +189,14 @@ def run_animation_experiment(settings: ExperimentSettings, choice: AnimationSett
                 multiply_adds = getattr(track, "multiply_adds_per_value", None)
                 description = DESCRIPTIONS[name]
             setup_seconds = time_module.perf_counter() - setup_start
-            frame_verts, eval_seconds = [], []
-            for t in times:
-                repeats = []
-                for _ in range(TIMING_REPEATS):
-                    start = time_module.perf_counter()
-                    value = evaluate(t)
-                    repeats.append(time_module.perf_counter() - start)
-                eval_seconds.append(float(np.median(repeats)))
-                frame_verts.append(value)
-            images = []
-            for index, verts in enumerate(frame_verts):
-                if np.array_equal(verts, exact_verts[index]):
-                    images.append(reference_images[index])
-                    bar.update(1)
-                else:
-                    images.append(render(verts))
+            frame_verts, eval_seconds = timed_evaluations(times, evaluate)
+            images = method_frame_images(frame_verts, exact_verts, reference_images, render, bar)
             method_images[name] = images
-            frames = []
             setup_share = setup_seconds / max(len(interpolated), 1)
-            for index in interpolated:
-                max_error, rms_error = vertex_errors(frame_verts[index], exact_verts[index])
-                frame_mse = mse(images[index], reference_images[index])
-                frames.append({"index": int(index), "t": float(times[index]), "mse": frame_mse,
-                               "psnr": psnr_from_mse(frame_mse, 255.0),
-                               "ssim": float(ssim(images[index], reference_images[index])),
-                               "max_vertex_error": max_error, "rms_vertex_error": rms_error,
-                               "wheel_radius_change_pct": float("nan"),  # no wheels in a general model
-                               "interp_seconds": eval_seconds[index] + setup_share})
+            frames = [frame_record(index, times[index], images[index], reference_images[index], frame_verts[index],
+                                   exact_verts[index], float("nan"),  # no wheels in a general model
+                                   eval_seconds[index] + setup_share)
+                      for index in interpolated]
             jumps = {}
             if name != "pose" and len(kept) > 2:
                 jumps = {"velocity_jump": 0.0, "acceleration_jump": 0.0}

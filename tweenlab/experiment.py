@@ -241,7 +241,6 @@ def student_description(name: str) -> str:
 def run_experiment(settings: ExperimentSettings, progress: bool = True) -> ExperimentResult:
     """Run the experiment (nothing is written; see ``write_outputs``)."""
     import interp
-    from imaging import mse, psnr_from_mse, ssim
     from raster.camera import parse_camera
     from raster.render import Renderer
     from tqdm import tqdm
@@ -308,45 +307,21 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
             setup_start = time_module.perf_counter()
             track = interp.Track(key_times, key_values, method=method, ends=ends, phantoms=phantoms)
             setup_seconds = time_module.perf_counter() - setup_start
-            frame_verts, eval_seconds = [], []
-            for t in times:
-                # The median of a few evaluations: one alone is too short to time on a busy machine.
-                repeats = []
-                for _ in range(TIMING_REPEATS):
-                    eval_start = time_module.perf_counter()
-                    value = np.asarray(track(np.array([t])))[0]
-                    if name == "pose":
-                        value = pose_mesh(mesh, Pose.from_parameters(value, motion.part_names))
-                    repeats.append(time_module.perf_counter() - eval_start)
-                eval_seconds.append(float(np.median(repeats)))
-                frame_verts.append(value)
-            images = []
-            for index, verts in enumerate(frame_verts):
-                if np.array_equal(verts, exact_verts[index]):
-                    images.append(reference_images[index])  # the same vertices render the same image
-                    bar.update(1)
-                else:
-                    images.append(render(verts))
+
+            def evaluate(t, track=track, name=name):
+                value = np.asarray(track(np.array([t])))[0]
+                if name == "pose":
+                    value = pose_mesh(mesh, Pose.from_parameters(value, motion.part_names))
+                return value
+            frame_verts, eval_seconds = timed_evaluations(times, evaluate)
+            images = method_frame_images(frame_verts, exact_verts, reference_images, render, bar)
             method_images[name] = images
-            frames = []
             setup_share = setup_seconds / max(len(interpolated), 1)
-            for index in interpolated:
-                max_error, rms_error = vertex_errors(frame_verts[index], exact_verts[index])
-                frame_mse = mse(images[index], reference_images[index])
-                frames.append({
-                    "index": int(index),
-                    "t": float(times[index]),
-                    "mse": frame_mse,
-                    "psnr": psnr_from_mse(frame_mse, 255.0),  # 8-bit frames
-                    "ssim": float(ssim(images[index], reference_images[index])),
-                    "max_vertex_error": max_error,
-                    "rms_vertex_error": rms_error,
-                    "wheel_radius_change_pct": wheel_radius_change_pct(frame_verts[index], exact_verts[index], mesh,
-                                                                       motion.wheels),
-                    # The evaluation of this frame plus its share of building the track (a global solve
-                    # for bspline-interp and natural, nothing much for the local methods).
-                    "interp_seconds": eval_seconds[index] + setup_share,
-                })
+            frames = [frame_record(index, times[index], images[index], reference_images[index], frame_verts[index],
+                                   exact_verts[index],
+                                   wheel_radius_change_pct(frame_verts[index], exact_verts[index], mesh, motion.wheels),
+                                   eval_seconds[index] + setup_share)
+                      for index in interpolated]
             jumps = derivative_jumps(track, mesh, motion, name, key_times)
             description = METHOD_DESCRIPTIONS.get(name) or student_description(name)
             if name == "pose":
@@ -365,6 +340,56 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
     )
     result.elapsed_seconds = time_module.perf_counter() - started
     return result
+
+
+def timed_evaluations(times: np.ndarray, evaluate) -> tuple[list[np.ndarray], list[float]]:
+    """``evaluate(t)`` at each time, and its cost: the median seconds of ``TIMING_REPEATS`` calls (one alone is too
+    short to time on a busy machine). Returns (values, seconds), one of each per time."""
+    values, seconds = [], []
+    for t in times:
+        repeats = []
+        for _ in range(TIMING_REPEATS):
+            start = time_module.perf_counter()
+            value = evaluate(t)
+            repeats.append(time_module.perf_counter() - start)
+        seconds.append(float(np.median(repeats)))
+        values.append(value)
+    return values, seconds
+
+
+def method_frame_images(frame_verts, exact_verts, reference_images, render, bar) -> list[np.ndarray]:
+    """A method's frames as images: ``render`` of its vertices, or the reference image (and a tick of ``bar``) where
+    they equal the exact vertices, since the same vertices render the same image."""
+    images = []
+    for index, verts in enumerate(frame_verts):
+        if np.array_equal(verts, exact_verts[index]):
+            images.append(reference_images[index])
+            bar.update(1)
+        else:
+            images.append(render(verts))
+    return images
+
+
+def frame_record(index: int, t: float, image: np.ndarray, reference: np.ndarray, verts_world: np.ndarray,
+                 exact_world: np.ndarray, wheel_change_pct: float, interp_seconds: float) -> dict:
+    """One in-between frame's row of results: image errors against the reference (MSE, PSNR of 8-bit frames, SSIM),
+    vertex errors against the exact pose, the wheel-radius change, and ``interp_seconds`` (the evaluation of this frame
+    plus its share of building the track: a global solve for bspline-interp and natural, little for local methods)."""
+    from imaging import mse, psnr_from_mse, ssim
+
+    max_error, rms_error = vertex_errors(verts_world, exact_world)
+    frame_mse = mse(image, reference)
+    return {
+        "index": int(index),
+        "t": float(t),
+        "mse": frame_mse,
+        "psnr": psnr_from_mse(frame_mse, 255.0),
+        "ssim": float(ssim(image, reference)),
+        "max_vertex_error": max_error,
+        "rms_vertex_error": rms_error,
+        "wheel_radius_change_pct": wheel_change_pct,
+        "interp_seconds": interp_seconds,
+    }
 
 
 def held_bytes_limit() -> int:
@@ -486,26 +511,6 @@ def wheel_crop_box(verts_world: np.ndarray, mesh, camera, width: int, height: in
 # --------------------------------------------------------------------------- results as data
 
 
-def _json_number(value):
-    """JSON has no infinity: write it as the string "inf" (and "-inf"); NaN as null."""
-    if isinstance(value, float):
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        if math.isnan(value):
-            return None
-    return value
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {key: _jsonable(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(item) for item in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    return _json_number(value)
-
-
 def ranking(values: dict[str, float], higher_is_better: bool = True) -> list[str]:
     """Method names from best to worst."""
     return sorted(values, key=lambda name: -values[name] if higher_is_better else values[name])
@@ -571,7 +576,9 @@ def results_document(result: ExperimentResult) -> dict:
     if result.is_wheel_study:  # the seed's figures only beside the seed's study
         document["seed"] = {"psnr": {name: list(values) for name, values in SEED_PSNR.items()}, "mean_psnr": SEED_MEAN_PSNR}
         document["comparison"] = seed_comparison(result)
-    return _jsonable(document)
+    from .html.page import json_safe  # JSON has no infinity: "inf"/"-inf"; NaN as null
+
+    return json_safe(document)
 
 
 # --------------------------------------------------------------------------- tables

@@ -233,12 +233,12 @@ def _run_and_store(run: SweepRun, runs_dir: str) -> str:
     """Worker task: run and write ``runs/RUN.json`` atomically (so an interrupted sweep keeps it)."""
     from imaging import atomic_output
 
-    from .experiment import _jsonable
+    from .html.page import json_safe
 
     rows = run_rows(run)
     target = Path(runs_dir) / f"{run.run}.json"
     with atomic_output(target) as temporary:  # infinite PSNR (an exact method) as "inf", NaN as null
-        temporary.write_text(json.dumps(_jsonable(rows), default=_json_value, allow_nan=False))
+        temporary.write_text(json.dumps(json_safe(rows), default=_json_value, allow_nan=False))
     return run.run
 
 
@@ -312,9 +312,9 @@ def write_tables(rows: list[dict], out_dir: Path) -> dict:
     with atomic_output(paths["csv"]) as temporary:
         temporary.write_text(buffer.getvalue())
     with atomic_output(paths["json"]) as temporary:
-        from .experiment import _jsonable
+        from .html.page import json_safe
 
-        temporary.write_text(json.dumps(_jsonable(rows), indent=1, allow_nan=False))
+        temporary.write_text(json.dumps(json_safe(rows), indent=1, allow_nan=False))
     try:
         import matplotlib
 
