@@ -15,12 +15,11 @@ The document is embedded unchanged (``#results``); the divider's choices
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 from .page import (PAGE_NAME, HtmlReportError, ImageSources, as_number, document, esc, fmt, inline_markdown, json_safe,
-                   sort_key, table, write_page)
+                   read_results, sort_key, table, write_page)
 
 #: A method's pictures in ``crops[].methods[]`` the divider can show: (results.json field, name, what it shows).
 VIEWS = (("crop", "picture", "the method's upscale"),
@@ -65,12 +64,7 @@ def load_results(out_dir: Path, results=None) -> dict:
 
     path = Path(out_dir) / "results.json"
     if results is None:
-        try:
-            results = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise HtmlReportError(f"{path}: not found; the page is built from it") from None
-        except json.JSONDecodeError as error:
-            raise HtmlReportError(f"{path}: not JSON ({error})") from None
+        results = read_results(path)
     schema = results.get("schema") if isinstance(results, dict) else None
     if schema != RESULTS_SCHEMA:
         raise HtmlReportError(f"{path}: schema {schema!r}, expected {RESULTS_SCHEMA!r} (compare-upscale's results.json)")

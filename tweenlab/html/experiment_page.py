@@ -11,11 +11,10 @@ experiment's sheet, so no extra images are written.
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
-from .page import (PAGE_NAME, HtmlReportError, ImageSources, as_number, document, esc, fmt, inline_markdown, sort_key,
-                   table, write_page)
+from .page import (PAGE_NAME, HtmlReportError, ImageSources, as_number, document, esc, fmt, inline_markdown,
+                   read_results, sort_key, table, write_page)
 from .svg import Series, line_chart
 
 #: Settings that must equal the defaults (the seed's set-up) for the seed's per-frame figures to be drawn beside ours.
@@ -31,12 +30,7 @@ MEAN_COLUMNS = (("psnr", "PSNR dB (mean)", 2), ("ssim", "SSIM", 4), ("mse", "MSE
 def load_results(out_dir: Path) -> dict:
     """``out_dir/results.json``, with a one-line error naming the file when it is missing or not the experiment's."""
     path = Path(out_dir) / "results.json"
-    try:
-        results = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise HtmlReportError(f"{path}: not found; the page is built from it") from None
-    except json.JSONDecodeError as error:
-        raise HtmlReportError(f"{path}: not JSON ({error})") from None
+    results = read_results(path)
     for name in ("settings", "methods"):
         if not isinstance(results, dict) or name not in results:
             raise HtmlReportError(f"{path}: no {name!r} field; is it an experiment's results.json?")

@@ -26,6 +26,17 @@ class HtmlReportError(ValueError):
     """A page that cannot be built: the message names the file or the field."""
 
 
+def read_results(path: Path):
+    """The JSON document a page is built from, or an ``HtmlReportError`` naming ``path`` when it is missing or not
+    JSON (its schema is the caller's to check)."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise HtmlReportError(f"{path}: not found; the page is built from it") from None
+    except json.JSONDecodeError as error:
+        raise HtmlReportError(f"{path}: not JSON ({error})") from None
+
+
 def esc(value) -> str:
     """Text as HTML (quotes escaped too, so it fits in attributes)."""
     return html.escape(str(value), quote=True)
