@@ -24,13 +24,11 @@ import numpy as np
 
 from .experiment import ExperimentResult, ranking, table_markdown
 from .explain import key_frame_psnr
+from .report import _db
+from .report import key_frame_lines as report_key_frame_lines
 
 #: Two mean PSNRs closer than this (dB) are called a tie: frame-to-frame rounding moves PSNR by about this much.
 TIE_DB = 0.1
-
-
-def _db(value: float) -> str:
-    return "infinite" if math.isinf(value) else f"{value:.2f} dB"
 
 
 def _lead(best: float, next_: float) -> str:
@@ -134,14 +132,9 @@ def reading(result: ExperimentResult) -> list[str]:
 
 
 def key_frame_lines(result: ExperimentResult) -> list[str]:
-    scores = key_frame_psnr(result)
-    keys = [int(index) for index in np.flatnonzero(result.is_key)]
-    lines = ["PSNR (dB) of the kept key frames, which the table above leaves out.", "",
-             "| method | " + " | ".join(f"t = {result.times[k]:.4g}" for k in keys) + " |",
-             "|---|" + "---|" * len(keys)]
-    for name, values in scores.items():
-        lines.append(f"| {name} | " + " | ".join(_db(value) for value in values) + " |")
-    return lines + [""]
+    """The kept key frames' PSNR table (``report.key_frame_lines`` with this report's words)."""
+    return report_key_frame_lines(result, "PSNR (dB) of the kept key frames, which the table above leaves out.",
+                                  "t = {t:.4g}")
 
 
 def write_report(result: ExperimentResult, out_dir: str | Path) -> Path:

@@ -169,13 +169,18 @@ def reading(result: ExperimentResult) -> list[str]:
     return paragraphs
 
 
-def key_frame_lines(result: ExperimentResult) -> list[str]:
+#: The key-frame table's opening sentence and column header (``k`` the frame index, ``t`` its time) for the wheel study.
+KEY_FRAME_INTRO = ("PSNR (dB) of the key frames, which the table above leaves out: a method that passes through its keys "
+                   "scores infinite there; the approximating B-spline does not.")
+KEY_FRAME_COLUMN = "key frame {k} (t = {t:.3g})"
+
+
+def key_frame_lines(result: ExperimentResult, intro: str = KEY_FRAME_INTRO, column: str = KEY_FRAME_COLUMN) -> list[str]:
     """A table of each method's key frames scored against the reference (the seed scored only in-betweens)."""
     scores = key_frame_psnr(result)
     keys = [int(index) for index in result.is_key.nonzero()[0]]
-    lines = ["PSNR (dB) of the key frames, which the table above leaves out: a method that passes through its keys "
-             "scores infinite there; the approximating B-spline does not.", "",
-             "| method | " + " | ".join(f"key frame {k} (t = {result.times[k]:.3g})" for k in keys) + " |",
+    lines = [intro, "",
+             "| method | " + " | ".join(column.format(k=k, t=result.times[k]) for k in keys) + " |",
              "|---|" + "---|" * len(keys)]
     for name, values in scores.items():
         lines.append(f"| {name} | " + " | ".join(_db(value) for value in values) + " |")
