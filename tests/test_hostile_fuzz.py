@@ -14,7 +14,7 @@ from PIL import Image
 
 import interp
 from raster.camera import COORDINATE_LIMIT, Camera, CameraError
-from raster.loaders import ModelWarning, reference_roots, resolve_reference
+from raster.loaders import ModelWarning, load_model, reference_roots, resolve_reference
 from raster.mesh import ModelFormatError
 from raster.obj import load_obj
 from tweenlab.sequence import MAX_FRAMES, SequenceError, schedule
@@ -50,6 +50,24 @@ def inside(path: Path, roots: list[str]) -> bool:
     return any(os.path.commonpath([real, root]) == root for root in roots)
 
 
+def assert_opens_stay_inside(path: Path, load, monkeypatch) -> None:
+    """``load(path)`` under a spy on ``os.open`` (UserWarnings silenced, a ``ModelFormatError`` accepted): every file
+    it opened lies inside the folders ``path`` may reference."""
+    opened = []
+    real_open = os.open
+    monkeypatch.setattr(os, "open", lambda name, *a, **k: (opened.append(os.fspath(name)), real_open(name, *a, **k))[1])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            load(path)
+    except ModelFormatError:
+        pass
+    finally:
+        monkeypatch.undo()
+    roots = reference_roots(path)
+    assert all(inside(Path(name), roots) for name in opened), opened
+
+
 @settings(max_examples=200, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(name=NAMES, use_assets=st.booleans())
 def test_a_reference_resolves_inside_the_allowed_folders_or_not_at_all(sandbox, name, use_assets, monkeypatch):
@@ -75,19 +93,7 @@ def test_obj_statements_naming_files_never_escape(sandbox, statements, monkeypat
     path = sandbox / "fuzz.obj"
     body = "".join(f"{keyword} {name.replace(chr(10), ' ').replace(chr(0), ' ')}\n" for keyword, name in statements)
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n" + body + "f 1 2 3\n", encoding="utf-8")
-    opened = []
-    real_open = os.open
-    monkeypatch.setattr(os, "open", lambda name, *a, **k: (opened.append(os.fspath(name)), real_open(name, *a, **k))[1])
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            load_obj(path)
-    except ModelFormatError:
-        pass
-    finally:
-        monkeypatch.undo()
-    roots = reference_roots(path)
-    assert all(inside(Path(name), roots) for name in opened), opened
+    assert_opens_stay_inside(path, load_obj, monkeypatch)
 
 
 MAGNITUDES = st.sampled_from([0.0, 1e-320, 1e-300, 1e-10, 1.0, 1e10, 1e150, 1e300, 1e307, 1e308, 1.7e308])
@@ -168,21 +174,9 @@ def test_gltf_uris_never_escape_the_folder(sandbox, jeep_gltf, name, as_image, q
         tree["buffers"][0]["uri"] = uri
     path = sandbox / "fuzz.gltf"
     path.write_text(json.dumps(tree))
-    opened = []
-    real_open = os.open
-    monkeypatch.setattr(os, "open", lambda name, *a, **k: (opened.append(os.fspath(name)), real_open(name, *a, **k))[1])
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            from raster.loaders import load_model
+    import raster.gltf_scene  # noqa: F401 - imported before the spy (numba's cache check opens raster/__pycache__)
 
-            load_model(path)
-    except ModelFormatError:
-        pass
-    finally:
-        monkeypatch.undo()
-    roots = reference_roots(path)
-    assert all(inside(Path(name), roots) for name in opened), opened
+    assert_opens_stay_inside(path, load_model, monkeypatch)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
