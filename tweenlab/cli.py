@@ -75,7 +75,7 @@ def _main(argv: list[str] | None) -> int:
         with warnings.catch_warnings():
             # A warning is for the user: one plain line naming the command, not our source line.
             warnings.showwarning = lambda message, category, *_, **__: print(
-                f"tweenlab {args.command}: warning: {message}", file=sys.stderr)
+                f"tweenlab {args.command}: warning: {one_line(message)}", file=sys.stderr)
             return int(args.run(args) or 0)
     except (ValueError, OSError) as error:
         print(f"tweenlab {args.command}: error: {one_line(error)}", file=sys.stderr)
