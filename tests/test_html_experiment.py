@@ -234,10 +234,13 @@ def test_flicker_swaps_reference_and_method(run, browser):
     over = '#scrubber .tile[data-method="linear"] img.over'
     assert page.get_attribute(over, "src") == method_src
     page.check("#flicker")
-    page.wait_for_function(f"document.querySelector('{over}').getAttribute('src') === '{reference_src}'", timeout=3000)
-    assert "in place of linear" in page.get_attribute(over, "alt")
-    assert page.get_attribute('#scrubber .tile[data-method="linear"]', "data-showing") == "reference"
-    page.wait_for_function(f"document.querySelector('{over}').getAttribute('src') === '{method_src}'", timeout=3000)
+    # src, alt and the tile's state checked in one evaluation: the flicker may turn back at any moment
+    # (every 0.5 s), and a loaded machine may delay the timer, hence the generous timeouts
+    page.wait_for_function(
+        f"(() => {{ const img = document.querySelector('{over}'); "
+        f"return img.getAttribute('src') === '{reference_src}' && img.alt.includes('in place of linear') && "
+        f"img.closest('.tile').dataset.showing === 'reference'; }})()", timeout=15000)
+    page.wait_for_function(f"document.querySelector('{over}').getAttribute('src') === '{method_src}'", timeout=15000)
     page.uncheck("#flicker")
     page.wait_for_timeout(700)
     assert page.get_attribute(over, "src") == method_src

@@ -104,7 +104,8 @@ def test_player_steps_plays_and_pauses(run, browser):
     page.fill("#fps", "30")
     page.click("#play")
     assert page.get_attribute("#play", "aria-pressed") == "true"
-    page.wait_for_function("document.getElementById('screen').getAttribute('src') !== 'frame_0003.png'", timeout=3000)
+    # generous: a loaded machine may hold the first timer tick back (30 fps asks for one in 33 ms)
+    page.wait_for_function("document.getElementById('screen').getAttribute('src') !== 'frame_0003.png'", timeout=15000)
     page.click("#play")
     assert page.get_attribute("#play", "aria-pressed") == "false"
     paused = page.get_attribute("#screen", "src")

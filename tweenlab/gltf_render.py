@@ -178,6 +178,10 @@ def _render(source: Path, document: dict, args) -> int:
                 if index not in kept]
         workers = default_workers() if args.jobs is None else args.jobs
         description = f"render {animation.name}"
+        if jobs:  # every check has passed: now say that numba will compile, if it will
+            from .commands import compile_notice
+
+            compile_notice()
         if scheduler is not None:
             from .distributed import render_frames_dask
 

@@ -21,7 +21,7 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -403,7 +403,8 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
                     ends: str = "extrapolate", inbetweens: int | None = None, fps: float | None = None,
                     resume: bool = False, force: bool = False, workers: int | None = None,
                     animation: str = "gif", progress: bool = True, scheduler: str | None = None,
-                    asset_paths: Sequence = (), max_frames: int = MAX_FRAMES) -> SequenceResult:
+                    asset_paths: Sequence = (), max_frames: int = MAX_FRAMES,
+                    announce: Callable[[], object] | None = None) -> SequenceResult:
     """Render a ``SequenceSpec`` to ``out_dir/frame_NNNN.png`` and ``out_dir/animation.gif`` (or ``.apng``).
 
     Everything that can fail on bad input (the model, its parts, the method, the
@@ -411,7 +412,9 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
     first (``tweenlab.outputs``: a lock, a manifest of the settings); ``resume`` keeps only
     frames that decode at the right size, and only when the settings equal the manifest's.
     ``scheduler`` (``local`` or ``tcp://HOST:PORT``) renders on a Dask cluster
-    (``tweenlab.distributed``) instead of the local worker processes.
+    (``tweenlab.distributed``) instead of the local worker processes.  ``announce`` is called
+    once every check has passed, just before the first frame is rendered (the command line's
+    cold-compile notice), and not at all when every frame is kept.
     """
     import interp
 
@@ -458,6 +461,8 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
                 continue
             jobs.append((index, animation_inputs.verts_world(float(time)), animation_inputs.view(index, float(time)), path))
         worker_count = default_workers() if workers is None else workers
+        if jobs and announce is not None:
+            announce()
         if scheduler is not None:
             from .distributed import render_frames_dask
 

@@ -68,7 +68,6 @@ def run(args) -> int:
         require_distributed()
     from . import compile_notice
 
-    compile_notice()
     result = render_sequence(
         spec, args.out,
         method=args.method or spec.method or "catmull-rom",
@@ -77,6 +76,7 @@ def run(args) -> int:
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
         workers=args.jobs, animation=args.animation, progress=not args.quiet, scheduler=args.scheduler,
         asset_paths=tuple(args.asset_path), max_frames=MAX_FRAMES if args.max_frames is None else args.max_frames,
+        announce=compile_notice,  # after every check: a refused command prints its one line only
     )
     if args.html or args.html_inline:
         from ..html import write_render_page
