@@ -22,7 +22,10 @@ from .rotations import (
     to_matrix,
 )
 from .speed import ArcLength, SpeedError, ease_in_out, ease_times
-from .tracks import ENDS, METHODS, Track, TrackError, inbetween_times, solve_tridiagonal, spline_slopes
+from .checks import TrackError
+from .schedule import inbetween_times
+from .splines import solve_tridiagonal, spline_slopes
+from .tracks import ENDS, METHODS, Track
 
 __all__ = [
     "KERNEL_NAMES",

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tracks import TrackError, _check_finite, _check_times, _first_index, _interval_index
+from .checks import TrackError, _check_finite, _check_times, _first_index, _interval_index
 
 
 class QuaternionError(TrackError):

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tracks import Track, TrackError, _check_finite, _interval_index
+from .checks import TrackError, _check_finite, _interval_index
+from .tracks import Track
 
 
 class SpeedError(TrackError):

@@ -64,6 +64,27 @@ import numpy as np
 from .kernels import BASIS_FRACTIONS, Kernel, fit_power_basis, kernel as _kernel, registered_kernel
 from .hermite import check_tangents, interval_tangents
 from .prefilter import bspline_coefficients
+from .checks import (  # noqa: F401  (re-exported: rotations, speed and older imports use interp.tracks)
+    _OVERFLOW_HEADROOM,
+    TrackError,
+    _check_finite,
+    _check_key_param,
+    _check_overflow,
+    _check_point,
+    _check_times,
+    _check_track_kernel,
+    _check_values,
+    _first_index,
+    _interval_index,
+)
+from .schedule import MAX_INBETWEEN_FRAMES, inbetween_times  # noqa: F401  (re-exported)
+from .splines import (  # noqa: F401  (re-exported)
+    _bspline_basis_functions,
+    natural_bspline_coefficients,
+    solve_tridiagonal,
+    spline_slopes,
+)
+from .tangents import _SPACE_ALPHA, _three_point_tangents, catmull_rom_tangents  # noqa: F401  (re-exported)
 
 METHODS = (
     "step",
@@ -80,8 +101,6 @@ METHODS = (
 )
 ENDS = ("extrapolate", "repeat", "explicit", "periodic")
 
-#: Space exponent alpha of the Catmull-Rom parameter intervals |P_{i+1} - P_i|^alpha.
-_SPACE_ALPHA = {"catmull-rom-centripetal": 0.5, "catmull-rom-chordal": 1.0}
 _STEP_BASIS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0] * 4, [0.0] * 4, [0.0] * 4])
 HERMITE_BASIS = np.array(
     [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-3.0, -2.0, 3.0, -1.0], [2.0, 1.0, -2.0, 1.0]]
@@ -91,314 +110,6 @@ LINEAR_BASIS = np.array([[1.0, 0.0, 0.0, 0.0], [-1.0, 1.0, 0.0, 0.0], [0.0] * 4,
 #: Relative spread of interval lengths below which the times count as uniform (the kernel path).
 UNIFORM_TOLERANCE = 1e-9
 
-
-class TrackError(ValueError):
-    """Bad input to a track: the message names the argument and the offending index or value."""
-
-
-# ----------------------------------------------------------------------------- input checks
-
-
-def _check_times(times) -> np.ndarray:
-    times = np.asarray(times, dtype=np.float64)
-    if times.ndim != 1:
-        raise TrackError(f"times must be 1-D, got shape {times.shape}")
-    bad = np.flatnonzero(~np.isfinite(times))
-    if bad.size:
-        raise TrackError(f"times[{bad[0]}] = {times[bad[0]]} is not finite")
-    with np.errstate(all="ignore"):
-        steps = np.diff(times)
-        reciprocal = 1.0 / steps
-    bad = np.flatnonzero(steps <= 0)
-    if bad.size:
-        k = bad[0] + 1
-        raise TrackError(f"times must be strictly increasing: times[{k}] = {times[k]} <= times[{k - 1}] = {times[k - 1]}")
-    bad = np.flatnonzero(~np.isfinite(steps) | ~np.isfinite(reciprocal))
-    if bad.size:
-        k = bad[0] + 1
-        raise TrackError(f"times[{k}] - times[{k - 1}] = {steps[bad[0]]}: the spacing (or its reciprocal) overflows "
-                         "float64; keep spacings between about 1e-300 and 1e300")
-    if steps.size:
-        with np.errstate(all="ignore"):
-            # phantom keys and B-spline knots sit up to three intervals beyond the ends
-            reach = float(np.abs(times).max()) + _OVERFLOW_HEADROOM * float(steps.max())
-        if not np.isfinite(reach):
-            raise TrackError(f"times reach {float(np.abs(times).max()):g} with intervals up to {float(steps.max()):g}: "
-                             "the knots beyond the ends overflow float64; scale the times")
-    return times
-
-
-#: Headroom for the cubic evaluation: tangents are sums of a few divided differences times a step,
-#: and the Hermite/basis weights are at most a few units, so 16 x a difference must stay finite.
-_OVERFLOW_HEADROOM = 16.0
-
-
-def _check_overflow(times: np.ndarray, values: np.ndarray) -> None:
-    """Refuse keys whose differences (or divided differences) overflow float64, naming the first.
-
-    Finite keys are not enough: ``values = [0, 1e308]`` has a difference of 1e308 that a tangent
-    doubles to infinity, and a spacing of 1e-320 turns any difference into an infinite slope.
-    """
-    if values.shape[0] < 2:
-        return
-    with np.errstate(all="ignore"):
-        too_large = ~np.isfinite(_OVERFLOW_HEADROOM * values)
-    if too_large.any():
-        index, where = _first_index(too_large)
-        raise TrackError(f"values{where} = {values[index]:g}: too large, the phantom end keys (2 v0 - v1) and the "
-                         f"tangents overflow float64; keep |values| below {np.finfo(np.float64).max / _OVERFLOW_HEADROOM:.3g}")
-    with np.errstate(all="ignore"):
-        differences = np.diff(values, axis=0).reshape(values.shape[0] - 1, -1)
-        span = times[-1] - times[0]
-        slopes = differences / np.diff(times)[:, None]
-        bad_difference = ~np.isfinite(_OVERFLOW_HEADROOM * differences)
-        bad_slope = ~np.isfinite(_OVERFLOW_HEADROOM * slopes * span)
-    for bad, what in ((bad_difference, "the difference"), (bad_slope, "the divided difference (difference / spacing)")):
-        if bad.any():
-            k, column = (int(i) for i in np.argwhere(bad)[0])
-            where = f", component {column}" if differences.shape[1] > 1 else ""
-            raise TrackError(f"values[{k + 1}] - values[{k}]{where}: {what} overflows float64 "
-                             f"(difference {differences[k, column]:g} over spacing {times[k + 1] - times[k]:g}); "
-                             "scale the values or the times")
-
-
-def _first_index(mask: np.ndarray) -> tuple[tuple[int, ...], str]:
-    """The first True entry of a boolean array, as an index tuple and as text ``"[i, j]"`` (``""`` if 0-d)."""
-    index = tuple(int(i) for i in np.argwhere(mask)[0])
-    return index, f"[{', '.join(map(str, index))}]" if index else ""
-
-
-def _check_finite(name: str, array: np.ndarray) -> None:
-    finite = np.isfinite(array)
-    if not np.all(finite):
-        index, where = _first_index(~finite)
-        raise TrackError(f"{name}{where} = {array[index]} is not finite")
-
-
-def _interval_index(knots: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Index ``i`` with ``knots[i] <= x < knots[i+1]``, clipped to ``0 .. len(knots) - 2``.
-
-    The clip is what keeps every evaluation inside the arrays: the last knot and anything beyond it
-    belong to the last interval, anything before the first to the first, so ``i + 1`` is always valid.
-    """
-    return np.clip(np.searchsorted(knots, x, side="right") - 1, 0, knots.shape[0] - 2)
-
-
-def _check_values(values, key_count: int) -> np.ndarray:
-    try:
-        values = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise TrackError(f"values cannot be read as a float array: {error}") from None
-    if values.ndim == 0 or values.shape[0] != key_count:
-        raise TrackError(
-            f"values must have one entry per key along axis 0: times has {key_count} keys, values has shape {values.shape}"
-        )
-    _check_finite("values", values)
-    return values
-
-
-def _check_key_param(name: str, param, key_count: int) -> np.ndarray:
-    """A Kochanek-Bartels parameter: one number for every key, or one per key."""
-    array = np.asarray(param, dtype=np.float64)
-    if array.ndim == 0:
-        array = np.full(key_count, float(array))
-    if array.shape != (key_count,):
-        raise TrackError(f"{name} must be a number or one per key ({key_count}), got shape {array.shape}")
-    _check_finite(name, array)
-    return array
-
-
-def _check_point(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    array = np.asarray(value, dtype=np.float64)
-    try:
-        array = np.broadcast_to(array, shape).copy()
-    except ValueError:
-        raise TrackError(f"{name} must have the shape of one key {shape}, got {array.shape}") from None
-    _check_finite(name, array)
-    return array
-
-
-def _check_track_kernel(kern: Kernel) -> Kernel:
-    """A kernel a track can use directly: no prefilter, piecewise cubic of support <= 2, a partition of unity."""
-    if kern.has_prefilter:
-        raise TrackError(f"method: kernel {kern.name!r} needs a prefilter; use method='bspline-interp'")
-    try:
-        basis = kern.basis()
-    except ValueError:
-        raise TrackError(f"method: kernel {kern.name!r} is not a piecewise cubic of support <= 2") from None
-    probe = np.linspace(0.0, 1.0, 7, endpoint=False) + 1.0 / 14.0
-    powers = probe[:, None] ** np.arange(4)
-    if not np.allclose(powers @ basis, kern.tap_weights(probe), atol=1e-12):
-        raise TrackError(f"method: kernel {kern.name!r} is not a cubic polynomial between its knots")
-    if not np.allclose(kern.tap_weights(probe).sum(axis=1), 1.0, atol=1e-12):
-        raise TrackError(f"method: kernel {kern.name!r} does not reproduce constants")
-    return kern
-
-
-# ----------------------------------------------------------------------------- linear algebra
-
-
-def solve_tridiagonal(lower, diagonal, upper, rhs) -> np.ndarray:
-    """Solve ``lower[i] x[i-1] + diagonal[i] x[i] + upper[i] x[i+1] = rhs[i]`` (Thomas algorithm).
-
-    ``lower[0]`` and ``upper[-1]`` are ignored.  ``rhs`` has shape ``(N, ...)``; the
-    solve is vectorised over its trailing axes.  No pivoting: meant for the
-    diagonally dominant systems of cubic splines.  Cost: about 8 flops per
-    unknown and trailing element.
-    """
-    lower = np.asarray(lower, dtype=np.float64)
-    diagonal = np.asarray(diagonal, dtype=np.float64)
-    upper = np.asarray(upper, dtype=np.float64)
-    rhs = np.asarray(rhs, dtype=np.float64)
-    count = diagonal.shape[0]
-    scaled_upper = np.empty(count)
-    scaled_rhs = np.empty_like(rhs)
-    scaled_upper[0] = upper[0] / diagonal[0] if count > 1 else 0.0
-    scaled_rhs[0] = rhs[0] / diagonal[0]
-    for i in range(1, count):
-        pivot = diagonal[i] - lower[i] * scaled_upper[i - 1]
-        scaled_upper[i] = upper[i] / pivot if i < count - 1 else 0.0
-        scaled_rhs[i] = (rhs[i] - lower[i] * scaled_rhs[i - 1]) / pivot
-    solution = np.empty_like(rhs)
-    solution[-1] = scaled_rhs[-1]
-    for i in range(count - 2, -1, -1):
-        solution[i] = scaled_rhs[i] - scaled_upper[i] * solution[i + 1]
-    return solution
-
-
-def spline_slopes(times, values, start="natural", end="natural") -> np.ndarray:
-    """Slopes ``m_i = Q'(t_i)`` of the C2 cubic spline through ``(times, values)``.
-
-    Interior rows (continuity of the second derivative at key ``i``)::
-
-        h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i s_{i-1} + h_{i-1} s_i)
-
-    with ``s_i = (Q_{i+1} - Q_i) / h_i``.  End rows: ``"natural"`` (``Q'' = 0``):
-    ``2 m_0 + m_1 = 3 s_0``; a given array: that slope (clamped).  ``start =
-    end = "periodic"`` closes the loop (``values[-1] == values[0]``) and is
-    solved densely, O(K^3); the other cases are tridiagonal, O(K).
-    """
-    times = np.asarray(times, dtype=np.float64)
-    values = np.asarray(values, dtype=np.float64)
-    count = times.shape[0]
-    steps = np.diff(times)
-    shape = (-1,) + (1,) * (values.ndim - 1)
-    secants = np.diff(values, axis=0) / steps.reshape(shape)
-    if isinstance(start, str) and start == "periodic":
-        unknowns = count - 1  # m_{K-1} = m_0
-        matrix = np.zeros((unknowns, unknowns))
-        rhs = np.empty((unknowns,) + values.shape[1:])
-        for i in range(unknowns):
-            before, after = (i - 1) % unknowns, i
-            h_before, h_after = steps[before], steps[after]
-            matrix[i, (i - 1) % unknowns] += h_after
-            matrix[i, i] += 2.0 * (h_before + h_after)
-            matrix[i, (i + 1) % unknowns] += h_before
-            rhs[i] = 3.0 * (h_after * secants[before] + h_before * secants[after])
-        flat = np.linalg.solve(matrix, rhs.reshape(unknowns, -1))
-        slopes = flat.reshape(rhs.shape)
-        return np.concatenate([slopes, slopes[:1]], axis=0)
-    lower = np.zeros(count)
-    diagonal = np.zeros(count)
-    upper = np.zeros(count)
-    rhs = np.empty_like(values)
-    lower[1:-1] = steps[1:]
-    diagonal[1:-1] = 2.0 * (steps[:-1] + steps[1:])
-    upper[1:-1] = steps[:-1]
-    rhs[1:-1] = 3.0 * (steps[1:].reshape(shape) * secants[:-1] + steps[:-1].reshape(shape) * secants[1:])
-    if isinstance(start, str):
-        diagonal[0], upper[0], rhs[0] = 2.0, 1.0, 3.0 * secants[0]
-    else:
-        diagonal[0], upper[0], rhs[0] = 1.0, 0.0, start
-    if isinstance(end, str):
-        lower[-1], diagonal[-1], rhs[-1] = 1.0, 2.0, 3.0 * secants[-1]
-    else:
-        lower[-1], diagonal[-1], rhs[-1] = 0.0, 1.0, end
-    return solve_tridiagonal(lower, diagonal, upper, rhs)
-
-
-def natural_bspline_coefficients(samples) -> np.ndarray:
-    """Uniform cubic B-spline coefficients ``c_{-1} .. c_N`` of the natural spline through ``samples``.
-
-    ``(c_{k-1} + 4 c_k + c_{k+1}) / 6 = f_k`` for every sample, plus ``Q'' = 0`` at
-    both ends, i.e. ``c_{-1} - 2 c_0 + c_1 = 0``, which with the first row gives
-    ``c_0 = f_0`` (and likewise at the end).  Returns ``N + 2`` rows.  O(N).
-    """
-    samples = np.asarray(samples, dtype=np.float64)
-    count = samples.shape[0]
-    coefficients = np.empty((count + 2,) + samples.shape[1:])
-    inner = coefficients[1:-1]
-    inner[0], inner[-1] = samples[0], samples[-1]
-    if count > 2:
-        rhs = 6.0 * samples[1:-1].copy()
-        rhs[0] -= samples[0]
-        rhs[-1] -= samples[-1]
-        size = count - 2
-        inner[1:-1] = solve_tridiagonal(np.ones(size), np.full(size, 4.0), np.ones(size), rhs)
-    coefficients[0] = 2.0 * inner[0] - inner[1]
-    coefficients[-1] = 2.0 * inner[-1] - inner[-2]
-    return coefficients
-
-
-def _bspline_basis_functions(knots: np.ndarray, span: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """The four cubic B-spline basis functions that are nonzero on ``[knots[span], knots[span+1]]``.
-
-    Cox-de Boor's triangular recursion (de Boor 1978), vectorised over the
-    points ``t``; column ``r`` is the basis function starting at knot ``span-3+r``.
-    """
-    count = t.shape[0]
-    basis = np.zeros((count, 4))
-    basis[:, 0] = 1.0
-    left = np.zeros((count, 4))
-    right = np.zeros((count, 4))
-    for degree in range(1, 4):
-        left[:, degree] = t - knots[span + 1 - degree]
-        right[:, degree] = knots[span + degree] - t
-        saved = np.zeros(count)
-        for r in range(degree):
-            temp = basis[:, r] / (right[:, r + 1] + left[:, degree - r])
-            basis[:, r] = saved + right[:, r + 1] * temp
-            saved = left[:, degree - r] * temp
-        basis[:, degree] = saved
-    return basis
-
-
-# ----------------------------------------------------------------------------- tangent rules
-
-
-def _three_point_tangents(secants, lengths, tension, continuity, bias):
-    """Outgoing and incoming tangents at every key from the secants on either side.
-
-    ``secants[j]`` is the slope of extended interval ``j`` (``j = 0`` is the
-    phantom interval before key 0) and ``lengths[j]`` its length (broadcastable).
-    At key ``i`` with ``a = L_i / (L_{i-1} + L_i)`` and ``b = L_{i-1} / (L_{i-1} + L_i)``::
-
-        m+_i = (1 - T) [(1 + B)(1 + C) a s_{i-1} + (1 - B)(1 - C) b s_i]
-        m-_i = (1 - T) [(1 + B)(1 - C) a s_{i-1} + (1 - B)(1 + C) b s_i]
-
-    For uniform intervals ``a = b = 1/2`` and these are Kochanek-Bartels'
-    tangents; with ``T = C = B = 0`` they are the slope of the parabola through
-    the three keys (exact for quadratics in time; on uniform times the central
-    difference ``(P_{i+1} - P_{i-1}) / 2h``, i.e. Catmull-Rom).
-    NB: Kochanek-Bartels' own non-uniform rule scales the uniform tangents by
-    ``2 h / (h_{i-1} + h_i)``, which gives the plain central difference
-    ``(P_{i+1} - P_{i-1}) / (t_{i+1} - t_{i-1})``: continuous too, but not exact
-    for quadratics; not taken.
-    """
-    before, after = secants[:-1], secants[1:]
-    length_before, length_after = lengths[:-1], lengths[1:]
-    total = length_before + length_after
-    weight_before = length_after / total
-    weight_after = length_before / total
-    shape = (-1,) + (1,) * (secants.ndim - 1)
-    tension, continuity, bias = (np.reshape(p, shape) for p in (tension, continuity, bias))
-    outgoing = (1 - tension) * (
-        (1 + bias) * (1 + continuity) * weight_before * before + (1 - bias) * (1 - continuity) * weight_after * after
-    )
-    incoming = (1 - tension) * (
-        (1 + bias) * (1 - continuity) * weight_before * before + (1 - bias) * (1 + continuity) * weight_after * after
-    )
-    return outgoing, incoming
 
 
 # ----------------------------------------------------------------------------- the track
@@ -691,25 +402,9 @@ class Track:
             leaving = steps.reshape(shape) * slopes[:-1]
             arriving = steps.reshape(shape) * slopes[1:]
         else:
-            points = self._extended_values()
-            chords = np.diff(points, axis=0)
-            if method in _SPACE_ALPHA:
-                # Parameter interval per curve: |chord|^alpha over the coordinate axis (last axis).
-                if values.ndim == 1:
-                    distance = np.abs(chords)
-                else:
-                    distance = np.linalg.norm(chords, axis=-1, keepdims=True)
-                lengths = distance ** _SPACE_ALPHA[method]
-                # Coincident consecutive keys: a tiny interval instead of 0 keeps the tangent finite (0).
-                floor = 1e-12 * np.maximum(np.max(lengths, axis=0, keepdims=True), 1e-300)
-                lengths = np.maximum(lengths, floor)
-            else:
-                lengths = np.diff(self._extended_times()).reshape(shape)
-            secants = chords / lengths
-            outgoing, incoming = _three_point_tangents(secants, lengths, self.tension, self.continuity, self.bias)
-            segment = lengths[1:-1]  # the parameter length of each real interval
-            leaving = segment * outgoing[:-1]
-            arriving = segment * incoming[1:]
+            leaving, arriving = catmull_rom_tangents(
+                self._extended_values(), self._extended_times(), method, self.tension, self.continuity, self.bias
+            )
         self.stack = np.concatenate([values, leaving, arriving], axis=0)
         first = np.arange(intervals)
         self.taps = np.stack([first, key_count + first, first + 1, key_count + intervals + first], axis=1)
@@ -844,34 +539,3 @@ class Track:
 _INIT_SIGNATURE = inspect.signature(Track.__init__)
 Track.__signature__ = _INIT_SIGNATURE.replace(
     parameters=[p for name, p in _INIT_SIGNATURE.parameters.items() if name not in ("self", "_kernel_path")])
-
-
-#: Default bound of ``inbetween_times``: 10 M frame times (80 MB), checked before anything is allocated.
-MAX_INBETWEEN_FRAMES = 10_000_000
-
-
-def inbetween_times(key_times, n: int, max_frames: int = MAX_INBETWEEN_FRAMES) -> tuple[np.ndarray, np.ndarray]:
-    """Every frame time of a sequence with ``n`` in-betweens per interval, and which frames are keys.
-
-    The seed's schedule: the q-th in-between of the interval ``[t_i, t_{i+1}]``
-    sits at ``t_i + (t_{i+1} - t_i) q / (n + 1)``, q = 1..n.  Returns
-    ``(times, is_key)`` with ``(K - 1)(n + 1) + 1`` entries; the key times are
-    returned exactly (not recomputed).  The seed's 3 keys with n = 3: 9 frames, 6
-    interpolated.  More than ``max_frames`` frames is a ``TrackError`` before any allocation.  Cost O(K n).
-    """
-    key_times = _check_times(key_times)
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise TrackError(f"n: number of in-betweens must be an integer >= 0, got {n!r}")
-    if key_times.shape[0] < 1:
-        raise TrackError("key_times: needs at least one key")
-    count = (key_times.shape[0] - 1) * (n + 1) + 1
-    if count > max_frames:
-        raise TrackError(f"n={n} in-betweens between {key_times.shape[0]} keys make {count} frames, over max_frames="
-                         f"{max_frames} (pass a larger max_frames to allow it)")
-    fractions = np.arange(n + 1) / (n + 1)
-    steps = np.diff(key_times)
-    body = (key_times[:-1, None] + steps[:, None] * fractions[None, :]).ravel()
-    times = np.concatenate([body, key_times[-1:]])
-    is_key = np.zeros(times.shape[0], dtype=bool)
-    is_key[:: n + 1] = True
-    return times, is_key
