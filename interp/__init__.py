@@ -23,9 +23,10 @@ from .rotations import (
 )
 from .speed import ArcLength, SpeedError, ease_in_out, ease_times
 from .checks import TrackError
+from .ends import ENDS
 from .schedule import inbetween_times
 from .splines import solve_tridiagonal, spline_slopes
-from .tracks import ENDS, METHODS, Track
+from .tracks import METHODS, Track
 
 __all__ = [
     "KERNEL_NAMES",

@@ -35,21 +35,9 @@ the taps).  Derivatives come from differentiating the power row:
   three more beyond each end, spaced as the end interval); ``B_i`` is found per
   interval from the Cox-de Boor recursion.
 
-Ends (what the first and last intervals use for their missing neighbour):
-
-* ``extrapolate`` (default): phantom keys ``2 Q_0 - Q_1`` before and
-  ``2 Q_{K-1} - Q_{K-2}`` after, one end interval away in time.  For Catmull-Rom
-  the end tangent becomes the chord of the end interval, so the first and last
-  in-betweens move at the interval's mean speed (no easing in or out).
-* ``repeat``: the phantom is the end key itself.  Catmull-Rom's end tangent is
-  half the chord: the motion eases out of the first key and into the last, so
-  the first and last in-betweens lag behind (before the chord's midpoint).
-* ``explicit``: the caller gives ``phantoms=(before, after)``, auxiliary keys
-  that are never shown.  **This is what the seed did** (it added one key before
-  the first and one after the last, sampled from the true motion), so its first
-  and last in-betweens were as good as the interior ones.
-* ``periodic``: a closed loop; ``values[-1]`` must equal ``values[0]`` and the
-  neighbours are ``values[-2]`` and ``values[1]``; times outside the range wrap.
+Ends (what the first and last intervals use for their missing neighbour): ``extrapolate``
+(default), ``repeat``, ``explicit`` and ``periodic``; the rules and what each does to the
+first and last in-betweens are in ``interp.ends``.
 
 Times outside ``[times[0], times[-1]]`` are clamped (the track holds its end
 values and its derivatives are 0 there), except for ``periodic``, which wraps.
@@ -77,6 +65,7 @@ from .checks import (  # noqa: F401  (re-exported: rotations, speed and older im
     _first_index,
     _interval_index,
 )
+from .ends import ENDS, extended_times, phantom_keys
 from .schedule import MAX_INBETWEEN_FRAMES, inbetween_times  # noqa: F401  (re-exported)
 from .splines import (  # noqa: F401  (re-exported)
     _bspline_basis_functions,
@@ -99,8 +88,6 @@ METHODS = (
     "kochanek-bartels",
     "hermite",
 )
-ENDS = ("extrapolate", "repeat", "explicit", "periodic")
-
 _STEP_BASIS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0] * 4, [0.0] * 4, [0.0] * 4])
 HERMITE_BASIS = np.array(
     [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-3.0, -2.0, 3.0, -1.0], [2.0, 1.0, -2.0, 1.0]]
@@ -277,28 +264,12 @@ class Track:
     # ------------------------------------------------------------------ construction
 
     def _phantom_keys(self, phantoms):
-        """The keys before the first and after the last, as the end rule defines them."""
-        values = self.values
-        if self.ends == "extrapolate":
-            return 2.0 * values[0] - values[1], 2.0 * values[-1] - values[-2]
-        if self.ends == "repeat":
-            return values[0].copy(), values[-1].copy()
-        if self.ends == "periodic":
-            return values[-2].copy(), values[1].copy()
-        try:
-            before, after = phantoms
-        except (TypeError, ValueError):
-            raise TrackError("phantoms: must be a pair (before, after)") from None
-        return _check_point("phantoms[0]", before, self.value_shape), _check_point("phantoms[1]", after, self.value_shape)
+        """The keys before the first and after the last, as the end rule defines them (``interp.ends``)."""
+        return phantom_keys(self.values, self.ends, phantoms)
 
     def _extended_times(self) -> np.ndarray:
         """Key times with one phantom time on each side (one end interval away; periodic: wrapped)."""
-        times, steps = self.times, self.steps
-        if self.ends == "periodic":
-            before, after = times[0] - steps[-1], times[-1] + steps[0]
-        else:
-            before, after = times[0] - steps[0], times[-1] + steps[-1]
-        return np.concatenate([[before], times, [after]])
+        return extended_times(self.times, self.steps, self.ends)
 
     def _extended_values(self) -> np.ndarray:
         before, after = self.phantoms
