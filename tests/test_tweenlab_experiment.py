@@ -275,3 +275,20 @@ def test_the_frames_held_in_memory_are_bounded_before_any_work(monkeypatch):
         big.validate()
     monkeypatch.delenv(HELD_BYTES_VARIABLE)
     ExperimentSettings(keys=2, inbetweens=999, width=98, height=46).validate()  # small frames: the same count fits
+
+
+@pytest.mark.parametrize("first", ["tweenlab.experiment_tables", "tweenlab.experiment_outputs", "tweenlab.experiment"])
+def test_the_split_modules_import_in_any_order_and_the_moved_names_stay_importable(first):
+    """A fresh interpreter imports any of the three first (no cycle); every moved name is the new module's object."""
+    import subprocess
+    import sys
+
+    script = (f"import importlib; importlib.import_module({first!r})\n"
+              "import tweenlab.experiment as experiment\n"
+              "for name, module in experiment._MOVED_TO.items():\n"
+              "    home = importlib.import_module('tweenlab.' + module)\n"
+              "    assert getattr(experiment, name) is getattr(home, name), name\n"
+              "    assert name in dir(experiment), name\n"
+              "assert not hasattr(experiment, 'no_such_name')\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr

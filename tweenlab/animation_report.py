@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .experiment import ExperimentResult, ranking, table_markdown
+from .experiment import ExperimentResult
+from .experiment_tables import ranking, table_markdown
 from .explain import key_frame_psnr
 from .report import _db
 from .report import key_frame_lines as report_key_frame_lines

@@ -14,12 +14,12 @@ What runs (defaults = the seed's Table 1 set-up)::
 
 Everything is computed first and written last, each file atomically, so bad
 input (unknown method, too few keys, a model without wheels) fails before any
-file exists.
+file exists.  The tables and results.json are made in ``tweenlab.experiment_tables``, the
+pictures and the files in ``tweenlab.experiment_outputs`` (their names are importable from here too).
 """
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import sys
@@ -207,6 +207,8 @@ class ExperimentResult:
     def to_image(self):
         """The contact sheet (``sheet.png``) as a Pillow image."""
         from PIL import Image
+
+        from .experiment_outputs import contact_sheet
 
         return Image.fromarray(contact_sheet(self))
 
@@ -508,367 +510,26 @@ def wheel_crop_box(verts_world: np.ndarray, mesh, camera, width: int, height: in
     return left, top, right, bottom
 
 
-# --------------------------------------------------------------------------- results as data
+# --------------------------------------------------------------------------- moved names
+# The tables and the outputs live in their own modules (one idea each); their names stay importable from here.
+# Looked up on first use (PEP 562), so neither module is imported by this one at load: no import cycle.
+
+_MOVED_TO = {
+    **dict.fromkeys(("ranking", "seed_comparison", "cost_rows", "results_document", "table_markdown", "seed_sentence",
+                     "difference_reasons", "table_csv"), "experiment_tables"),
+    **dict.fromkeys(("amplified_difference", "contact_sheet", "EXPERIMENT_OUTPUTS", "write_outputs"),
+                    "experiment_outputs"),
+}
 
 
-def ranking(values: dict[str, float], higher_is_better: bool = True) -> list[str]:
-    """Method names from best to worst."""
-    return sorted(values, key=lambda name: -values[name] if higher_is_better else values[name])
+def __getattr__(name: str):
+    module = _MOVED_TO.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f".{module}", __package__), name)
 
 
-def seed_comparison(result: ExperimentResult) -> dict:
-    """The seed's mean PSNR beside ours for its three methods, both rankings, and whether they agree."""
-    ours = {name: result.methods[name].mean["psnr"] for name in SEED_METHODS if name in result.methods}
-    seed = {name: SEED_MEAN_PSNR[name] for name in ours}
-    seed_order, our_order = ranking(seed), ranking(ours)
-    return {"seed_mean_psnr": seed, "our_mean_psnr": ours, "seed_ranking": seed_order, "our_ranking": our_order,
-            "ranking_holds": seed_order == our_order and len(ours) > 1}
-
-
-def cost_rows(result: ExperimentResult) -> dict[str, dict]:
-    """Per method: interpolation time per in-between, per vertex, against the render time; multiply-adds."""
-    rows = {}
-    for name, method in result.methods.items():
-        seconds = method.mean["interp_seconds"]
-        rows[name] = {
-            "interp_ms_per_inbetween": seconds * 1e3,
-            "interp_ns_per_vertex": seconds / max(result.vertex_count, 1) * 1e9,
-            "render_ms_per_frame": result.render_seconds_median * 1e3,
-            "interp_over_render": seconds / result.render_seconds_median if result.render_seconds_median else None,
-            "multiply_adds_per_coordinate": method.multiply_adds_per_value,
-            "setup_ms": method.setup_seconds * 1e3,
-        }
-    return rows
-
-
-def results_document(result: ExperimentResult) -> dict:
-    """The contents of results.json."""
-    settings = result.settings.as_json()
-    settings.update({
-        "frame_times": result.times.tolist(),
-        "is_key": result.is_key.tolist(),
-        "camera": result.camera_text,
-        "model_name": result.model_name,
-        "vertices": result.vertex_count,
-        "triangles": result.triangle_count,
-        "sheet_frame": result.sheet_index,
-        "motion": "per key interval every wheel turns --angle degrees about its axle rolling forward "
-                  "(rotation -angle about +x) and the model moves --step units towards -z" if result.is_wheel_study
-                  else f"the file's animation {result.animation!r}, evaluated exactly at every frame time",
-    })
-    document = {
-        "settings": settings,
-        "methods": {
-            name: {
-                "description": method.description,
-                "frames": method.frames,
-                "mean": method.mean,
-                "multiply_adds_per_value": method.multiply_adds_per_value,
-                "setup_seconds": method.setup_seconds,
-                "jumps_at_keys": method.jumps,
-            }
-            for name, method in result.methods.items()
-        },
-        "cost": cost_rows(result),
-        "render_seconds_median": result.render_seconds_median,
-        "elapsed_seconds": result.elapsed_seconds,
-    }
-    if result.is_wheel_study:  # the seed's figures only beside the seed's study
-        document["seed"] = {"psnr": {name: list(values) for name, values in SEED_PSNR.items()}, "mean_psnr": SEED_MEAN_PSNR}
-        document["comparison"] = seed_comparison(result)
-    from .html.page import json_safe  # JSON has no infinity: "inf"/"-inf"; NaN as null
-
-    return json_safe(document)
-
-
-# --------------------------------------------------------------------------- tables
-
-
-def _fmt(value, digits: int = 4) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, str):
-        return value
-    if math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    if math.isnan(value):
-        return "nan"
-    if value != 0 and abs(value) < 10 ** -(digits - 1):
-        return f"{value:.{digits - 1}e}"
-    return f"{value:.{digits}f}"
-
-
-def table_markdown(result: ExperimentResult) -> str:
-    """The summary table, the seed's Table 1 beside ours frame by frame, and the cost table."""
-    settings = result.settings
-    if not result.is_wheel_study:
-        return _animation_table_markdown(result)
-    lines = [
-        f"Model: {result.model_name} ({result.vertex_count} vertices, {result.triangle_count} triangles); "
-        f"{settings.keys} keys, {settings.inbetweens} in-betweens per interval, {settings.width}x{settings.height}, "
-        f"ends={settings.ends}, shading={settings.shading}, ssaa={settings.ssaa}.",
-        "",
-        "Means over the interpolated frames (the seed's column: its Table 1's mean).",
-        "",
-        "| method | mean PSNR dB | seed mean PSNR dB | mean SSIM | mean MSE | mean max vertex error | "
-        "mean RMS vertex error | mean wheel radius % |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for name, method in result.methods.items():
-        mean = method.mean
-        seed = _fmt(SEED_MEAN_PSNR[name], 2) if name in SEED_MEAN_PSNR else "-"
-        lines.append(
-            f"| {name} | {_fmt(mean['psnr'], 2)} | {seed} | {_fmt(mean['ssim'], 4)} | {_fmt(mean['mse'], 3)} | "
-            f"{_fmt(mean['max_vertex_error'], 4)} | {_fmt(mean['rms_vertex_error'], 4)} | "
-            f"{_fmt(mean['wheel_radius_change_pct'], 3)} |"
-        )
-    lines += ["", "PSNR (dB) per interpolated frame; the seed's Table 1 in brackets:", ""]
-    names = list(result.methods)
-    lines.append("| frame | t | " + " | ".join(names) + " |")
-    lines.append("|---|---|" + "---|" * len(names))
-    for row, index in enumerate(result.interpolated_indices):
-        cells = []
-        for name in names:
-            value = _fmt(result.methods[name].frames[row]["psnr"], 2)
-            seed_values = SEED_PSNR.get(name)
-            if seed_values is not None and row < len(seed_values) and len(result.interpolated_indices) == 6:
-                value += f" [{seed_values[row]:.2f}]"
-            cells.append(value)
-        lines.append(f"| {index} | {result.times[index]:.4g} | " + " | ".join(cells) + " |")
-    comparison = seed_comparison(result)
-    lines += ["", seed_sentence(result, comparison), ""]
-    lines += [
-        "Cost: interpolation alone per in-between (its share of building the track included; for `pose` also "
-        "posing the mesh from the interpolated numbers), per vertex, beside the median render time of one frame.",
-        "",
-        "| method | interp ms / in-between | interp ns / vertex | render ms / frame | interp / render | multiply-adds / coordinate |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, row in cost_rows(result).items():
-        lines.append(
-            f"| {name} | {_fmt(row['interp_ms_per_inbetween'], 3)} | {_fmt(row['interp_ns_per_vertex'], 2)} | "
-            f"{_fmt(row['render_ms_per_frame'], 2)} | {_fmt(row['interp_over_render'], 3)} | "
-            f"{row['multiply_adds_per_coordinate'] if row['multiply_adds_per_coordinate'] is not None else '-'} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def _animation_table_markdown(result: ExperimentResult) -> str:
-    """The table for a file's own animation: no seed column or sentence, no wheel column (no wheels)."""
-    settings = result.settings
-    lines = [
-        f"Model: {result.model_name} ({result.vertex_count} vertices, {result.triangle_count} triangles); "
-        f"{settings.keys} kept keys, {settings.inbetweens} in-betweens per interval, {settings.width}x{settings.height}, "
-        f"shading={settings.shading}, ssaa={settings.ssaa}; the reference is the file's animation at every frame time.",
-        "",
-        "Means over the interpolated frames.",
-        "",
-        "| method | mean PSNR dB | mean SSIM | mean MSE | mean max vertex error | mean RMS vertex error |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, method in result.methods.items():
-        mean = method.mean
-        lines.append(f"| {name} | {_fmt(mean['psnr'], 2)} | {_fmt(mean['ssim'], 4)} | {_fmt(mean['mse'], 3)} | "
-                     f"{_fmt(mean['max_vertex_error'], 4)} | {_fmt(mean['rms_vertex_error'], 4)} |")
-    lines += ["", "PSNR (dB) per interpolated frame:", ""]
-    names = list(result.methods)
-    lines.append("| frame | t | " + " | ".join(names) + " |")
-    lines.append("|---|---|" + "---|" * len(names))
-    for row, index in enumerate(result.interpolated_indices):
-        cells = [_fmt(result.methods[name].frames[row]["psnr"], 2) for name in names]
-        lines.append(f"| {index} | {result.times[index]:.4g} | " + " | ".join(cells) + " |")
-    lines += ["", "Cost: interpolation alone per in-between (its share of building the track included), per vertex, "
-              "beside the median render time of one frame.", "",
-              "| method | interp ms / in-between | interp ns / vertex | render ms / frame | interp / render |",
-              "|---|---|---|---|---|"]
-    for name, row in cost_rows(result).items():
-        lines.append(f"| {name} | {_fmt(row['interp_ms_per_inbetween'], 3)} | {_fmt(row['interp_ns_per_vertex'], 2)} | "
-                     f"{_fmt(row['render_ms_per_frame'], 2)} | {_fmt(row['interp_over_render'], 3)} |")
-    return "\n".join(lines) + "\n"
-
-
-def seed_sentence(result: ExperimentResult, comparison: dict | None = None) -> str:
-    """One honest sentence: why our figures differ from the seed's, and whether its ranking holds."""
-    comparison = comparison or seed_comparison(result)
-    ours = comparison["our_mean_psnr"]
-    if len(ours) < 2:
-        return "Fewer than two of the seed's methods were run, so its ranking cannot be checked."
-    order = " > ".join(comparison["our_ranking"])
-    seed_order = " > ".join(comparison["seed_ranking"])
-    verdict = "holds" if comparison["ranking_holds"] else "does not hold"
-    return (f"Our figures differ from the seed's because {difference_reasons(result)}; "
-            f"the seed's ranking ({seed_order}) {verdict} here ({order}).")
-
-
-def difference_reasons(result: ExperimentResult) -> str:
-    """Why our PSNR cannot equal the seed's: what differs between the two set-ups."""
-    same_model = result.model_name.lower() == "jeep1.ms3d" and result.triangle_count == 2032
-    model = "the model is the seed's Psionic jeep but" if same_model else (
-        f"the model ({result.model_name}, not the seed's Psionic jeep),")
-    return (f"{model} the camera, the lighting and texture filtering (the seed drew with OpenGL on a graphics "
-            "card), the rasteriser's coverage and the background's share of the frame differ, and PSNR depends on "
-            "all of them")
-
-
-def table_csv(result: ExperimentResult) -> str:
-    """One row per method and interpolated frame, then one ``mean`` row per method."""
-    import csv
-    import io
-
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    if not result.is_wheel_study:  # a file's own animation: no wheels, no seed figures
-        fields = [key for key in FRAME_FIELDS if key != "wheel_radius_change_pct"]
-        writer.writerow(["method", *fields])
-        for name, method in result.methods.items():
-            for frame in method.frames:
-                writer.writerow([name, *(_csv_value(frame[key]) for key in fields)])
-            writer.writerow([name, "mean", "", *(_csv_value(method.mean[key]) for key in fields[2:])])
-        return buffer.getvalue()
-    writer.writerow(["method", *FRAME_FIELDS, "seed_psnr"])
-    for name, method in result.methods.items():
-        for row, frame in enumerate(method.frames):
-            seed = SEED_PSNR.get(name)
-            seed_value = seed[row] if seed is not None and len(method.frames) == len(seed) else ""
-            writer.writerow([name, *(_csv_value(frame[key]) for key in FRAME_FIELDS), seed_value])
-        writer.writerow([name, "mean", "", *(_csv_value(method.mean[key]) for key in MEAN_FIELDS),
-                         SEED_MEAN_PSNR.get(name, "")])
-    return buffer.getvalue()
-
-
-def _csv_value(value):
-    if isinstance(value, float):
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    return value
-
-
-# --------------------------------------------------------------------------- pictures
-
-
-def _font(size: int):
-    from PIL import ImageFont
-
-    try:
-        return ImageFont.load_default(size=size)
-    except TypeError:  # Pillow < 10.1 has only the fixed bitmap font
-        return ImageFont.load_default()
-
-
-def amplified_difference(image: np.ndarray, reference: np.ndarray, gain: float = DIFFERENCE_GAIN) -> np.ndarray:
-    """``imaging.difference_image`` (grey, ``gain`` times the channel-mean |difference|) as RGB: black = equal."""
-    from imaging import difference_image
-
-    grey = difference_image(image, reference, gain=gain)
-    return np.repeat(grey[..., None], 3, axis=2)
-
-
-def contact_sheet(result: ExperimentResult) -> np.ndarray:
-    """The sheet for one mid-interval frame: one column for the reference and one per method.
-
-    Rows: the frame; ``DIFFERENCE_GAIN`` x |frame - reference|; the wheel nearest
-    the camera enlarged (nearest neighbour, so the pixels are the rendered ones:
-    the B-spline's shrunken wheel shows); its difference, enlarged.  Each column
-    is labelled with the method and its PSNR for that frame.
-    """
-    from PIL import Image, ImageDraw
-
-    index = result.sheet_index
-    reference = result.reference_images[index]
-    height, width = reference.shape[:2]
-    # Halve big frames so the sheet stays a reasonable size; small ones stay as they are.
-    scale = 0.5 if width > 400 else 1.0
-    tile_w, tile_h = max(1, int(round(width * scale))), max(1, int(round(height * scale)))
-    label_h = 34
-    row = result.interpolated_indices.index(index)
-    columns = [("reference (exact pose)", reference, None)]
-    for name in result.methods:
-        columns.append((name, result.method_images[name][index], result.methods[name].frames[row]["psnr"]))
-    crop = result.wheel_crop
-    rows = 4 if crop is not None else 2
-    band = tile_h + label_h
-    sheet = Image.new("RGB", (tile_w * len(columns), band * rows), (255, 255, 255))
-    draw = ImageDraw.Draw(sheet)
-    font = _font(13)
-
-    def fit(array: np.ndarray, size, resample) -> Image.Image:
-        image = Image.fromarray(np.ascontiguousarray(array))
-        return image if image.size == size else image.resize(size, resample)
-
-    lanczos, nearest = Image.Resampling.LANCZOS, Image.Resampling.NEAREST
-    for column, (name, frame, value) in enumerate(columns):
-        left = column * tile_w
-        title = name if value is None else f"{name}: PSNR {_fmt(value, 2)} dB"
-        draw.text((left + 4, 3), title, fill=(0, 0, 0), font=font)
-        draw.text((left + 4, 18), f"frame {index}, t = {result.times[index]:.3g}", fill=(90, 90, 90), font=font)
-        sheet.paste(fit(frame, (tile_w, tile_h), lanczos), (left, label_h))
-        difference = amplified_difference(frame, reference)
-        caption = f"difference x{DIFFERENCE_GAIN} (black = equal)" if value is None else f"|{name} - reference| x{DIFFERENCE_GAIN}"
-        draw.text((left + 4, band + 3), caption, fill=(0, 0, 0), font=font)
-        if value is not None:
-            sheet.paste(fit(difference, (tile_w, tile_h), lanczos), (left, band + label_h))
-        if crop is None:
-            continue
-        left_c, top_c, right_c, bottom_c = crop
-        side = min(tile_w, tile_h)
-        offset = left + (tile_w - side) // 2
-        draw.text((left + 4, 2 * band + 3), "nearest wheel, enlarged", fill=(0, 0, 0), font=font)
-        sheet.paste(fit(frame[top_c:bottom_c, left_c:right_c], (side, side), nearest), (offset, 2 * band + label_h))
-        draw.text((left + 4, 3 * band + 3), f"its difference x{DIFFERENCE_GAIN}", fill=(0, 0, 0), font=font)
-        if value is not None:
-            sheet.paste(fit(difference[top_c:bottom_c, left_c:right_c], (side, side), nearest),
-                        (offset, 3 * band + label_h))
-    return np.asarray(sheet)
-
-
-# --------------------------------------------------------------------------- files
-
-
-#: The files ``tweenlab experiment`` writes (globs in its folder): what its manifest records and ``--force`` may remove.
-EXPERIMENT_OUTPUTS = ("results.json", "table.md", "table.csv", "sheet.png", "report.md", "*.gif",
-                      "reference/frame_*.png", "frames/*/frame_*.png", "plots/*.png")
-
-
-def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True) -> dict[str, Path]:
-    """Write every output file (each atomically) into ``out_dir``; return their paths by role.
-
-    PNG and GIF encoding run on two threads: Pillow's encoders release the GIL
-    while they compress, so the two cores share the work.
-    """
-    from concurrent.futures import ThreadPoolExecutor
-
-    from imaging import atomic_output, save_image
-    from tqdm import tqdm
-
-    from .sequence import FRAME_PATTERN, write_animation
-
-    out_dir = Path(out_dir)
-    paths: dict[str, Path] = {}
-    duration_ms = 1000.0 / result.settings.fps
-    work = [(save_image, image, out_dir / "reference" / FRAME_PATTERN.format(index))
-            for index, image in enumerate(result.reference_images)]
-    for name, images in result.method_images.items():
-        work += [(save_image, image, out_dir / "frames" / name / FRAME_PATTERN.format(index))
-                 for index, image in enumerate(images)]
-    animations = {"reference": result.reference_images, **result.method_images}
-    for name, images in animations.items():
-        paths[f"animation:{name}"] = out_dir / f"{name}.gif"
-        work.append((lambda frames, path: write_animation(frames, path, duration_ms), images, paths[f"animation:{name}"]))
-    paths["sheet"] = out_dir / "sheet.png"
-    work.append((save_image, contact_sheet(result), paths["sheet"]))
-    with tqdm(total=len(work), desc="writing", unit="file", file=sys.stderr, disable=not progress) as bar:
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            for future in [pool.submit(function, data, path) for function, data, path in work]:
-                future.result()
-                bar.update(1)
-    texts = {
-        "results": ("results.json", json.dumps(results_document(result), indent=2, allow_nan=False) + "\n"),
-        "table_md": ("table.md", table_markdown(result)),
-        "table_csv": ("table.csv", table_csv(result)),
-    }
-    for role, (name, text) in texts.items():
-        paths[role] = out_dir / name
-        with atomic_output(paths[role]) as temporary:
-            temporary.write_text(text, encoding="utf-8")
-    return paths
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_MOVED_TO])

@@ -11,8 +11,8 @@ import math
 from pathlib import Path
 
 from .explain import key_frame_psnr, method_explanations
-from .experiment import (SEED_MEAN_PSNR, SEED_METHODS, ExperimentResult, difference_reasons, ranking, seed_comparison,
-                         table_markdown)
+from .experiment import SEED_MEAN_PSNR, SEED_METHODS, ExperimentResult
+from .experiment_tables import difference_reasons, ranking, seed_comparison, table_markdown
 
 #: Below this |wheel-radius change| (percent) we call a wheel's size kept.
 RADIUS_KEPT_PCT = 0.5

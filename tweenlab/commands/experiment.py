@@ -83,7 +83,9 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import time
 
-    from ..experiment import EXPERIMENT_OUTPUTS, ExperimentSettings, run_experiment, table_markdown, write_outputs
+    from ..experiment import ExperimentSettings, run_experiment
+    from ..experiment_outputs import EXPERIMENT_OUTPUTS, write_outputs
+    from ..experiment_tables import table_markdown
     from ..outputs import claimed_output_dir
 
     started = time.perf_counter()
