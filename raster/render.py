@@ -6,8 +6,8 @@ One frame, stage by stage (numpy for whole arrays, numba for the loops)::
     verts_clip  --classify-------> draw / clip    rasterize.setup_triangles (parallel over triangles)
     clip list   --Sutherland-Hodgman--> extras    rasterize.clip_triangles (serial, few triangles)
     primitives  --bbox---------> tile lists      rasterize.bin_primitives (parallel count + fill)
-    tiles       --edge functions, z, texture--> color, depth   tiles.raster_tiles (parallel over tiles;
-                                                               its stages in raster/stages.py)
+    tiles       --edge functions, z, texture--> color, depth   tiles.raster_tile_list (a thread pool over
+                                                               tile lists; its stages in raster/stages.py)
     (ssaa k)    --k x k box filter--> the output size
 
 Shading (one directional light towards ``light_direction``, world space, plus ambient)::
@@ -341,7 +341,7 @@ class Renderer:
         light = np.asarray(settings.light_direction, dtype=np.float64)
         light = light / np.linalg.norm(light)
         shading, tri_intensity, corner_shade = self._shading_inputs(verts_world, part_normal_matrices, light)
-        color = np.empty((height, width, 3), np.uint8)  # cleared tile by tile in raster_tiles
+        color = np.empty((height, width, 3), np.uint8)  # cleared tile by tile in tiles.raster_tile_list
         depth = np.empty((height, width), np.float32)
         atlas = self.atlas
         bins = (tile_start, tile_prims, tiles_x, tile_size)
