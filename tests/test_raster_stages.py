@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from raster import reference, stages
 from raster.clip import SUBPIXEL_ONE
+from raster.render import SHADINGS
 from raster.texture import FILTERS, WRAPS, pack_textures
 
 # fixed-point corners near a small image, often exactly on pixel centres (ties for the fill rule)
@@ -93,7 +94,7 @@ def test_bary_screen_to_clip_is_the_reference_formula(bary, inv_w):
     bary_clip, inv_q = stages.bary_screen_to_clip(bary, inv_w)
     expected = reference.bary_clip_from_screen(np.array([bary]), np.array(inv_w))[0]
     assert bary_clip == tuple(expected)
-    assert sum(bary_clip) == np.float64(1.0) or abs(sum(bary_clip) - 1.0) < 1e-12
+    assert abs(sum(bary_clip) - 1.0) < 1e-12
     assert inv_q == 1.0 / (bary[0] * inv_w[0] + bary[1] * inv_w[1] + bary[2] * inv_w[2])
 
 
@@ -114,7 +115,7 @@ def test_fetch_texel_reads_what_the_reference_samples(tex_width, tex_height, see
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
 
 
-@given(shading=st.sampled_from(["none", "flat", "gouraud", "phong"]), seed=st.integers(0, 2**31))
+@given(shading=st.sampled_from(SHADINGS), seed=st.integers(0, 2**31))
 def test_shade_intensity_is_the_reference_light(shading, seed):
     rng = np.random.default_rng(seed)
     bary_clip = rng.dirichlet(np.ones(3))
@@ -124,7 +125,8 @@ def test_shade_intensity_is_the_reference_light(shading, seed):
     light /= np.linalg.norm(light)
     ambient = float(rng.uniform(0, 1))
     flat = float(rng.uniform(0, 1))
-    code = ["none", "flat", "gouraud", "phong"].index(shading)
+    code = {"none": stages.SHADE_NONE, "flat": stages.SHADE_FLAT, "gouraud": stages.SHADE_GOURAUD,
+            "phong": stages.SHADE_PHONG}[shading]
     shade_channels = (tuple(corner_intensity), (0.0,) * 3, (0.0,) * 3) if shading == "gouraud" else tuple(
         tuple(normals[:, k]) for k in range(3))
     got = stages.shade_intensity(code, (*light, ambient), tuple(bary_clip), flat, shade_channels)
