@@ -124,9 +124,6 @@ def interpolate(bary_clip: np.ndarray, corner_values: np.ndarray) -> np.ndarray:
     return bary_clip[:, 0] * corner_values[0] + bary_clip[:, 1] * corner_values[1] + bary_clip[:, 2] * corner_values[2]
 
 
-_interpolate = interpolate
-
-
 def sample(levels: list[np.ndarray], level: np.ndarray, u, v, filter_name, wrap):
     """Texels for arrays of (u, v) on per-pixel levels: nearest or bilinear, repeat or clamp.
     Twin of ``stages.fetch_texel`` (with ``reference.py:_trilinear`` for trilinear)."""
