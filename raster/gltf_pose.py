@@ -15,22 +15,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from interp.rotations import to_matrix
 
 
 def quaternion_matrix(xyzw: np.ndarray) -> np.ndarray:
-    """3x3 rotation of a glTF quaternion ``(x, y, z, w)`` (normalised first; a zero quaternion is the identity)."""
+    """3x3 rotation of a glTF quaternion ``(x, y, z, w)``: ``interp.rotations.to_matrix`` (which
+    normalises) of it reordered to interp's ``(w, x, y, z)``; a zero quaternion (length below
+    ``to_matrix``'s 1e-300) is the identity."""
     q = np.asarray(xyzw, dtype=np.float64)
     length = np.linalg.norm(q, axis=-1, keepdims=True)
-    q = np.where(length > 0, q / np.where(length > 0, length, 1.0), np.array([0.0, 0.0, 0.0, 1.0]))
-    x, y, z, w = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
-        ],
-        axis=-2,
-    )
+    q = np.where(length >= 1e-300, q, np.array([0.0, 0.0, 0.0, 1.0]))
+    return to_matrix(q[..., [3, 0, 1, 2]])
 
 
 def trs_matrix(translation, rotation_xyzw, scale) -> np.ndarray:
