@@ -113,8 +113,8 @@ def pose_scene(scene: GltfScene, local_matrices=None, morph_weights=None, want_n
     local = scene.rest_local_matrices() if local_matrices is None else local_matrices
     parents = [node.parent for node in scene.nodes]
     world = world_matrices(local, scene.order, parents)
-    verts = np.empty((scene.mesh.vertex_count, 3))
-    normals = np.empty((scene.mesh.vertex_count, 3), np.float32) if want_normals else None
+    verts_world = np.empty((scene.mesh.vertex_count, 3))
+    normals_world = np.empty((scene.mesh.vertex_count, 3), np.float32) if want_normals else None
     identity = np.eye(4)
     joint_cache: dict[int, np.ndarray] = {}
     for primitive in scene.primitives:
@@ -129,17 +129,17 @@ def pose_scene(scene: GltfScene, local_matrices=None, morph_weights=None, want_n
                 skin_spec = scene.skins[primitive.skin]
                 joint_cache[primitive.skin] = world[skin_spec.joints] @ skin_spec.inverse_bind
             matrices = joint_cache[primitive.skin]
-            verts[rows] = skin(points, primitive.joints, primitive.weights, matrices)
+            verts_world[rows] = skin(points, primitive.joints, primitive.weights, matrices)
             if directions is not None:
-                normals[rows] = skin_directions(directions, primitive.joints, primitive.weights, matrices)
+                normals_world[rows] = skin_directions(directions, primitive.joints, primitive.weights, matrices)
         elif np.array_equal(world[primitive.node], identity):
-            verts[rows] = points  # the common static file: nothing to multiply
+            verts_world[rows] = points  # the common static file: nothing to multiply
             if directions is not None:
-                normals[rows] = directions
+                normals_world[rows] = directions
         else:
-            verts[rows] = apply_matrix(world[primitive.node], points)
+            verts_world[rows] = apply_matrix(world[primitive.node], points)
             if directions is not None and np.array_equal(world[primitive.node][:3, :3], identity[:3, :3]):
-                normals[rows] = directions  # a translated node: normals as given
+                normals_world[rows] = directions  # a translated node: normals as given
             elif directions is not None:
                 directions = np.asarray(directions, np.float64)
                 linear = np.linalg.inv(world[primitive.node][:3, :3]).T
@@ -147,10 +147,10 @@ def pose_scene(scene: GltfScene, local_matrices=None, morph_weights=None, want_n
                 # Keep each normal's length (unit in a valid file): exact when the node only translates.
                 ratio = np.linalg.norm(directions, axis=1, keepdims=True) / np.maximum(
                     np.linalg.norm(moved, axis=1, keepdims=True), 1e-300)
-                normals[rows] = moved * ratio
+                normals_world[rows] = moved * ratio
         if directions is None and want_normals:
-            normals[rows] = np.nan
-    return verts, normals, world
+            normals_world[rows] = np.nan
+    return verts_world, normals_world, world
 
 
 # ------------------------------------------------------------------------ nodes
