@@ -29,10 +29,12 @@ class CameraInstance:
 
 
 def read_camera(document: Document, camera_index: int, node_index: int, node) -> CameraInstance:
+    """``cameras[camera_index]`` as placed by ``nodes[node_index]``; each field is read and checked once."""
     where = f"cameras[{camera_index}]"
     spec = document.array("cameras")[camera_index]
     kind = document.get(spec, "type", where, str)
     name = document.get(spec, "name", where, str, "") or node.name or f"camera{camera_index}"
+
     def positive(obj, key, sub, default=...):
         value = document.get(obj, key, f"{where}.{sub}", float) if default is ... else document.get(obj, key, f"{where}.{sub}", float, default)
         if value is not None and not value > 0:
@@ -41,27 +43,23 @@ def read_camera(document: Document, camera_index: int, node_index: int, node) ->
 
     if kind == "perspective":
         p = document.get(spec, "perspective", where, dict)
-        positive(p, "znear", "perspective")
-        positive(p, "zfar", "perspective", None)
-        positive(p, "aspectRatio", "perspective", None)
-        if not 0 < positive(p, "yfov", "perspective") < math.pi:
+        znear = positive(p, "znear", "perspective")
+        zfar = positive(p, "zfar", "perspective", None)
+        aspect = positive(p, "aspectRatio", "perspective", None)
+        yfov = positive(p, "yfov", "perspective")
+        if not yfov < math.pi:
             raise document.error(f"{where}.perspective.yfov", f"must be between 0 and pi radians, found {p['yfov']}")
-        if p.get("zfar") is not None and not p["zfar"] > p["znear"]:
+        if zfar is not None and not zfar > znear:
             raise document.error(f"{where}.perspective.zfar", f"must be beyond znear {p['znear']}, found {p['zfar']}")
-        return CameraInstance(name=name, node=node_index, kind=kind,
-                              yfov=document.get(p, "yfov", f"{where}.perspective", float),
-                              aspect=document.get(p, "aspectRatio", f"{where}.perspective", float, None),
-                              znear=document.get(p, "znear", f"{where}.perspective", float),
-                              zfar=document.get(p, "zfar", f"{where}.perspective", float, None))
+        return CameraInstance(name=name, node=node_index, kind=kind, yfov=yfov, aspect=aspect, znear=znear, zfar=zfar)
     if kind == "orthographic":
         o = document.get(spec, "orthographic", where, dict)
-        positive(o, "ymag", "orthographic")
-        positive(o, "zfar", "orthographic")
-        if not document.get(o, "znear", f"{where}.orthographic", float) >= 0 or not o["zfar"] > o["znear"]:
+        ymag = positive(o, "ymag", "orthographic")
+        zfar = positive(o, "zfar", "orthographic")
+        znear = document.get(o, "znear", f"{where}.orthographic", float)
+        if not znear >= 0 or not zfar > znear:
             raise document.error(f"{where}.orthographic.znear", f"must be 0 <= znear < zfar, found {o['znear']}, {o['zfar']}")
-        return CameraInstance(name=name, node=node_index, kind=kind, ymag=document.get(o, "ymag", f"{where}.orthographic", float),
-                              znear=document.get(o, "znear", f"{where}.orthographic", float),
-                              zfar=document.get(o, "zfar", f"{where}.orthographic", float))
+        return CameraInstance(name=name, node=node_index, kind=kind, ymag=ymag, znear=znear, zfar=zfar)
     raise document.error(f"{where}.type", f"expected 'perspective' or 'orthographic', found {kind!r}")
 
 

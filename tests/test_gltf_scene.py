@@ -167,6 +167,27 @@ def test_cameras_become_our_camera_looking_down_minus_z(tmp_path):
         scene_camera(scene, "nope")
 
 
+@pytest.mark.parametrize("camera, where", [
+    ({"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0}}, r"cameras\[0\]\.perspective\.znear"),
+    ({"type": "perspective", "perspective": {"yfov": 3.5, "znear": 0.1}}, r"cameras\[0\]\.perspective\.yfov"),
+    ({"type": "perspective", "perspective": {"yfov": 0.5, "znear": 2, "zfar": 1}}, r"cameras\[0\]\.perspective\.zfar"),
+    ({"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1, "aspectRatio": -1}},
+     r"cameras\[0\]\.perspective\.aspectRatio"),
+    ({"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 0, "znear": 0, "zfar": 1}},
+     r"cameras\[0\]\.orthographic\.ymag"),
+    ({"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 3, "zfar": 1}},
+     r"cameras\[0\]\.orthographic\.znear"),
+    ({"type": "fisheye"}, r"cameras\[0\]\.type"),
+])
+def test_a_bad_camera_field_is_named(tmp_path, camera, where):
+    raw = RawGltf()
+    quad_strip(raw)
+    raw.add("cameras", camera)
+    raw.add("nodes", {"name": "cam", "camera": 0})
+    with pytest.raises(ModelFormatError, match=where):
+        _quiet_load(raw.write_glb(tmp_path / "c.glb"))
+
+
 @pytest.mark.parametrize("change, where", [
     (lambda d: d["nodes"][0].update(children=[1]) or d["nodes"][1].update(children=[0]), "cycle"),
     (lambda d: d["nodes"][0].update(children=[0]), "nodes[0].children"),
