@@ -30,8 +30,8 @@ import interp
 from .color import y_channel
 from .errors import ImageError
 from .io import load_image
-from .protocol import (DEFAULT_DOWNSCALER, check_downscaler, check_protocol, check_scale, downscale, mod_crop, score,
-                       score_piece, shave_for)
+from .protocol import (DEFAULT_DOWNSCALER, MIN_SCORED_SIDE, check_downscaler, check_protocol, check_scale, downscale,
+                       mod_crop, score, score_piece, shave_for)
 from .resample import resize
 
 #: Our methods: (label, resize keyword arguments).  ``bicubic (matlab)`` is the field's baseline row.
@@ -208,14 +208,14 @@ def overshoot(reference: np.ndarray, result: np.ndarray, box) -> float:
 
 
 def region_scores(high_res, upscaled, scale, protocol, regions) -> dict:
-    """PSNR and SSIM inside each named region (clipped to the scored area; regions under 11 px skipped)."""
+    """PSNR and SSIM inside each named region (clipped to the scored area; regions narrower than ``MIN_SCORED_SIDE``, the SSIM window, skipped)."""
     shave = shave_for(protocol, scale)
     scores = {}
     height, width = high_res.shape[:2]
     for name, (x, y, w, h) in regions.items():
         x0, y0 = max(x, shave), max(y, shave)
         x1, y1 = min(x + w, width - shave), min(y + h, height - shave)
-        if x1 - x0 < 11 or y1 - y0 < 11:
+        if x1 - x0 < MIN_SCORED_SIDE or y1 - y0 < MIN_SCORED_SIDE:
             continue
         result = score_piece(high_res[y0:y1, x0:x1], upscaled[y0:y1, x0:x1], protocol)
         scores[name] = {"psnr": result.psnr, "ssim": result.ssim}

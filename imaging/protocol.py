@@ -25,7 +25,7 @@ import numpy as np
 
 from .color import y_channel
 from .errors import ImageError
-from .metrics import psnr, ssim
+from .metrics import gaussian_taps, psnr, ssim
 from .resample import resize
 
 PROTOCOLS = ("sr", "rgb")
@@ -41,7 +41,7 @@ DEFAULT_DOWNSCALER = {"sr": "matlab", "rgb": "catmull-rom"}
 
 #: The smallest LR side, and the smallest scored side (the SSIM window).
 MIN_LOW_RES_SIDE = 4
-MIN_SCORED_SIDE = 11
+MIN_SCORED_SIDE = gaussian_taps().shape[0]  # 11: SSIM's window must fit
 
 
 def check_protocol(protocol: str) -> str:

@@ -28,7 +28,7 @@ import numpy as np
 from .color import y_channel
 from .errors import ImageError
 from .metrics import difference_image, ssim_image
-from .protocol import score_piece, shave_for
+from .protocol import MIN_SCORED_SIDE, score_piece, shave_for
 
 CROP_KINDS = ("disagreement", "edge", "texture")
 DEFAULT_CROP = 64
@@ -58,8 +58,8 @@ def parse_crop(text: str) -> Crop:
     if not match:
         raise ImageError(f"--crop {text!r}: expected x,y,w,h in pixels, e.g. 100,80,64,64")
     x, y, w, h = (int(v) for v in match.groups())
-    if w < 11 or h < 11:
-        raise ImageError(f"--crop {text!r}: width and height must be at least 11 (the SSIM window)")
+    if w < MIN_SCORED_SIDE or h < MIN_SCORED_SIDE:
+        raise ImageError(f"--crop {text!r}: width and height must be at least {MIN_SCORED_SIDE} (the SSIM window)")
     return Crop("chosen", x, y, w, h)
 
 
@@ -96,7 +96,7 @@ def choose_crops(high_res: np.ndarray, results, scale: int, protocol: str, count
     shave = shave_for(protocol, scale)
     luma = y_channel(high_res)[shave:high_res.shape[0] - shave, shave:high_res.shape[1] - shave]
     # Small images get smaller crops, so that three fit beside each other (never under the SSIM window).
-    size = int(min(size, luma.shape[0], luma.shape[1], max(11, min(luma.shape) // 3)))
+    size = int(min(size, luma.shape[0], luma.shape[1], max(MIN_SCORED_SIDE, min(luma.shape) // 3)))
     crops = list(chosen)
     gradient = np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
     errors = np.stack([np.abs(y_channel(r)[shave:shave + luma.shape[0], shave:shave + luma.shape[1]] - luma)
