@@ -52,7 +52,7 @@ import numpy as np
 from .kernels import BASIS_FRACTIONS, Kernel, fit_power_basis, kernel as _kernel, registered_kernel
 from .hermite import check_tangents, interval_tangents
 from .prefilter import bspline_coefficients
-from .checks import (  # noqa: F401  (re-exported: rotations, speed and older imports use interp.tracks)
+from .checks import (  # noqa: F401  (re-exported for imports written before the split)
     _OVERFLOW_HEADROOM,
     TrackError,
     _check_finite,
@@ -227,7 +227,7 @@ class Track:
                     f"values: ends='periodic' needs values[-1] == values[0] (a closed loop); "
                     f"they differ by up to {float(np.max(gap))}"
                 )
-        self.phantoms = self._phantom_keys(phantoms)
+        self.phantoms = phantom_keys(self.values, self.ends, phantoms)  # interp.ends
         self.steps = np.diff(self.times)
         spread = np.max(np.abs(self.steps - self.steps.mean())) / self.steps.mean()
         self.uniform = bool(spread <= UNIFORM_TOLERANCE)
@@ -262,14 +262,6 @@ class Track:
         self._build()
 
     # ------------------------------------------------------------------ construction
-
-    def _phantom_keys(self, phantoms):
-        """The keys before the first and after the last, as the end rule defines them (``interp.ends``)."""
-        return phantom_keys(self.values, self.ends, phantoms)
-
-    def _extended_times(self) -> np.ndarray:
-        """Key times with one phantom time on each side (one end interval away; periodic: wrapped)."""
-        return extended_times(self.times, self.steps, self.ends)
 
     def _extended_values(self) -> np.ndarray:
         before, after = self.phantoms
@@ -369,12 +361,14 @@ class Track:
             elif self.ends == "extrapolate":
                 slopes = spline_slopes(self.times, values)
             else:
-                slopes = spline_slopes(self._extended_times(), self._extended_values())[1:-1]
+                phantom_times = extended_times(self.times, self.steps, self.ends)
+                slopes = spline_slopes(phantom_times, self._extended_values())[1:-1]
             leaving = steps.reshape(shape) * slopes[:-1]
             arriving = steps.reshape(shape) * slopes[1:]
         else:
+            phantom_times = extended_times(self.times, self.steps, self.ends)
             leaving, arriving = catmull_rom_tangents(
-                self._extended_values(), self._extended_times(), method, self.tension, self.continuity, self.bias
+                self._extended_values(), phantom_times, method, self.tension, self.continuity, self.bias
             )
         self.stack = np.concatenate([values, leaving, arriving], axis=0)
         first = np.arange(intervals)
