@@ -347,7 +347,6 @@ class Track:
         intervals = key_count - 1
         values = self.values
         steps = self.steps
-        shape = (-1,) + (1,) * (values.ndim - 1)
         method = self.method
         if method == "hermite":
             leaving, arriving = interval_tangents(steps, *self.tangents)
@@ -363,8 +362,7 @@ class Track:
             else:
                 phantom_times = extended_times(self.times, self.steps, self.ends)
                 slopes = spline_slopes(phantom_times, self._extended_values())[1:-1]
-            leaving = steps.reshape(shape) * slopes[:-1]
-            arriving = steps.reshape(shape) * slopes[1:]
+            leaving, arriving = interval_tangents(steps, slopes, slopes)  # one slope per key: C1
         else:
             phantom_times = extended_times(self.times, self.steps, self.ends)
             leaving, arriving = catmull_rom_tangents(
