@@ -97,10 +97,16 @@ def scored_planes(high_res: np.ndarray, upscaled: np.ndarray, scale: int, protoc
     if high_res.shape != upscaled.shape:
         raise ImageError(f"upscaled image is {upscaled.shape}, the reference {high_res.shape}")
     shave = shave_for(protocol, scale)
-    if protocol == "rgb":
-        return high_res, upscaled, 255.0
     window = (slice(shave, high_res.shape[0] - shave), slice(shave, high_res.shape[1] - shave))
-    return y_channel(high_res)[window], y_channel(upscaled)[window], 255.0
+    return piece_planes(high_res[window], upscaled[window], protocol)
+
+
+def piece_planes(reference: np.ndarray, candidate: np.ndarray, protocol: str = "sr"):
+    """The protocol's planes of two uint8 RGB pieces, without a shave: float Y (``sr``) or the RGB
+    itself (``rgb``), and their data range (255)."""
+    if check_protocol(protocol) == "rgb":
+        return reference, candidate, 255.0
+    return y_channel(reference), y_channel(candidate), 255.0
 
 
 @dataclass(frozen=True)
@@ -118,7 +124,5 @@ def score(high_res: np.ndarray, upscaled: np.ndarray, scale: int, protocol: str 
 def score_piece(high_res: np.ndarray, upscaled: np.ndarray, protocol: str = "sr") -> ProtocolScore:
     """PSNR and SSIM of a piece already inside the scored area (a crop, a test-card region): the
     protocol's planes (Y for ``sr``, RGB for ``rgb``) without a further shave."""
-    if check_protocol(protocol) == "rgb":
-        return ProtocolScore(psnr(high_res, upscaled), ssim(high_res, upscaled))
-    reference, candidate = y_channel(high_res), y_channel(upscaled)
-    return ProtocolScore(psnr(reference, candidate, data_range=255.0), ssim(reference, candidate, data_range=255.0))
+    reference, candidate, peak = piece_planes(high_res, upscaled, protocol)
+    return ProtocolScore(psnr(reference, candidate, data_range=peak), ssim(reference, candidate, data_range=peak))

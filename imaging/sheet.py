@@ -28,7 +28,7 @@ import numpy as np
 from .color import y_channel
 from .errors import ImageError
 from .metrics import difference_image, ssim_image
-from .protocol import MIN_SCORED_SIDE, score_piece, shave_for
+from .protocol import MIN_SCORED_SIDE, piece_planes, score_piece, shave_for
 
 CROP_KINDS = ("disagreement", "edge", "texture")
 DEFAULT_CROP = 64
@@ -139,10 +139,7 @@ def crop_pictures(run, crop: Crop, protocol: str) -> dict:
     for name, result in run.results.items():
         piece = _piece(result, crop)
         scored = score_piece(reference, piece, protocol)
-        if protocol == "sr":
-            ssim_picture = ssim_image(y_channel(reference), y_channel(piece), data_range=255.0)
-        else:
-            ssim_picture = ssim_image(reference, piece)
+        ssim_picture = ssim_image(*piece_planes(reference, piece, protocol))
         out["methods"][name] = {"crop": piece, "difference": difference_image(reference, piece),
                                 "ssim_map": ssim_picture, "psnr": scored.psnr, "ssim": scored.ssim}
     return out
