@@ -32,7 +32,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import imaging  # noqa: E402
 from imaging import protocol  # noqa: E402
-from imaging.compare import Picture, build_methods, compare, dataset_means, parse_peers  # noqa: E402
+from imaging.compare import BASELINE, Picture, build_methods, compare, dataset_means, parse_peers  # noqa: E402
 from imaging.compare_report import PUBLISHED_BICUBIC  # noqa: E402
 
 PHOTOGRAPHS = ("astronaut", "camera", "chelsea", "coffee", "immunohistochemistry", "motorcycle", "rocket")
@@ -145,7 +145,7 @@ def timings(repeats: int) -> None:
             table.setdefault(name, {})[scale] = float(np.median(values)) / (size[0] * size[1] / 1e6)
     for name, by_scale in table.items():
         print(f"| {name} | {by_scale[2]:.4f} | {by_scale[4]:.4f} |")
-    pairs = [("catmull-rom", "Pillow BICUBIC"), ("bicubic (matlab)", "Pillow BICUBIC"),
+    pairs = [("catmull-rom", "Pillow BICUBIC"), (BASELINE, "Pillow BICUBIC"),
              ("keys(a=-0.75)", "OpenCV INTER_CUBIC"), ("lanczos3", "Pillow LANCZOS"),
              ("bspline-interp", "scipy zoom order=3")]
     print("\nours / peer (time, same run):", ", ".join(

@@ -42,6 +42,8 @@ OUR_METHODS = (
     ("bspline (smoothing)", {"kernel": "bspline"}), ("bspline-interp", {"kernel": "bspline-interp"}),
     ("lanczos3", {"kernel": "lanczos3"}),
 )
+#: The label of the field's baseline row (the report compares every method with it).
+BASELINE = OUR_METHODS[0][0]
 #: Peer libraries by their ``--peers`` name.
 PEERS = ("pillow", "opencv", "scipy")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm")
@@ -208,7 +210,8 @@ def overshoot(reference: np.ndarray, result: np.ndarray, box) -> float:
 
 
 def region_scores(high_res, upscaled, scale, protocol, regions) -> dict:
-    """PSNR and SSIM inside each named region (clipped to the scored area; regions narrower than ``MIN_SCORED_SIDE``, the SSIM window, skipped)."""
+    """PSNR and SSIM inside each named region, clipped to the scored area (a region left narrower
+    than ``MIN_SCORED_SIDE``, the SSIM window, is skipped)."""
     shave = shave_for(protocol, scale)
     scores = {}
     height, width = high_res.shape[:2]

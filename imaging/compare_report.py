@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_output
-from .compare import Comparison, dataset_means
+from .compare import BASELINE, Comparison, dataset_means
 from .errors import ImageError
 from .io import save_image
 from .protocol import DOWNSCALERS
@@ -30,7 +30,6 @@ ROW_FIELDS = ("dataset", "image", "method", "library", "scale", "psnr", "ssim", 
               "seconds_per_megapixel", "overshoot", "high_band")
 #: The published bicubic baseline (VDSR, CVPR 2016, Table 2): PSNR dB at x2, x3, x4.
 PUBLISHED_BICUBIC = {"Set5": {2: 33.66, 3: 30.39, 4: 28.42}, "Set14": {2: 30.24, 3: 27.55, 4: 26.00}}
-BASELINE = "bicubic (matlab)"
 
 
 def slug(text: str) -> str:
@@ -126,7 +125,7 @@ def markdown_report(comparison: Comparison, means, lines) -> str:
     out += [f"- {line}" if not line.startswith("  ") else f"  - {line.strip()}" for line in lines]
     published = [f"{name} x{s} {value:.2f} dB" for name, values in PUBLISHED_BICUBIC.items() for s, value in values.items()]
     out += ["", "(The published bicubic baseline, VDSR Table 2: " + ", ".join(published)
-            + ". Those datasets are not bundled; compare the `bicubic (matlab)` row on your own copy of them.)", "",
+            + f". Those datasets are not bundled; compare the `{BASELINE}` row on your own copy of them.)", "",
             "## Dataset means", ""]
     for dataset in sorted({m["dataset"] for m in means}):
         for scale in comparison.scales:
