@@ -257,9 +257,14 @@ def kernel_from_basis(name: str, basis) -> Kernel:
         values = np.einsum("...p,p...->...", powers, matrix[:, np.clip(column, 0, 3)])
         return np.where(inside, values, 0.0)
 
-    at_integers = weight(np.arange(-2.0, 3.0))
-    interpolating = bool(np.allclose(at_integers, [0, 0, 1, 0, 0], atol=1e-12))
-    return Kernel(name, 2.0, weight, interpolating, basis_continuity(matrix))
+    return Kernel(name, 2.0, weight, _passes_samples(weight, 2.0), basis_continuity(matrix))
+
+
+def _passes_samples(weight: Callable[[np.ndarray], np.ndarray], support: float) -> bool:
+    """Whether ``w(0) = 1`` and ``w(k) = 0`` at every other integer ``|k| <= ceil(support)`` (to 1e-12)."""
+    reach = np.ceil(support)
+    offsets = np.arange(-reach, reach + 1)
+    return bool(np.allclose(weight(offsets), (offsets == 0).astype(np.float64), atol=1e-12))
 
 
 def basis_continuity(basis: np.ndarray, atol: float = 1e-9) -> int:
@@ -318,11 +323,7 @@ def register_kernel(name: str, kernel_or_basis, *, support: float = 2.0, interpo
             measured = basis_continuity(probe.basis())
         if continuity is None and measured is None:
             raise KernelError(f"register_kernel {name!r}: support {support} > 2; give continuity=")
-        at_integers = weight(np.arange(-np.ceil(support), np.ceil(support) + 1))
-        centre = int(np.ceil(support))
-        expected = np.zeros_like(at_integers)
-        expected[centre] = 1.0
-        built = Kernel(name, float(support), weight, bool(np.allclose(at_integers, expected, atol=1e-12)),
+        built = Kernel(name, float(support), weight, _passes_samples(weight, support),
                        measured if continuity is None else int(continuity))
     else:
         built = kernel_from_basis(name, kernel_or_basis)
