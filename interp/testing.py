@@ -34,7 +34,8 @@ from hypothesis import strategies as st
 from .kernels import Kernel, kernel
 from .tracks import METHODS, Track
 
-#: The methods that pass through their keys (``bspline`` smooths them instead).
+#: The methods whose track is continuous and passes through its keys (``step`` jumps between them,
+#: ``bspline`` smooths them; ``hermite`` passes them too but only with the caller's tangents).
 INTERPOLATING_METHODS = ("linear", "catmull-rom", "catmull-rom-centripetal", "catmull-rom-chordal",
                          "bspline-interp", "natural", "clamped", "kochanek-bartels")
 #: The methods that need nothing but times and values (``clamped`` needs end slopes, ``hermite`` tangents).

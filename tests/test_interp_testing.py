@@ -11,8 +11,9 @@ from hypothesis import strategies as st
 
 import interp
 from interp.kernels import REGISTRY, KernelError, basis_continuity, register_kernel
-from interp.testing import (assert_affine_invariant, assert_continuity, assert_local_control, assert_passes_keys,
-                            assert_reproduces_polynomial, images, kernels, keyframes, meshes, tracks)
+from interp.testing import (INTERPOLATING_METHODS, assert_affine_invariant, assert_continuity, assert_local_control,
+                            assert_passes_keys, assert_reproduces_polynomial, images, kernels, keyframes, meshes,
+                            tracks)
 
 CATMULL_ROM = interp.kernel("catmull-rom").basis()
 #: Catmull-Rom with one entry changed: the weights no longer sum to 1 ... kept summing to 1 by moving the
@@ -36,7 +37,7 @@ def test_interp_imports_numpy_only():
     assert out.strip() == "[]"
 
 
-@given(track=tracks(methods=["linear", "catmull-rom", "natural", "bspline-interp"]))
+@given(track=tracks(methods=INTERPOLATING_METHODS))
 def test_checkers_pass_interpolating_tracks(track):
     assert_passes_keys(track, atol=1e-12 * (1 + np.abs(track.values).max()) * 10)
     assert_continuity(track, 0)
