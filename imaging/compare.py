@@ -187,9 +187,14 @@ def high_band_energy(image: np.ndarray) -> float:
     return float(spectrum[(fy > 0.25) | (fx > 0.25)].sum())
 
 
+def gradient_magnitude(luma: np.ndarray) -> np.ndarray:
+    """``|grad Y|`` per pixel, central differences (one-sided at the borders): ``hypot(dY/dy, dY/dx)``."""
+    return np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
+
+
 def strongest_edge(luma: np.ndarray, margin: int, size: int = 16) -> tuple[int, int, int, int]:
     """(x, y, w, h) of the ``size`` square centred on the largest gradient magnitude, ``margin`` from the borders."""
-    gradient = np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
+    gradient = gradient_magnitude(luma)
     inner = gradient[margin:-margin or None, margin:-margin or None]
     row, col = np.unravel_index(int(np.argmax(inner)), inner.shape)
     height, width = luma.shape

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .color import y_channel
+from .compare import gradient_magnitude
 from .errors import ImageError
 from .metrics import difference_image, ssim_image
 from .protocol import MIN_SCORED_SIDE, piece_planes, score_piece, shave_for
@@ -98,7 +99,7 @@ def choose_crops(high_res: np.ndarray, results, scale: int, protocol: str, count
     # Small images get smaller crops, so that three fit beside each other (never under the SSIM window).
     size = int(min(size, luma.shape[0], luma.shape[1], max(MIN_SCORED_SIDE, min(luma.shape) // 3)))
     crops = list(chosen)
-    gradient = np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
+    gradient = gradient_magnitude(luma)
     errors = np.stack([np.abs(y_channel(r)[shave:shave + luma.shape[0], shave:shave + luma.shape[1]] - luma)
                        for r in results]) if results else np.zeros((1,) + luma.shape)
     measures = {
