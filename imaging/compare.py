@@ -30,8 +30,8 @@ import interp
 from .color import y_channel
 from .errors import ImageError
 from .io import load_image
-from .protocol import (DEFAULT_DOWNSCALER, check_downscaler, check_protocol, check_scale, downscale, mod_crop, score,
-                       score_piece, shave_for)
+from .protocol import (DEFAULT_DOWNSCALER, MIN_SCORED_SIDE, check_downscaler, check_protocol, check_scale, downscale,
+                       mod_crop, score, score_piece, shave_for)
 from .resample import resize
 
 #: Our methods: (label, resize keyword arguments).  ``bicubic (matlab)`` is the field's baseline row.
@@ -42,6 +42,8 @@ OUR_METHODS = (
     ("bspline (smoothing)", {"kernel": "bspline"}), ("bspline-interp", {"kernel": "bspline-interp"}),
     ("lanczos3", {"kernel": "lanczos3"}),
 )
+#: The label of the field's baseline row (the report compares every method with it).
+BASELINE = OUR_METHODS[0][0]
 #: Peer libraries by their ``--peers`` name.
 PEERS = ("pillow", "opencv", "scipy")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm")
@@ -185,9 +187,14 @@ def high_band_energy(image: np.ndarray) -> float:
     return float(spectrum[(fy > 0.25) | (fx > 0.25)].sum())
 
 
+def gradient_magnitude(luma: np.ndarray) -> np.ndarray:
+    """``|grad Y|`` per pixel, central differences (one-sided at the borders): ``hypot(dY/dy, dY/dx)``."""
+    return np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
+
+
 def strongest_edge(luma: np.ndarray, margin: int, size: int = 16) -> tuple[int, int, int, int]:
     """(x, y, w, h) of the ``size`` square centred on the largest gradient magnitude, ``margin`` from the borders."""
-    gradient = np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
+    gradient = gradient_magnitude(luma)
     inner = gradient[margin:-margin or None, margin:-margin or None]
     row, col = np.unravel_index(int(np.argmax(inner)), inner.shape)
     height, width = luma.shape
@@ -208,14 +215,15 @@ def overshoot(reference: np.ndarray, result: np.ndarray, box) -> float:
 
 
 def region_scores(high_res, upscaled, scale, protocol, regions) -> dict:
-    """PSNR and SSIM inside each named region (clipped to the scored area; regions under 11 px skipped)."""
+    """PSNR and SSIM inside each named region, clipped to the scored area (a region left narrower
+    than ``MIN_SCORED_SIDE``, the SSIM window, is skipped)."""
     shave = shave_for(protocol, scale)
     scores = {}
     height, width = high_res.shape[:2]
     for name, (x, y, w, h) in regions.items():
         x0, y0 = max(x, shave), max(y, shave)
         x1, y1 = min(x + w, width - shave), min(y + h, height - shave)
-        if x1 - x0 < 11 or y1 - y0 < 11:
+        if x1 - x0 < MIN_SCORED_SIDE or y1 - y0 < MIN_SCORED_SIDE:
             continue
         result = score_piece(high_res[y0:y1, x0:x1], upscaled[y0:y1, x0:x1], protocol)
         scores[name] = {"psnr": result.psnr, "ssim": result.ssim}

@@ -26,9 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .color import y_channel
+from .compare import gradient_magnitude
 from .errors import ImageError
 from .metrics import difference_image, ssim_image
-from .protocol import score_piece, shave_for
+from .protocol import MIN_SCORED_SIDE, piece_planes, score_piece, shave_for
 
 CROP_KINDS = ("disagreement", "edge", "texture")
 DEFAULT_CROP = 64
@@ -58,8 +59,8 @@ def parse_crop(text: str) -> Crop:
     if not match:
         raise ImageError(f"--crop {text!r}: expected x,y,w,h in pixels, e.g. 100,80,64,64")
     x, y, w, h = (int(v) for v in match.groups())
-    if w < 11 or h < 11:
-        raise ImageError(f"--crop {text!r}: width and height must be at least 11 (the SSIM window)")
+    if w < MIN_SCORED_SIDE or h < MIN_SCORED_SIDE:
+        raise ImageError(f"--crop {text!r}: width and height must be at least {MIN_SCORED_SIDE} (the SSIM window)")
     return Crop("chosen", x, y, w, h)
 
 
@@ -96,9 +97,9 @@ def choose_crops(high_res: np.ndarray, results, scale: int, protocol: str, count
     shave = shave_for(protocol, scale)
     luma = y_channel(high_res)[shave:high_res.shape[0] - shave, shave:high_res.shape[1] - shave]
     # Small images get smaller crops, so that three fit beside each other (never under the SSIM window).
-    size = int(min(size, luma.shape[0], luma.shape[1], max(11, min(luma.shape) // 3)))
+    size = int(min(size, luma.shape[0], luma.shape[1], max(MIN_SCORED_SIDE, min(luma.shape) // 3)))
     crops = list(chosen)
-    gradient = np.hypot(np.gradient(luma, axis=0), np.gradient(luma, axis=1))
+    gradient = gradient_magnitude(luma)
     errors = np.stack([np.abs(y_channel(r)[shave:shave + luma.shape[0], shave:shave + luma.shape[1]] - luma)
                        for r in results]) if results else np.zeros((1,) + luma.shape)
     measures = {
@@ -139,10 +140,7 @@ def crop_pictures(run, crop: Crop, protocol: str) -> dict:
     for name, result in run.results.items():
         piece = _piece(result, crop)
         scored = score_piece(reference, piece, protocol)
-        if protocol == "sr":
-            ssim_picture = ssim_image(y_channel(reference), y_channel(piece), data_range=255.0)
-        else:
-            ssim_picture = ssim_image(reference, piece)
+        ssim_picture = ssim_image(*piece_planes(reference, piece, protocol))
         out["methods"][name] = {"crop": piece, "difference": difference_image(reference, piece),
                                 "ssim_map": ssim_picture, "psnr": scored.psnr, "ssim": scored.ssim}
     return out
