@@ -61,7 +61,10 @@ def test_slerp_unit_length_and_constant_angular_speed(q0, q1, t):
 
 @given(q0=quaternions, q1=quaternions)
 def test_slerp_shortest_arc_sign_fix(q0, q1):
-    # q1 and -q1 are one rotation: slerp must take the same (short) path for both.
+    # q1 and -q1 are one rotation: slerp must take the same (short) path for both.  At q0 . q1 = 0 the
+    # rotations are 180 degrees apart and both arcs are equally short: there is no shorter one to take.
+    unit0, unit1 = (np.asarray(q, float) / np.linalg.norm(q) for q in (q0, q1))
+    assume(abs(float(np.dot(unit0, unit1))) > 1e-6)
     t = np.linspace(0, 1, 9)
     a = interp.to_matrix(interp.slerp(q0, q1, t))
     b = interp.to_matrix(interp.slerp(q0, -np.asarray(q1), t))
