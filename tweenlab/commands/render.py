@@ -68,11 +68,12 @@ def run(args) -> int:
         require_distributed()
     from . import compile_notice
 
+    # the command line's choice, else the spec's, else the default; the same three go to the HTML page
+    settings = {"method": args.method or spec.method or "catmull-rom",
+                "interpolate": args.interpolate or spec.interpolate or "vertices",
+                "ends": args.ends or spec.ends or "extrapolate"}
     result = render_sequence(
-        spec, args.out,
-        method=args.method or spec.method or "catmull-rom",
-        interpolate=args.interpolate or spec.interpolate or "vertices",
-        ends=args.ends or spec.ends or "extrapolate",
+        spec, args.out, **settings,
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
         workers=args.jobs, animation=args.animation, progress=not args.quiet, scheduler=args.scheduler,
         asset_paths=tuple(args.asset_path), max_frames=MAX_FRAMES if args.max_frames is None else args.max_frames,
@@ -81,9 +82,7 @@ def run(args) -> int:
     if args.html or args.html_inline:
         from ..html import write_render_page
 
-        write_render_page(args.out, result, spec, inline=args.html_inline, settings={
-            "method": args.method or spec.method or "catmull-rom",
-            "interpolate": args.interpolate or spec.interpolate or "vertices", "ends": args.ends or spec.ends or "extrapolate"})
+        write_render_page(args.out, result, spec, inline=args.html_inline, settings=settings)
     print(f"{len(result.frame_paths)} frames in {args.out}: rendered {result.rendered}, kept {result.skipped}; "
           f"animation {result.animation_path} ({result.animation_frames} frames stored)")
     if video is not None:
