@@ -25,6 +25,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from interp.ends import ENDS
+
 from .motion import Pose, pose_mesh
 from .outputs import OutputError  # one class for every output-folder refusal (prepare_output_dir's too)
 from .workers import exit_with_parent
@@ -32,6 +34,9 @@ from .workers import exit_with_parent
 FRAME_PATTERN = "frame_{:04d}.png"
 ANIMATION_FORMATS = {"gif": ("animation.gif", "GIF"), "apng": ("animation.apng", "PNG")}
 INTERPOLATE = ("vertices", "pose")
+#: The end conditions a spec can be rendered with: every one of ``interp.ENDS`` but ``explicit``, whose
+#: phantom keys a spec file does not give.
+RENDER_ENDS = tuple(name for name in ENDS if name != "explicit")
 #: Most frames one rendered sequence may have (checked from the arithmetic, before any allocation), the
 #: one frame limit of the project: ``tweenlab render`` (keyframe and glTF animation specs) and ``tweenlab
 #: experiment`` (per method) import it, and ``--max-frames N`` raises it on both.  5000 frames = 3.5
@@ -429,7 +434,7 @@ def render_sequence(spec, out_dir: str | Path, method: str = "catmull-rom", inte
         raise SequenceError(f"--ends {ends!r}: unknown; known: {', '.join(interp.ENDS)}")
     if ends == "explicit":
         raise SequenceError("--ends explicit needs auxiliary keys outside the sequence, which a spec file does not "
-                            "give; use extrapolate, repeat or periodic")
+                            f"give; use {', '.join(RENDER_ENDS)}")
     if animation not in ANIMATION_FORMATS:
         raise SequenceError(f"--animation {animation!r}: expected one of {', '.join(ANIMATION_FORMATS)}")
     if inbetweens is None and fps is None:

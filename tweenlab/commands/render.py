@@ -8,6 +8,8 @@ import numpy as np
 
 
 def register(subparsers) -> None:
+    from ..sequence import ANIMATION_FORMATS, INTERPOLATE, RENDER_ENDS
+
     parser = subparsers.add_parser(
         "render",
         help="render a keyframe file (TOML) to numbered PNGs and an animated GIF/APNG",
@@ -22,10 +24,10 @@ def register(subparsers) -> None:
     timing = parser.add_mutually_exclusive_group()
     timing.add_argument("--inbetweens", type=int, help="n in-betweens per key interval (the seed's t = q/(n+1))")
     timing.add_argument("--fps", type=float, help="frames per second (default: the spec's fps)")
-    parser.add_argument("--interpolate", choices=("vertices", "pose"), default=None,
+    parser.add_argument("--interpolate", choices=INTERPOLATE, default=None,
                         help="interpolate vertex positions (the seed) or the pose's numbers (default: the spec's, else vertices)")
-    parser.add_argument("--ends", default=None, help="end condition: extrapolate, repeat or periodic (default: the spec's, else extrapolate)")
-    parser.add_argument("--animation", choices=("gif", "apng"), default="gif", help="animated output format (default gif)")
+    parser.add_argument("--ends", default=None, help=f"end condition: {', '.join(RENDER_ENDS)} (default: the spec's, else extrapolate)")
+    parser.add_argument("--animation", choices=tuple(ANIMATION_FORMATS), default="gif", help="animated output format (default gif)")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores; with --scheduler local, the LocalCluster's workers)")
     parser.add_argument("--resume", action="store_true",
                         help="keep frames already in --out (each checked), render only the missing ones; refused when the "
