@@ -328,17 +328,17 @@ def default_workers() -> int:
 # --------------------------------------------------------------------------- output folders
 
 
-def prepare_output_dir(path: str | Path, force: bool = False, resume: bool = False, create: bool = True) -> Path:
+def prepare_output_dir(path: str | Path, force: bool = False, create: bool = True) -> Path:
     """Check that ``path`` may receive outputs; create it (unless ``create`` is False: only check).
 
-    An existing non-empty folder is refused unless ``force`` (overwrite what we
-    write; other files are left alone) or ``resume`` (keep the frames already there).
-    A path that exists as a file is always refused.
+    The simple check ``tweenlab plot`` uses (``render`` and ``experiment`` claim their folders with
+    ``tweenlab.outputs.claim_output_dir``): an existing non-empty folder is refused unless ``force``
+    (overwrite what we write; other files are left alone).  A path that exists as a file is always refused.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise OutputError(f"{path}: exists and is not a folder")
-    if path.is_dir() and any(path.iterdir()) and not (force or resume):
+    if path.is_dir() and any(path.iterdir()) and not force:
         raise OutputError(f"{path}: folder exists and is not empty; pass --force to write into it")
     if create:
         path.mkdir(parents=True, exist_ok=True)
