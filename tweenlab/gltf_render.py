@@ -222,7 +222,7 @@ def _render(source: Path, document: dict, args) -> int:
 
 def _video_request(args):
     """(path, crf, codec) of ``--video``, or None; raises VideoError (the missing extra, a bad suffix, --crf alone)."""
-    from .video import DEFAULT_CRF, VideoError, check_video_path, require_av
+    from .video import DEFAULT_CRF, MAX_CRF, VideoError, check_video_path, require_av
 
     video, crf = getattr(args, "video", None), getattr(args, "crf", None)
     if video is None:
@@ -230,8 +230,8 @@ def _video_request(args):
             raise VideoError("--crf: give --video too")
         return None
     crf = DEFAULT_CRF if crf is None else crf
-    if not 0 <= crf <= 51:
-        raise VideoError(f"--crf {crf}: must be 0..51")
+    if not 0 <= crf <= MAX_CRF:
+        raise VideoError(f"--crf {crf}: must be 0..{MAX_CRF}")
     codec, _ = check_video_path(Path(video), None)
     require_av()
     return Path(video), crf, codec

@@ -392,9 +392,9 @@ def _video(checker, value: Any) -> VideoSpec:
 
     if not any(path.lower().endswith(suffix) for suffix in CONTAINERS):
         checker.fail("video.path", f"{path!r} must end in one of {', '.join(CONTAINERS)}")
-    from .video import DEFAULT_CRF
+    from .video import DEFAULT_CRF, MAX_CRF
 
-    crf = checker.integer(value, "crf", "video", default=DEFAULT_CRF, low=0, high=51)
+    crf = checker.integer(value, "crf", "video", default=DEFAULT_CRF, low=0, high=MAX_CRF)
     codec = value.get("codec")
     if codec is not None and codec not in VIDEO_CODECS:
         checker.fail("video.codec", f"{codec!r} is not one of {', '.join(VIDEO_CODECS)}")

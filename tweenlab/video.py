@@ -31,6 +31,8 @@ import numpy as np
 CONTAINERS = {".mp4": ("h264", "mp4"), ".mkv": ("h264", "matroska"), ".webm": ("vp9", "webm")}
 ENCODERS = {"h264": "libx264", "vp9": "libvpx-vp9"}
 DEFAULT_CRF = 18
+#: The worst quality the constant rate factor allows (0 is lossless), for libx264 and libvpx-vp9 alike.
+MAX_CRF = 51
 PIXEL_FORMAT = "yuv420p"
 EXTRA_MESSAGE = "writing video needs the [video] extra: pip install av (or pip install 'tweenlab[video]')"
 
@@ -93,8 +95,8 @@ class VideoWriter:
         self.path = Path(self.path)
         codec, container_format = check_video_path(self.path, self.codec)
         self.codec = codec
-        if not (isinstance(self.crf, int) and 0 <= self.crf <= 51):
-            raise VideoError(f"{self.path}: crf {self.crf!r} must be an integer 0..51")
+        if not (isinstance(self.crf, int) and 0 <= self.crf <= MAX_CRF):
+            raise VideoError(f"{self.path}: crf {self.crf!r} must be an integer 0..{MAX_CRF}")
         if not (np.isfinite(self.fps) and self.fps > 0):
             raise VideoError(f"{self.path}: fps {self.fps!r} must be positive")
         coded_width, coded_height = padded_size(self.width, self.height)

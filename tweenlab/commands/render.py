@@ -9,6 +9,7 @@ import numpy as np
 
 def register(subparsers) -> None:
     from ..sequence import ANIMATION_FORMATS, INTERPOLATE, RENDER_ENDS
+    from ..video import DEFAULT_CRF, MAX_CRF
 
     parser = subparsers.add_parser(
         "render",
@@ -42,7 +43,7 @@ def register(subparsers) -> None:
                              "needs the [distributed] extra (default: local worker processes)")
     parser.add_argument("--video", default=None,
                         help="also write a video: out.mp4 / out.mkv (H.264 yuv420p) or out.webm (VP9); needs the [video] extra")
-    parser.add_argument("--crf", type=int, default=None, help="video quality: 0 (lossless) .. 51, default 18 (or the spec's)")
+    parser.add_argument("--crf", type=int, default=None, help=f"video quality: 0 (lossless) .. {MAX_CRF}, default {DEFAULT_CRF} (or the spec's)")
     parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
                         help="a folder the model's textures and material libraries may come from besides its own (repeatable)")
     parser.add_argument("--max-frames", type=int, default=None, metavar="N",
@@ -106,7 +107,7 @@ def run(args) -> int:
 
 def _video_request(args, spec):
     """(path, crf, codec) of the video to write, or None; raises VideoError (the missing extra, a bad suffix)."""
-    from ..video import DEFAULT_CRF, VideoError, check_video_path, require_av
+    from ..video import DEFAULT_CRF, MAX_CRF, VideoError, check_video_path, require_av
 
     spec_video = spec.animation.video
     if args.video is None and spec_video is None:
@@ -119,8 +120,8 @@ def _video_request(args, spec):
         path = Path(spec_video.path) if Path(spec_video.path).is_absolute() else Path(args.out) / spec_video.path
         codec = spec_video.codec
     crf = args.crf if args.crf is not None else (spec_video.crf if spec_video is not None else DEFAULT_CRF)
-    if not 0 <= crf <= 51:
-        raise VideoError(f"--crf {crf}: must be 0..51")
+    if not 0 <= crf <= MAX_CRF:
+        raise VideoError(f"--crf {crf}: must be 0..{MAX_CRF}")
     codec, _ = check_video_path(path, codec)
     require_av()
     return path, crf, codec
