@@ -32,6 +32,7 @@ import numpy as np
 
 from .motion import WHEEL_PARTS, Pose, RollingMotion, check_parts, pose_mesh, vertex_errors, wheel_radius_change_pct
 from .sequence import MAX_FRAMES, check_frame_limit
+from .spec import SHADINGS
 
 #: The seed's Table 1: PSNR (dB) of its six interpolated frames (784x364, Psionic jeep, OpenGL).
 SEED_PSNR = {
@@ -48,7 +49,6 @@ DEFAULT_METHODS = VERTEX_METHODS + ("pose",)
 EXPERIMENT_ENDS = ("explicit", "extrapolate", "repeat")
 #: Methods that set their own end conditions and take no phantom keys.
 OWN_ENDS = ("natural",)
-SHADINGS = ("none", "flat", "gouraud", "phong")
 FRAME_FIELDS = ("index", "t", "mse", "psnr", "ssim", "max_vertex_error", "rms_vertex_error",
                 "wheel_radius_change_pct", "interp_seconds")
 MEAN_FIELDS = FRAME_FIELDS[2:]

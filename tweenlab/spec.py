@@ -53,6 +53,8 @@ import numpy as np
 
 from . import spec_keys
 
+#: raster.render.SHADINGS, spelled here so that the command line need not import numba to list them
+#: (tests/test_tweenlab_spec.py checks the two agree); every tweenlab module imports this one.
 SHADINGS = ("none", "flat", "gouraud", "phong")
 TOP_LEVEL_FIELDS = {"model", "fps", "width", "height", "shading", "ssaa", "background", "method", "ends",
                     "interpolate", "inbetweens", "camera", "keys", "title"} | spec_keys.TOP_LEVEL_FIELDS

@@ -75,6 +75,8 @@ def _texture_modes(args, scene) -> tuple[str, str]:
 
 
 def register(subparsers) -> None:
+    from ..spec import SHADINGS
+
     parser = subparsers.add_parser(
         "render-model",
         help="render one frame of a model (default: the embedded jeep) to a PNG and time it",
@@ -90,7 +92,7 @@ def register(subparsers) -> None:
     parser.add_argument("--camera", default=None,
                         help="'eye=X,Y,Z target=X,Y,Z up=0,1,0 fov=35 near=N far=F' (fields not given: the framing camera's), "
                              "or gltf:NAME|INDEX for a camera in a glTF file")
-    parser.add_argument("--shading", choices=("none", "flat", "gouraud", "phong"), default="none",
+    parser.add_argument("--shading", choices=SHADINGS, default="none",
                         help="lighting (default none: texture only)")
     parser.add_argument("--texture-filter", choices=("nearest", "bilinear", "trilinear"), default=None,
                         help="texture sampling (default: a glTF file's own sampler when it names one, else bilinear)")
