@@ -8,6 +8,9 @@ import numpy as np
 
 
 def register(subparsers) -> None:
+    from ..sequence import ANIMATION_FORMATS, INTERPOLATE, RENDER_ENDS
+    from ..video import DEFAULT_CRF, MAX_CRF
+
     parser = subparsers.add_parser(
         "render",
         help="render a keyframe file (TOML) to numbered PNGs and an animated GIF/APNG",
@@ -22,10 +25,10 @@ def register(subparsers) -> None:
     timing = parser.add_mutually_exclusive_group()
     timing.add_argument("--inbetweens", type=int, help="n in-betweens per key interval (the seed's t = q/(n+1))")
     timing.add_argument("--fps", type=float, help="frames per second (default: the spec's fps)")
-    parser.add_argument("--interpolate", choices=("vertices", "pose"), default=None,
+    parser.add_argument("--interpolate", choices=INTERPOLATE, default=None,
                         help="interpolate vertex positions (the seed) or the pose's numbers (default: the spec's, else vertices)")
-    parser.add_argument("--ends", default=None, help="end condition: extrapolate, repeat or periodic (default: the spec's, else extrapolate)")
-    parser.add_argument("--animation", choices=("gif", "apng"), default="gif", help="animated output format (default gif)")
+    parser.add_argument("--ends", default=None, help=f"end condition: {', '.join(RENDER_ENDS)} (default: the spec's, else extrapolate)")
+    parser.add_argument("--animation", choices=tuple(ANIMATION_FORMATS), default="gif", help="animated output format (default gif)")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2: both cores; with --scheduler local, the LocalCluster's workers)")
     parser.add_argument("--resume", action="store_true",
                         help="keep frames already in --out (each checked), render only the missing ones; refused when the "
@@ -40,7 +43,7 @@ def register(subparsers) -> None:
                              "needs the [distributed] extra (default: local worker processes)")
     parser.add_argument("--video", default=None,
                         help="also write a video: out.mp4 / out.mkv (H.264 yuv420p) or out.webm (VP9); needs the [video] extra")
-    parser.add_argument("--crf", type=int, default=None, help="video quality: 0 (lossless) .. 51, default 18 (or the spec's)")
+    parser.add_argument("--crf", type=int, default=None, help=f"video quality: 0 (lossless) .. {MAX_CRF}, default {DEFAULT_CRF} (or the spec's)")
     parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
                         help="a folder the model's textures and material libraries may come from besides its own (repeatable)")
     parser.add_argument("--max-frames", type=int, default=None, metavar="N",
@@ -68,11 +71,12 @@ def run(args) -> int:
         require_distributed()
     from . import compile_notice
 
+    # the command line's choice, else the spec's, else the default; the same three go to the HTML page
+    settings = {"method": args.method or spec.method or "catmull-rom",
+                "interpolate": args.interpolate or spec.interpolate or "vertices",
+                "ends": args.ends or spec.ends or "extrapolate"}
     result = render_sequence(
-        spec, args.out,
-        method=args.method or spec.method or "catmull-rom",
-        interpolate=args.interpolate or spec.interpolate or "vertices",
-        ends=args.ends or spec.ends or "extrapolate",
+        spec, args.out, **settings,
         inbetweens=args.inbetweens, fps=args.fps, resume=args.resume, force=args.force,
         workers=args.jobs, animation=args.animation, progress=not args.quiet, scheduler=args.scheduler,
         asset_paths=tuple(args.asset_path), max_frames=MAX_FRAMES if args.max_frames is None else args.max_frames,
@@ -81,9 +85,7 @@ def run(args) -> int:
     if args.html or args.html_inline:
         from ..html import write_render_page
 
-        write_render_page(args.out, result, spec, inline=args.html_inline, settings={
-            "method": args.method or spec.method or "catmull-rom",
-            "interpolate": args.interpolate or spec.interpolate or "vertices", "ends": args.ends or spec.ends or "extrapolate"})
+        write_render_page(args.out, result, spec, inline=args.html_inline, settings=settings)
     print(f"{len(result.frame_paths)} frames in {args.out}: rendered {result.rendered}, kept {result.skipped}; "
           f"animation {result.animation_path} ({result.animation_frames} frames stored)")
     if video is not None:
@@ -105,7 +107,7 @@ def run(args) -> int:
 
 def _video_request(args, spec):
     """(path, crf, codec) of the video to write, or None; raises VideoError (the missing extra, a bad suffix)."""
-    from ..video import DEFAULT_CRF, VideoError, check_video_path, require_av
+    from ..video import DEFAULT_CRF, MAX_CRF, VideoError, check_video_path, require_av
 
     spec_video = spec.animation.video
     if args.video is None and spec_video is None:
@@ -118,8 +120,8 @@ def _video_request(args, spec):
         path = Path(spec_video.path) if Path(spec_video.path).is_absolute() else Path(args.out) / spec_video.path
         codec = spec_video.codec
     crf = args.crf if args.crf is not None else (spec_video.crf if spec_video is not None else DEFAULT_CRF)
-    if not 0 <= crf <= 51:
-        raise VideoError(f"--crf {crf}: must be 0..51")
+    if not 0 <= crf <= MAX_CRF:
+        raise VideoError(f"--crf {crf}: must be 0..{MAX_CRF}")
     codec, _ = check_video_path(path, codec)
     require_av()
     return path, crf, codec
