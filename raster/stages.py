@@ -8,7 +8,7 @@ stage                        here                        plain twin
 ===========================  ==========================  =================================
 triangle setup               ``triangle_setup``          ``reference.py:edge_functions``
 coverage of a span           ``span_coverage``           ``reference.py:covered``
-depth test                   ``depth_test_span``         ``reference.py:depth_test``
+depth test                   ``depth_test_span``         ``reference.py:depth_test_stage``
 bary_screen -> bary_clip     ``bary_screen_to_clip``     ``reference.py:bary_clip_from_screen``
 attribute interpolation      ``interpolate``             ``reference.py:interpolate``
 texel fetch                  ``fetch_texel``             ``reference.py:sample``
