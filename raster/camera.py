@@ -113,6 +113,13 @@ class Camera:
         return " ".join(fields)
 
 
+def pixel_camera(width: int, height: int) -> "Camera":
+    """Orthographic camera looking down -z where world (x, y) = screen (x, height - y): one world unit per
+    pixel, so a test can place triangle corners on pixel centres (i + 0.5)."""
+    return Camera(eye=(width / 2, height / 2, 10.0), target=(width / 2, height / 2, 0.0), near=1.0, far=20.0,
+                  projection="orthographic", ortho_height=float(height))
+
+
 def parse_triple(text: str, field: str, kind=float, error: type[ValueError] = CameraError) -> tuple:
     """Read ``'X,Y,Z'`` as three finite ``kind`` values (``float`` or ``int``).
 

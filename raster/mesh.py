@@ -92,6 +92,25 @@ class Mesh:
             ) from None
 
 
+def flat_mesh(positions_world, triangles, uvs=None, colours=None, texture=None) -> Mesh:
+    """A test or lesson mesh from corners and triangles, facing +z: one part per triangle, each with its own
+    flat ``colours[k]`` (0..255 RGB), or, without colours, one part textured with ``texture`` (an (H, W, 3)
+    uint8 image) at the per-vertex ``uvs``.  Pivots sit at the origin.  Cost: O(triangles)."""
+    positions_world = np.asarray(positions_world, dtype=np.float64).reshape(-1, 3)
+    triangles = np.asarray(triangles, dtype=np.int32).reshape(-1, 3)
+    count = len(triangles)
+    corner_uvs = np.zeros((count, 3, 2), np.float32) if uvs is None else np.asarray(uvs, np.float32)[triangles]
+    corner_normals = np.tile(np.array([0.0, 0.0, 1.0], np.float32), (count, 3, 1))
+    vertex_parts = np.zeros(len(positions_world), np.int32)
+    if colours is None:
+        return Mesh(positions_world, triangles, corner_uvs, corner_normals, np.zeros(count, np.int32), vertex_parts,
+                    ["main"], np.zeros((1, 3)), np.zeros(1, np.int32), [Material("m", texture=texture)])
+    materials = [Material(f"m{k}", diffuse=np.array([*colour, 255.0], np.float32) / 255.0)
+                 for k, colour in enumerate(colours)]
+    return Mesh(positions_world, triangles, corner_uvs, corner_normals, np.arange(count, dtype=np.int32), vertex_parts,
+                [f"p{k}" for k in range(count)], np.zeros((count, 3)), np.arange(count, dtype=np.int32), materials)
+
+
 def bounding_box_centres(positions: np.ndarray, vertex_parts: np.ndarray, part_count: int) -> np.ndarray:
     """Centre of each part's axis-aligned bounding box, (P, 3); the origin for a part with no vertices."""
     centres = np.zeros((part_count, 3))

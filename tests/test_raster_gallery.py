@@ -10,33 +10,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raster.camera import Camera
-from raster.mesh import Material, Mesh
+from raster.camera import Camera, pixel_camera
+from raster.mesh import flat_mesh
 from raster.reference import coverage_counts, reference_render
 from raster.render import Renderer, RenderSettings
 
 
-def mesh_of(positions, triangles, uvs=None, texture=None, colours=None):
-    """One part per triangle with its own flat colour, or one textured part."""
-    positions = np.asarray(positions, np.float64).reshape(-1, 3)
-    triangles = np.asarray(triangles, np.int32).reshape(-1, 3)
-    count = len(triangles)
-    corner_uvs = np.zeros((count, 3, 2), np.float32) if uvs is None else np.asarray(uvs, np.float32)[triangles]
-    normals = np.tile(np.array([0.0, 0.0, 1.0], np.float32), (count, 3, 1))
-    if colours is None:
-        return Mesh(positions, triangles, corner_uvs, normals, np.zeros(count, np.int32),
-                    np.zeros(len(positions), np.int32), ["main"], np.zeros((1, 3)), np.zeros(1, np.int32),
-                    [Material("m", texture=texture)])
-    materials = [Material(f"m{k}", diffuse=np.array([*c, 255.0], np.float32) / 255.0) for k, c in enumerate(colours)]
-    return Mesh(positions, triangles, corner_uvs, normals, np.arange(count, dtype=np.int32),
-                np.zeros(len(positions), np.int32), [f"p{k}" for k in range(count)], np.zeros((count, 3)),
-                np.arange(count, dtype=np.int32), materials)
 
 
-def pixel_camera(width, height):
-    """Orthographic: world (x, y) = screen (x, height - y), one world unit per pixel."""
-    return Camera(eye=(width / 2, height / 2, 10.0), target=(width / 2, height / 2, 0.0), near=1.0, far=20.0,
-                  projection="orthographic", ortho_height=float(height))
 
 
 def checker(size, cell):
@@ -49,7 +30,7 @@ def receding_floor(texture, repeat=1.0):
     """A square floor y = -1 from z = -1.5 to z = -40, seen from the origin looking down -z (slightly down)."""
     positions = [[-3, -1, -1.5], [3, -1, -1.5], [3, -1, -40], [-3, -1, -40]]
     uvs = [[0, 0], [repeat, 0], [repeat, repeat], [0, repeat]]
-    mesh = mesh_of(positions, [[0, 1, 2], [0, 2, 3]], uvs=uvs, texture=texture)
+    mesh = flat_mesh(positions, [[0, 1, 2], [0, 2, 3]], uvs=uvs, texture=texture)
     return mesh, Camera(eye=(0, 0, 0), target=(0, -0.6, -5), fov_y_deg=60, near=1.0, far=60)
 
 
@@ -73,7 +54,7 @@ def test_without_perspective_the_texture_warps_on_a_receding_floor_and_not_on_a_
     wrong = np.any(correct.color != affine.color, axis=2) & drawn
     assert wrong.sum() > 0.2 * drawn.sum()  # the warp: a fifth of the floor or more shows the wrong texel
     # facing the camera, w is the same at every corner: screen and clip barycentrics coincide
-    quad = mesh_of([[-1, -1, -4], [1, -1, -4], [1, 1, -4], [-1, 1, -4]], [[0, 1, 2], [0, 2, 3]],
+    quad = flat_mesh([[-1, -1, -4], [1, -1, -4], [1, 1, -4], [-1, 1, -4]], [[0, 1, 2], [0, 2, 3]],
                    uvs=[[0, 0], [1, 0], [1, 1], [0, 1]], texture=checker(32, 4))
     facing = Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_y_deg=40, near=1.0, far=10)
     straight = reference_render(quad, quad.positions, facing, settings)
@@ -86,7 +67,7 @@ def test_without_perspective_the_texture_warps_on_a_receding_floor_and_not_on_a_
 def test_without_the_depth_test_the_last_triangle_submitted_wins():
     near = [[2, 2, 1.0], [14, 2, 1.0], [2, 14, 1.0]]  # z = 1: closer to the eye at z = 10
     far = [[4, 4, -1.0], [18, 4, -1.0], [4, 18, -1.0]]
-    mesh = mesh_of(near + far, [[0, 1, 2], [3, 4, 5]], colours=[(255, 0, 0), (0, 0, 255)])
+    mesh = flat_mesh(near + far, [[0, 1, 2], [3, 4, 5]], colours=[(255, 0, 0), (0, 0, 255)])
     settings = RenderSettings(width=20, height=20)
     camera = pixel_camera(20, 20)
     with_z = reference_render(mesh, mesh.positions, camera, settings)
@@ -102,7 +83,7 @@ def test_without_the_depth_test_the_last_triangle_submitted_wins():
 def test_without_the_fill_rule_pixels_on_a_shared_edge_are_drawn_twice():
     # a square split along its diagonal y = x, which passes through the pixel centres (i + 1/2, i + 1/2)
     positions = [[2, 2, 0], [10, 2, 0], [10, 10, 0], [2, 10, 0]]
-    mesh = mesh_of(positions, [[0, 1, 2], [0, 2, 3]])
+    mesh = flat_mesh(positions, [[0, 1, 2], [0, 2, 3]])
     settings = RenderSettings(width=12, height=12)
     camera = pixel_camera(12, 12)
     with_rule = coverage_counts(mesh, mesh.positions, camera, settings)
@@ -122,7 +103,7 @@ def test_without_near_clipping_what_lies_behind_the_near_plane_is_drawn_in_front
     # a floor from behind the eye (z = +2) to z = -6, and a wall at z = -5; eye at the origin, near 1
     floor = [[-4, -0.5, 2.0], [4, -0.5, 2.0], [4, -0.5, -6.0], [-4, -0.5, -6.0]]
     wall = [[-1, -1, -5.0], [1, -1, -5.0], [0, 1, -5.0]]
-    mesh = mesh_of(floor + wall, [[0, 1, 2], [0, 2, 3], [4, 5, 6]], colours=[(90, 90, 90)] * 2 + [(0, 255, 0)])
+    mesh = flat_mesh(floor + wall, [[0, 1, 2], [0, 2, 3], [4, 5, 6]], colours=[(90, 90, 90)] * 2 + [(0, 255, 0)])
     camera = Camera(eye=(0, 0, 0), target=(0, 0, -1), fov_y_deg=90, near=1.0, far=20)
     settings = RenderSettings(width=32, height=32)
     clipped = reference_render(mesh, mesh.positions, camera, settings)

@@ -6,41 +6,22 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from raster.camera import Camera
-from raster.mesh import Material, Mesh
+from raster.camera import Camera, pixel_camera
+from raster.mesh import flat_mesh
 from raster.reference import reference_render
 from raster.render import Renderer, RenderSettings
 from raster.texture import build_mipmaps, pack_textures, sample_bilinear, sample_nearest
 
 
-def make_mesh(positions, triangles, uvs=None, colours=None, texture=None):
-    """A mesh with one part per triangle (so each can have its own colour) or one textured part."""
-    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
-    triangles = np.asarray(triangles, dtype=np.int32).reshape(-1, 3)
-    count = len(triangles)
-    corner_uvs = np.zeros((count, 3, 2), np.float32) if uvs is None else np.asarray(uvs, np.float32)[triangles]
-    normals = np.tile(np.array([0.0, 0.0, 1.0], np.float32), (count, 3, 1))
-    if colours is None:
-        materials = [Material("m", texture=texture)]
-        return Mesh(positions, triangles, corner_uvs, normals, np.zeros(count, np.int32),
-                    np.zeros(len(positions), np.int32), ["main"], np.zeros((1, 3)), np.zeros(1, np.int32), materials)
-    materials = [Material(f"m{k}", diffuse=np.array([*c, 255.0], np.float32) / 255.0) for k, c in enumerate(colours)]
-    return Mesh(positions, triangles, corner_uvs, normals, np.arange(count, dtype=np.int32),
-                np.zeros(len(positions), np.int32), [f"p{k}" for k in range(count)], np.zeros((count, 3)),
-                np.arange(count, dtype=np.int32), materials)
 
 
-def pixel_camera(width, height):
-    """Orthographic camera where world (x, y) = screen (x, height - y): one world unit per pixel."""
-    return Camera(eye=(width / 2, height / 2, 10.0), target=(width / 2, height / 2, 0.0), near=1.0, far=20.0,
-                  projection="orthographic", ortho_height=float(height))
 
 
 def coverage_counts(mesh, camera, width, height, cull=False):
     """How many triangles cover each pixel: every triangle rendered on its own, masks summed."""
     counts = np.zeros((height, width), np.int64)
     for tri in range(mesh.triangle_count):
-        single = make_mesh(mesh.positions, mesh.triangles[tri:tri + 1])
+        single = flat_mesh(mesh.positions, mesh.triangles[tri:tri + 1])
         frame = Renderer(single, RenderSettings(width=width, height=height, cull_backfaces=cull)).render(
             single.positions, camera, want_depth=True)
         counts += frame.depth < 1.0
@@ -84,7 +65,7 @@ def test_jittered_grid_covers_every_inside_pixel_exactly_once(data, columns, row
     width, height = 24, 20
     # outer boundary on pixel edges (integers), never through a pixel centre: inside is unambiguous
     positions, triangles = jittered_grid(data, columns, rows, 3.0, 2.0, 21.0, 17.0)
-    counts = coverage_counts(make_mesh(positions, triangles), pixel_camera(width, height), width, height)
+    counts = coverage_counts(flat_mesh(positions, triangles), pixel_camera(width, height), width, height)
     expected = np.zeros((height, width), np.int64)
     expected[height - 17:height - 2, 3:21] = 1  # world y in (2, 17) -> rows height-17 .. height-3
     np.testing.assert_array_equal(counts, expected)
@@ -101,7 +82,7 @@ def test_perspective_grid_has_no_cracks_or_double_hits(data):
     angle = np.deg2rad(tilt)
     positions = positions @ np.array([[1, 0, 0], [0, np.cos(angle), np.sin(angle)], [0, -np.sin(angle), np.cos(angle)]]).T
     camera = Camera(eye=(0.2, 0.1, 3.0), target=(0, 0, 0), fov_y_deg=50, near=0.5, far=10)
-    counts = coverage_counts(make_mesh(positions, triangles), camera, width, height)
+    counts = coverage_counts(flat_mesh(positions, triangles), camera, width, height)
     assert counts.max() <= 1
     corners = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float) @ np.array(
         [[1, 0, 0], [0, np.cos(angle), np.sin(angle)], [0, -np.sin(angle), np.cos(angle)]]).T
@@ -130,8 +111,8 @@ def test_shuffled_triangle_order_gives_the_same_image(data, count):
     colours = [(37 * k % 256, 91 * k % 256, 200 - 20 * k) for k in range(count)]
     camera = pixel_camera(width, height)
     order = np.array(data.draw(st.permutations(range(count))))
-    first = make_mesh(positions, triangles, colours=colours)
-    shuffled = make_mesh(positions, triangles[order], colours=[colours[k] for k in order])
+    first = flat_mesh(positions, triangles, colours=colours)
+    shuffled = flat_mesh(positions, triangles[order], colours=[colours[k] for k in order])
     image_a = Renderer(first, RenderSettings(width=width, height=height)).render(first.positions, camera).color
     image_b = Renderer(shuffled, RenderSettings(width=width, height=height)).render(shuffled.positions, camera).color
     np.testing.assert_array_equal(image_a, image_b)
@@ -140,7 +121,7 @@ def test_shuffled_triangle_order_gives_the_same_image(data, count):
 def textured_quad(tex_width, tex_height, x0, y0, x1, y1, texture):
     positions = [[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]]
     uvs = [[0, 0], [1, 0], [1, 1], [0, 1]]
-    return make_mesh(positions, [[0, 1, 2], [0, 2, 3]], uvs=uvs, texture=texture)
+    return flat_mesh(positions, [[0, 1, 2], [0, 2, 3]], uvs=uvs, texture=texture)
 
 
 @given(tex_width=st.integers(1, 12), tex_height=st.integers(1, 12), scale=st.integers(1, 3),
@@ -203,7 +184,7 @@ def test_near_plane_clipping_matches_the_unclipped_triangle_where_both_are_visib
     near_clipped = data.draw(st.floats(1.0, 6.0))
     view_depth = 3.0 - corners[:, 2]
     assume(np.any(view_depth < near_clipped) and np.any(view_depth > near_clipped + 0.5))
-    mesh = make_mesh(corners, [[0, 1, 2]], uvs=uvs, texture=texture)
+    mesh = flat_mesh(corners, [[0, 1, 2]], uvs=uvs, texture=texture)
     base = dict(eye=(0, 0, 3.0), target=(0, 0, 0), fov_y_deg=60, far=40.0)
     render_settings = RenderSettings(width=width, height=height, texture_filter="nearest")
     clipped = Renderer(mesh, render_settings).render(mesh.positions, Camera(near=near_clipped, **base), want_depth=True)
@@ -238,7 +219,7 @@ def test_degenerate_nan_and_huge_vertices_do_not_crash_and_match_the_reference(d
     triangles = np.arange(3 * count).reshape(count, 3)
     texture = np.random.default_rng(0).integers(0, 256, (4, 4, 3), dtype=np.uint8)
     uvs = np.array(data.draw(st.lists(st.tuples(values, values), min_size=3 * count, max_size=3 * count)))
-    mesh = make_mesh(corners, triangles, uvs=uvs, texture=texture)
+    mesh = flat_mesh(corners, triangles, uvs=uvs, texture=texture)
     camera = Camera(eye=(0, 0, 4.0), target=(0, 0, 0), fov_y_deg=70, near=0.5, far=30)
     render_settings = RenderSettings(width=12, height=10, texture_filter=data.draw(st.sampled_from(
         ["nearest", "bilinear", "trilinear"])), background=(9, 8, 7))
@@ -263,7 +244,7 @@ def test_fast_rasterizer_matches_the_reference(data, count, shading, filter_name
     triangles = np.arange(3 * count).reshape(count, 3)
     tex_shape = (int(rng.integers(1, 17)), int(rng.integers(1, 17)), 3)
     texture = rng.integers(0, 256, tex_shape, dtype=np.uint8)
-    mesh = make_mesh(corners, triangles, uvs=rng.uniform(-1.5, 2.5, (3 * count, 2)), texture=texture)
+    mesh = flat_mesh(corners, triangles, uvs=rng.uniform(-1.5, 2.5, (3 * count, 2)), texture=texture)
     mesh.corner_normals = rng.normal(size=(count, 3, 3)).astype(np.float32)
     camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
     render_settings = RenderSettings(width=20, height=14, shading=shading, texture_filter=filter_name,
@@ -279,7 +260,7 @@ def test_wholly_outside_and_behind_the_camera_draws_nothing():
     positions = [[0, 0, 10], [1, 0, 10], [0, 1, 10],  # behind the eye
                  [50, 0, -2], [51, 0, -2], [50, 1, -2],  # far to the right
                  [0, 0, -500], [1, 0, -500], [0, 1, -500]]  # beyond far
-    mesh = make_mesh(positions, [[0, 1, 2], [3, 4, 5], [6, 7, 8]], colours=[(255, 0, 0)] * 3)
+    mesh = flat_mesh(positions, [[0, 1, 2], [3, 4, 5], [6, 7, 8]], colours=[(255, 0, 0)] * 3)
     frame = Renderer(mesh, RenderSettings(width=16, height=16, background=(1, 2, 3))).render(
         mesh.positions, Camera(eye=(0, 0, 4), target=(0, 0, 0), near=0.5, far=50), want_depth=True)
     assert np.all(frame.color == (1, 2, 3)) and np.all(frame.depth == 1)
@@ -287,7 +268,7 @@ def test_wholly_outside_and_behind_the_camera_draws_nothing():
 
 def test_backface_culling_drops_clockwise_triangles_only():
     positions = [[2, 2, 0], [8, 2, 0], [2, 8, 0], [10, 10, 0], [10, 15, 0], [15, 10, 0]]
-    mesh = make_mesh(positions, [[0, 1, 2], [3, 4, 5]], colours=[(255, 0, 0), (0, 255, 0)])
+    mesh = flat_mesh(positions, [[0, 1, 2], [3, 4, 5]], colours=[(255, 0, 0), (0, 255, 0)])
     camera = pixel_camera(16, 16)
     both = Renderer(mesh, RenderSettings(width=16, height=16)).render(mesh.positions, camera).color
     culled = Renderer(mesh, RenderSettings(width=16, height=16, cull_backfaces=True)).render(mesh.positions, camera).color
@@ -297,7 +278,7 @@ def test_backface_culling_drops_clockwise_triangles_only():
 
 def test_ssaa_is_the_box_mean_of_the_large_render():
     positions = [[1.3, 0.7, 0], [13.1, 3.2, 0], [4.4, 14.6, 0]]
-    mesh = make_mesh(positions, [[0, 1, 2]], colours=[(250, 120, 10)])
+    mesh = flat_mesh(positions, [[0, 1, 2]], colours=[(250, 120, 10)])
     large = Renderer(mesh, RenderSettings(width=64, height=64)).render(
         mesh.positions, pixel_camera(16, 16)).color.astype(np.float64)
     small = Renderer(mesh, RenderSettings(width=16, height=16, ssaa=4)).render(mesh.positions, pixel_camera(16, 16))
@@ -309,7 +290,7 @@ def test_ssaa_is_the_box_mean_of_the_large_render():
 
 def test_depth_buffer_is_window_depth_of_the_plane():
     """An orthographic view of the plane z = 0 from z = 10 with near 1, far 20: window depth (10-1)/(20-1)."""
-    mesh = make_mesh([[0, 0, 0], [16, 0, 0], [0, 16, 0]], [[0, 1, 2]], colours=[(1, 1, 1)])
+    mesh = flat_mesh([[0, 0, 0], [16, 0, 0], [0, 16, 0]], [[0, 1, 2]], colours=[(1, 1, 1)])
     frame = Renderer(mesh, RenderSettings(width=16, height=16)).render(mesh.positions, pixel_camera(16, 16), want_depth=True)
     drawn = frame.depth < 1
     assert drawn.sum() > 100
@@ -323,7 +304,7 @@ def test_render_settings_reject_bad_values():
         RenderSettings(width=0)
     with pytest.raises(ValueError, match="background"):
         RenderSettings(background=(0, 0, 300))
-    mesh = make_mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    mesh = flat_mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
     with pytest.raises(ValueError, match="verts_world"):
         Renderer(mesh).render(np.zeros((2, 3)), pixel_camera(4, 4))
 
@@ -339,7 +320,7 @@ def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     count = 40
     corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
     texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
-    mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
+    mesh = flat_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
                      texture=texture)
     camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
     render_settings = RenderSettings(width=70, height=45, texture_filter="trilinear")
