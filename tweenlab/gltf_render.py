@@ -118,7 +118,9 @@ def _render(source: Path, document: dict, args) -> int:
 
     if getattr(args, "jobs", None) is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
-    video = _video_request(args)  # checked (and the extra imported) before any frame is rendered
+    from .video import video_request
+
+    video = video_request(getattr(args, "video", None), getattr(args, "crf", None), args.out)  # before any frame
     scheduler = getattr(args, "scheduler", None)
     if scheduler is not None:
         from .distributed import check_scheduler, require_distributed
@@ -220,21 +222,6 @@ def _render(source: Path, document: dict, args) -> int:
     return 0
 
 
-def _video_request(args):
-    """(path, crf, codec) of ``--video``, or None; raises VideoError (the missing extra, a bad suffix, --crf alone)."""
-    from .video import DEFAULT_CRF, MAX_CRF, VideoError, check_video_path, require_av
-
-    video, crf = getattr(args, "video", None), getattr(args, "crf", None)
-    if video is None:
-        if crf is not None:
-            raise VideoError("--crf: give --video too")
-        return None
-    crf = DEFAULT_CRF if crf is None else crf
-    if not 0 <= crf <= MAX_CRF:
-        raise VideoError(f"--crf {crf}: must be 0..{MAX_CRF}")
-    codec, _ = check_video_path(Path(video), None)
-    require_av()
-    return Path(video), crf, codec
 
 
 def _render_record(source: Path, document: dict, model_path: Path, animation: str, fps: float, start: float, end: float,

@@ -216,3 +216,26 @@ def probe_video(path: str | Path, keep_frames: bool = False):
             float(container.duration) / 1e6 if container.duration else count / rate)
     info = DecodedVideo(count, rate, duration, width, height, codec)
     return (info, kept) if keep_frames else info
+
+
+def video_request(video: str | None, crf: int | None, out_dir, spec_video=None):
+    """(path, crf, codec) of the video a command is asked for, or None; checked (and the extra imported) before
+    any frame is rendered.  ``--video``/``--crf`` win over the spec's ``video = ...`` (``spec_video``: its path,
+    relative to ``out_dir`` unless absolute, its crf and codec).  Raises VideoError: --crf alone, a crf outside
+    0..MAX_CRF, a suffix or codec the container cannot take, the missing extra."""
+    if video is None and spec_video is None:
+        if crf is not None:
+            raise VideoError("--crf: give --video (or video = ... in a keyframe spec) too")
+        return None
+    if video is not None:
+        path, codec = Path(video), None
+    else:
+        path = Path(spec_video.path) if Path(spec_video.path).is_absolute() else Path(out_dir) / spec_video.path
+        codec = spec_video.codec
+    if crf is None:
+        crf = spec_video.crf if spec_video is not None else DEFAULT_CRF
+    if not 0 <= crf <= MAX_CRF:
+        raise VideoError(f"--crf {crf}: must be 0..{MAX_CRF}")
+    codec, _ = check_video_path(path, codec)
+    require_av()
+    return path, crf, codec

@@ -63,7 +63,9 @@ def run(args) -> int:
         raise SequenceError(f"--max-frames {args.max_frames}: must be at least 1")
     if args.jobs is not None and args.jobs < 1:
         raise SequenceError(f"--jobs {args.jobs}: must be at least 1")
-    video = _video_request(args, spec)  # checked (and the extra imported) before any frame is rendered
+    from ..video import video_request
+
+    video = video_request(args.video, args.crf, args.out, spec.animation.video)  # before any frame is rendered
     if args.scheduler is not None:
         from ..distributed import check_scheduler, require_distributed
 
@@ -103,25 +105,3 @@ def run(args) -> int:
             print(f"tweenlab render: {writer.padding_note}", file=sys.stderr)
         print(f"video {path}: {writer.frames} frames at {fps:g} fps ({writer.codec}, crf {crf})")
     return 0
-
-
-def _video_request(args, spec):
-    """(path, crf, codec) of the video to write, or None; raises VideoError (the missing extra, a bad suffix)."""
-    from ..video import DEFAULT_CRF, MAX_CRF, VideoError, check_video_path, require_av
-
-    spec_video = spec.animation.video
-    if args.video is None and spec_video is None:
-        if args.crf is not None:
-            raise VideoError("--crf: give --video (or video = ... in the spec) too")
-        return None
-    if args.video is not None:
-        path, codec = Path(args.video), None
-    else:
-        path = Path(spec_video.path) if Path(spec_video.path).is_absolute() else Path(args.out) / spec_video.path
-        codec = spec_video.codec
-    crf = args.crf if args.crf is not None else (spec_video.crf if spec_video is not None else DEFAULT_CRF)
-    if not 0 <= crf <= MAX_CRF:
-        raise VideoError(f"--crf {crf}: must be 0..{MAX_CRF}")
-    codec, _ = check_video_path(path, codec)
-    require_av()
-    return path, crf, codec
