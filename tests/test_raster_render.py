@@ -7,7 +7,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from raster.camera import Camera, pixel_camera
-from raster.mesh import flat_mesh
+from raster.mesh import flat_mesh as make_mesh  # (the name the tests were written with)
 from raster.reference import reference_render
 from raster.render import Renderer, RenderSettings
 from raster.texture import build_mipmaps, pack_textures, sample_bilinear, sample_nearest
@@ -21,7 +21,7 @@ def coverage_counts(mesh, camera, width, height, cull=False):
     """How many triangles cover each pixel: every triangle rendered on its own, masks summed."""
     counts = np.zeros((height, width), np.int64)
     for tri in range(mesh.triangle_count):
-        single = flat_mesh(mesh.positions, mesh.triangles[tri:tri + 1])
+        single = make_mesh(mesh.positions, mesh.triangles[tri:tri + 1])
         frame = Renderer(single, RenderSettings(width=width, height=height, cull_backfaces=cull)).render(
             single.positions, camera, want_depth=True)
         counts += frame.depth < 1.0
@@ -65,7 +65,7 @@ def test_jittered_grid_covers_every_inside_pixel_exactly_once(data, columns, row
     width, height = 24, 20
     # outer boundary on pixel edges (integers), never through a pixel centre: inside is unambiguous
     positions, triangles = jittered_grid(data, columns, rows, 3.0, 2.0, 21.0, 17.0)
-    counts = coverage_counts(flat_mesh(positions, triangles), pixel_camera(width, height), width, height)
+    counts = coverage_counts(make_mesh(positions, triangles), pixel_camera(width, height), width, height)
     expected = np.zeros((height, width), np.int64)
     expected[height - 17:height - 2, 3:21] = 1  # world y in (2, 17) -> rows height-17 .. height-3
     np.testing.assert_array_equal(counts, expected)
@@ -82,7 +82,7 @@ def test_perspective_grid_has_no_cracks_or_double_hits(data):
     angle = np.deg2rad(tilt)
     positions = positions @ np.array([[1, 0, 0], [0, np.cos(angle), np.sin(angle)], [0, -np.sin(angle), np.cos(angle)]]).T
     camera = Camera(eye=(0.2, 0.1, 3.0), target=(0, 0, 0), fov_y_deg=50, near=0.5, far=10)
-    counts = coverage_counts(flat_mesh(positions, triangles), camera, width, height)
+    counts = coverage_counts(make_mesh(positions, triangles), camera, width, height)
     assert counts.max() <= 1
     corners = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float) @ np.array(
         [[1, 0, 0], [0, np.cos(angle), np.sin(angle)], [0, -np.sin(angle), np.cos(angle)]]).T
@@ -111,8 +111,8 @@ def test_shuffled_triangle_order_gives_the_same_image(data, count):
     colours = [(37 * k % 256, 91 * k % 256, 200 - 20 * k) for k in range(count)]
     camera = pixel_camera(width, height)
     order = np.array(data.draw(st.permutations(range(count))))
-    first = flat_mesh(positions, triangles, colours=colours)
-    shuffled = flat_mesh(positions, triangles[order], colours=[colours[k] for k in order])
+    first = make_mesh(positions, triangles, colours=colours)
+    shuffled = make_mesh(positions, triangles[order], colours=[colours[k] for k in order])
     image_a = Renderer(first, RenderSettings(width=width, height=height)).render(first.positions, camera).color
     image_b = Renderer(shuffled, RenderSettings(width=width, height=height)).render(shuffled.positions, camera).color
     np.testing.assert_array_equal(image_a, image_b)
@@ -121,7 +121,7 @@ def test_shuffled_triangle_order_gives_the_same_image(data, count):
 def textured_quad(tex_width, tex_height, x0, y0, x1, y1, texture):
     positions = [[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]]
     uvs = [[0, 0], [1, 0], [1, 1], [0, 1]]
-    return flat_mesh(positions, [[0, 1, 2], [0, 2, 3]], uvs=uvs, texture=texture)
+    return make_mesh(positions, [[0, 1, 2], [0, 2, 3]], uvs=uvs, texture=texture)
 
 
 @given(tex_width=st.integers(1, 12), tex_height=st.integers(1, 12), scale=st.integers(1, 3),
@@ -184,7 +184,7 @@ def test_near_plane_clipping_matches_the_unclipped_triangle_where_both_are_visib
     near_clipped = data.draw(st.floats(1.0, 6.0))
     view_depth = 3.0 - corners[:, 2]
     assume(np.any(view_depth < near_clipped) and np.any(view_depth > near_clipped + 0.5))
-    mesh = flat_mesh(corners, [[0, 1, 2]], uvs=uvs, texture=texture)
+    mesh = make_mesh(corners, [[0, 1, 2]], uvs=uvs, texture=texture)
     base = dict(eye=(0, 0, 3.0), target=(0, 0, 0), fov_y_deg=60, far=40.0)
     render_settings = RenderSettings(width=width, height=height, texture_filter="nearest")
     clipped = Renderer(mesh, render_settings).render(mesh.positions, Camera(near=near_clipped, **base), want_depth=True)
@@ -219,7 +219,7 @@ def test_degenerate_nan_and_huge_vertices_do_not_crash_and_match_the_reference(d
     triangles = np.arange(3 * count).reshape(count, 3)
     texture = np.random.default_rng(0).integers(0, 256, (4, 4, 3), dtype=np.uint8)
     uvs = np.array(data.draw(st.lists(st.tuples(values, values), min_size=3 * count, max_size=3 * count)))
-    mesh = flat_mesh(corners, triangles, uvs=uvs, texture=texture)
+    mesh = make_mesh(corners, triangles, uvs=uvs, texture=texture)
     camera = Camera(eye=(0, 0, 4.0), target=(0, 0, 0), fov_y_deg=70, near=0.5, far=30)
     render_settings = RenderSettings(width=12, height=10, texture_filter=data.draw(st.sampled_from(
         ["nearest", "bilinear", "trilinear"])), background=(9, 8, 7))
@@ -244,7 +244,7 @@ def test_fast_rasterizer_matches_the_reference(data, count, shading, filter_name
     triangles = np.arange(3 * count).reshape(count, 3)
     tex_shape = (int(rng.integers(1, 17)), int(rng.integers(1, 17)), 3)
     texture = rng.integers(0, 256, tex_shape, dtype=np.uint8)
-    mesh = flat_mesh(corners, triangles, uvs=rng.uniform(-1.5, 2.5, (3 * count, 2)), texture=texture)
+    mesh = make_mesh(corners, triangles, uvs=rng.uniform(-1.5, 2.5, (3 * count, 2)), texture=texture)
     mesh.corner_normals = rng.normal(size=(count, 3, 3)).astype(np.float32)
     camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
     render_settings = RenderSettings(width=20, height=14, shading=shading, texture_filter=filter_name,
@@ -260,7 +260,7 @@ def test_wholly_outside_and_behind_the_camera_draws_nothing():
     positions = [[0, 0, 10], [1, 0, 10], [0, 1, 10],  # behind the eye
                  [50, 0, -2], [51, 0, -2], [50, 1, -2],  # far to the right
                  [0, 0, -500], [1, 0, -500], [0, 1, -500]]  # beyond far
-    mesh = flat_mesh(positions, [[0, 1, 2], [3, 4, 5], [6, 7, 8]], colours=[(255, 0, 0)] * 3)
+    mesh = make_mesh(positions, [[0, 1, 2], [3, 4, 5], [6, 7, 8]], colours=[(255, 0, 0)] * 3)
     frame = Renderer(mesh, RenderSettings(width=16, height=16, background=(1, 2, 3))).render(
         mesh.positions, Camera(eye=(0, 0, 4), target=(0, 0, 0), near=0.5, far=50), want_depth=True)
     assert np.all(frame.color == (1, 2, 3)) and np.all(frame.depth == 1)
@@ -268,7 +268,7 @@ def test_wholly_outside_and_behind_the_camera_draws_nothing():
 
 def test_backface_culling_drops_clockwise_triangles_only():
     positions = [[2, 2, 0], [8, 2, 0], [2, 8, 0], [10, 10, 0], [10, 15, 0], [15, 10, 0]]
-    mesh = flat_mesh(positions, [[0, 1, 2], [3, 4, 5]], colours=[(255, 0, 0), (0, 255, 0)])
+    mesh = make_mesh(positions, [[0, 1, 2], [3, 4, 5]], colours=[(255, 0, 0), (0, 255, 0)])
     camera = pixel_camera(16, 16)
     both = Renderer(mesh, RenderSettings(width=16, height=16)).render(mesh.positions, camera).color
     culled = Renderer(mesh, RenderSettings(width=16, height=16, cull_backfaces=True)).render(mesh.positions, camera).color
@@ -278,7 +278,7 @@ def test_backface_culling_drops_clockwise_triangles_only():
 
 def test_ssaa_is_the_box_mean_of_the_large_render():
     positions = [[1.3, 0.7, 0], [13.1, 3.2, 0], [4.4, 14.6, 0]]
-    mesh = flat_mesh(positions, [[0, 1, 2]], colours=[(250, 120, 10)])
+    mesh = make_mesh(positions, [[0, 1, 2]], colours=[(250, 120, 10)])
     large = Renderer(mesh, RenderSettings(width=64, height=64)).render(
         mesh.positions, pixel_camera(16, 16)).color.astype(np.float64)
     small = Renderer(mesh, RenderSettings(width=16, height=16, ssaa=4)).render(mesh.positions, pixel_camera(16, 16))
@@ -290,7 +290,7 @@ def test_ssaa_is_the_box_mean_of_the_large_render():
 
 def test_depth_buffer_is_window_depth_of_the_plane():
     """An orthographic view of the plane z = 0 from z = 10 with near 1, far 20: window depth (10-1)/(20-1)."""
-    mesh = flat_mesh([[0, 0, 0], [16, 0, 0], [0, 16, 0]], [[0, 1, 2]], colours=[(1, 1, 1)])
+    mesh = make_mesh([[0, 0, 0], [16, 0, 0], [0, 16, 0]], [[0, 1, 2]], colours=[(1, 1, 1)])
     frame = Renderer(mesh, RenderSettings(width=16, height=16)).render(mesh.positions, pixel_camera(16, 16), want_depth=True)
     drawn = frame.depth < 1
     assert drawn.sum() > 100
@@ -304,7 +304,7 @@ def test_render_settings_reject_bad_values():
         RenderSettings(width=0)
     with pytest.raises(ValueError, match="background"):
         RenderSettings(background=(0, 0, 300))
-    mesh = flat_mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    mesh = make_mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
     with pytest.raises(ValueError, match="verts_world"):
         Renderer(mesh).render(np.zeros((2, 3)), pixel_camera(4, 4))
 
@@ -320,7 +320,7 @@ def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     count = 40
     corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
     texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
-    mesh = flat_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
+    mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
                      texture=texture)
     camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
     render_settings = RenderSettings(width=70, height=45, texture_filter="trilinear")
@@ -335,3 +335,19 @@ def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     assert np.any(wide.depth < 1)
     np.testing.assert_array_equal(wide.color, narrow.color)
     np.testing.assert_array_equal(wide.depth, narrow.depth)
+
+
+@pytest.mark.xfail(strict=True, reason="known: with infinite corner UVs the fast path's footprint is +inf (coarsest "
+                   "mip level) and the reference's NaN (level 0); found by hypothesis on 15 Dec 2026, see issue 8's note")
+def test_trilinear_with_infinite_uvs_matches_the_reference():
+    corners = [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]
+    uvs = [(1e30, 1e30), (np.inf, np.inf), (1e30, 1e30)]
+    texture = np.random.default_rng(0).integers(0, 256, (4, 4, 3), dtype=np.uint8)
+    mesh = make_mesh(corners, [[0, 1, 2]], uvs=uvs, texture=texture)
+    camera = Camera(eye=(0, 0, 4.0), target=(0, 0, 0), fov_y_deg=70, near=0.5, far=30)
+    settings = RenderSettings(width=12, height=10, texture_filter="trilinear", background=(9, 8, 7))
+    with np.errstate(all="ignore"):
+        fast = Renderer(mesh, settings).render(mesh.positions, camera, want_depth=True)
+        slow = reference_render(mesh, mesh.positions, camera, settings)
+    assert np.any(fast.depth < 1)
+    assert np.abs(fast.color.astype(int) - slow.color).max() <= 1
