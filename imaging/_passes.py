@@ -16,14 +16,11 @@ columns, or 16 rows * C), so any overhead per output sample shows.
 from __future__ import annotations
 
 import numpy as np
-import os
-from concurrent.futures import ThreadPoolExecutor
-from functools import lru_cache
 
-from numba import get_num_threads, njit
+from .compiled import entry, inner, run_parts
 
 
-@njit(cache=True, nogil=True)
+@entry
 def _resample_rows_part(source, first, weights, target, rounding, part, parts):
     """Horizontal pass: ``target[y, i, c] = sum_k weights[i, k] * source[y, first[i] + k, c]``.
 
@@ -73,7 +70,7 @@ def _resample_rows_part(source, first, weights, target, rounding, part, parts):
         _write_rows(sums, target, first_row, count, half, low, high)
 
 
-@njit(cache=True)
+@inner
 def _write_rows(sums, target, first_row, count, half, low, high):
     """Scatter a transposed block (W_out, count * C) back to rows of target, rounding for integer targets."""
     width_out = target.shape[1]
@@ -91,7 +88,7 @@ def _write_rows(sums, target, first_row, count, half, low, high):
                     pixel[c] = total[r * channels + c]
 
 
-@njit(cache=True, nogil=True)
+@entry
 def _resample_columns_part(source, first, weights, target, rounding, part, parts):
     """Vertical pass: ``target[j, n] = sum_k weights[j, k] * source[first[j] + k, n]``.
 
@@ -120,7 +117,7 @@ def _resample_columns_part(source, first, weights, target, rounding, part, parts
         _write_line(row, target[j], half, low, high)
 
 
-@njit(cache=True)
+@inner
 def _write_line(values, out, half, low, high):
     """out[n] = values[n], rounded half up and clipped to [low, high] when high > 0 (an integer target)."""
     if high > 0:
@@ -131,7 +128,7 @@ def _write_line(values, out, half, low, high):
             out[n] = values[n]
 
 
-@njit(cache=True)
+@inner
 def _spline_coefficients(lines, poles, gains):
     """In place along axis 0 of ``lines`` (L, M): samples -> cubic-spline coefficients, M lines at once.
 
@@ -168,7 +165,7 @@ def _spline_coefficients(lines, poles, gains):
                 current[n] = pole * (following[n] - current[n])
 
 
-@njit(cache=True, nogil=True)
+@entry
 def _spline_rows_part(source, indices, poles, gains, cval, first, weights, target, rounding, part, parts):
     """Horizontal pass of the prefiltered B-spline, fused: per block of rows, gather, prefilter, resample.
 
@@ -222,7 +219,7 @@ def _spline_rows_part(source, indices, poles, gains, cval, first, weights, targe
         _write_rows(sums, target, first_row, count, rounding[0], rounding[1], rounding[2])
 
 
-@njit(cache=True, nogil=True)
+@entry
 def _spline_columns_part(source, indices, poles, gains, cval, first, weights, target, rounding, part, parts):
     """Vertical pass of the prefiltered B-spline, fused, on source (H, N) into target (H_out, N).
 
@@ -286,23 +283,3 @@ def spline_rows(source, indices, poles, gains, cval, first, weights, target, rou
 def spline_columns(source, indices, poles, gains, cval, first, weights, target, rounding):
     """``_spline_columns_part`` over all its blocks, split between numba's thread count of pool threads."""
     run_parts(_spline_columns_part, (source, indices, poles, gains, cval, first, weights, target, rounding))
-
-
-@lru_cache(maxsize=4)
-def _pool(workers: int, process: int) -> ThreadPoolExecutor:
-    """One pool of threads per thread count, made on first use; keyed on the
-    process too (a forked child must not use its parent's pool, whose threads it does not have)."""
-    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="imaging-passes")
-
-
-def run_parts(kernel, arguments: tuple) -> None:
-    """``kernel(*arguments, part, parts)`` for every part: the kernels take interleaved blocks
-    ``part, part + parts, ...`` and release the GIL, so the parts run on threads at once.  NB: not
-    numba's ``prange``: its parallel passes cost seconds of compile time on a cold cache."""
-    parts = get_num_threads()
-    if parts == 1:
-        kernel(*arguments, 0, 1)
-        return
-    done = [_pool(parts, os.getpid()).submit(kernel, *arguments, part, parts) for part in range(parts)]
-    for future in done:
-        future.result()

@@ -27,14 +27,10 @@ Gaussian, the five moments in one fused pass), float64.
 """
 from __future__ import annotations
 
-import functools
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numba
 import numpy as np
-from numba import njit
 
+from .compiled import entry, inner, run_parts
 from .errors import ImageError
 from .resample import INTEGER_MAX, check_array
 
@@ -105,7 +101,7 @@ def gaussian_taps(sigma: float = SSIM_SIGMA, truncate: float = SSIM_TRUNCATE) ->
     return taps / taps.sum()
 
 
-@njit(cache=True)
+@inner
 def _row_moments(first, second, y, channel, taps, signal, out):
     """Horizontal Gaussian of a, b, a^2, b^2, ab along input row ``y`` into out (5, W - 2r).
 
@@ -141,15 +137,15 @@ def _row_moments(first, second, y, channel, taps, signal, out):
                 moments[x] += weight * (left[x] + right[x])
 
 
-@njit(cache=True, nogil=True)
-def _ssim_valid(first, second, taps, c1, c2, target, chunks, chunk):
+@entry
+def _ssim_valid(first, second, taps, c1, c2, target, part, parts):
     """SSIM map where the whole window fits: first, second (H, W, C) -> target (C, H - 2r, W - 2r).
 
-    Band ``chunk`` of ``chunks``: this call takes that band of output rows and walks down it with
+    Band ``part`` of ``parts``: this call takes that band of output rows and walks down it with
     a ring of the last 2r + 1 rows' horizontal moments (``_row_moments``), which
     stays in cache; each new input row adds one row of moments and yields one
     output row: the vertical Gaussian of the ring, combined into SSIM at once.
-    ``_ssim_planes`` runs the bands on a pool of threads (the GIL is released): NB not numba's
+    ``_ssim_planes`` runs the bands on threads (``imaging.compiled.run_parts``; the GIL is released): NB not numba's
     ``prange``, whose parallel passes cost seconds of compile time.  Cost: ~2 * 5 * 6 multiply-adds per
     pixel and channel, plus 2r rows of moments recomputed per band.
     """
@@ -160,9 +156,9 @@ def _ssim_valid(first, second, taps, c1, c2, target, chunks, chunk):
     rows_out = target.shape[1]
     width_out = target.shape[2]
     centre = taps[radius]
-    band = (rows_out + chunks - 1) // chunks
-    if chunk < chunks:
-        lo = chunk * band
+    band = (rows_out + parts - 1) // parts
+    if part < parts:
+        lo = part * band
         hi = min(rows_out, lo + band)
         ring = np.empty((size, 5, width_out))
         signal = np.empty((5, width))
@@ -201,23 +197,9 @@ def _ssim_planes(first: np.ndarray, second: np.ndarray, taps, c1, c2) -> np.ndar
     radius = (taps.shape[0] - 1) // 2
     target = np.empty((first.shape[2], first.shape[0] - 2 * radius, first.shape[1] - 2 * radius))
     # One band per thread; tiny images get fewer bands than threads.
-    chunks = max(1, min(numba.get_num_threads(), target.shape[1] // (4 * radius + 1)))
-    if chunks == 1:
-        _ssim_valid(first, second, taps, c1, c2, target, chunks, 0)
-    else:
-        pool = _band_pool(chunks, os.getpid())
-        bands = [pool.submit(_ssim_valid, first, second, taps, c1, c2, target, chunks, chunk)
-                 for chunk in range(chunks)]
-        for band in bands:
-            band.result()
+    parts = max(1, min(numba.get_num_threads(), target.shape[1] // (4 * radius + 1)))
+    run_parts(_ssim_valid, (first, second, taps, c1, c2, target), parts)
     return target
-
-
-@functools.lru_cache(maxsize=4)
-def _band_pool(workers: int, process: int) -> ThreadPoolExecutor:
-    """One pool of threads per band count, made on first use; keyed on the
-    process too (a forked child must not use its parent's pool, whose threads it does not have)."""
-    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="ssim-bands")
 
 
 def _as_planes(array: np.ndarray) -> np.ndarray:

@@ -30,7 +30,8 @@ and ``x_fixed = round(x_screen * 2^SUBPIXEL_BITS)`` (8 sub-pixel bits).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
+from imaging.compiled import entry, entry_parallel, inner
 
 SUBPIXEL_BITS = 8
 SUBPIXEL_ONE = 1 << SUBPIXEL_BITS
@@ -64,7 +65,7 @@ def guard_factors(width: int, height: int) -> tuple[float, float]:
     return 1.0 + 2.0 * GUARD_PIXELS / width, 1.0 + 2.0 * GUARD_PIXELS / height
 
 
-@njit(cache=True)
+@inner
 def outcode(x, y, z, w, guard_x, guard_y):
     """Bit set of the planes ``(x, y, z, w)`` lies outside of (see the OUT_* constants)."""
     if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z) and np.isfinite(w)):
@@ -87,7 +88,7 @@ def outcode(x, y, z, w, guard_x, guard_y):
     return code
 
 
-@njit(cache=True)
+@inner
 def to_screen(x, y, z, w, width, height):
     """Viewport transform of one clip-space point: ``(x_fixed, y_fixed, depth, inv_w, ok)``.
 
@@ -107,7 +108,7 @@ def to_screen(x, y, z, w, width, height):
     return x_fixed, y_fixed, depth, inv_w, True
 
 
-@njit(cache=True)
+@entry
 def project_vertex_range(start, stop, verts_world, world_to_clip, viewport, projected):
     """For vertices ``start .. stop-1``: ``verts_clip = world_to_clip @ [p, 1]``, the outcode, and (inside
     the guard band) the fixed-point screen position and ``(depth, 1/w)``.  O(stop - start), serial.
@@ -140,7 +141,7 @@ def project_vertex_range(start, stop, verts_world, world_to_clip, viewport, proj
         vert_code[vertex] = code
 
 
-@njit(cache=True, parallel=True)
+@entry_parallel
 def project_vertices(chunk_count, verts_world, world_to_clip, viewport, projected):
     """``project_vertex_range`` over all vertices in ``chunk_count`` chunks, in parallel."""
     total = verts_world.shape[0]
@@ -149,7 +150,7 @@ def project_vertices(chunk_count, verts_world, world_to_clip, viewport, projecte
                              world_to_clip, viewport, projected)
 
 
-@njit(cache=True)
+@inner
 def _plane_distance(plane, x, y, z, w, guard_x, guard_y):
     """Signed distance-like value, >= 0 inside: near, far, left, right, bottom, top (guard band)."""
     if plane == 0:
@@ -165,7 +166,7 @@ def _plane_distance(plane, x, y, z, w, guard_x, guard_y):
     return guard_y * w - y
 
 
-@njit(cache=True)
+@inner
 def clip_polygon(polygon, count, scratch, guard_x, guard_y):
     """Sutherland-Hodgman: clip the convex polygon ``polygon[:count]`` (rows ``x, y, z, w, b0, b1, b2``:
     clip position and barycentric weights on the source triangle) against the six planes in turn.

@@ -13,7 +13,8 @@ influence) and applied once (9 multiply-adds and 3 adds), in a numba loop over v
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
+from imaging.compiled import entry_parallel
 
 from interp.rotations import to_matrix
 
@@ -58,7 +59,7 @@ def morph(base: np.ndarray, deltas: np.ndarray | None, weights: np.ndarray | Non
     return base + np.tensordot(np.asarray(weights[:count], dtype=np.float64), deltas[:count], axes=1)
 
 
-@njit(parallel=True, cache=True)
+@entry_parallel
 def _skin_kernel(points, joints, weights, joint_matrices, out):
     vertex_count, influences = joints.shape
     for v in prange(vertex_count):

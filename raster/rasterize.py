@@ -24,7 +24,8 @@ thread count.
 from __future__ import annotations
 
 import numpy as np
-from numba import get_num_threads, njit, prange
+from numba import get_num_threads, prange
+from imaging.compiled import entry, entry_parallel, inner
 
 from .clip import (HALF, MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
                    SUBPIXEL_ONE, clip_polygon, to_screen)
@@ -41,7 +42,7 @@ PARALLEL_MIN = 16384
 STATUS_CULLED, STATUS_DRAW, STATUS_CLIP = 0, 1, 2
 
 
-@njit(cache=True)
+@inner
 def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
     """Pixels whose centres ``(i + 1/2) * 256`` lie in the triangle's fixed-point bounding box,
     clamped to the image: ``(i0, j0, i1, j1)`` inclusive (empty when ``i0 > i1`` or ``j0 > j1``)."""
@@ -61,7 +62,7 @@ def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
     return i0, j0, i1, j1
 
 
-@njit(cache=True, parallel=True)
+@entry_parallel
 def setup_triangles(chunk_count, triangles, screen, image, classified):
     """``setup_triangle_range`` over all triangles in ``chunk_count`` chunks, in parallel."""
     total = triangles.shape[0]
@@ -70,7 +71,7 @@ def setup_triangles(chunk_count, triangles, screen, image, classified):
                              image, classified)
 
 
-@njit(cache=True)
+@entry
 def setup_triangle_range(start, stop, triangles, screen, image, classified):
     """Classify triangles ``start .. stop-1``: culled, drawn as is, or sent to the clipper; store the pixel bbox.
 
@@ -115,7 +116,7 @@ def setup_triangle_range(start, stop, triangles, screen, image, classified):
         status[tri] = result
 
 
-@njit(cache=True)
+@entry
 def clip_triangles(clip_list, triangles, verts_clip, viewport, cull_backfaces, first_vertex, extras):
     """Clip the triangles listed in ``clip_list`` (Sutherland-Hodgman, see ``clip.clip_polygon``) and
     fan-triangulate what is left into extra primitives.
@@ -184,7 +185,7 @@ def clip_triangles(clip_list, triangles, verts_clip, viewport, cull_backfaces, f
     return vertex_count, prim_count
 
 
-@njit(cache=True)
+@inner
 def _prim_bbox(prim, status, bbox, extra_bbox, triangle_count):
     """``(drawn, i0, j0, i1, j1)`` of primitive ``prim`` (mesh triangle or extra)."""
     if prim < triangle_count:
@@ -195,7 +196,7 @@ def _prim_bbox(prim, status, bbox, extra_bbox, triangle_count):
     return True, extra_bbox[extra, 0], extra_bbox[extra, 1], extra_bbox[extra, 2], extra_bbox[extra, 3]
 
 
-@njit(cache=True)
+@inner
 def _count_chunk(chunk, chunk_count, prims, grid, counts):
     """``counts[chunk, tile]`` for the primitives of one chunk.  ``prims = (status, bbox, extra_bbox,
     extra_count)``, ``grid = (tile_size, tiles_x)``."""
@@ -211,15 +212,15 @@ def _count_chunk(chunk, chunk_count, prims, grid, counts):
                     counts[chunk, tile_y * tiles_x + tile_x] += 1
 
 
-@njit(cache=True)
+@inner
 def _fill_chunk(chunk, prims, grid, offsets, tile_prims):
-    """One chunk's primitives into the tile lists, from ``offsets[chunk]`` on."""
+    """One chunk's primitives into the tile lists, from ``offsets[chunk]`` on (which this advances)."""
     status, bbox, extra_bbox, extra_count = prims
     tile_size, tiles_x = grid
     triangle_count = status.shape[0]
     total = triangle_count + extra_count
     chunk_count = offsets.shape[0]
-    cursor = offsets[chunk].copy()
+    cursor = offsets[chunk]  # advanced in place: the offsets are the fill's own scratch
     for prim in range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count):
         drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
         if drawn:
@@ -230,22 +231,22 @@ def _fill_chunk(chunk, prims, grid, offsets, tile_prims):
                     cursor[tile] += 1
 
 
-@njit(cache=True, parallel=True)
+@entry_parallel
 def bin_count(prims, grid, counts):
     """``counts[chunk, tile]``: how many primitives of each chunk touch each tile (parallel over chunks)."""
     for chunk in prange(counts.shape[0]):
         _count_chunk(chunk, counts.shape[0], prims, grid, counts)
 
 
-@njit(cache=True, parallel=True)
+@entry_parallel
 def bin_fill(prims, grid, offsets, tile_prims):
     """Write each primitive's index into the lists of the tiles it touches; ``offsets[chunk, tile]`` is
-    where that chunk's part of the tile's list starts, so the lists keep submission order."""
+    where that chunk's part of the tile's list starts (advanced in place), so the lists keep submission order."""
     for chunk in prange(offsets.shape[0]):
         _fill_chunk(chunk, prims, grid, offsets, tile_prims)
 
 
-@njit(cache=True)
+@entry
 def bin_serial(prims, grid, counts, pass_number, offsets, tile_prims):
     """Both passes as one chunk on the calling thread (pass 0: count, pass 1: fill): for small meshes
     waking the thread pool costs more than the work."""

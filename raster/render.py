@@ -22,15 +22,14 @@ of an untextured material.
 from __future__ import annotations
 
 import functools
-import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 from numba import get_num_threads
 
 from imaging import resize  # raster may import imaging (never tweenlab)
+from imaging.compiled import helper_threads
 
 from . import clip as clip_module
 from . import rasterize, stages, tiles
@@ -154,14 +153,6 @@ def _one_at_a_time(method):
     return exclusive
 
 
-@functools.lru_cache(maxsize=4)
-def tile_pool(workers: int, process: int) -> ThreadPoolExecutor:
-    """One pool of ``workers`` threads per worker count, made on first use and shared by all
-    Renderers; keyed on the process too (a forked child must not use its parent's pool, whose
-    threads it does not have)."""
-    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="raster-tiles")
-
-
 def run_tiles(tile_count: int, bundles: tuple) -> None:
     """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
     else ``4 x threads`` interleaved lists (tile ``t`` in list ``t mod lists``, so a model in the middle
@@ -178,7 +169,7 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
         for tile_list in lists:  # next() on a shared iterator: each list goes to exactly one thread
             tiles.raster_tile_list(tile_list, *bundles)
 
-    pool = tile_pool(workers - 1, os.getpid())
+    pool = helper_threads(workers - 1)
     helpers = [pool.submit(take_lists) for _ in range(workers - 1)]
     take_lists()
     for helper in helpers:

@@ -38,7 +38,7 @@ stage and tile kernels allocate nothing, so they run without numba's runtime
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from imaging.compiled import inner
 
 from .clip import HALF, SUBPIXEL_BITS
 from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
@@ -51,13 +51,13 @@ NO_MATERIAL_GREY = 204.0
 
 # -- 1. triangle setup ---------------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@inner
 def is_top_left(dx, dy):
     """Top edge (horizontal, going right) or left edge (going up the screen), with y pointing down."""
     return dy < 0 or (dy == 0 and dx > 0)
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def triangle_setup(corners_fixed, i0, j0):
     """Edge functions of the oriented triangle ``corners_fixed = (ax, ay, bx, by, cx, cy)`` at the pixel
     centre ``(i0, j0)``, their steps per column and per row, and the top-left biases.
@@ -85,7 +85,7 @@ def triangle_setup(corners_fixed, i0, j0):
 
 # -- 2. coverage of a span -----------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@inner
 def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
 
@@ -119,7 +119,7 @@ def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     return first_k, last_k
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
     """The covered pixels ``first_k .. last_k`` of a row of ``last_k + 1`` pixels, from the edge
     functions ``edge_row`` at its first pixel: the three edges' spans intersected."""
@@ -132,7 +132,7 @@ def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
 
 # -- 3. depth test -------------------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@inner
 def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count, prim, depth, visible):
     """Depth-test ``count`` covered pixels of one row from ``first_pixel``; the closer ones record ``prim``.
 
@@ -155,7 +155,7 @@ def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count,
 
 # -- 4. bary_screen -> bary_clip -----------------------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@inner
 def bary_screen_at(corners_fixed, inv_area, i, j):
     """``bary_screen`` at the centre of pixel ``(i, j)``: ``(E_bc, E_ca, E_ab) / area`` (exact edge
     functions, so the same values as in the visibility pass)."""
@@ -168,7 +168,7 @@ def bary_screen_at(corners_fixed, inv_area, i, j):
     return bary_screen_a, bary_screen_b, bary_screen_c
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def bary_screen_to_clip(bary_screen, inv_w):
     """Perspective correction: ``bary_clip_k = (bary_screen_k inv_w_k) / q`` with
     ``q = sum_k bary_screen_k inv_w_k`` (= 1/w at the pixel).  Returns ``(bary_clip, inv_q)``."""
@@ -181,13 +181,13 @@ def bary_screen_to_clip(bary_screen, inv_w):
 
 # -- 5. attribute interpolation ------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@inner
 def interpolate(bary_clip, values):
     """``sum_k bary_clip_k value_k``, summed left to right (the reference's order)."""
     return bary_clip[0] * values[0] + bary_clip[1] * values[1] + bary_clip[2] * values[2]
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def corner_value(values, source, channel, extra_bary, extra, corner):
     """Attribute ``channel`` at ``corner`` of a primitive: the source triangle's own corner
     (``extra < 0``), or for a clipped primitive the mix of the source's corners by that corner's clip
@@ -199,7 +199,7 @@ def corner_value(values, source, channel, extra_bary, extra, corner):
             + extra_bary[extra, corner, 2] * values[source, 2, channel])
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
+@inner
 def corner_triple(values, source, channel, extra_bary, extra, corner_b_c):
     """``corner_value`` at the primitive's corners a (corner 0), b and c (``corner_b_c``)."""
     return (corner_value(values, source, channel, extra_bary, extra, np.int64(0)),
@@ -209,7 +209,7 @@ def corner_triple(values, source, channel, extra_bary, extra, corner_b_c):
 
 # -- 6. texel fetch ------------------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
+@inner
 def uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v):
     """Screen derivatives of ``q = 1/w``, ``u/w`` and ``v/w`` (all affine in screen space), for the
     trilinear footprint: ``(dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy)`` per pixel."""
@@ -231,7 +231,7 @@ def uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v):
     return dq_dx, dq_dy, dsu_dx, dsu_dy, dsv_dx, dsv_dy
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@inner
 def fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q):
     """The texture's colour at ``(u, v)``, (r, g, b) floats 0..255.
 
@@ -257,7 +257,7 @@ def fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q):
 
 # -- 7. shading ----------------------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@inner
 def shade_intensity(shading, light, bary_clip, flat_intensity, corner_shade):
     """The light's factor at a pixel: 1 (none), the face's (flat), the corners' intensities
     interpolated (gouraud), or ``ambient + (1 - ambient) max(0, n.l / |n|)`` for the interpolated
@@ -280,7 +280,7 @@ def shade_intensity(shading, light, bary_clip, flat_intensity, corner_shade):
     return 1.0
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def clamp_byte(value):
     """``round(value)`` into 0..255 (NaN -> 0)."""
     if not (value > 0.0):

@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from imaging.compiled import inner
 
 FILTERS = ("nearest", "bilinear", "trilinear")
 WRAPS = ("repeat", "clamp")
@@ -176,14 +176,14 @@ def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtla
     )
 
 
-@njit(cache=True)
+@inner
 def _texel(packed, levels, level, row, column):
     """Texel (row, column) of a level of the blocked layout (see ``pack_textures``)."""
     block = (row >> 2) * levels[level, 3] + (column >> 2)
     return packed[levels[level, 0] + (block << 4) + ((row & 3) << 2) + (column & 3)]
 
 
-@njit(cache=True)
+@inner
 def _safe_coordinate(value):
     """NaN -> 0 and clamp to +-UV_LIMIT, so flooring is defined."""
     if not (value == value):
@@ -195,7 +195,7 @@ def _safe_coordinate(value):
     return value
 
 
-@njit(cache=True)
+@inner
 def _wrap_coordinate(value, wrap):
     """``repeat``: the fractional part ``value - floor(value)`` in [0, 1] (1 only by rounding, for a tiny
     negative value); ``clamp``: the value as is (the indices are clamped).  No integer modulo: it is
@@ -206,7 +206,7 @@ def _wrap_coordinate(value, wrap):
     return value
 
 
-@njit(cache=True)
+@inner
 def _fix_index(index, size, wrap):
     """An index at most one period outside ``[0, size)`` (repeat), or anywhere (clamp), brought inside."""
     if wrap == WRAP_REPEAT:
@@ -222,14 +222,14 @@ def _fix_index(index, size, wrap):
     return index
 
 
-@njit(cache=True)
+@inner
 def _unpack(texel):
     """(r, g, b) floats of a packed ``r | g << 8 | b << 16`` texel."""
     value = np.int64(texel)
     return np.float64(value & 255), np.float64((value >> 8) & 255), np.float64((value >> 16) & 255)
 
 
-@njit(cache=True)
+@inner
 def sample_nearest(texels, levels, level, u, v, wrap):
     """The texel containing ``(u, v)`` on one level (``texels, levels`` = the atlas's ``packed,
     packed_levels``): (r, g, b) floats 0..255.
@@ -244,7 +244,7 @@ def sample_nearest(texels, levels, level, u, v, wrap):
     return _unpack(_texel(texels, levels, level, row, column))
 
 
-@njit(cache=True)
+@inner
 def sample_bilinear(texels, levels, level, u, v, wrap):
     """Bilinear blend of the 4 texel centres around ``(s, t) = (u' W - 1/2, (1 - v') H - 1/2)``."""
     width = levels[level, 1]
@@ -275,7 +275,7 @@ def sample_bilinear(texels, levels, level, u, v, wrap):
     return red, green, blue
 
 
-@njit(cache=True)
+@inner
 def sample_trilinear(texels, levels, first_level, level_count, u, v, lod, wrap):
     """GL_LINEAR_MIPMAP_LINEAR at level of detail ``lod`` (see the module docstring)."""
     if not (lod > 0.0):  # magnification, or NaN footprint: level 0
@@ -291,7 +291,7 @@ def sample_trilinear(texels, levels, first_level, level_count, u, v, lod, wrap):
     return r0 + (r1 - r0) * fraction, g0 + (g1 - g0) * fraction, b0 + (b1 - b0) * fraction
 
 
-@njit(cache=True)
+@inner
 def level_of_detail(du_dx, dv_dx, du_dy, dv_dy, width, height):
     """``log2(max(|(du/dx W, dv/dx H)|, |(du/dy W, dv/dy H)|))``, the OpenGL footprint rule."""
     along_x = (du_dx * width) ** 2 + (dv_dx * height) ** 2

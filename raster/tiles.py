@@ -37,7 +37,7 @@ Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter tap
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from imaging.compiled import entry, inner
 
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_screen_at,
@@ -45,7 +45,7 @@ from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAU
                      shade_intensity, span_coverage, triangle_setup, uv_footprint)
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
+@inner
 def primitive_corners(prim, geometry):
     """Vertices of primitive ``prim`` (a mesh triangle, or past them a clipped extra) oriented so that
     ``area > 0``.
@@ -86,7 +86,7 @@ def primitive_corners(prim, geometry):
     return source, extra, (va, vb, vc), (kb, kc), (ax, ay, bx, by, cx, cy), area
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
+@inner
 def clear_tile(frame, tile_box):
     """Depth 1, no primitive, the background colour, over the tile's pixels (plain loops over rows,
     which LLVM turns into fills and copies: in parallel, while the tile is in cache)."""
@@ -102,7 +102,7 @@ def clear_tile(frame, tile_box):
             row[k] = background_row[k]
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
+@inner
 def visibility_pass(tile, bins, geometry, frame, tile_box):
     """Pass 1: every primitive of the tile's list, in submission order, depth-tested into ``visible``."""
     tile_start, tile_prims, _tiles_x, _tile_size = bins
@@ -135,7 +135,7 @@ def visibility_pass(tile, bins, geometry, frame, tile_box):
             edge_row = (edge_row[0] + step_y[0], edge_row[1] + step_y[1], edge_row[2] + step_y[2])
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
+@inner
 def primitive_setup(prim, geometry, materials, sampler, lighting):
     """What every pixel of one primitive shares: corners, 1/w, texture coordinates, material, the
     lighting inputs at its corners and (trilinear) the footprint's derivatives.
@@ -181,7 +181,7 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
             footprint)
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
+@inner
 def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile_box):
     """Pass 2: shade each visible pixel of the tile once, sharing a primitive's setup across its pixels:
     bary_screen -> bary_clip -> attributes -> texel -> light -> byte.  The bundles are unpacked here,
@@ -221,7 +221,7 @@ def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile
             color[3 * pixel + 2] = clamp_byte(blue * intensity)
 
 
-@njit(cache=True, _nrt=False, nogil=True)
+@entry
 def raster_tile_list(tile_list, bins, geometry, materials, sampler, lighting, frame):
     """Clear, make visible and shade the tiles in ``tile_list`` (int64), one after another.  Releases
     the GIL: ``raster.render`` runs one list per worker thread."""

@@ -1,4 +1,5 @@
 """The stale-cache guard: an edit to any kernel module drops raster's numba cache, and only then."""
+import re
 from pathlib import Path
 
 import raster
@@ -46,7 +47,8 @@ def test_a_cache_folder_of_the_callers_is_left_alone(tmp_path, monkeypatch):
 
 def test_the_fingerprint_covers_exactly_the_modules_that_define_numba_functions():
     package = Path(raster.__file__).parent
-    defining = {path.name for path in package.glob("*.py") if "@njit" in path.read_text()}
+    decorators = re.compile(r"^@(njit|inner|entry|entry_parallel)\b", re.M)  # numba's and imaging.compiled's
+    defining = {path.name for path in package.glob("*.py") if decorators.search(path.read_text())}
     assert defining == set(numba_cache.KERNEL_MODULES)
 
 

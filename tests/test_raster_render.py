@@ -10,7 +10,13 @@ from raster.camera import Camera, pixel_camera
 from raster.mesh import flat_mesh as make_mesh  # (the name the tests were written with)
 from raster.reference import reference_render
 from raster.render import Renderer, RenderSettings
-from raster.texture import build_mipmaps, pack_textures, sample_bilinear, sample_nearest
+from imaging.compiled import python_callables
+from raster import texture as texture_kernels
+from raster.texture import build_mipmaps, pack_textures
+
+# The samplers are ``@inner`` numba functions (no Python wrapper of their own): called here through one each.
+sample_bilinear = python_callables(texture_kernels).sample_bilinear
+sample_nearest = python_callables(texture_kernels).sample_nearest
 
 
 

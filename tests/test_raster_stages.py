@@ -9,10 +9,15 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from raster import reference, stages
+from imaging.compiled import python_callables
+from raster import reference
+from raster import stages as stage_kernels
 from raster.clip import SUBPIXEL_ONE
 from raster.render import SHADINGS
 from raster.texture import FILTERS, WRAPS, pack_textures
+
+#: The stages are ``@inner`` numba functions (no Python wrapper of their own): called here through one each.
+stages = python_callables(stage_kernels)
 
 # fixed-point corners near a small image, often exactly on pixel centres (ties for the fill rule)
 coordinate = st.one_of(st.integers(-300, 12 * SUBPIXEL_ONE + 300),

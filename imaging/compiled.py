@@ -1,0 +1,110 @@
+"""How tweenlab's numba functions are compiled, and the one pool of threads that runs them.
+
+Two kinds of numba function, defined here once and used by ``imaging`` and ``raster``:
+
+- ``@inner``: called only from other numba functions (the stages of a pipeline).  No
+  CPython wrapper (the code that unboxes Python arguments) and no C wrapper: a
+  cold compile skips building both, which was ~20 % of the rasterizer's first
+  frame.  No numba runtime (``_nrt=False``): inner functions allocate nothing, so
+  arrays passed in are not reference-counted.  ``callable_from_python`` wraps one
+  for a test.
+- ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops).
+  It releases the GIL, so ``run_parts`` can run several at once on threads.
+
+Both are cached on disk (``cache=True``) and use numpy's error model: a division by zero
+gives inf or nan instead of a check and a raise compiled into every loop (the kernels never
+divide by zero on purpose; the Python side checks the input before calling them).  NB: the
+error model is part of the compiled code, so a function and the functions it calls agree on it.
+NB: numba's cache is keyed on each function's own source file, so after changing these options
+delete the ``__pycache__`` folders of imaging and raster (or point ``NUMBA_CACHE_DIR`` somewhere new).
+
+Parallelism: ``run_parts(kernel, arguments)`` calls ``kernel(*arguments, part, parts)``
+once per part on a pool of Python threads (the calling thread takes part 0), instead of
+numba's ``prange``, whose parallel passes cost seconds of compile time for a loop whose
+body is one call.  Cost of the pool: ~0.1 ms a call.
+"""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
+from types import SimpleNamespace
+
+from numba import config, get_num_threads, njit
+from numba.core.registry import CPUDispatcher
+
+INNER_OPTIONS = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
+ENTRY_OPTIONS = dict(cache=True, no_cfunc_wrapper=True, error_model="numpy", nogil=True)
+
+
+class InnerFunctionCalledFromPython(TypeError):
+    """An ``@inner`` numba function was called from Python (it has no wrapper to take Python arguments)."""
+
+
+class InnerDispatcher(CPUDispatcher):
+    """numba's dispatcher, refusing calls from Python: without a CPython wrapper such a call would crash
+    the interpreter.  Calls from numba code do not go through ``__call__``."""
+
+    def __call__(self, *args, **kwargs):
+        raise InnerFunctionCalledFromPython(
+            f"{self.py_func.__module__}.{self.py_func.__name__} is an inner numba function, compiled without "
+            "a Python wrapper: call it from numba code, or wrap it with imaging.compiled.callable_from_python")
+
+
+def inner(function):
+    """Decorator: a numba function called only from numba code (see the module docstring)."""
+    if config.DISABLE_JIT:
+        return function
+    options = {key: value for key, value in INNER_OPTIONS.items() if key != "cache"}
+    dispatcher = InnerDispatcher(py_func=function, locals={}, targetoptions=dict(nopython=True, **options))
+    dispatcher.enable_caching()
+    return dispatcher
+
+
+#: Decorator: a numba function called from Python; releases the GIL.
+entry = njit(**ENTRY_OPTIONS)
+#: Decorator: an ``entry`` whose ``prange`` loops numba parallelises (seconds more to compile).
+entry_parallel = njit(**ENTRY_OPTIONS, parallel=True)
+
+
+def callable_from_python(function):
+    """A numba function that calls the ``@inner`` function ``function`` with the same arguments, so that a
+    test can call it from Python (not cached: tests compile it in their own process)."""
+
+    @njit(error_model="numpy")
+    def call(*arguments):
+        return function(*arguments)
+
+    return call
+
+
+def python_callables(module) -> SimpleNamespace:
+    """The names of ``module`` with each ``@inner`` function replaced by ``callable_from_python`` of it: e.g.
+    ``python_callables(raster.stages).triangle_setup(corners_fixed, 0, 0)`` in a test or at the prompt."""
+    return SimpleNamespace(**{name: callable_from_python(value) if isinstance(value, InnerDispatcher) else value
+                              for name, value in vars(module).items() if not name.startswith("__")})
+
+
+@lru_cache(maxsize=4)
+def thread_pool(workers: int, process: int) -> ThreadPoolExecutor:
+    """One pool of ``workers`` threads per worker count, made on first use and shared by imaging and raster;
+    keyed on the process too (a forked child must not use its parent's pool, whose threads it does not have)."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="tweenlab-kernels")
+
+
+def helper_threads(workers: int) -> ThreadPoolExecutor:
+    """The pool of ``workers`` helper threads for this process."""
+    return thread_pool(workers, os.getpid())
+
+
+def run_parts(kernel, arguments: tuple, parts: int | None = None) -> None:
+    """``kernel(*arguments, part, parts)`` for every part (numba's thread count by default): the kernels
+    take interleaved blocks ``part, part + parts, ...`` and release the GIL, so the parts run at once."""
+    parts = get_num_threads() if parts is None else parts
+    if parts == 1:
+        kernel(*arguments, 0, 1)
+        return
+    done = [helper_threads(parts - 1).submit(kernel, *arguments, part, parts) for part in range(1, parts)]
+    kernel(*arguments, 0, parts)
+    for future in done:
+        future.result()
