@@ -35,7 +35,7 @@ from . import clip as clip_module
 from . import rasterize, stages, tiles
 from .camera import Camera
 from .mesh import Mesh
-from .texture import FILTERS, WRAPS, TextureAtlas, pack_textures
+from .texture import FILTERS, WRAPS, TextureAtlas, clamp_uvs, pack_textures
 
 SHADINGS = ("none", "flat", "gouraud", "phong")
 
@@ -195,7 +195,8 @@ class Renderer:
         if triangle_count and (triangles.min() < 0 or triangles.max() >= mesh.vertex_count):
             raise RenderError(f"{mesh.source or 'mesh'}: triangle indices outside 0..{mesh.vertex_count - 1}")
         self.triangles = triangles
-        self.corner_uvs = np.ascontiguousarray(mesh.corner_uvs, dtype=np.float64).reshape(-1, 3, 2)
+        # clamped at the corners (both renderers read this table): finite footprints, one mip level
+        self.corner_uvs = np.ascontiguousarray(clamp_uvs(mesh.corner_uvs)).reshape(-1, 3, 2)
         part_materials = np.asarray(mesh.part_materials, dtype=np.int64)
         triangle_parts = np.asarray(mesh.triangle_parts, dtype=np.int64)
         material_count = len(mesh.materials)

@@ -176,6 +176,15 @@ def pack_textures(images: list[np.ndarray], mipmaps: bool = True) -> TextureAtla
     )
 
 
+def clamp_uvs(uvs: np.ndarray) -> np.ndarray:
+    """Texture coordinates as the renderers take them: NaN -> 0, then clamped to +-UV_LIMIT (the infinities
+    too), the rule of ``_safe_coordinate``.  Applied to the corners, before interpolation, so that the
+    interpolated coordinates and the trilinear footprint (their screen derivatives) stay finite and
+    the fast path and the reference take the same mip level."""
+    return np.clip(np.nan_to_num(np.asarray(uvs, dtype=np.float64), nan=0.0, posinf=UV_LIMIT, neginf=-UV_LIMIT),
+                   -UV_LIMIT, UV_LIMIT)
+
+
 @inner
 def _texel(packed, levels, level, row, column):
     """Texel (row, column) of a level of the blocked layout (see ``pack_textures``)."""

@@ -343,9 +343,9 @@ def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     np.testing.assert_array_equal(wide.depth, narrow.depth)
 
 
-@pytest.mark.xfail(strict=True, reason="known: with infinite corner UVs the fast path's footprint is +inf (coarsest "
-                   "mip level) and the reference's NaN (level 0); found by hypothesis on 15 Dec 2026, see issue 8's note")
 def test_trilinear_with_infinite_uvs_matches_the_reference():
+    """Found by hypothesis (15 Dec 2026): with infinite corner UVs the fast footprint was +inf (coarsest level), the
+    reference's NaN (level 0).  Both now clamp the corners first (``texture.clamp_uvs``)."""
     corners = [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]
     uvs = [(1e30, 1e30), (np.inf, np.inf), (1e30, 1e30)]
     texture = np.random.default_rng(0).integers(0, 256, (4, 4, 3), dtype=np.uint8)
