@@ -31,9 +31,9 @@ Compile-time budget: these functions hold no string formatting, no raise, no
 array slicing with shape checks, and take one type each (called from one place),
 so a cold compile builds each once.  Tuples bundle what travels together (see
 ``raster/tiles.py`` for the bundles), but the per-pixel stages take numbers and bare
-arrays: an array unpacked from a tuple is reference-counted at every call.  The
-stage and tile kernels allocate nothing, so they run without numba's runtime
-(``_nrt=False``), which drops what reference counting is left.
+arrays.  Each is ``@inner`` (``imaging/compiled.py``): called only from numba code, without
+a Python wrapper (so ``python_callables(raster.stages)`` to call one from Python) and without
+numba's runtime (they allocate nothing, so no reference counting).
 """
 from __future__ import annotations
 
