@@ -156,16 +156,18 @@ def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count,
 # -- 4. bary_screen -> bary_clip -----------------------------------------------------------------
 
 @inner
-def bary_screen_at(corners_fixed, inv_area, i, j):
-    """``bary_screen`` at the centre of pixel ``(i, j)``: ``(E_bc, E_ca, E_ab) / area`` (exact edge
-    functions, so the same values as in the visibility pass)."""
+def bary_screen_span(corners_fixed, i, j):
+    """``bary_screen`` along a row from the centre of pixel ``(i, j)``, as exact integers: the edge
+    functions ``(E_bc, E_ca, E_ab)`` there and their steps per pixel to the right.  Pixel ``i + k`` has
+    ``bary_screen = (edge + k step) / area``: the same integers the visibility pass tested."""
     ax, ay, bx, by, cx, cy = corners_fixed
     px = (np.int64(i) << SUBPIXEL_BITS) + HALF
     py = (np.int64(j) << SUBPIXEL_BITS) + HALF
-    bary_screen_a = ((cx - bx) * (py - by) - (cy - by) * (px - bx)) * inv_area
-    bary_screen_b = ((ax - cx) * (py - cy) - (ay - cy) * (px - cx)) * inv_area
-    bary_screen_c = ((bx - ax) * (py - ay) - (by - ay) * (px - ax)) * inv_area
-    return bary_screen_a, bary_screen_b, bary_screen_c
+    edge = ((cx - bx) * (py - by) - (cy - by) * (px - bx),
+            (ax - cx) * (py - cy) - (ay - cy) * (px - cx),
+            (bx - ax) * (py - ay) - (by - ay) * (px - ax))
+    step = (-(cy - by) << SUBPIXEL_BITS, -(ay - cy) << SUBPIXEL_BITS, -(by - ay) << SUBPIXEL_BITS)
+    return edge, step
 
 
 @inner

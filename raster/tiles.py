@@ -40,7 +40,7 @@ import numpy as np
 from imaging.compiled import entry, inner
 
 from .rasterize import pixel_bbox
-from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_screen_at,
+from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_screen_span,
                      bary_screen_to_clip, clamp_byte, corner_triple, depth_test_span, fetch_texel, interpolate,
                      shade_intensity, span_coverage, triangle_setup, uv_footprint)
 
@@ -182,43 +182,61 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
 
 
 @inner
+def shade_span(setup, texels, texel_levels, light, span, color):
+    """Shade ``count`` pixels of one primitive along a row: bary_screen (exact edges, one step per pixel)
+    -> bary_clip -> attributes -> texel -> light -> byte.  ``setup`` from ``primitive_setup`` (numbers
+    only), ``light = (shading, (l_x, l_y, l_z, ambient))``, ``span = (i, j, count, first_pixel)``."""
+    (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity,
+     corner_shade, footprint) = setup
+    shading, light_ambient = light
+    i, j, count, first_pixel = span
+    edge, step = bary_screen_span(corners_fixed, i, j)
+    for k in range(count):
+        bary_screen = ((edge[0] + k * step[0]) * inv_area, (edge[1] + k * step[1]) * inv_area,
+                       (edge[2] + k * step[2]) * inv_area)
+        bary_clip, inv_q = bary_screen_to_clip(bary_screen, inv_w)
+        red, green, blue = base_rgb
+        if texture >= 0:
+            u = interpolate(bary_clip, uv_u)
+            v = interpolate(bary_clip, uv_v)
+            red, green, blue = fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q)
+        intensity = shade_intensity(shading, light_ambient, bary_clip, flat_intensity, corner_shade)
+        pixel = first_pixel + k
+        color[3 * pixel] = clamp_byte(red * intensity)
+        color[3 * pixel + 1] = clamp_byte(green * intensity)
+        color[3 * pixel + 2] = clamp_byte(blue * intensity)
+
+
+@inner
 def shading_pass(tile, bins, geometry, materials, sampler, lighting, frame, tile_box):
-    """Pass 2: shade each visible pixel of the tile once, sharing a primitive's setup across its pixels:
-    bary_screen -> bary_clip -> attributes -> texel -> light -> byte.  The bundles are unpacked here,
-    once: the per-pixel calls take numbers and the two texel arrays only (arrays unpacked from
-    tuples in a per-pixel call cost reference counting at every pixel)."""
+    """Pass 2: shade each visible pixel of the tile once, a run of pixels of one primitive at a time
+    (``shade_span``), sharing the primitive's setup across its runs until another primitive
+    comes.  The bundles are unpacked here, once: the spans take numbers and the two texel arrays
+    only (arrays unpacked from tuples in a per-pixel call cost reference counting at every pixel)."""
     tile_start, tile_prims, _tiles_x, _tile_size = bins
     color, _depth, visible, _background_row, width, _height = frame
     texels, texel_levels, _first_level, _level_count, _texture_filter, _texture_wrap = sampler
     shading, _tri_intensity, _corner_shade, light_direction, ambient = lighting
-    light = (light_direction[0], light_direction[1], light_direction[2], ambient)
+    light = (shading, (light_direction[0], light_direction[1], light_direction[2], ambient))
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
     if tile_start[tile] == tile_start[tile + 1]:
         return  # nothing touches the tile: all background
     current = np.int64(tile_prims[tile_start[tile]])
     setup = primitive_setup(current, geometry, materials, sampler, lighting)
     for j in range(tile_y0, tile_y1 + 1):
-        for i in range(tile_x0, tile_x1 + 1):
-            pixel = j * width + i
-            prim = np.int64(visible[pixel])  # one type for primitive_setup: int64, as in the tile lists
-            if prim < 0:  # background, already cleared
-                continue
-            if prim != current:
-                current = prim
-                setup = primitive_setup(prim, geometry, materials, sampler, lighting)
-            (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity,
-             corner_shade, footprint) = setup
-            bary_screen = bary_screen_at(corners_fixed, inv_area, i, j)
-            bary_clip, inv_q = bary_screen_to_clip(bary_screen, inv_w)
-            red, green, blue = base_rgb
-            if texture >= 0:
-                u = interpolate(bary_clip, uv_u)
-                v = interpolate(bary_clip, uv_v)
-                red, green, blue = fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q)
-            intensity = shade_intensity(shading, light, bary_clip, flat_intensity, corner_shade)
-            color[3 * pixel] = clamp_byte(red * intensity)
-            color[3 * pixel + 1] = clamp_byte(green * intensity)
-            color[3 * pixel + 2] = clamp_byte(blue * intensity)
+        row_first = j * width
+        i = tile_x0
+        while i <= tile_x1:
+            prim = np.int64(visible[row_first + i])  # one type for primitive_setup: int64, as in the tile lists
+            end = i + 1
+            while end <= tile_x1 and visible[row_first + end] == prim:
+                end += 1
+            if prim >= 0:  # (else background, already cleared)
+                if prim != current:
+                    current = prim
+                    setup = primitive_setup(prim, geometry, materials, sampler, lighting)
+                shade_span(setup, texels, texel_levels, light, (i, j, end - i, row_first + i), color)
+            i = end
 
 
 @entry
