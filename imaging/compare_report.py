@@ -162,14 +162,26 @@ def csv_text(rows, fields) -> str:
     return buffer.getvalue()
 
 
-def _json_safe(value):
-    """+inf PSNR (a perfect result) is not JSON: written as the string "inf"."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return "inf" if value > 0 else "-inf" if value < 0 else "nan"
+def json_safe(value):
+    """``value`` as JSON can hold it: infinities as "inf"/"-inf" (a perfect PSNR is +inf), NaN as None
+    (``null``), numpy scalars as Python numbers and numpy arrays as lists, inside dicts, lists and tuples too (tuples become lists).
+
+    The one cleaner of the project's results files (compare-upscale's results.json here; tweenlab's pages,
+    sweeps and experiment results import it); ``json.dumps(json_safe(x), allow_nan=False)`` then succeeds
+    for any nesting of those values.
+    """
     if isinstance(value, dict):
-        return {key: _json_safe(item) for key, item in value.items()}
+        return {key: json_safe(item) for key, item in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_json_safe(item) for item in value]
+        return [json_safe(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        if math.isnan(value):
+            return None
+        return "inf" if value > 0 else "-inf"
     return value
 
 
@@ -224,7 +236,7 @@ def write_report(comparison: Comparison, out_dir, force: bool = False, sheet_cro
              "compare_upscale.csv": csv_text(comparison.rows, ROW_FIELDS),
              "compare_upscale_means.csv": csv_text(means, ("dataset", "scale", "method", "library", "images", "psnr",
                                                            "ssim", "seconds_per_megapixel", "overshoot", "high_band")),
-             "results.json": json.dumps(_json_safe(document), indent=1) + "\n"}
+             "results.json": json.dumps(json_safe(document), indent=1, allow_nan=False) + "\n"}
     for name, text in texts.items():  # results.json last: its presence says the run finished
         with atomic_output(out_dir / name) as temporary:
             temporary.write_text(text, encoding="utf-8")

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from tweenlab.html.page import HtmlReportError, ImageSources, as_number, embed_json, fmt, inline_markdown, json_safe
+from tweenlab.html.page import HtmlReportError, ImageSources, as_number, embed_json, fmt, inline_markdown
 from tweenlab.html.svg import MARGIN_TOP, VIEW_HEIGHT, MARGIN_BOTTOM, Series, line_chart, nice_ticks
 
 
@@ -31,7 +31,6 @@ def test_reading_markdown_is_escaped_then_formatted():
 def test_results_numbers():
     assert as_number("inf") == math.inf and as_number(None) is None and as_number(True) is None
     assert fmt("inf") == "inf" and fmt(None) == "-" and fmt(1.23456, 2) == "1.23" and fmt(0.00001234, 3) == "1.23e-05"
-    assert json_safe({"a": [math.inf, -math.inf, math.nan, 1.5]}) == {"a": ["inf", "-inf", None, 1.5]}
 
 
 @given(st.floats(-1e6, 1e6), st.floats(1e-6, 1e6))

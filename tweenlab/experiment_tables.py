@@ -81,7 +81,7 @@ def results_document(result: ExperimentResult) -> dict:
     if result.is_wheel_study:  # the seed's figures only beside the seed's study
         document["seed"] = {"psnr": {name: list(values) for name, values in SEED_PSNR.items()}, "mean_psnr": SEED_MEAN_PSNR}
         document["comparison"] = seed_comparison(result)
-    from .html.page import json_safe  # JSON has no infinity: "inf"/"-inf"; NaN as null
+    from imaging.compare_report import json_safe  # JSON has no infinity: "inf"/"-inf"; NaN as null
 
     return json_safe(document)
 

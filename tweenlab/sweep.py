@@ -233,7 +233,7 @@ def _run_and_store(run: SweepRun, runs_dir: str) -> str:
     """Worker task: run and write ``runs/RUN.json`` atomically (so an interrupted sweep keeps it)."""
     from imaging import atomic_output
 
-    from .html.page import json_safe
+    from imaging.compare_report import json_safe
 
     rows = run_rows(run)
     target = Path(runs_dir) / f"{run.run}.json"
@@ -312,7 +312,7 @@ def write_tables(rows: list[dict], out_dir: Path) -> dict:
     with atomic_output(paths["csv"]) as temporary:
         temporary.write_text(buffer.getvalue())
     with atomic_output(paths["json"]) as temporary:
-        from .html.page import json_safe
+        from imaging.compare_report import json_safe
 
         temporary.write_text(json.dumps(json_safe(rows), indent=1, allow_nan=False))
     try:

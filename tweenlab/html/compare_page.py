@@ -18,8 +18,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .page import (PAGE_NAME, HtmlReportError, ImageSources, as_number, document, esc, fmt, inline_markdown, json_safe,
-                   read_results, sort_key, table, write_page)
+from imaging.compare_report import json_safe
+
+from .page import (PAGE_NAME, HtmlReportError, ImageSources, as_number, document, esc, fmt, inline_markdown, read_results,
+                   sort_key, table, write_page)
 
 #: A method's pictures in ``crops[].methods[]`` the divider can show: (results.json field, name, what it shows).
 VIEWS = (("crop", "picture", "the method's upscale"),

@@ -74,22 +74,6 @@ def as_number(value) -> float | None:
     return None
 
 
-def json_safe(value):
-    """``value`` with infinities as "inf"/"-inf" and NaN as None, the way results.json writes them."""
-    if isinstance(value, dict):
-        return {key: json_safe(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(item) for item in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
-        value = value.item()
-    if isinstance(value, float):
-        if math.isnan(value):
-            return None
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-    return value
-
-
 def fmt(value, digits: int = 4) -> str:
     """A number for a table cell: fixed ``digits`` decimals, ``inf``, or ``-`` when absent."""
     number = as_number(value)
