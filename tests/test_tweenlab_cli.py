@@ -119,6 +119,44 @@ def test_plot_writes_pngs(tmp_path, capsys):
     assert (out / "bounce.png").is_file()
 
 
+def test_plot_refuses_a_foreign_non_empty_folder_without_force(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "plots"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main(["plot", "--out", str(out), "--bounce", "--no-kernels"]) == 2
+    assert "not empty; pass --force" in one_error_line(capsys, "plot")
+    assert sorted(entry.name for entry in out.iterdir()) == ["notes.txt"]  # no PNG, no lock, no manifest left
+    assert main(["plot", "--out", str(out / "notes.txt"), "--bounce", "--no-kernels", "--force"]) == 2
+    assert "not a folder" in one_error_line(capsys, "plot")
+
+
+def test_plot_checks_its_options_before_it_claims_a_folder(tmp_path, capsys):
+    out = tmp_path / "plots"
+    assert main(["plot", "--out", str(out), "--bounce", "--methods", "linear,wobbly"]) == 2
+    assert "wobbly" in one_error_line(capsys, "plot")
+    assert not out.exists()
+
+
+def test_plot_force_removes_only_what_a_plot_wrote(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    from tweenlab.outputs import MANIFEST_NAME
+
+    out = tmp_path / "plots"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    # A foreign folder (no manifest): --force writes beside the user's file and removes nothing.
+    assert main(["plot", "--out", str(out), "--bounce", "--no-kernels", "--force"]) == 0
+    assert (out / "notes.txt").read_text() == "mine" and (out / "bounce.png").is_file()
+    # Now the folder has our manifest: --force removes the recorded bounce.png, never notes.txt.
+    assert main(["plot", "--out", str(out), "--keys", "3", "--force"]) == 0
+    assert (out / "notes.txt").read_text() == "mine"
+    assert sorted(entry.name for entry in out.iterdir()) == sorted(["kernels.png", "motion.png", MANIFEST_NAME, "notes.txt"])
+    manifest = json.loads((out / MANIFEST_NAME).read_text())
+    assert manifest["command"] == "plot" and manifest["status"] == "complete"
+    assert manifest["files"] == ["kernels.png", "motion.png"]
+
+
 def test_plot_without_matplotlib_says_how_to_install_it(tmp_path, capsys, monkeypatch):
     real_import = builtins.__import__
 

@@ -7,8 +7,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tweenlab.motion import pose_mesh
-from tweenlab.sequence import (OutputError, SequenceError, frame_vertices, key_tracks_pose, load_mesh,
-                               prepare_output_dir, read_animation, render_sequence, schedule, spec_cameras, spec_poses,
+from tweenlab.outputs import OutputError
+from tweenlab.sequence import (SequenceError, frame_vertices, key_tracks_pose, load_mesh,
+                               read_animation, render_sequence, schedule, spec_cameras, spec_poses,
                                write_animation)
 from tweenlab.spec import parse_spec
 
@@ -101,20 +102,6 @@ def test_gif_merges_identical_frames_and_says_so(tmp_path):
 def test_animation_needs_a_known_suffix(tmp_path):
     with pytest.raises(SequenceError, match="gif"):
         write_animation(moving_frames(2), tmp_path / "a.mp4", 100)
-
-
-def test_output_folder_policy(tmp_path):
-    prepare_output_dir(tmp_path / "new")
-    full = tmp_path / "full"
-    full.mkdir()
-    (full / "keep.txt").write_text("mine")
-    with pytest.raises(OutputError, match="--force"):
-        prepare_output_dir(full)
-    prepare_output_dir(full, force=True)
-    assert (full / "keep.txt").read_text() == "mine"
-    (tmp_path / "file").write_text("")
-    with pytest.raises(OutputError, match="not a folder"):
-        prepare_output_dir(tmp_path / "file", force=True)
 
 
 def frame_files(folder):

@@ -1,6 +1,6 @@
 """Output folders claimed before the work, with a manifest of the settings that made them.
 
-A command that writes a folder of outputs (``tweenlab render``, ``tweenlab experiment``) calls
+A command that writes a folder of outputs (``tweenlab render``, ``tweenlab experiment``, ``tweenlab plot``) calls
 ``claim_output_dir`` before any work.  The claim:
 
 1. creates the folder if needed and takes its lock, ``.tweenlab-lock``, atomically (``flock`` on

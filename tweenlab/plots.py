@@ -25,6 +25,8 @@ INSTALL_HINT = "matplotlib is not installed; install the plots extra: python -m 
 PLOT_METHODS = ("linear", "catmull-rom", "bspline", "bspline-interp", "natural")
 #: Kernels on the two-domain figure; bspline-interp is drawn as its cardinal (prefiltered) kernel.
 FIGURE_KERNELS = ("nearest", "linear", "catmull-rom", "keys-0.75", "bspline", "bspline-interp", "lanczos3")
+#: The files ``write_plots`` writes, by role: what ``tweenlab plot --force`` may remove from its folder.
+PLOT_FILES = {"motion": "motion.png", "bounce": "bounce.png", "kernels": "kernels.png"}
 #: Samples per unit time on the dense curves (enough to draw a jump as a jump).
 DENSITY = 200
 
@@ -318,10 +320,28 @@ def save_figure(figure, path: str | Path, dpi: int = 110) -> Path:
 
 def write_plots(out_dir: str | Path, mesh=None, bounce: bool = False, keys: int = 5, angle: float = 30.0,
                 step: float = 2.0, methods: Sequence[str] = PLOT_METHODS, kernels: bool = True) -> dict[str, Path]:
-    """Write ``motion.png`` (a rim point; with ``bounce`` instead ``bounce.png``, the ball) and ``kernels.png``."""
+    """Write ``motion.png`` (a rim point; with ``bounce`` instead ``bounce.png``, the ball) and ``kernels.png``
+    (``PLOT_FILES``); return their paths by role."""
+    require_matplotlib()
+    check_plot_request(methods, keys)
+    out_dir = Path(out_dir)
+    paths = {}
+    if bounce:
+        paths["bounce"] = save_figure(motion_figure(bounce_curves(keys, methods=methods), "bouncing ball",
+                                                    BOUNCE_CAPTION),
+                                      out_dir / PLOT_FILES["bounce"])
+    else:
+        rim = rim_point_curves(mesh, keys=keys, angle=angle, step=step, methods=methods)
+        paths["motion"] = save_figure(motion_figure(rim, "rolling wheel"), out_dir / PLOT_FILES["motion"])
+    if kernels:
+        paths["kernels"] = save_figure(kernels_figure(), out_dir / PLOT_FILES["kernels"])
+    return paths
+
+
+def check_plot_request(methods: Sequence[str], keys: int) -> None:
+    """Raise ``PlotError`` for an unknown method or fewer than 2 keys (before any file or folder is made)."""
     import interp
 
-    require_matplotlib()
     # Every track method but clamped, which needs end slopes that a plot has no source for.
     known = tuple(name for name in interp.METHODS if name != "clamped")
     for name in methods:
@@ -329,15 +349,3 @@ def write_plots(out_dir: str | Path, mesh=None, bounce: bool = False, keys: int 
             raise PlotError(f"--methods: unknown method {name!r}; known: {', '.join(known)}")
     if keys < 2:
         raise PlotError(f"--keys {keys}: at least 2 keys")
-    out_dir = Path(out_dir)
-    paths = {}
-    if bounce:
-        paths["bounce"] = save_figure(motion_figure(bounce_curves(keys, methods=methods), "bouncing ball",
-                                                    BOUNCE_CAPTION),
-                                      out_dir / "bounce.png")
-    else:
-        rim = rim_point_curves(mesh, keys=keys, angle=angle, step=step, methods=methods)
-        paths["motion"] = save_figure(motion_figure(rim, "rolling wheel"), out_dir / "motion.png")
-    if kernels:
-        paths["kernels"] = save_figure(kernels_figure(), out_dir / "kernels.png")
-    return paths

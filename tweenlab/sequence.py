@@ -28,7 +28,6 @@ import numpy as np
 from interp.ends import ENDS
 
 from .motion import Pose, pose_mesh
-from .outputs import OutputError  # one class for every output-folder refusal (prepare_output_dir's too)
 from .workers import exit_with_parent
 
 FRAME_PATTERN = "frame_{:04d}.png"
@@ -323,26 +322,6 @@ def render_frames(mesh, settings, jobs: list[tuple[int, np.ndarray, object, Path
 def default_workers() -> int:
     """Two workers on this 2-core machine; never more than the cores there are."""
     return max(1, min(2, os.cpu_count() or 1))
-
-
-# --------------------------------------------------------------------------- output folders
-
-
-def prepare_output_dir(path: str | Path, force: bool = False, create: bool = True) -> Path:
-    """Check that ``path`` may receive outputs; create it (unless ``create`` is False: only check).
-
-    The simple check ``tweenlab plot`` uses (``render`` and ``experiment`` claim their folders with
-    ``tweenlab.outputs.claim_output_dir``): an existing non-empty folder is refused unless ``force``
-    (overwrite what we write; other files are left alone).  A path that exists as a file is always refused.
-    """
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise OutputError(f"{path}: exists and is not a folder")
-    if path.is_dir() and any(path.iterdir()) and not force:
-        raise OutputError(f"{path}: folder exists and is not empty; pass --force to write into it")
-    if create:
-        path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 # --------------------------------------------------------------------------- tweenlab render

@@ -28,13 +28,16 @@ def register(subparsers) -> None:
     parser.add_argument("--step", type=float, default=2.0, help="units along -z per key interval (default 2)")
     parser.add_argument("--methods", default=",".join(PLOT_METHODS), help=f"comma-separated (default {','.join(PLOT_METHODS)})")
     parser.add_argument("--no-kernels", action="store_true", help="skip kernels.png")
-    parser.add_argument("--force", action="store_true", help="write into an existing non-empty folder")
+    parser.add_argument("--force", action="store_true",
+                        help="write into an existing non-empty folder: removes only what an earlier plot run recorded "
+                             "there and its own file names (motion.png, bounce.png, kernels.png); other files stay")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from ..plots import PlotsUnavailable, write_plots
-    from ..sequence import load_mesh, prepare_output_dir
+    from ..outputs import claimed_output_dir
+    from ..plots import PLOT_FILES, PlotsUnavailable, check_plot_request, write_plots
+    from ..sequence import load_mesh
 
     try:
         from ..plots import require_matplotlib
@@ -44,10 +47,18 @@ def run(args) -> int:
         print(f"tweenlab plot: {error}", file=sys.stderr)
         return 2
     methods = tuple(name.strip() for name in args.methods.split(",") if name.strip())
+    check_plot_request(methods, args.keys)
     mesh = None if args.bounce else load_mesh(args.model)
-    out_dir = prepare_output_dir(Path(args.out), force=args.force, create=False)
-    paths = write_plots(out_dir, mesh=mesh, bounce=args.bounce, keys=args.keys, angle=args.angle, step=args.step,
-                        methods=methods, kernels=not args.no_kernels)
+    settings = {"bounce": args.bounce, "model": None if args.bounce or args.model is None else str(args.model),
+                "keys": args.keys, "angle": args.angle, "step": args.step, "methods": list(methods),
+                "kernels": not args.no_kernels}
+    # The folder is claimed as render and experiment claim theirs (tweenlab.outputs): a lock, a manifest of the
+    # files written; --force removes only those and PLOT_FILES' names.  A failed run leaves no folder it made.
+    with claimed_output_dir(Path(args.out), "plot", settings, force=args.force,
+                            own_patterns=tuple(PLOT_FILES.values())) as claim:
+        paths = write_plots(claim.path, mesh=mesh, bounce=args.bounce, keys=args.keys, angle=args.angle,
+                            step=args.step, methods=methods, kernels=not args.no_kernels)
+        claim.finish([path.name for path in paths.values()])  # names in the folder
     for role, path in paths.items():
         print(f"{role}: {path}")
     return 0
