@@ -54,14 +54,14 @@ def test_render_spec_errors_name_the_field(tmp_path, capsys):
 
 
 def test_render_spec_frame_count_is_held_to_the_one_frame_limit(tmp_path, capsys):
-    from tweenlab.sequence import MAX_FRAMES
+    from tweenlab.frame_schedule import MAX_FRAMES
 
     _drive(tmp_path)
     spec = tmp_path / "many.toml"
     out = tmp_path / "o"
     for text, options, fragments in [
         ("fps = 1e140\n", [], ["fps 1e+140 from 0 to 1 s make 1e+140 frames", f"over the limit of {MAX_FRAMES} frames",
-                              "tweenlab.sequence.MAX_FRAMES"]),
+                              "tweenlab.frame_schedule.MAX_FRAMES"]),
         ("end = 10\n", ["--fps", "1e308"], ["fps 1e+308 from 0 to 10 s make inf frames"]),
         ("fps = 24\nend = 1000\n", [], ["make 24001 frames", "raise it with --max-frames"]),
         ("fps = 4\nend = 0.5\n", ["--max-frames", "2"], ["make 3 frames, over the limit of 2 frames (--max-frames"]),

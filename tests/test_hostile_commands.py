@@ -9,7 +9,7 @@ import pytest
 import imaging
 import interp
 from tweenlab import cli
-from tweenlab.sequence import SequenceError, schedule
+from tweenlab.frame_schedule import SequenceError, schedule
 from tweenlab.spec import SpecError, parse_spec
 
 SPEC = """

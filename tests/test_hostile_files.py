@@ -339,7 +339,7 @@ class CountingFrames:
 def test_animations_are_written_frame_by_frame_and_read_back(tmp_path, suffix):
     from PIL import ImageSequence
 
-    from tweenlab.sequence import read_animation, write_animation
+    from tweenlab.animation_files import read_animation, write_animation
 
     frames = CountingFrames(120)
     stored = write_animation(frames, tmp_path / f"a.{suffix}", 50)

@@ -17,7 +17,7 @@ from raster.camera import COORDINATE_LIMIT, Camera, CameraError
 from raster.loaders import ModelWarning, load_model, reference_roots, resolve_reference
 from raster.mesh import ModelFormatError
 from raster.obj import load_obj
-from tweenlab.sequence import MAX_FRAMES, SequenceError, schedule
+from tweenlab.frame_schedule import MAX_FRAMES, SequenceError, schedule
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import interp
 from tweenlab.experiment import (DEFAULT_METHODS, FRAME_FIELDS, ExperimentError, ExperimentSettings, run_experiment,
                                  table_csv, table_markdown, write_outputs)
 from tweenlab.report import write_report
-from tweenlab.sequence import read_animation
+from tweenlab.animation_files import read_animation
 
 SMALL = dict(width=196, height=91)
 ANGLE_RAD = math.radians(30.0)
@@ -213,7 +213,7 @@ def test_psionic_jeep(psionic_jeep_path):
 
 
 def test_the_experiments_frame_limit_is_the_renders():
-    from tweenlab.sequence import MAX_FRAMES
+    from tweenlab.frame_schedule import MAX_FRAMES
 
     # (keys - 1)(n + 1) + 1 frames per method: exactly MAX_FRAMES is allowed, one more is not (small frames,
     # so that the bytes held in memory are not what refuses)
@@ -223,7 +223,7 @@ def test_the_experiments_frame_limit_is_the_renders():
         ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1, **small).validate()
     message = str(caught.value)
     assert f"make {MAX_FRAMES + 1} frames, over the limit of {MAX_FRAMES} frames" in message
-    assert "tweenlab.sequence.MAX_FRAMES" in message and "raise it with --max-frames" in message
+    assert "tweenlab.frame_schedule.MAX_FRAMES" in message and "raise it with --max-frames" in message
     ExperimentSettings(keys=2, inbetweens=MAX_FRAMES - 1, max_frames=MAX_FRAMES + 1, **small).validate()
     with pytest.raises(ExperimentError, match="--max-frames: 0"):
         ExperimentSettings(max_frames=0).validate()
@@ -232,7 +232,7 @@ def test_the_experiments_frame_limit_is_the_renders():
 @hypothesis_settings(max_examples=200, deadline=None)
 @given(keys=st.integers(2, 60), inbetweens=st.integers(1, 300), max_frames=st.integers(1, 2000))
 def test_the_experiment_refuses_exactly_what_the_render_would(keys, inbetweens, max_frames):
-    from tweenlab.sequence import SequenceError, schedule
+    from tweenlab.frame_schedule import SequenceError, schedule
 
     try:
         schedule(np.arange(keys, dtype=float), inbetweens=inbetweens, max_frames=max_frames)

@@ -262,7 +262,7 @@ EXAMPLES = sorted((__import__("pathlib").Path(__file__).resolve().parent.parent 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda path: path.name)
 def test_every_example_animates_through_its_keys(path, jeep):
     """Each example evaluates at every frame time, and its frames pass its own key poses."""
-    from tweenlab.sequence import schedule
+    from tweenlab.frame_schedule import schedule
     from tweenlab.spec import check_model_parts, load_spec
 
     spec = load_spec(path)
@@ -278,7 +278,9 @@ def test_every_example_animates_through_its_keys(path, jeep):
 
 
 def test_a_looping_render_shows_the_repeated_key_once(tmp_path):
-    from tweenlab.sequence import read_animation, render_sequence, schedule
+    from tweenlab.animation_files import read_animation
+    from tweenlab.frame_schedule import schedule
+    from tweenlab.sequence import render_sequence
 
     keys = "".join(f"[[keys]]\ntime = {time}\ntranslation = [{x}, 0.0, 0.0]\n" for time, x in ((0, 0.0), (1, 1.0), (2, 0.0)))
     spec = parse_spec(HEAD + "loop = true\n" + keys, tmp_path / "loop.toml")

@@ -8,9 +8,9 @@ from hypothesis import strategies as st
 
 from tweenlab.motion import pose_mesh
 from tweenlab.outputs import OutputError
-from tweenlab.sequence import (SequenceError, frame_vertices, key_tracks_pose, load_mesh,
-                               read_animation, render_sequence, schedule, spec_cameras, spec_poses,
-                               write_animation)
+from tweenlab.animation_files import read_animation, write_animation
+from tweenlab.frame_schedule import SequenceError, schedule
+from tweenlab.sequence import frame_vertices, key_tracks_pose, load_mesh, render_sequence, spec_cameras, spec_poses
 from tweenlab.spec import parse_spec
 
 TINY = """

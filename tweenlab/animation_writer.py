@@ -8,7 +8,7 @@ GIF (89a): the global header and palette from Pillow's ``GifImagePlugin.getheade
   a graphic control block (its duration, in hundredths of a second) and the LZW data from
   ``GifImagePlugin.getdata``, cropped to the rectangle that changed since the frame before (the
   rest stays on screen: disposal "do not dispose"), then the trailer ``;``.  Every frame is
-  quantised to the one shared palette beforehand (see ``tweenlab.sequence._palette_image``).
+  quantised to the one shared palette beforehand (see ``tweenlab.animation_files._palette_image``).
 APNG (the PNG extension): signature, ``IHDR`` (8-bit RGB), ``acTL`` (frame count, patched at the end),
   then per frame ``fcTL`` (the rectangle that changed, its offset, delay in ms; dispose none, blend
   source) and its zlib-compressed scanlines (``IDAT`` for the first, whole frame, which is also the

@@ -2,10 +2,10 @@
 
 ``tweenlab render SPEC --scheduler tcp://HOST:8786`` sends the frames to an existing cluster;
 ``--scheduler local`` starts a ``LocalCluster`` of two single-threaded worker processes here.
-Without ``--scheduler`` the local process pool of ``tweenlab.sequence.render_frames`` stays the
+Without ``--scheduler`` the local process pool of ``tweenlab.render_pool.render_frames`` stays the
 default.  The work is the same as in that pool, so are the files:
 
-* the jobs go out in the same small chunks; each task is ``sequence._render_chunk`` (one
+* the jobs go out in the same small chunks; each task is ``render_pool._render_chunk`` (one
   ``Renderer`` per chunk, numba single-threaded in the worker), which writes every PNG under a
   temporary name and renames it, so a file at its final name is always whole;
 * a worker killed mid-chunk leaves at most a temporary file; the scheduler sees the worker gone and
@@ -112,7 +112,7 @@ def render_frames_dask(mesh, settings, jobs, scheduler: str, progress: bool = Tr
     ``workers`` sizes a ``local`` cluster (an existing cluster has the workers it has)."""
     from tqdm import tqdm
 
-    from .sequence import _render_chunk
+    from .render_pool import _render_chunk
 
     distributed = require_distributed()
     jobs = [(index, verts, camera, str(path)) for index, verts, camera, path in jobs]

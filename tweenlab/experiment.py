@@ -31,7 +31,7 @@ from typing import Sequence
 import numpy as np
 
 from .motion import WHEEL_PARTS, Pose, RollingMotion, check_parts, pose_mesh, vertex_errors, wheel_radius_change_pct
-from .sequence import MAX_FRAMES, check_frame_limit
+from .frame_schedule import MAX_FRAMES, check_frame_limit
 from .spec import SHADINGS
 
 #: The seed's Table 1: PSNR (dB) of its six interpolated frames (784x364, Psionic jeep, OpenGL).
@@ -89,7 +89,7 @@ class ExperimentSettings:
     pose_method: str = "catmull-rom"
     fps: float = 4.0
     asset_paths: tuple[str, ...] = ()  # folders the model's textures may come from besides its own
-    max_frames: int = MAX_FRAMES  # frames per method (tweenlab.sequence.MAX_FRAMES, --max-frames raises it)
+    max_frames: int = MAX_FRAMES  # frames per method (tweenlab.frame_schedule.MAX_FRAMES, --max-frames raises it)
 
     def validate(self) -> None:
         """Raise ``ExperimentError`` naming the first bad option."""

@@ -114,7 +114,7 @@ def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True
     from imaging import atomic_output, save_image
     from tqdm import tqdm
 
-    from .sequence import FRAME_PATTERN, write_animation
+    from .animation_files import FRAME_PATTERN, write_animation
 
     out_dir = Path(out_dir)
     paths: dict[str, Path] = {}

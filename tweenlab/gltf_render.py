@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .sequence import MAX_FRAMES, check_frame_limit  # the one frame limit (``--max-frames`` raises it)
+from .frame_schedule import MAX_FRAMES, check_frame_limit  # the one frame limit (``--max-frames`` raises it)
 from .spec import MAX_SIDE, spec_number
 
 FIELDS = {"model", "animation", "fps", "start", "end", "width", "height", "shading", "ssaa", "background", "camera",
@@ -85,8 +85,10 @@ def _render(source: Path, document: dict, args) -> int:
     from raster.gltf import find_animation, load_gltf_scene, pose_at, scene_camera
 
     from .gltf_model import CAMERA_PREFIX, is_gltf
-    from .sequence import (ANIMATION_FORMATS, FRAME_PATTERN, RENDER_OUTPUTS, LazyFrames, Schedule, SequenceError,
-                           SequenceResult, default_workers, render_frames, render_settings, write_animation)
+    from .animation_files import ANIMATION_FORMATS, FRAME_PATTERN, LazyFrames, write_animation
+    from .frame_schedule import Schedule, SequenceError
+    from .render_pool import default_workers, render_frames
+    from .sequence import RENDER_OUTPUTS, SequenceResult, render_settings
     from .outputs import claim_output_dir, keep_verified_frames
 
     unknown = sorted(set(document) - FIELDS)

@@ -251,7 +251,7 @@ def pose_with_matrices(mesh, matrices: np.ndarray) -> np.ndarray:
 def loop_frames(frames):
     """A looping sequence's schedule: the frame at the last key (a repeat of the first) is left out, so the
     animation file plays on from the last in-between to the first frame without showing one pose twice."""
-    from .sequence import Schedule
+    from .frame_schedule import Schedule
 
     if len(frames) < 2 or not frames.is_key[-1]:
         return frames

@@ -137,7 +137,7 @@ class SequenceSpec:
 #: Largest keyframe file read, bytes (a spec is a few kilobytes of TOML).
 MAX_SPEC_BYTES = 4 * 2**20
 #: Bounds of the spec's frame-rate and in-between fields (the frame count itself is bounded by
-#: ``tweenlab.sequence.MAX_FRAMES``, raised with ``tweenlab render --max-frames``).
+#: ``tweenlab.frame_schedule.MAX_FRAMES``, raised with ``tweenlab render --max-frames``).
 MAX_FPS = 1000.0
 MAX_INBETWEENS = 1000
 

@@ -8,7 +8,8 @@ import numpy as np
 
 
 def register(subparsers) -> None:
-    from ..sequence import ANIMATION_FORMATS, INTERPOLATE, RENDER_ENDS
+    from ..animation_files import ANIMATION_FORMATS
+    from ..sequence import INTERPOLATE, RENDER_ENDS
     from ..video import DEFAULT_CRF, MAX_CRF
 
     parser = subparsers.add_parser(
@@ -47,13 +48,14 @@ def register(subparsers) -> None:
     parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
                         help="a folder the model's textures and material libraries may come from besides its own (repeatable)")
     parser.add_argument("--max-frames", type=int, default=None, metavar="N",
-                        help="refuse schedules of more than N frames (default tweenlab.sequence.MAX_FRAMES = 5000)")
+                        help="refuse schedules of more than N frames (default tweenlab.frame_schedule.MAX_FRAMES = 5000)")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
     from ..gltf_render import render_animation_spec
-    from ..sequence import MAX_FRAMES, SequenceError, render_sequence
+    from ..frame_schedule import MAX_FRAMES, SequenceError
+    from ..sequence import render_sequence
     from ..spec import load_spec
 
     if (done := render_animation_spec(args)) is not None:  # a spec naming a glTF model's animation (issue 11)

@@ -50,7 +50,7 @@ def seed_settings(settings: dict) -> bool:
 
 def frame_images(out_dir: Path, results: dict, sources: ImageSources) -> dict[str, list[str]]:
     """The ``src`` of every frame: the reference's, then each method's (the names the experiment writes)."""
-    from ..sequence import FRAME_PATTERN
+    from ..animation_files import FRAME_PATTERN
 
     count = len(results["settings"]["frame_times"])
     folders = {"reference": Path("reference")}
