@@ -24,7 +24,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import interp  # noqa: E402
-from tweenlab.experiment import ExperimentSettings, run_experiment, write_outputs  # noqa: E402
+from tweenlab.experiment import ExperimentSettings, run_experiment  # noqa: E402
+from tweenlab.experiment_outputs import write_outputs  # noqa: E402
 
 TARGET_SECONDS = 10.0
 

@@ -9,8 +9,10 @@ import pytest
 from hypothesis import given, settings as hypothesis_settings, strategies as st
 
 import interp
-from tweenlab.experiment import (DEFAULT_METHODS, FRAME_FIELDS, ExperimentError, ExperimentSettings, run_experiment,
-                                 table_csv, table_markdown, write_outputs)
+from tweenlab.experiment import DEFAULT_METHODS, ExperimentError, ExperimentSettings, run_experiment
+from tweenlab.experiment_measures import FRAME_FIELDS
+from tweenlab.experiment_outputs import write_outputs
+from tweenlab.experiment_tables import table_csv, table_markdown
 from tweenlab.report import write_report
 from tweenlab.animation_files import read_animation
 
@@ -277,18 +279,20 @@ def test_the_frames_held_in_memory_are_bounded_before_any_work(monkeypatch):
     ExperimentSettings(keys=2, inbetweens=999, width=98, height=46).validate()  # small frames: the same count fits
 
 
-@pytest.mark.parametrize("first", ["tweenlab.experiment_tables", "tweenlab.experiment_outputs", "tweenlab.experiment"])
-def test_the_split_modules_import_in_any_order_and_the_moved_names_stay_importable(first):
-    """A fresh interpreter imports any of the three first (no cycle); every moved name is the new module's object."""
+EXPERIMENT_MODULES = ("tweenlab.experiment", "tweenlab.experiment_measures", "tweenlab.experiment_framing",
+                      "tweenlab.experiment_tables", "tweenlab.experiment_outputs")
+
+
+@pytest.mark.parametrize("first", EXPERIMENT_MODULES)
+def test_the_split_modules_import_in_any_order(first):
+    """A fresh interpreter imports any of the experiment's modules first (no cycle); the old lazy re-exports
+    of tweenlab.experiment are gone (callers import the tables and the outputs from their own modules)."""
     import subprocess
     import sys
 
     script = (f"import importlib; importlib.import_module({first!r})\n"
+              f"for name in {EXPERIMENT_MODULES!r}: importlib.import_module(name)\n"
               "import tweenlab.experiment as experiment\n"
-              "for name, module in experiment._MOVED_TO.items():\n"
-              "    home = importlib.import_module('tweenlab.' + module)\n"
-              "    assert getattr(experiment, name) is getattr(home, name), name\n"
-              "    assert name in dir(experiment), name\n"
-              "assert not hasattr(experiment, 'no_such_name')\n")
+              "assert not hasattr(experiment, 'write_outputs') and not hasattr(experiment, 'table_markdown')\n")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr

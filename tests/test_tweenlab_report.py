@@ -8,7 +8,8 @@ import pytest
 
 import interp
 from interp.kernels import REGISTRY
-from tweenlab.experiment import ExperimentSettings, run_experiment, table_markdown
+from tweenlab.experiment import ExperimentSettings, run_experiment
+from tweenlab.experiment_tables import table_markdown
 from tweenlab.explain import circle_prediction, key_frame_psnr, method_explanations, tread_radius
 from tweenlab.report import write_report
 from tweenlab.sequence import load_mesh
@@ -94,7 +95,7 @@ def test_experiment_result_shows_itself_briefly(run):
 
     from PIL import Image
 
-    from tweenlab.experiment import contact_sheet
+    from tweenlab.experiment_outputs import contact_sheet
 
     text = repr(run)
     assert text.startswith("ExperimentResult(") and len(text) < 300 and "linear" in text

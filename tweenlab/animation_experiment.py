@@ -28,18 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .experiment import (
-    ExperimentError,
-    ExperimentResult,
-    ExperimentSettings,
-    MethodResult,
-    frame_record,
-    framing_camera,
-    mean_fields,
-    method_frame_images,
-    mid_interval_index,
-    timed_evaluations,
-)
+from .experiment import ExperimentError, ExperimentResult, ExperimentSettings, MethodResult
+from .experiment_framing import framing_camera, mid_interval_index
+from .experiment_measures import frame_record, mean_fields, method_frame_images, timed_evaluations
 
 DESCRIPTIONS = {
     "linear": "posed vertices, linear: C0, passes through the keys",

@@ -14,8 +14,11 @@ What runs (defaults = the seed's Table 1 set-up)::
 
 Everything is computed first and written last, each file atomically, so bad
 input (unknown method, too few keys, a model without wheels) fails before any
-file exists.  The tables and results.json are made in ``tweenlab.experiment_tables``, the
-pictures and the files in ``tweenlab.experiment_outputs`` (their names are importable from here too).
+file exists.  Here: the settings and their checks, the result's dataclasses, and
+``run_experiment``.  The per-frame measurements are in ``tweenlab.experiment_measures``, the
+camera and the sheet's frame and wheel crop in ``tweenlab.experiment_framing``, the tables and
+results.json in ``tweenlab.experiment_tables``, the pictures and the files in
+``tweenlab.experiment_outputs``.
 """
 from __future__ import annotations
 
@@ -26,12 +29,14 @@ import sys
 import time as time_module
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
-from .motion import WHEEL_PARTS, Pose, RollingMotion, check_parts, pose_mesh, vertex_errors, wheel_radius_change_pct
+from .experiment_framing import framing_camera, mid_interval_index, wheel_crop_box
+from .experiment_measures import (derivative_jumps, frame_record, mean_fields, method_frame_images,
+                                  timed_evaluations)
 from .frame_schedule import MAX_FRAMES, check_frame_limit
+from .motion import Pose, RollingMotion, check_parts, pose_mesh, wheel_radius_change_pct
 from .spec import SHADINGS
 
 #: The seed's Table 1: PSNR (dB) of its six interpolated frames (784x364, Psionic jeep, OpenGL).
@@ -49,11 +54,6 @@ DEFAULT_METHODS = VERTEX_METHODS + ("pose",)
 EXPERIMENT_ENDS = ("explicit", "extrapolate", "repeat")
 #: Methods that set their own end conditions and take no phantom keys.
 OWN_ENDS = ("natural",)
-FRAME_FIELDS = ("index", "t", "mse", "psnr", "ssim", "max_vertex_error", "rms_vertex_error",
-                "wheel_radius_change_pct", "interp_seconds")
-MEAN_FIELDS = FRAME_FIELDS[2:]
-#: Each in-between is evaluated this many times and the median time kept.
-TIMING_REPEATS = 5
 #: Difference images on the sheet are |reference - frame| times this, so a 1-level error is visible.
 DIFFERENCE_GAIN = 8
 #: The experiment holds every frame of the reference and of each method (RGB, 8 bits) until it writes them:
@@ -344,56 +344,6 @@ def run_experiment(settings: ExperimentSettings, progress: bool = True) -> Exper
     return result
 
 
-def timed_evaluations(times: np.ndarray, evaluate) -> tuple[list[np.ndarray], list[float]]:
-    """``evaluate(t)`` at each time, and its cost: the median seconds of ``TIMING_REPEATS`` calls (one alone is too
-    short to time on a busy machine). Returns (values, seconds), one of each per time."""
-    values, seconds = [], []
-    for t in times:
-        repeats = []
-        for _ in range(TIMING_REPEATS):
-            start = time_module.perf_counter()
-            value = evaluate(t)
-            repeats.append(time_module.perf_counter() - start)
-        seconds.append(float(np.median(repeats)))
-        values.append(value)
-    return values, seconds
-
-
-def method_frame_images(frame_verts, exact_verts, reference_images, render, bar) -> list[np.ndarray]:
-    """A method's frames as images: ``render`` of its vertices, or the reference image (and a tick of ``bar``) where
-    they equal the exact vertices, since the same vertices render the same image."""
-    images = []
-    for index, verts in enumerate(frame_verts):
-        if np.array_equal(verts, exact_verts[index]):
-            images.append(reference_images[index])
-            bar.update(1)
-        else:
-            images.append(render(verts))
-    return images
-
-
-def frame_record(index: int, t: float, image: np.ndarray, reference: np.ndarray, verts_world: np.ndarray,
-                 exact_world: np.ndarray, wheel_change_pct: float, interp_seconds: float) -> dict:
-    """One in-between frame's row of results: image errors against the reference (MSE, PSNR of 8-bit frames, SSIM),
-    vertex errors against the exact pose, the wheel-radius change, and ``interp_seconds`` (the evaluation of this frame
-    plus its share of building the track: a global solve for bspline-interp and natural, little for local methods)."""
-    from imaging import mse, psnr_from_mse, ssim
-
-    max_error, rms_error = vertex_errors(verts_world, exact_world)
-    frame_mse = mse(image, reference)
-    return {
-        "index": int(index),
-        "t": float(t),
-        "mse": frame_mse,
-        "psnr": psnr_from_mse(frame_mse, 255.0),
-        "ssim": float(ssim(image, reference)),
-        "max_vertex_error": max_error,
-        "rms_vertex_error": rms_error,
-        "wheel_radius_change_pct": wheel_change_pct,
-        "interp_seconds": interp_seconds,
-    }
-
-
 def held_bytes_limit() -> int:
     """HELD_BYTES_LIMIT, or $TWEENLAB_MAX_HELD_BYTES when set (a positive number of bytes, e.g. 8e9)."""
     text = os.environ.get(HELD_BYTES_VARIABLE)
@@ -406,130 +356,3 @@ def held_bytes_limit() -> int:
     if not (math.isfinite(value) and value >= 1):
         raise ExperimentError(f"${HELD_BYTES_VARIABLE} = {text!r}: expected a positive number of bytes")
     return int(value)
-
-
-def framing_camera(points_world: np.ndarray, aspect: float, fill: float = 0.9):
-    """``raster.camera.default_camera`` moved along its view line until the points fill ``fill`` of the frame.
-
-    The default camera fits the bounding *sphere*, which leaves a long, low
-    jeep small in a wide frame; here the eye slides towards the target until
-    the projected points span ``fill`` of the width or the height (a few
-    fixed-point steps: the projected size is nearly inversely proportional to
-    the distance).  near/far are re-bracketed around the points.
-    """
-    from raster.camera import default_camera
-
-    camera = default_camera(points_world, aspect)
-    eye, target = np.asarray(camera.eye), np.asarray(camera.target)
-    direction = eye - target
-    distance = float(np.linalg.norm(direction))
-    direction /= distance
-    homogeneous = np.c_[points_world, np.ones(len(points_world))]
-    for _ in range(6):
-        clip = homogeneous @ camera.view_projection(aspect).T
-        ndc = clip[:, :2] / clip[:, 3:4]
-        extent = float(np.max(np.abs(ndc)))
-        if not np.isfinite(extent) or extent <= 0:
-            break
-        distance *= extent / fill
-        depths = (target + direction * distance - points_world) @ direction
-        near = max(float(depths.min()) * 0.5, distance * 1e-3)
-        far = float(depths.max()) * 1.5 + near
-        camera = dataclasses.replace(camera, eye=tuple((target + direction * distance).tolist()), near=near, far=far)
-    return camera
-
-
-def derivative_jumps(track, mesh, motion: RollingMotion, name: str, key_times: np.ndarray) -> dict:
-    """Velocity and acceleration jumps at the interior keys, the largest over all vertices (model units).
-
-    Vertex tracks give the two one-sided derivatives exactly
-    (``Track.one_sided_derivatives``); for ``pose`` the vertices are a
-    nonlinear function of the parameters, so one-sided differences with a
-    small step ``h`` stand in (error O(h) times the next derivative).
-    """
-    jumps = {"velocity_jump": 0.0, "acceleration_jump": 0.0}
-    for key in range(1, len(key_times) - 1):
-        if name != "pose":
-            for order, field_name in ((1, "velocity_jump"), (2, "acceleration_jump")):
-                left, right = track.one_sided_derivatives(key, order)
-                jumps[field_name] = max(jumps[field_name], float(np.max(np.linalg.norm(right - left, axis=-1))))
-            continue
-        step = 1e-4
-
-        def verts_at(t: float) -> np.ndarray:
-            return pose_mesh(mesh, Pose.from_parameters(np.asarray(track(np.array([t])))[0], motion.part_names))
-
-        samples = [verts_at(key_times[key] + offset * step) for offset in (-2, -1, 0, 1, 2)]
-        velocity_left, velocity_right = (samples[2] - samples[1]) / step, (samples[3] - samples[2]) / step
-        accel_left = (samples[2] - 2 * samples[1] + samples[0]) / step**2
-        accel_right = (samples[4] - 2 * samples[3] + samples[2]) / step**2
-        jumps["velocity_jump"] = max(jumps["velocity_jump"],
-                                     float(np.max(np.linalg.norm(velocity_right - velocity_left, axis=-1))))
-        jumps["acceleration_jump"] = max(jumps["acceleration_jump"],
-                                         float(np.max(np.linalg.norm(accel_right - accel_left, axis=-1))))
-    return jumps
-
-
-def mean_fields(frames: Sequence[dict]) -> dict:
-    """Plain means over the interpolated frames, as the seed averaged its PSNR (inf if any frame is inf)."""
-    return {name: float(np.mean([frame[name] for frame in frames])) for name in MEAN_FIELDS}
-
-
-def mid_interval_index(times: np.ndarray, is_key: np.ndarray) -> int:
-    """The in-between nearest the middle of the first interval (where chords deform the wheel most)."""
-    interpolated = np.flatnonzero(~is_key)
-    fractions = times[interpolated] - np.floor(times[interpolated])
-    return int(interpolated[np.argmin(np.abs(fractions - 0.5) + 1e-9 * times[interpolated])])
-
-
-def wheel_crop_box(verts_world: np.ndarray, mesh, camera, width: int, height: int, wheels=WHEEL_PARTS):
-    """Screen box (left, top, right, bottom) around the wheel nearest the camera, square, with a margin."""
-    present = [name for name in wheels if name in mesh.part_names]
-    if not present:
-        return None
-    eye = np.asarray(camera.eye)
-
-    def members(name):
-        return verts_world[mesh.vertex_parts == mesh.part_index(name)]
-
-    nearest = min(present, key=lambda name: float(np.linalg.norm(members(name).mean(axis=0) - eye)))
-    points = members(nearest)
-    clip = np.c_[points, np.ones(len(points))] @ camera.view_projection(width / height).T
-    visible = clip[:, 3] > 1e-9
-    if not visible.any():
-        return None
-    ndc = clip[visible, :2] / clip[visible, 3:4]
-    xs = (ndc[:, 0] + 1.0) / 2.0 * width
-    ys = (1.0 - ndc[:, 1]) / 2.0 * height  # image row 0 at the top
-    centre_x, centre_y = (xs.min() + xs.max()) / 2.0, (ys.min() + ys.max()) / 2.0
-    half = max(xs.max() - xs.min(), ys.max() - ys.min()) * 0.6 + 2.0
-    left, top = int(max(0, np.floor(centre_x - half))), int(max(0, np.floor(centre_y - half)))
-    right, bottom = int(min(width, np.ceil(centre_x + half))), int(min(height, np.ceil(centre_y + half)))
-    if right - left < 4 or bottom - top < 4:
-        return None
-    return left, top, right, bottom
-
-
-# --------------------------------------------------------------------------- moved names
-# The tables and the outputs live in their own modules (one idea each); their names stay importable from here.
-# Looked up on first use (PEP 562), so neither module is imported by this one at load: no import cycle.
-
-_MOVED_TO = {
-    **dict.fromkeys(("ranking", "seed_comparison", "cost_rows", "results_document", "table_markdown", "seed_sentence",
-                     "difference_reasons", "table_csv"), "experiment_tables"),
-    **dict.fromkeys(("amplified_difference", "contact_sheet", "EXPERIMENT_OUTPUTS", "write_outputs"),
-                    "experiment_outputs"),
-}
-
-
-def __getattr__(name: str):
-    module = _MOVED_TO.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    return getattr(importlib.import_module(f".{module}", __package__), name)
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_MOVED_TO])

@@ -2,7 +2,7 @@
 
 ``contact_sheet`` lays out one mid-interval frame per method beside the
 reference, its amplified difference and the enlarged wheel nearest the camera
-(the crop box is chosen during the run: ``tweenlab.experiment.wheel_crop_box``);
+(the crop box is chosen during the run: ``tweenlab.experiment_framing.wheel_crop_box``);
 ``write_outputs`` writes every frame, GIF, the sheet, results.json and the
 tables, each atomically.
 """

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 
-from .experiment import FRAME_FIELDS, MEAN_FIELDS, SEED_MEAN_PSNR, SEED_METHODS, SEED_PSNR, ExperimentResult
+from .experiment import SEED_MEAN_PSNR, SEED_METHODS, SEED_PSNR, ExperimentResult
+from .experiment_measures import FRAME_FIELDS, MEAN_FIELDS
 
 # --------------------------------------------------------------------------- results as data
 

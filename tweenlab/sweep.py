@@ -208,7 +208,8 @@ def _animation_runs(path: Path, grid: dict, render: dict, axis, methods) -> list
 
 def run_rows(run: SweepRun) -> list[dict]:
     """Run one grid point's experiment: one row per method and in-between frame."""
-    from .experiment import FRAME_FIELDS, run_experiment
+    from .experiment import run_experiment
+    from .experiment_measures import FRAME_FIELDS
 
     if run.animation is not None:
         from .animation_experiment import run_animation_experiment
@@ -244,7 +245,7 @@ def _run_and_store(run: SweepRun, runs_dir: str) -> str:
 
 def _read_row(row: dict) -> dict:
     """A stored row with its measures as floats again ("inf" -> inf, null -> nan)."""
-    from .experiment import FRAME_FIELDS
+    from .experiment_measures import FRAME_FIELDS
 
     for field in FRAME_FIELDS[2:]:
         if field in row:
