@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-FILTERS = ("nearest", "bilinear", "trilinear")
-WRAPS = ("repeat", "clamp")
+from .option_names import FILTERS, WRAPS  # noqa: F401  (defined there, numba-free; raster.render imports them from here)
+
 FILTER_NEAREST, FILTER_BILINEAR, FILTER_TRILINEAR = 0, 1, 2
 WRAP_REPEAT, WRAP_CLAMP = 0, 1
 

@@ -229,12 +229,3 @@ def test_numbers_up_to_the_coordinate_limit_are_accepted():
     nudged = GOOD.replace("translation = [0.0, 0.0, -1.0]", f"translation = [0.0, 0.0, {-COORDINATE_LIMIT * (1 + 1e-15)!r}]")
     with pytest.raises(SpecError, match=r"keys\[1\].translation\[2\]"):
         parse_spec(nudged, "spec.toml")
-
-
-def test_the_shading_names_are_the_rasterizers():
-    """tweenlab.spec.SHADINGS (what the command line offers) is raster.render.SHADINGS (what the renderer takes)."""
-    from raster.render import SHADINGS as RASTER_SHADINGS
-
-    from tweenlab.spec import SHADINGS
-
-    assert SHADINGS == RASTER_SHADINGS

@@ -281,8 +281,10 @@ class SequenceAnimation:
 def animate(spec, mesh, times: np.ndarray, method: str, ends: str, interpolate: str, aspect: float) -> SequenceAnimation:
     """The frame inputs of ``render_sequence``: the base pipeline for a plain spec (byte for byte as
     before), this module's channels when the spec uses any of ``tweenlab.spec_keys``' controls."""
-    from .sequence import frame_vertices, key_tracks_pose, key_tracks_vertices, spec_cameras, spec_poses
+    from raster.option_names import NORMAL_SHADINGS
+
     from .motion import pose_mesh
+    from .sequence import frame_vertices, key_tracks_pose, key_tracks_vertices, spec_cameras, spec_poses
 
     animation = getattr(spec, "animation", None)
     if animation is None or animation.is_plain:
@@ -320,7 +322,7 @@ def animate(spec, mesh, times: np.ndarray, method: str, ends: str, interpolate: 
         views = [FrameView(camera, tuple(map(float, direction)), float(ambient))
                  for camera, direction, ambient in zip(cameras, directions, ambients)]
     normal_matrices = None
-    if interpolate == "pose" and spec.shading in ("gouraud", "phong"):
+    if interpolate == "pose" and spec.shading in NORMAL_SHADINGS:
         from raster.transforms import normal_matrices as inverse_transposes
 
         normal_matrices = lambda time: inverse_transposes(model.part_matrices(time))  # noqa: E731

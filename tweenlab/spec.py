@@ -52,10 +52,11 @@ from typing import Any
 import numpy as np
 
 from . import spec_keys
+from .lazy_names import ImportedNames
 
-#: raster.render.SHADINGS, spelled here so that the command line need not import numba to list them
-#: (tests/test_tweenlab_spec.py checks the two agree); every tweenlab module imports this one.
-SHADINGS = ("none", "flat", "gouraud", "phong")
+#: raster.option_names.SHADINGS, imported when first read (``tweenlab.lazy_names``): the command line
+#: lists these without importing numba; every tweenlab module takes the shading names from here.
+SHADINGS = ImportedNames("raster.option_names", "SHADINGS")
 TOP_LEVEL_FIELDS = {"model", "fps", "width", "height", "shading", "ssaa", "background", "method", "ends",
                     "interpolate", "inbetweens", "camera", "keys", "title"} | spec_keys.TOP_LEVEL_FIELDS
 KEY_FIELDS = {"time", "translation", "rotations"} | spec_keys.KEY_FIELDS

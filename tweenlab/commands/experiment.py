@@ -53,7 +53,8 @@ def register(subparsers) -> None:
     parser.add_argument("--width", type=int, default=784)
     parser.add_argument("--height", type=int, default=364)
     parser.add_argument("--ssaa", type=int, default=1, help="supersampling factor per axis (default 1, as the seed)")
-    parser.add_argument("--shading", default="none", help=f"one of {', '.join(SHADINGS)} (default none: texture only)")
+    parser.add_argument("--shading", default="none", choices=SHADINGS, metavar="SHADING",
+                        help="one of %(choices)s (default none: texture only)")
     parser.add_argument("--camera", help="camera fields overriding the default framing, e.g. 'eye=20,8,-20 fov=30'")
     parser.add_argument("--methods", type=_method_list, default=DEFAULT_METHODS,
                         help=f"comma-separated, from {','.join(DEFAULT_METHODS)} (default all)")

@@ -75,6 +75,7 @@ def _texture_modes(args, scene) -> tuple[str, str]:
 
 
 def register(subparsers) -> None:
+    from ..lazy_names import ImportedNames
     from ..spec import SHADINGS
 
     parser = subparsers.add_parser(
@@ -92,12 +93,15 @@ def register(subparsers) -> None:
     parser.add_argument("--camera", default=None,
                         help="'eye=X,Y,Z target=X,Y,Z up=0,1,0 fov=35 near=N far=F' (fields not given: the framing camera's), "
                              "or gltf:NAME|INDEX for a camera in a glTF file")
-    parser.add_argument("--shading", choices=SHADINGS, default="none",
-                        help="lighting (default none: texture only)")
-    parser.add_argument("--texture-filter", choices=("nearest", "bilinear", "trilinear"), default=None,
-                        help="texture sampling (default: a glTF file's own sampler when it names one, else bilinear)")
-    parser.add_argument("--texture-wrap", choices=("repeat", "clamp"), default=None,
-                        help="texture wrap (default: a glTF file's own sampler when it names one, else repeat)")
+    # The rasterizer's vocabularies, read from raster.option_names when argparse first needs them (not at start-up).
+    parser.add_argument("--shading", choices=SHADINGS, default="none", metavar="SHADING",
+                        help="lighting: %(choices)s (default none: texture only)")
+    parser.add_argument("--texture-filter", choices=ImportedNames("raster.option_names", "FILTERS"), default=None,
+                        metavar="FILTER", help="texture sampling: %(choices)s (default: a glTF file's own sampler "
+                                               "when it names one, else bilinear)")
+    parser.add_argument("--texture-wrap", choices=ImportedNames("raster.option_names", "WRAPS"), default=None,
+                        metavar="WRAP", help="texture wrap: %(choices)s (default: a glTF file's own sampler when it "
+                                             "names one, else repeat)")
     parser.add_argument("--ssaa", type=int, default=1, help="supersampling factor k: render k x k larger, box-filter down")
     parser.add_argument("--part-rotate", action="append", default=[], metavar="NAME:DEGREES",
                         help="turn a part about the x axis through its pivot (repeatable)")
@@ -124,6 +128,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from imaging import save_image
     from raster.camera import default_camera, parse_camera, parse_triple
+    from raster.option_names import NORMAL_SHADINGS
     from raster.render import Renderer, RenderSettings
     from raster.transforms import normal_matrices, part_matrices, pose_vertices
 
@@ -170,7 +175,7 @@ def run(args) -> int:
         camera = from_file
     elif args.camera:
         camera = parse_camera(args.camera, base=camera)
-    normals = normal_matrices(part_matrices(mesh, rotations, translation)) if args.shading in ("gouraud", "phong") else None
+    normals = normal_matrices(part_matrices(mesh, rotations, translation)) if args.shading in NORMAL_SHADINGS else None
 
     want_depth = args.depth_out is not None
     if args.renderer == "reference":
