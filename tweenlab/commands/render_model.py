@@ -68,8 +68,11 @@ WITHOUT = {"perspective": "perspective_correct", "depth": "depth_test", "fill-ru
 
 def _texture_modes(args, scene) -> tuple[str, str]:
     """(filter, wrap): the options when given, else the glTF file's sampler (``GltfScene.sampler_modes``,
-    the first textured material's) when it has one, else bilinear / repeat (MS3D, OBJ, the embedded jeep)."""
-    from_file = getattr(scene, "sampler_modes", None) or ("bilinear", "repeat")
+    the first textured material's) when it has one, else ``RenderSettings``' defaults, bilinear / repeat (MS3D,
+    OBJ, the embedded jeep)."""
+    from raster.render import RenderSettings
+
+    from_file = getattr(scene, "sampler_modes", None) or (RenderSettings.texture_filter, RenderSettings.texture_wrap)
     return (args.texture_filter if args.texture_filter is not None else from_file[0],
             args.texture_wrap if args.texture_wrap is not None else from_file[1])
 
