@@ -2,7 +2,7 @@
 
 ``contact_sheet`` lays out one mid-interval frame per method beside the
 reference, its amplified difference and the enlarged wheel nearest the camera
-(the crop box is chosen during the run: ``tweenlab.experiment.wheel_crop_box``);
+(the crop box is chosen during the run: ``tweenlab.experiment_framing.wheel_crop_box``);
 ``write_outputs`` writes every frame, GIF, the sheet, results.json and the
 tables, each atomically.
 """
@@ -114,7 +114,7 @@ def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True
     from imaging import atomic_output, save_image
     from tqdm import tqdm
 
-    from .sequence import FRAME_PATTERN, write_animation
+    from .animation_files import FRAME_PATTERN, write_animation
 
     out_dir = Path(out_dir)
     paths: dict[str, Path] = {}

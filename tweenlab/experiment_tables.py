@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 
-from .experiment import FRAME_FIELDS, MEAN_FIELDS, SEED_MEAN_PSNR, SEED_METHODS, SEED_PSNR, ExperimentResult
+from .experiment import SEED_MEAN_PSNR, SEED_METHODS, SEED_PSNR, ExperimentResult
+from .experiment_measures import FRAME_FIELDS, MEAN_FIELDS
 
 # --------------------------------------------------------------------------- results as data
 
@@ -81,7 +82,7 @@ def results_document(result: ExperimentResult) -> dict:
     if result.is_wheel_study:  # the seed's figures only beside the seed's study
         document["seed"] = {"psnr": {name: list(values) for name, values in SEED_PSNR.items()}, "mean_psnr": SEED_MEAN_PSNR}
         document["comparison"] = seed_comparison(result)
-    from .html.page import json_safe  # JSON has no infinity: "inf"/"-inf"; NaN as null
+    from imaging.compare_report import json_safe  # JSON has no infinity: "inf"/"-inf"; NaN as null
 
     return json_safe(document)
 

@@ -251,7 +251,7 @@ def pose_with_matrices(mesh, matrices: np.ndarray) -> np.ndarray:
 def loop_frames(frames):
     """A looping sequence's schedule: the frame at the last key (a repeat of the first) is left out, so the
     animation file plays on from the last in-between to the first frame without showing one pose twice."""
-    from .sequence import Schedule
+    from .frame_schedule import Schedule
 
     if len(frames) < 2 or not frames.is_key[-1]:
         return frames
@@ -281,8 +281,10 @@ class SequenceAnimation:
 def animate(spec, mesh, times: np.ndarray, method: str, ends: str, interpolate: str, aspect: float) -> SequenceAnimation:
     """The frame inputs of ``render_sequence``: the base pipeline for a plain spec (byte for byte as
     before), this module's channels when the spec uses any of ``tweenlab.spec_keys``' controls."""
-    from .sequence import frame_vertices, key_tracks_pose, key_tracks_vertices, spec_cameras, spec_poses
+    from raster.option_names import NORMAL_SHADINGS
+
     from .motion import pose_mesh
+    from .sequence import frame_vertices, key_tracks_pose, key_tracks_vertices, spec_cameras, spec_poses
 
     animation = getattr(spec, "animation", None)
     if animation is None or animation.is_plain:
@@ -320,7 +322,7 @@ def animate(spec, mesh, times: np.ndarray, method: str, ends: str, interpolate: 
         views = [FrameView(camera, tuple(map(float, direction)), float(ambient))
                  for camera, direction, ambient in zip(cameras, directions, ambients)]
     normal_matrices = None
-    if interpolate == "pose" and spec.shading in ("gouraud", "phong"):
+    if interpolate == "pose" and spec.shading in NORMAL_SHADINGS:
         from raster.transforms import normal_matrices as inverse_transposes
 
         normal_matrices = lambda time: inverse_transposes(model.part_matrices(time))  # noqa: E731

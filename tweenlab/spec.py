@@ -52,10 +52,11 @@ from typing import Any
 import numpy as np
 
 from . import spec_keys
+from .lazy_names import ImportedNames
 
-#: raster.render.SHADINGS, spelled here so that the command line need not import numba to list them
-#: (tests/test_tweenlab_spec.py checks the two agree); every tweenlab module imports this one.
-SHADINGS = ("none", "flat", "gouraud", "phong")
+#: raster.option_names.SHADINGS, imported when first read (``tweenlab.lazy_names``): the command line
+#: lists these without importing numba; every tweenlab module takes the shading names from here.
+SHADINGS = ImportedNames("raster.option_names", "SHADINGS")
 TOP_LEVEL_FIELDS = {"model", "fps", "width", "height", "shading", "ssaa", "background", "method", "ends",
                     "interpolate", "inbetweens", "camera", "keys", "title"} | spec_keys.TOP_LEVEL_FIELDS
 KEY_FIELDS = {"time", "translation", "rotations"} | spec_keys.KEY_FIELDS
@@ -137,7 +138,7 @@ class SequenceSpec:
 #: Largest keyframe file read, bytes (a spec is a few kilobytes of TOML).
 MAX_SPEC_BYTES = 4 * 2**20
 #: Bounds of the spec's frame-rate and in-between fields (the frame count itself is bounded by
-#: ``tweenlab.sequence.MAX_FRAMES``, raised with ``tweenlab render --max-frames``).
+#: ``tweenlab.frame_schedule.MAX_FRAMES``, raised with ``tweenlab render --max-frames``).
 MAX_FPS = 1000.0
 MAX_INBETWEENS = 1000
 

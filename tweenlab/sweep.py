@@ -208,7 +208,8 @@ def _animation_runs(path: Path, grid: dict, render: dict, axis, methods) -> list
 
 def run_rows(run: SweepRun) -> list[dict]:
     """Run one grid point's experiment: one row per method and in-between frame."""
-    from .experiment import FRAME_FIELDS, run_experiment
+    from .experiment import run_experiment
+    from .experiment_measures import FRAME_FIELDS
 
     if run.animation is not None:
         from .animation_experiment import run_animation_experiment
@@ -233,7 +234,7 @@ def _run_and_store(run: SweepRun, runs_dir: str) -> str:
     """Worker task: run and write ``runs/RUN.json`` atomically (so an interrupted sweep keeps it)."""
     from imaging import atomic_output
 
-    from .html.page import json_safe
+    from imaging.compare_report import json_safe
 
     rows = run_rows(run)
     target = Path(runs_dir) / f"{run.run}.json"
@@ -244,7 +245,7 @@ def _run_and_store(run: SweepRun, runs_dir: str) -> str:
 
 def _read_row(row: dict) -> dict:
     """A stored row with its measures as floats again ("inf" -> inf, null -> nan)."""
-    from .experiment import FRAME_FIELDS
+    from .experiment_measures import FRAME_FIELDS
 
     for field in FRAME_FIELDS[2:]:
         if field in row:
@@ -312,7 +313,7 @@ def write_tables(rows: list[dict], out_dir: Path) -> dict:
     with atomic_output(paths["csv"]) as temporary:
         temporary.write_text(buffer.getvalue())
     with atomic_output(paths["json"]) as temporary:
-        from .html.page import json_safe
+        from imaging.compare_report import json_safe
 
         temporary.write_text(json.dumps(json_safe(rows), indent=1, allow_nan=False))
     try:
