@@ -4,8 +4,7 @@ No numba and no other import here, so that the command line can list and check t
 ``import raster.option_names`` runs ``raster/__init__.py``, which imports the numba kernels, so
 ``tweenlab`` reads these through ``tweenlab.lazy_names.ImportedNames`` (imported when first read).
 ``raster.texture`` imports ``FILTERS`` and ``WRAPS`` from here (their index is the kernels' code:
-``FILTER_NEAREST = 0`` ...); ``raster.render.SHADINGS`` must equal ``SHADINGS``
-(tests/test_option_names.py).
+``FILTER_NEAREST = 0`` ...) and ``raster.render`` ``SHADINGS`` and ``NORMAL_SHADINGS``.
 """
 
 #: ``RenderSettings.texture_filter``: nearest texel, bilinear on level 0, trilinear across mip levels.

@@ -35,9 +35,9 @@ from . import clip as clip_module
 from . import rasterize, stages, tiles
 from .camera import Camera
 from .mesh import Mesh
+from .option_names import NORMAL_SHADINGS, SHADINGS
 from .texture import FILTERS, WRAPS, TextureAtlas, clamp_uvs, pack_textures
 
-SHADINGS = ("none", "flat", "gouraud", "phong")
 
 
 class RenderError(ValueError):
@@ -157,17 +157,19 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
     else ``4 x threads`` interleaved lists (tile ``t`` in list ``t mod lists``, so a model in the middle
     is shared) taken one by one, as each comes free, by the calling thread and ``threads - 1`` pool
-    threads (a thread the OS has put aside takes fewer lists)."""
+    threads (a thread the OS has put aside takes fewer lists).  Each thread has its own span scratch."""
     workers = get_num_threads()
+    tile_size = bundles[0][3]
     if workers == 1 or tile_count < 2:
-        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles)
+        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles, tiles.span_scratch(tile_size))
         return
     list_count = min(tile_count, 4 * workers)
     lists = iter([np.arange(start, tile_count, list_count, dtype=np.int64) for start in range(list_count)])
 
     def take_lists():
+        scratch = tiles.span_scratch(tile_size)
         for tile_list in lists:  # next() on a shared iterator: each list goes to exactly one thread
-            tiles.raster_tile_list(tile_list, *bundles)
+            tiles.raster_tile_list(tile_list, *bundles, scratch)
 
     pool = helper_threads(workers - 1)
     helpers = [pool.submit(take_lists) for _ in range(workers - 1)]
@@ -267,7 +269,7 @@ class Renderer:
             with np.errstate(invalid="ignore", divide="ignore"):
                 lambert = np.nan_to_num((normals @ light) / lengths)
             return stages.SHADE_FLAT, ambient + (1.0 - ambient) * np.maximum(lambert, 0.0), dummy_corner
-        if shading in ("gouraud", "phong"):
+        if shading in NORMAL_SHADINGS:
             normals = self.corner_normals
             if part_normal_matrices is not None:
                 per_triangle = np.asarray(part_normal_matrices, dtype=np.float64)[self.mesh.triangle_parts]

@@ -41,8 +41,8 @@ import numpy as np
 from imaging.compiled import inner
 
 from .clip import HALF, SUBPIXEL_BITS
-from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
-                      sample_trilinear)
+from .texture import (FILTER_BILINEAR, FILTER_NEAREST, bilinear_span, level_geometry, level_of_detail,
+                      sample_bilinear, sample_nearest, sample_trilinear)
 
 SHADE_NONE, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG = 0, 1, 2, 3
 #: Base colour (0..255) of a triangle without a material.
@@ -181,12 +181,34 @@ def bary_screen_to_clip(bary_screen, inv_w):
     return (weighted_a * inv_q, weighted_b * inv_q, weighted_c * inv_q), inv_q
 
 
+@inner
+def bary_clip_span(edge, step, inv_area, inv_w, count, bary_clip, inv_q):
+    """``bary_screen_to_clip`` at ``count`` pixels along a row (``edge, step`` from
+    ``bary_screen_span``), into ``bary_clip`` (3, n) and ``inv_q`` (n): one loop of
+    arithmetic only, which LLVM vectorises."""
+    for k in range(count):
+        bary_screen = ((edge[0] + k * step[0]) * inv_area, (edge[1] + k * step[1]) * inv_area,
+                       (edge[2] + k * step[2]) * inv_area)
+        (bary_clip_a, bary_clip_b, bary_clip_c), inv_q_k = bary_screen_to_clip(bary_screen, inv_w)
+        bary_clip[0, k] = bary_clip_a
+        bary_clip[1, k] = bary_clip_b
+        bary_clip[2, k] = bary_clip_c
+        inv_q[k] = inv_q_k
+
+
 # -- 5. attribute interpolation ------------------------------------------------------------------
 
 @inner
 def interpolate(bary_clip, values):
     """``sum_k bary_clip_k value_k``, summed left to right (the reference's order)."""
     return bary_clip[0] * values[0] + bary_clip[1] * values[1] + bary_clip[2] * values[2]
+
+
+@inner
+def interpolate_span(bary_clip, values, count, out):
+    """``interpolate`` at ``count`` pixels: ``out[k] = sum_j bary_clip[j, k] values_j``."""
+    for k in range(count):
+        out[k] = interpolate((bary_clip[0, k], bary_clip[1, k], bary_clip[2, k]), values)
 
 
 @inner
@@ -255,6 +277,23 @@ def fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q):
     lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, np.float64(texel_levels[level0, 1]),
                           np.float64(texel_levels[level0, 2]))
     return sample_trilinear(texels, texel_levels, level0, level_count, u, v, lod, texture_wrap)
+
+
+@inner
+def fetch_span(texels, texel_levels, sampling, footprint, span_uv, span_texture, rgb):
+    """``fetch_texel`` at ``count`` pixels, into ``rgb`` (3, n): bilinear as vectorised loops
+    (``texture.bilinear_span``), nearest and trilinear one pixel at a time.
+    ``span_uv = (uv (2, n), inv_q (n), count)``; ``span_texture`` is the samplers' scratch."""
+    level0, _level_count, texture_filter, texture_wrap = sampling
+    uv, inv_q, count = span_uv
+    if texture_filter == FILTER_BILINEAR:
+        bilinear_span(texels, level_geometry(texel_levels, level0), texture_wrap, uv, count, span_texture, rgb)
+        return
+    for k in range(count):
+        red, green, blue = fetch_texel(texels, texel_levels, sampling, uv[0, k], uv[1, k], footprint, inv_q[k])
+        rgb[0, k] = red
+        rgb[1, k] = green
+        rgb[2, k] = blue
 
 
 # -- 7. shading ----------------------------------------------------------------------------------

@@ -186,13 +186,6 @@ def clamp_uvs(uvs: np.ndarray) -> np.ndarray:
 
 
 @inner
-def _texel(packed, levels, level, row, column):
-    """Texel (row, column) of a level of the blocked layout (see ``pack_textures``)."""
-    block = (row >> 2) * levels[level, 3] + (column >> 2)
-    return packed[levels[level, 0] + (block << 4) + ((row & 3) << 2) + (column & 3)]
-
-
-@inner
 def _safe_coordinate(value):
     """NaN -> 0 and clamp to +-UV_LIMIT, so flooring is defined."""
     if not (value == value):
@@ -250,30 +243,50 @@ def sample_nearest(texels, levels, level, u, v, wrap):
     height = levels[level, 2]
     column = _fix_index(np.int64(np.floor(_wrap_coordinate(u, wrap) * width)), width, wrap)
     row = _fix_index(np.int64(np.floor((1.0 - _wrap_coordinate(v, wrap)) * height)), height, wrap)
-    return _unpack(_texel(texels, levels, level, row, column))
+    return _unpack(texels[texel_index(level_geometry(levels, level), row, column)])
 
 
 @inner
-def sample_bilinear(texels, levels, level, u, v, wrap):
-    """Bilinear blend of the 4 texel centres around ``(s, t) = (u' W - 1/2, (1 - v') H - 1/2)``."""
-    width = levels[level, 1]
-    height = levels[level, 2]
+def level_geometry(levels, level):
+    """``(first texel, width, height, blocks per row)`` of one level of the packed layout."""
+    return levels[level, 0], levels[level, 1], levels[level, 2], levels[level, 3]
+
+
+@inner
+def texel_index(geometry, row, column):
+    """Index into ``packed`` of texel (row, column) of a level (``geometry`` from ``level_geometry``)."""
+    first, _width, _height, blocks_per_row = geometry
+    return first + ((((row >> 2) * blocks_per_row + (column >> 2)) << 4) + ((row & 3) << 2) + (column & 3))
+
+
+@inner
+def bilinear_taps(geometry, u, v, wrap):
+    """The 4 texels around ``(s, t) = (u' W - 1/2, (1 - v') H - 1/2)`` and the blend fractions:
+    ``((i00, i01, i10, i11), fs, ft)`` with ``i`` indices into ``packed`` (row, column order)."""
+    _first, width, height, _blocks_per_row = geometry
     s = _wrap_coordinate(u, wrap) * width - 0.5
     t = (1.0 - _wrap_coordinate(v, wrap)) * height - 0.5
     s_floor = np.floor(s)
     t_floor = np.floor(t)
-    fs = s - s_floor
-    ft = t - t_floor
     column0 = np.int64(s_floor)
     row0 = np.int64(t_floor)
     column1 = _fix_index(column0 + 1, width, wrap)
     row1 = _fix_index(row0 + 1, height, wrap)
     column0 = _fix_index(column0, width, wrap)
     row0 = _fix_index(row0, height, wrap)
-    r00, g00, b00 = _unpack(_texel(texels, levels, level, row0, column0))
-    r01, g01, b01 = _unpack(_texel(texels, levels, level, row0, column1))
-    r10, g10, b10 = _unpack(_texel(texels, levels, level, row1, column0))
-    r11, g11, b11 = _unpack(_texel(texels, levels, level, row1, column1))
+    taps = (texel_index(geometry, row0, column0), texel_index(geometry, row0, column1),
+            texel_index(geometry, row1, column0), texel_index(geometry, row1, column1))
+    return taps, s - s_floor, t - t_floor
+
+
+@inner
+def bilinear_blend(texel00, texel01, texel10, texel11, fs, ft):
+    """``sum w_ij texel_ij`` per channel, ``w00 = (1 - fs)(1 - ft)``, ``w01 = fs (1 - ft)``, ``w10 = (1 - fs) ft``,
+    ``w11 = fs ft`` (summed in that order): (r, g, b) floats 0..255."""
+    r00, g00, b00 = _unpack(texel00)
+    r01, g01, b01 = _unpack(texel01)
+    r10, g10, b10 = _unpack(texel10)
+    r11, g11, b11 = _unpack(texel11)
     w00 = (1.0 - fs) * (1.0 - ft)
     w01 = fs * (1.0 - ft)
     w10 = (1.0 - fs) * ft
@@ -282,6 +295,40 @@ def sample_bilinear(texels, levels, level, u, v, wrap):
     green = w00 * g00 + w01 * g01 + w10 * g10 + w11 * g11
     blue = w00 * b00 + w01 * b01 + w10 * b10 + w11 * b11
     return red, green, blue
+
+
+@inner
+def sample_bilinear(texels, levels, level, u, v, wrap):
+    """Bilinear blend of the 4 texel centres around ``(u, v)`` on one level: ``bilinear_taps``, read, then
+    ``bilinear_blend``."""
+    (tap00, tap01, tap10, tap11), fs, ft = bilinear_taps(level_geometry(levels, level), u, v, wrap)
+    return bilinear_blend(texels[tap00], texels[tap01], texels[tap10], texels[tap11], fs, ft)
+
+
+@inner
+def bilinear_span(texels, geometry, wrap, uv, count, span_texture, rgb):
+    """``sample_bilinear`` of ``count`` pixels at once (``uv`` (2, n): u and v), into ``rgb`` (3, n), the
+    same numbers, in three loops that LLVM vectorises: the taps and fractions of every pixel, the texel
+    reads (gathers), the blends.  ``span_texture = (taps (4, n) int64, fractions (2, n), texel_values
+    (4, n) uint32)`` is scratch (see ``raster.tiles.span_scratch``)."""
+    taps, fractions, texel_values = span_texture
+    for k in range(count):
+        (tap00, tap01, tap10, tap11), fs, ft = bilinear_taps(geometry, uv[0, k], uv[1, k], wrap)
+        taps[0, k] = tap00
+        taps[1, k] = tap01
+        taps[2, k] = tap10
+        taps[3, k] = tap11
+        fractions[0, k] = fs
+        fractions[1, k] = ft
+    for corner in range(4):
+        for k in range(count):
+            texel_values[corner, k] = texels[taps[corner, k]]
+    for k in range(count):
+        red, green, blue = bilinear_blend(texel_values[0, k], texel_values[1, k], texel_values[2, k],
+                                          texel_values[3, k], fractions[0, k], fractions[1, k])
+        rgb[0, k] = red
+        rgb[1, k] = green
+        rgb[2, k] = blue
 
 
 @inner

@@ -120,6 +120,47 @@ def test_fetch_texel_reads_what_the_reference_samples(tex_width, tex_height, see
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
 
 
+@given(corners_fixed=corners, inv_w=st.tuples(*[st.floats(1e-3, 10.0)] * 3), i=st.integers(0, 11),
+       j=st.integers(0, 11), count=st.integers(0, 12))
+def test_bary_clip_span_is_the_per_pixel_formula_at_every_pixel(corners_fixed, inv_w, i, j, count):
+    """The span's stepped exact edges give, bit for bit, bary_screen_to_clip of the reference's edge functions."""
+    corners_fixed, area = oriented(corners_fixed)
+    assume(area > 0)
+    pixel_x, pixel_y = pixel_centres(i + count, j + 1)
+    e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x[:, i:], pixel_y[j:j + 1])
+    inv_area = 1.0 / area
+    bary_clip, inv_q = np.full((3, 12), np.nan), np.full(12, np.nan)
+    edge, step = stages.bary_screen_span(corners_fixed, i, j)
+    stages.bary_clip_span(edge, step, inv_area, inv_w, count, bary_clip, inv_q)
+    for k in range(count):
+        bary_screen = (e_bc[0, k] * inv_area, e_ca[0, k] * inv_area, e_ab[0, k] * inv_area)
+        expected, expected_inv_q = stages.bary_screen_to_clip(bary_screen, inv_w)
+        assert tuple(bary_clip[:, k]) == expected and inv_q[k] == expected_inv_q
+    assert np.all(np.isnan(inv_q[count:]))  # nothing written past the span
+
+
+@given(tex_width=st.integers(1, 9), tex_height=st.integers(1, 9), seed=st.integers(0, 2**31),
+       wrap=st.sampled_from(list(WRAPS)), uv=st.lists(st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
+                                                       min_size=0, max_size=9))
+def test_bilinear_span_is_sample_bilinear_at_every_pixel(tex_width, tex_height, seed, wrap, uv):
+    """The vectorised loops (taps, gathers, blends) give the scalar sampler's numbers exactly, and the reference's."""
+    texture = np.random.default_rng(seed).integers(0, 256, (tex_height, tex_width, 3), dtype=np.uint8)
+    atlas = pack_textures([texture], mipmaps=False)
+    count = len(uv)
+    uv_rows = np.zeros((2, 9))
+    uv_rows[:, :count] = np.array(uv).reshape(-1, 2).T
+    scratch = (np.zeros((4, 9), np.int64), np.zeros((2, 9)), np.zeros((4, 9), np.uint32))
+    rgb = np.full((3, 9), -1.0)
+    geometry = stages.level_geometry(atlas.packed_levels, 0)
+    stages.bilinear_span(atlas.packed, geometry, WRAPS.index(wrap), uv_rows, count, scratch, rgb)
+    for k, (u, v) in enumerate(uv):
+        assert tuple(rgb[:, k]) == stages.sample_bilinear(atlas.packed, atlas.packed_levels, 0, u, v, WRAPS.index(wrap))
+    expected = reference.sample([texture], np.zeros(count, np.int64), uv_rows[0, :count], uv_rows[1, :count],
+                                "bilinear", wrap)
+    np.testing.assert_allclose(rgb[:, :count].T, expected.reshape(count, 3), rtol=0, atol=1e-9)
+    assert np.all(rgb[:, count:] == -1.0)
+
+
 @given(shading=st.sampled_from(SHADINGS), seed=st.integers(0, 2**31))
 def test_shade_intensity_is_the_reference_light(shading, seed):
     rng = np.random.default_rng(seed)
