@@ -41,8 +41,8 @@ import numpy as np
 from imaging.compiled import inner
 
 from .clip import HALF, SUBPIXEL_BITS
-from .texture import (FILTER_BILINEAR, FILTER_NEAREST, bilinear_span, level_geometry, level_of_detail,
-                      sample_bilinear, sample_nearest, sample_trilinear)
+from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
+                      sample_trilinear)
 
 SHADE_NONE, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG = 0, 1, 2, 3
 #: Base colour (0..255) of a triangle without a material.
@@ -277,23 +277,6 @@ def fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q):
     lod = level_of_detail(du_dx, dv_dx, du_dy, dv_dy, np.float64(texel_levels[level0, 1]),
                           np.float64(texel_levels[level0, 2]))
     return sample_trilinear(texels, texel_levels, level0, level_count, u, v, lod, texture_wrap)
-
-
-@inner
-def fetch_span(texels, texel_levels, sampling, footprint, span_uv, span_texture, rgb):
-    """``fetch_texel`` at ``count`` pixels, into ``rgb`` (3, n): bilinear as vectorised loops
-    (``texture.bilinear_span``), nearest and trilinear one pixel at a time.
-    ``span_uv = (uv (2, n), inv_q (n), count)``; ``span_texture`` is the samplers' scratch."""
-    level0, _level_count, texture_filter, texture_wrap = sampling
-    uv, inv_q, count = span_uv
-    if texture_filter == FILTER_BILINEAR:
-        bilinear_span(texels, level_geometry(texel_levels, level0), texture_wrap, uv, count, span_texture, rgb)
-        return
-    for k in range(count):
-        red, green, blue = fetch_texel(texels, texel_levels, sampling, uv[0, k], uv[1, k], footprint, inv_q[k])
-        rgb[0, k] = red
-        rgb[1, k] = green
-        rgb[2, k] = blue
 
 
 # -- 7. shading ----------------------------------------------------------------------------------

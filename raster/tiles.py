@@ -31,7 +31,8 @@ Per tile, two passes:
 2. shading, once per visible pixel (deferred: with 3-4x overdraw on the jeep most
    fragments never get textured), a run of pixels of one primitive along a row at a time
    (``shade_span``), stage after stage over the whole run: ``bary_screen_span`` and
-   ``bary_clip_span``, ``interpolate_span``, ``fetch_span``, then ``shade_intensity`` and
+   ``bary_clip_span``, ``interpolate_span``, the texel fetch (bilinear: ``texture.bilinear_span``;
+   nearest and trilinear: ``fetch_texel`` per pixel), then ``shade_intensity`` and
    ``clamp_byte`` per pixel.  Each stage is a loop of the same formula over the run, which
    LLVM turns into vector instructions (the bilinear fetch's taps, texel reads and blends
    too): the same numbers as one pixel at a time, 1.2-1.4x faster frames.  A primitive's
@@ -46,8 +47,9 @@ from imaging.compiled import entry, inner
 
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_clip_span,
-                     bary_screen_span, clamp_byte, corner_triple, depth_test_span, fetch_span, interpolate_span,
+                     bary_screen_span, clamp_byte, corner_triple, depth_test_span, fetch_texel, interpolate_span,
                      shade_intensity, span_coverage, triangle_setup, uv_footprint)
+from .texture import bilinear_span, level_geometry
 
 
 @inner
@@ -211,7 +213,13 @@ def shade_span(setup, texels, texel_levels, light, span, color, scratch):
     if texture >= 0:
         interpolate_span(bary_clip, uv_u, count, uv[0])
         interpolate_span(bary_clip, uv_v, count, uv[1])
-        fetch_span(texels, texel_levels, sampling, footprint, (uv, inv_q, count), span_texture, rgb)
+        level0, _level_count, texture_filter, texture_wrap = sampling
+        if texture_filter == FILTER_BILINEAR:  # the default: taps, texel reads and blends as vector loops
+            bilinear_span(texels, level_geometry(texel_levels, level0), texture_wrap, uv, count, span_texture, rgb)
+        else:
+            for k in range(count):
+                rgb[0, k], rgb[1, k], rgb[2, k] = fetch_texel(texels, texel_levels, sampling, uv[0, k], uv[1, k],
+                                                              footprint, inv_q[k])
     else:
         for k in range(count):
             rgb[0, k], rgb[1, k], rgb[2, k] = base_rgb

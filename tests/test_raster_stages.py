@@ -12,12 +12,14 @@ from hypothesis import strategies as st
 from imaging.compiled import python_callables
 from raster import reference
 from raster import stages as stage_kernels
+from raster import texture as texture_kernels
 from raster.clip import SUBPIXEL_ONE
 from raster.render import SHADINGS
 from raster.texture import FILTERS, WRAPS, pack_textures
 
 #: The stages are ``@inner`` numba functions (no Python wrapper of their own): called here through one each.
 stages = python_callables(stage_kernels)
+samplers = python_callables(texture_kernels)
 
 # fixed-point corners near a small image, often exactly on pixel centres (ties for the fill rule)
 coordinate = st.one_of(st.integers(-300, 12 * SUBPIXEL_ONE + 300),
@@ -151,10 +153,10 @@ def test_bilinear_span_is_sample_bilinear_at_every_pixel(tex_width, tex_height, 
     uv_rows[:, :count] = np.array(uv).reshape(-1, 2).T
     scratch = (np.zeros((4, 9), np.int64), np.zeros((2, 9)), np.zeros((4, 9), np.uint32))
     rgb = np.full((3, 9), -1.0)
-    geometry = stages.level_geometry(atlas.packed_levels, 0)
-    stages.bilinear_span(atlas.packed, geometry, WRAPS.index(wrap), uv_rows, count, scratch, rgb)
+    geometry = samplers.level_geometry(atlas.packed_levels, 0)
+    samplers.bilinear_span(atlas.packed, geometry, WRAPS.index(wrap), uv_rows, count, scratch, rgb)
     for k, (u, v) in enumerate(uv):
-        assert tuple(rgb[:, k]) == stages.sample_bilinear(atlas.packed, atlas.packed_levels, 0, u, v, WRAPS.index(wrap))
+        assert tuple(rgb[:, k]) == samplers.sample_bilinear(atlas.packed, atlas.packed_levels, 0, u, v, WRAPS.index(wrap))
     expected = reference.sample([texture], np.zeros(count, np.int64), uv_rows[0, :count], uv_rows[1, :count],
                                 "bilinear", wrap)
     np.testing.assert_allclose(rgb[:, :count].T, expected.reshape(count, 3), rtol=0, atol=1e-9)
