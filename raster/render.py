@@ -155,16 +155,22 @@ def _one_at_a_time(method):
 
 def run_tiles(tile_count: int, bundles: tuple) -> None:
     """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
-    else ``4 x threads`` interleaved lists (tile ``t`` in list ``t mod lists``, so a model in the middle
-    is shared) taken one by one, as each comes free, by the calling thread and ``threads - 1`` pool
-    threads (a thread the OS has put aside takes fewer lists).  Each thread has its own span scratch."""
+    else in lists of whole rows of tiles (up to ``4 x threads`` lists, row ``r`` in list ``r mod lists``,
+    so a model in the middle is shared) taken one by one, as each comes free, by the calling thread and
+    ``threads - 1`` pool threads (a thread the OS has put aside takes fewer lists).  Each thread has
+    its own span scratch.  NB: whole rows, not single tiles, go to a list: two threads writing tiles
+    side by side share the cache lines where the tiles meet on every pixel row (a colour row of 784
+    pixels is not a whole number of cache lines), and bouncing those lines between the cores made a
+    2-thread frame of the jeep barely faster than a 1-thread one."""
     workers = get_num_threads()
-    tile_size = bundles[0][3]
-    if workers == 1 or tile_count < 2:
+    tile_size, tiles_x = bundles[0][3], bundles[0][2]
+    tile_rows = tile_count // tiles_x
+    if workers == 1 or tile_rows < 2:
         tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles, tiles.span_scratch(tile_size))
         return
-    list_count = min(tile_count, 4 * workers)
-    lists = iter([np.arange(start, tile_count, list_count, dtype=np.int64) for start in range(list_count)])
+    list_count = min(tile_rows, 4 * workers)
+    every_tile = np.arange(tile_count, dtype=np.int64).reshape(tile_rows, tiles_x)
+    lists = iter([every_tile[start::list_count].ravel() for start in range(list_count)])
 
     def take_lists():
         scratch = tiles.span_scratch(tile_size)
