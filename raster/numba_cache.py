@@ -29,7 +29,7 @@ KERNEL_DEPENDENCIES = {
     "texture.py": (),
     "rasterize.py": ("clip.py",),
     "stages.py": ("clip.py", "texture.py"),
-    "tiles.py": ("rasterize.py", "stages.py"),
+    "tiles.py": ("rasterize.py", "stages.py", "texture.py"),
 }
 KERNEL_MODULES = tuple(sorted(KERNEL_DEPENDENCIES))
 FINGERPRINT_FILE = "numba-sources.json"
