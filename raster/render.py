@@ -122,6 +122,25 @@ class _Scratch:
     bbox: np.ndarray
 
 
+@dataclass(frozen=True)
+class _FrontEnd:
+    """What the front end hands the tiles: the frame's size, the tile lists (``rasterize.bin_primitives``), the
+    primitives made by clipping and the screen-space vertices (fixed point, z/w and 1/w)."""
+
+    width: int
+    height: int
+    tile_size: int
+    tile_start: np.ndarray
+    tile_prims: np.ndarray
+    tiles_x: int
+    tile_count: int
+    extra_tris: np.ndarray
+    extra_src: np.ndarray
+    extra_bary: np.ndarray
+    vert_fixed: np.ndarray
+    vert_zw: np.ndarray
+
+
 def downsample_ssaa(color_hi: np.ndarray, factor: int, width: int, height: int) -> np.ndarray:
     """SSAA resolve: the mean over ``factor x factor`` blocks, as ``imaging.resize`` with the box kernel.
 
@@ -300,9 +319,45 @@ class Renderer:
             raise RenderError(f"verts_world must have shape ({self.mesh.vertex_count}, 3), got {verts_world.shape}")
         factor = settings.ssaa
         width, height = settings.width * factor, settings.height * factor
+        front = self._front_end(verts_world, camera, width, height)
+        color, depth = self._back_end(front, verts_world, part_normal_matrices)
+        if factor > 1:
+            color = downsample_ssaa(color, factor, settings.width, settings.height)
+            if want_depth:
+                # nearest surface in each block: a depth image that keeps thin parts visible
+                depth = depth.reshape(settings.height, factor, settings.width, factor).min(axis=(1, 3))
+        return FrameBuffer(color=color, depth=depth if want_depth else None)
+
+    @_one_at_a_time
+    def compile_tile_kernel(self) -> None:
+        """Compile (or load from numba's cache) the tile kernel for this Renderer's tables without
+        rendering anything: the back end run on the front end of a frame with no primitive and no
+        tile (the bundles' types do not depend on the mesh or the settings).  ``tweenlab.compile_ahead``
+        runs it while another process compiles the front end's kernels."""
+        self._back_end(self._front_end(None, None, 1, 1), self.mesh.positions, None)
+
+    @_one_at_a_time
+    def compile_front_end(self) -> None:
+        """Compile (or load from numba's cache) the front end's kernels: the front end of this Renderer's mesh
+        at 8x8 pixels, seen by ``camera.default_camera`` (no tile is drawn)."""
+        from .camera import default_camera
+
+        self._front_end(self.mesh.positions, default_camera(self.mesh.positions, 1.0), 8, 8)
+
+    def _front_end(self, verts_world, camera, width: int, height: int) -> _FrontEnd:
+        """Vertices to tile lists: projection (``verts_world -> verts_clip``, fixed point), triangle setup
+        (culled / drawn / clipped), near-plane clipping, binning into tiles.  ``verts_world=None``: the
+        front end of a frame with no primitive and no tile, without calling a kernel."""
+        settings = self.settings
+        scratch = self._scratch_arrays()
+        vert_fixed, vert_zw = scratch.vert_fixed, scratch.vert_zw
+        nothing = np.zeros(0, np.int64)
+        extras = (np.zeros((1, 3), np.int64), np.zeros(1, np.int64), np.zeros((1, 3, 3)))
+        tile_size = rasterize.tile_size_for(width, height)
+        if verts_world is None:
+            return _FrontEnd(width, height, tile_size, np.zeros(1, np.int64), nothing, 1, 0, *extras, vert_fixed, vert_zw)
         world_to_clip = self._world_to_clip(camera, width, height)
         guard_x, guard_y = clip_module.guard_factors(width, height)
-        scratch = self._scratch_arrays()
         vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
         chunks = 4 * get_num_threads()
         viewport = (width, height, float(guard_x), float(guard_y))
@@ -318,7 +373,6 @@ class Renderer:
             rasterize.setup_triangles(chunks, self.triangles, screen, image, classified)
         else:
             rasterize.setup_triangle_range(0, triangle_count, self.triangles, screen, image, classified)
-        vert_fixed, vert_zw = scratch.vert_fixed, scratch.vert_zw
         clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
         capacity = clip_list.size
         extra_fixed = np.zeros((max(1, capacity * (clip_module.MAX_FAN + 2)), 2), np.int64)
@@ -335,30 +389,32 @@ class Renderer:
             if vertex_count:
                 vert_fixed = np.concatenate([vert_fixed, extra_fixed[:vertex_count]])
                 vert_zw = np.concatenate([vert_zw, extra_zw[:vertex_count]])
-        tile_size = rasterize.tile_size_for(width, height)
         tile_start, tile_prims, tiles_x, tiles_y = rasterize.bin_primitives(
             scratch.status, scratch.bbox, extra_bbox, extra_count, width, height, tile_size)
+        return _FrontEnd(width, height, tile_size, tile_start, tile_prims, tiles_x, tiles_x * tiles_y, extra_tris,
+                         extra_src, extra_bary, vert_fixed, vert_zw)
+
+    def _back_end(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices) -> tuple:
+        """Tile lists to pixels: the bundles of ``raster.tiles`` and ``run_tiles``; returns ``(color, depth)``."""
+        settings = self.settings
+        width, height, tile_size = front.width, front.height, front.tile_size
         light = np.asarray(settings.light_direction, dtype=np.float64)
         light = light / np.linalg.norm(light)
         shading, tri_intensity, corner_shade = self._shading_inputs(verts_world, part_normal_matrices, light)
         color = np.empty((height, width, 3), np.uint8)  # cleared tile by tile in tiles.raster_tile_list
         depth = np.empty((height, width), np.float32)
         atlas = self.atlas
-        bins = (tile_start, tile_prims, tiles_x, tile_size)
-        geometry = (self.triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw)
+        bins = (front.tile_start, front.tile_prims, front.tiles_x, tile_size)
+        geometry = (self.triangles, front.extra_tris, front.extra_src, front.extra_bary, front.vert_fixed,
+                    front.vert_zw)
         materials = (self.corner_uvs, self.tri_material, self.material_texture, self.material_colour)
         sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
                    FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap))
         lighting = (shading, tri_intensity, corner_shade, light, float(settings.ambient))
         frame = (color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height),
                  np.tile(self._background, tile_size), width, height)
-        run_tiles(tiles_x * tiles_y, (bins, geometry, materials, sampler, lighting, frame))
-        if factor > 1:
-            color = downsample_ssaa(color, factor, settings.width, settings.height)
-            if want_depth:
-                # nearest surface in each block: a depth image that keeps thin parts visible
-                depth = depth.reshape(settings.height, factor, settings.width, factor).min(axis=(1, 3))
-        return FrameBuffer(color=color, depth=depth if want_depth else None)
+        run_tiles(front.tile_count, (bins, geometry, materials, sampler, lighting, frame))
+        return color, depth
 
 
 def render(mesh: Mesh, camera: Camera, settings: RenderSettings | None = None,

@@ -5,10 +5,11 @@
 COLD_COMPILE_SECONDS = 10
 
 
-def compile_notice(*dispatchers) -> bool:
+def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> bool:
     """Print one line on stderr when numba will compile (its cache holds no machine code for the
     rasterizer's tile kernel, or for any of ``dispatchers``); nothing with ``NUMBA_DISABLE_JIT=1``.
-    Returns whether it printed."""
+    Then compile on two cores at once (``tweenlab.compile_ahead``: the tile kernel here, the ``ahead``
+    jobs in a helper process).  Returns whether it printed."""
     import sys
 
     import numba
@@ -19,4 +20,7 @@ def compile_notice(*dispatchers) -> bool:
     if numba.config.DISABLE_JIT or all(is_cached(d) for d in (tiles.raster_tile_list, *dispatchers)):
         return False
     print(f"compiling tweenlab's kernels for this machine (once, ~{COLD_COMPILE_SECONDS} s)", file=sys.stderr)
+    from ..compile_ahead import compile_ahead
+
+    compile_ahead(ahead)
     return True

@@ -1,0 +1,71 @@
+"""tweenlab.compile_ahead: the cold compile split between two processes leaves nothing for the real work to compile."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from tweenlab import compile_ahead
+
+REPO = Path(__file__).resolve().parents[1]
+
+AFTER_WARM_UP = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    from numba.core import event
+
+    from tweenlab.compile_ahead import compile_ahead
+
+    warmed = compile_ahead(("front-end", "ssim"))
+    compiled = []
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            function = ev.data["dispatcher"].py_func
+            compiled.append(function.__module__ + "." + function.__name__)
+
+        def on_end(self, ev):
+            pass
+
+    event.register("numba:compile", Listener())
+    from imaging import ssim
+    from raster.camera import default_camera
+    from raster.jeep import load_default_jeep
+    from raster.render import Renderer, RenderSettings
+
+    mesh = load_default_jeep()
+    frames = [Renderer(mesh, RenderSettings(width=96, height=48, shading=shading)).render(
+        mesh.positions, default_camera(mesh.positions, 2.0)).color for shading in ("none", "phong")]
+    ssim(frames[0], frames[1])
+    print(json.dumps({"warmed": warmed, "compiled": compiled}))
+""")
+
+
+def test_after_compile_ahead_a_frame_and_its_score_compile_nothing(tmp_path):
+    """The tile kernel's empty-frame warm-up has the real frames' types, and the helper's front end and SSIM
+    land in the same cache: a cold process then renders (two shadings) and scores without compiling."""
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")
+    env["PYTHONPATH"] = str(REPO)
+    result = subprocess.run([sys.executable, "-c", AFTER_WARM_UP], capture_output=True, text=True, env=env,
+                            cwd=tmp_path, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    outcome = json.loads(result.stdout.strip().splitlines()[-1])
+    if not outcome["warmed"]:
+        pytest.skip("compile_ahead needs two usable cores")
+    ours = [name for name in outcome["compiled"] if name.startswith(("raster.", "imaging."))]
+    assert ours == [], ours
+
+
+def test_nothing_to_do_without_the_jit_or_with_an_unknown_job(monkeypatch):
+    import numba
+
+    with pytest.raises(ValueError, match="unknown job 'tiles'"):
+        compile_ahead.compile_ahead(("tiles",))
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
+    assert compile_ahead.compile_ahead(("front-end",)) is False

@@ -1,0 +1,108 @@
+"""The first run on a machine: compile the kernels on two cores at once.
+
+numba compiles each kernel the first time it is called and keeps the machine code in
+its on-disk cache; compiling is numba's own Python code, under a lock, so one process
+compiles one function at a time.  With an empty cache a command would compile, one
+after the other: the front end's kernels (projection, triangle setup, binning), the
+tile kernel (the most code: the stages of ``raster/stages.py`` and the samplers) and,
+for the experiment, SSIM.  ``compile_ahead`` splits that work between two processes:
+
+- this process compiles the tile kernel (``Renderer.compile_tile_kernel``: the back
+  end run on an empty frame, whose bundles have the types of every frame's);
+- a helper process (``python -m tweenlab.compile_ahead JOB ...``) compiles the other
+  jobs (``HELPER_JOBS``) into the same cache, then exits; this process waits for it.
+
+numba writes each cache file whole (a temporary file, renamed), so neither process reads
+half a file; a kernel the helper did not manage to compile is compiled here when first
+called, as it would have been.  Nothing happens with ``NUMBA_DISABLE_JIT=1``, with one
+usable core, or when the cache already holds the tile kernel.  Measured on the 2-core
+machine: the README's first command, cold, 9.5-9.7 s -> see docs/raster.md.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+#: Seconds to wait for the helper before going on without it (it normally needs a few).
+HELPER_TIMEOUT_SECONDS = 300
+
+
+def _tiny_renderer():
+    """A Renderer of one textured triangle: its kernels' types are those of any mesh's."""
+    import numpy as np
+
+    from raster.mesh import flat_mesh
+    from raster.render import Renderer, RenderSettings
+
+    texture = np.zeros((4, 4, 3), np.uint8)
+    mesh = flat_mesh([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], [[0, 1, 2]],
+                     uvs=[(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)], texture=texture)
+    return Renderer(mesh, RenderSettings(width=8, height=8))
+
+
+def compile_front_end() -> None:
+    """The front end's kernels (projection, triangle setup, binning) for a small mesh."""
+    _tiny_renderer().compile_front_end()
+
+
+def compile_ssim() -> None:
+    """SSIM's kernels for 8-bit images, as the experiment scores its frames."""
+    import numpy as np
+
+    from imaging import ssim
+
+    image = np.zeros((24, 24, 3), np.uint8)
+    ssim(image, image)
+
+
+#: What the helper process can compile, by name.
+HELPER_JOBS = {"front-end": compile_front_end, "ssim": compile_ssim}
+
+
+def usable_cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
+    """Compile the tile kernel here while a helper process compiles ``jobs`` (names of ``HELPER_JOBS``); True
+    when it did (the cache was cold and two cores were usable)."""
+    import numba
+
+    from raster import tiles
+    from raster.numba_cache import is_cached
+
+    unknown = [job for job in jobs if job not in HELPER_JOBS]
+    if unknown:
+        raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
+    if numba.config.DISABLE_JIT or is_cached(tiles.raster_tile_list) or usable_cores() < 2:
+        return False
+    helper = subprocess.Popen([sys.executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), *jobs],
+                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _tiny_renderer().compile_tile_kernel()
+    finally:
+        try:
+            helper.wait(timeout=HELPER_TIMEOUT_SECONDS)
+        except subprocess.TimeoutExpired:
+            helper.kill()
+            helper.wait()
+    return True
+
+
+def main(argv: list[str]) -> int:
+    """The helper: ``PARENT_PID JOB ...``; exits when its parent does."""
+    from .workers import exit_with_parent
+
+    exit_with_parent(int(argv[0]))
+    for job in argv[1:]:
+        HELPER_JOBS[job]()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
