@@ -16,7 +16,8 @@ numba writes each cache file whole (a temporary file, renamed), so neither proce
 half a file; a kernel the helper did not manage to compile is compiled here when first
 called, as it would have been.  Nothing happens with ``NUMBA_DISABLE_JIT=1``, with one
 usable core, or when the cache already holds the tile kernel.  Measured on the 2-core
-machine: the README's first command, cold, 9.5-9.7 s -> see docs/raster.md.
+machine (15 Dec 2026): the README's first command with an empty cache took 9.5-9.7 s wall
+compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper.
 """
 from __future__ import annotations
 

@@ -1,8 +1,9 @@
 """One module per subcommand; each defines ``register(subparsers)`` that adds its parser and sets ``run``."""
 
 
-#: Seconds a cold compile of the kernels took on the 2-core reference machine (quiet), for the notice.
-COLD_COMPILE_SECONDS = 10
+#: Seconds a cold compile of the kernels took on the 2-core reference machine (quiet, compiling on both
+#: cores: ``tweenlab.compile_ahead``), for the notice.
+COLD_COMPILE_SECONDS = 6
 
 
 def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> bool:
