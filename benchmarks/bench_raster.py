@@ -184,6 +184,9 @@ COLD_SCRIPT = textwrap.dedent("""
         from raster.jeep import load_default_jeep
         mesh = load_default_jeep()
     renderer = Renderer(mesh, RenderSettings(texture_filter={filter!r}))
+    if {ahead!r}:
+        from tweenlab.compile_ahead import compile_ahead
+        compile_ahead()
     before, cpu_before = time.perf_counter(), time.process_time()
     renderer.render(mesh.positions, default_camera(mesh.positions, 784 / 364))
     print(json.dumps(dict(frame_s=time.perf_counter() - before, frame_cpu_s=time.process_time() - cpu_before,
@@ -192,9 +195,11 @@ COLD_SCRIPT = textwrap.dedent("""
 """)
 
 
-def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: str | None) -> dict:
+def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: str | None,
+               ahead: bool = False) -> dict:
     """The first frame in a new process: with ``cache_dir`` numba's cache goes there (empty: compiles),
-    without it to the package's own __pycache__ (the stale-cache guard's case)."""
+    without it to the package's own __pycache__ (the stale-cache guard's case).  ``ahead``: first
+    ``tweenlab.compile_ahead`` (the command line's way: two processes compile at once)."""
     import json
 
     env = dict(os.environ)
@@ -202,7 +207,7 @@ def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: 
     env.pop("PYTHONPATH", None)
     if cache_dir:
         env["NUMBA_CACHE_DIR"] = cache_dir
-    script = COLD_SCRIPT.format(repo=str(repo), model=model_path, filter=filter_name)
+    script = COLD_SCRIPT.format(repo=str(repo), model=model_path, filter=filter_name, ahead=ahead)
     result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True,
                             cwd=str(repo), timeout=900)
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -217,6 +222,8 @@ def compile_section(model_path, filter_name) -> None:
     with tempfile.TemporaryDirectory() as cache_dir:
         cold = cold_frame(REPO, model_path, filter_name, cache_dir)
         warm = cold_frame(REPO, model_path, filter_name, cache_dir)
+    with tempfile.TemporaryDirectory() as cache_dir:
+        ahead = cold_frame(REPO, model_path, filter_name, cache_dir, ahead=True)
     print(f"\n## 1. cold compile per stage ({load_note()})\n")
     print("| kernel module | compile CPU s (exclusive) |")
     print("|---|---:|")
@@ -228,6 +235,8 @@ def compile_section(model_path, filter_name) -> None:
     print("|---|---:|---:|---:|")
     print(f"| empty numba cache (compiles) | {cold['frame_s']:.2f} | {cold['frame_cpu_s']:.2f} | {cold['total_s']:.2f} |")
     print(f"| warm numba cache (loads) | {warm['frame_s']:.2f} | {warm['frame_cpu_s']:.2f} | {warm['total_s']:.2f} |")
+    print(f"| empty cache, the command line's way (compile_ahead: two processes) | {ahead['frame_s']:.2f} | "
+          f"{ahead['frame_cpu_s']:.2f} | {ahead['total_s']:.2f} |")
 
 
 def edit_loop_section(model_path, filter_name) -> None:

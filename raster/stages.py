@@ -141,16 +141,22 @@ def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count,
     update is written as selects, so LLVM can vectorise the loop.
     """
     depth_a, depth_b, depth_c = depth_abc
+    # The edge functions as float64: within the guard band a fixed-point coordinate is below 2^24, so an edge
+    # function is an integer below 2^50, which float64 holds exactly, as it does E + k step: the same values
+    # as int64 arithmetic, in a loop of float operations on views, which LLVM vectorises.
+    edge_a, edge_b, edge_c = np.float64(edge_first[1]), np.float64(edge_first[2]), np.float64(edge_first[0])
+    step_a, step_b, step_c = np.float64(step_x[1]), np.float64(step_x[2]), np.float64(step_x[0])
+    depth_row = depth[first_pixel:first_pixel + count]
+    visible_row = visible[first_pixel:first_pixel + count]
     for k in range(count):
-        bary_screen_a = (edge_first[1] + k * step_x[1]) * inv_area
-        bary_screen_b = (edge_first[2] + k * step_x[2]) * inv_area
-        bary_screen_c = (edge_first[0] + k * step_x[0]) * inv_area
+        bary_screen_a = (edge_a + k * step_a) * inv_area
+        bary_screen_b = (edge_b + k * step_b) * inv_area
+        bary_screen_c = (edge_c + k * step_c) * inv_area
         depth_window = np.float32(bary_screen_a * depth_a + bary_screen_b * depth_b + bary_screen_c * depth_c)
-        pixel = first_pixel + k
-        stored = depth[pixel]
+        stored = depth_row[k]
         closer = depth_window < stored
-        depth[pixel] = depth_window if closer else stored
-        visible[pixel] = prim if closer else visible[pixel]
+        depth_row[k] = depth_window if closer else stored
+        visible_row[k] = prim if closer else visible_row[k]
 
 
 # -- 4. bary_screen -> bary_clip -----------------------------------------------------------------

@@ -95,6 +95,35 @@ def test_depth_test_span_keeps_the_reference_winners(corners_fixed, seed):
     np.testing.assert_array_equal(depth_row, np.where(wins, depth_window, old_row))
 
 
+#: A fixed-point coordinate anywhere in the guard band of the widest image (raster.clip.GUARD_PIXELS past each edge).
+guard_coordinate = st.integers(-(8192 + 64) * SUBPIXEL_ONE, (16384 + 8192 + 64) * SUBPIXEL_ONE)
+
+
+@given(corners_fixed=st.tuples(*[guard_coordinate] * 6), seed=st.integers(0, 2**31))
+@settings(max_examples=60)
+def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, seed):
+    """depth_test_span steps the edge functions in float64: for the largest triangles the guard band lets
+    through (edge functions near 2^49) its depths are still, bit for bit, the exact integers' ones."""
+    corners_fixed, area = oriented(corners_fixed)
+    assume(area > 0)
+    width = 40
+    rng = np.random.default_rng(seed)
+    depth_abc = tuple(rng.uniform(0, 1, 3))
+    depth_row = np.full(width, np.inf, np.float32)  # every pixel passes: the written depths are compared
+    visible_row = np.full(width, -1, np.int32)
+    edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
+    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
+    pixel_x, pixel_y = pixel_centres(width, 1)
+    e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
+    assert max(abs(int(e)) for e in (e_ab.max(), e_ab.min(), e_bc.max(), e_bc.min())) < 2**53
+    inv_area = 1.0 / area
+    depth_window = ((e_bc * inv_area) * depth_abc[0] + (e_ca * inv_area) * depth_abc[1]
+                    + (e_ab * inv_area) * depth_abc[2]).astype(np.float32)[0]
+    finite = np.isfinite(depth_window)
+    np.testing.assert_array_equal(depth_row[finite], depth_window[finite])
+    assert np.all(visible_row[finite] == 7)
+
+
 @given(bary=st.tuples(*[st.floats(0.0, 1.0)] * 3), inv_w=st.tuples(*[st.floats(1e-3, 10.0)] * 3))
 def test_bary_screen_to_clip_is_the_reference_formula(bary, inv_w):
     assume(sum(bary) > 1e-6)
