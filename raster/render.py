@@ -395,7 +395,14 @@ class Renderer:
                          extra_src, extra_bary, vert_fixed, vert_zw)
 
     def _back_end(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices) -> tuple:
-        """Tile lists to pixels: the bundles of ``raster.tiles`` and ``run_tiles``; returns ``(color, depth)``."""
+        """Tile lists to pixels: ``run_tiles`` over the bundles of ``raster.tiles``; returns ``(color, depth)``."""
+        bundles, color, depth = self._tile_bundles(front, verts_world, part_normal_matrices)
+        run_tiles(front.tile_count, bundles)
+        return color, depth
+
+    def _tile_bundles(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices) -> tuple:
+        """``((bins, geometry, materials, sampler, lighting, frame), color, depth)``: the bundles of
+        ``raster.tiles`` (see its docstring) and the image buffers the tiles fill."""
         settings = self.settings
         width, height, tile_size = front.width, front.height, front.tile_size
         light = np.asarray(settings.light_direction, dtype=np.float64)
@@ -413,8 +420,28 @@ class Renderer:
         lighting = (shading, tri_intensity, corner_shade, light, float(settings.ambient))
         frame = (color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height),
                  np.tile(self._background, tile_size), width, height)
-        run_tiles(front.tile_count, (bins, geometry, materials, sampler, lighting, frame))
-        return color, depth
+        return (bins, geometry, materials, sampler, lighting, frame), color, depth
+
+    @_one_at_a_time
+    def compile_tile_pass(self, name: str) -> None:
+        """Compile (or load from numba's cache) one pass of ``raster.tiles``, ``"visibility_pass"`` or
+        ``"shading_pass"``, with the argument types ``raster_tile_list`` gives it (from an empty frame's
+        bundles), so that compiling the tile kernel later finds it in the cache.  ``tweenlab.compile_ahead``
+        compiles the two passes in two processes at once."""
+        from numba import typeof
+
+        front = self._front_end(None, None, 1, 1)
+        bundles, _color, _depth = self._tile_bundles(front, self.mesh.positions, None)
+        bins, geometry, materials, sampler, lighting, frame = bundles
+        tile, tile_box = np.int64(0), (0, 0, 0, 0)
+        if name == "visibility_pass":
+            arguments = (tile, bins, geometry, frame, tile_box)
+        elif name == "shading_pass":
+            arguments = ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame,
+                         tiles.span_scratch(front.tile_size))
+        else:
+            raise ValueError(f"compile_tile_pass: {name!r} is not a pass of raster.tiles (visibility_pass, shading_pass)")
+        getattr(tiles, name).compile(tuple(typeof(argument) for argument in arguments))
 
 
 def render(mesh: Mesh, camera: Camera, settings: RenderSettings | None = None,

@@ -69,3 +69,28 @@ def test_nothing_to_do_without_the_jit_or_with_an_unknown_job(monkeypatch):
         compile_ahead.compile_ahead(("tiles",))
     monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
     assert compile_ahead.compile_ahead(("front-end",)) is False
+
+
+def _fake_helper(code: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+
+
+def test_waiting_for_the_helper_ends_at_its_line_at_its_end_or_at_the_timeout(monkeypatch):
+    import time
+
+    helper = _fake_helper("import time; print('front-end', flush=True); print('visibility', flush=True); time.sleep(30)")
+    started = time.monotonic()
+    compile_ahead._wait_for_line(helper, "visibility")
+    assert time.monotonic() - started < 20  # the line, not the helper's end
+    helper.kill()
+    helper.wait()
+    failed = _fake_helper("raise SystemExit(3)")  # a helper that dies: we go on and compile ourselves
+    compile_ahead._wait_for_line(failed, "visibility")
+    assert failed.wait() == 3
+    monkeypatch.setattr(compile_ahead, "HELPER_TIMEOUT_SECONDS", 0.5)
+    silent = _fake_helper("import time; time.sleep(30)")
+    started = time.monotonic()
+    compile_ahead._wait_for_line(silent, "visibility")
+    assert 0.4 < time.monotonic() - started < 10
+    compile_ahead._finish(silent)  # waits at most the timeout, then stops it
+    assert silent.returncode is not None

@@ -7,10 +7,15 @@ after the other: the front end's kernels (projection, triangle setup, binning), 
 tile kernel (the most code: the stages of ``raster/stages.py`` and the samplers) and,
 for the experiment, SSIM.  ``compile_ahead`` splits that work between two processes:
 
-- this process compiles the tile kernel (``Renderer.compile_tile_kernel``: the back
-  end run on an empty frame, whose bundles have the types of every frame's);
-- a helper process (``python -m tweenlab.compile_ahead JOB ...``) compiles the other
-  jobs (``HELPER_JOBS``) into the same cache, then exits; this process waits for it.
+- a helper process (``python -m tweenlab.compile_ahead PARENT_PID JOB ...``) compiles
+  the tile kernel's visibility pass first, then the other jobs (``HELPER_JOBS``), into the
+  same cache, printing each job's name when it is done;
+- meanwhile this process compiles the shading pass (``Renderer.compile_tile_pass``: with the
+  argument types the tile kernel gives it, from an empty frame's bundles), waits for the
+  helper's "visibility", then compiles the tile kernel itself (``compile_tile_kernel``),
+  which finds both passes in the cache, waits for the helper's "front-end" and goes on with
+  its work; the helper's later jobs (SSIM) land in the cache before the work needs them, and
+  this process waits for the helper at its exit.
 
 numba writes each cache file whole (a temporary file, renamed), so neither process reads
 half a file; a kernel the helper did not manage to compile is compiled here when first
@@ -21,9 +26,12 @@ compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper.
 """
 from __future__ import annotations
 
+import atexit
 import os
+import select
 import subprocess
 import sys
+import time
 
 #: Seconds to wait for the helper before going on without it (it normally needs a few).
 HELPER_TIMEOUT_SECONDS = 300
@@ -42,6 +50,11 @@ def _tiny_renderer():
     return Renderer(mesh, RenderSettings(width=8, height=8))
 
 
+def compile_visibility() -> None:
+    """The tile kernel's visibility pass (coverage and depth test), for the shading pass's partner process."""
+    _tiny_renderer().compile_tile_pass("visibility_pass")
+
+
 def compile_front_end() -> None:
     """The front end's kernels (projection, triangle setup, binning) for a small mesh."""
     _tiny_renderer().compile_front_end()
@@ -58,7 +71,7 @@ def compile_ssim() -> None:
 
 
 #: What the helper process can compile, by name.
-HELPER_JOBS = {"front-end": compile_front_end, "ssim": compile_ssim}
+HELPER_JOBS = {"visibility": compile_visibility, "front-end": compile_front_end, "ssim": compile_ssim}
 
 
 def usable_cores() -> int:
@@ -82,17 +95,40 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
     if numba.config.DISABLE_JIT or is_cached(tiles.raster_tile_list) or usable_cores() < 2:
         return False
-    helper = subprocess.Popen([sys.executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), *jobs],
-                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        _tiny_renderer().compile_tile_kernel()
-    finally:
-        try:
-            helper.wait(timeout=HELPER_TIMEOUT_SECONDS)
-        except subprocess.TimeoutExpired:
-            helper.kill()
-            helper.wait()
+    helper = subprocess.Popen(
+        [sys.executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), "visibility",
+         *[job for job in jobs if job != "visibility"]],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    atexit.register(_finish, helper)  # the jobs this process does not wait for below finish by its exit
+    renderer = _tiny_renderer()
+    renderer.compile_tile_pass("shading_pass")
+    _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
+    renderer.compile_tile_kernel()
+    if "front-end" in jobs:
+        _wait_for_line(helper, "front-end")  # the first frame needs it at once; SSIM only later
     return True
+
+
+def _finish(helper: subprocess.Popen) -> None:
+    """Wait for the helper (at most ``HELPER_TIMEOUT_SECONDS``), then stop it."""
+    try:
+        helper.wait(timeout=HELPER_TIMEOUT_SECONDS)
+    except subprocess.TimeoutExpired:
+        helper.kill()
+        helper.wait()
+
+
+def _wait_for_line(helper: subprocess.Popen, wanted: str) -> None:
+    """Read the helper's lines until ``wanted``, its end (it failed: we compile what is missing ourselves)
+    or ``HELPER_TIMEOUT_SECONDS``."""
+    deadline = time.monotonic() + HELPER_TIMEOUT_SECONDS
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([helper.stdout], [], [], max(0.0, deadline - time.monotonic()))
+        if not ready:
+            return
+        line = helper.stdout.readline()
+        if not line or line.strip() == wanted:
+            return
 
 
 def main(argv: list[str]) -> int:
@@ -102,6 +138,7 @@ def main(argv: list[str]) -> int:
     exit_with_parent(int(argv[0]))
     for job in argv[1:]:
         HELPER_JOBS[job]()
+        print(job, flush=True)
     return 0
 
 
