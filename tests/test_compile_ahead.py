@@ -72,7 +72,7 @@ def test_nothing_to_do_without_the_jit_or_with_an_unknown_job(monkeypatch):
 
 
 def _fake_helper(code: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
 
 
 def test_waiting_for_the_helper_ends_at_its_line_at_its_end_or_at_the_timeout(monkeypatch):

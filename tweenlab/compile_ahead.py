@@ -98,7 +98,7 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     helper = subprocess.Popen(
         [sys.executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), "visibility",
          *[job for job in jobs if job != "visibility"]],
-        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
     atexit.register(_finish, helper)  # the jobs this process does not wait for below finish by its exit
     renderer = _tiny_renderer()
     renderer.compile_tile_pass("shading_pass")
@@ -120,14 +120,15 @@ def _finish(helper: subprocess.Popen) -> None:
 
 def _wait_for_line(helper: subprocess.Popen, wanted: str) -> None:
     """Read the helper's lines until ``wanted``, its end (it failed: we compile what is missing ourselves)
-    or ``HELPER_TIMEOUT_SECONDS``."""
+    or ``HELPER_TIMEOUT_SECONDS``.  NB: the pipe is unbuffered (``bufsize=0``), so ``readline`` takes no
+    more than one line and ``select`` sees the next one."""
     deadline = time.monotonic() + HELPER_TIMEOUT_SECONDS
     while time.monotonic() < deadline:
         ready, _, _ = select.select([helper.stdout], [], [], max(0.0, deadline - time.monotonic()))
         if not ready:
             return
         line = helper.stdout.readline()
-        if not line or line.strip() == wanted:
+        if not line or line.decode(errors="replace").strip() == wanted:
             return
 
 
