@@ -245,7 +245,7 @@ def edit_loop_section(model_path, filter_name) -> None:
 
     with tempfile.TemporaryDirectory() as folder:
         copy = Path(folder)
-        for package in ("raster", "imaging", "interp"):
+        for package in ("raster", "imaging", "interp", "tweenlab"):
             shutil.copytree(REPO / package, copy / package, ignore=shutil.ignore_patterns("__pycache__"))
         cold_frame(copy, model_path, filter_name, None)  # compiles into copy/raster/__pycache__
         stage_file = copy / "raster" / "stages.py"
@@ -257,10 +257,14 @@ def edit_loop_section(model_path, filter_name) -> None:
         stage_file.write_text(original)
         reverted = cold_frame(copy, model_path, filter_name, None)
         again = cold_frame(copy, model_path, filter_name, None)
+        stage_file.write_text(original.replace(line, line.replace("bary_clip[0] * values[0]", "values[0] * bary_clip[0]")))
+        edited_ahead = cold_frame(copy, model_path, filter_name, None, ahead=True)
+        stage_file.write_text(original)
     print(f"\n## 2. the edit loop: one line of raster/stages.py:interpolate ({load_note()})\n")
     print("| step | process start to frame wall s | CPU s |")
     print("|---|---:|---:|")
-    for name, run in (("edited", edited), ("reverted", reverted), ("unchanged (warm)", again)):
+    for name, run in (("edited", edited), ("reverted", reverted), ("unchanged (warm)", again),
+                      ("edited, the command line's way (compile_ahead: two processes)", edited_ahead)):
         print(f"| {name} | {run['total_s']:.2f} | {run['total_cpu_s']:.2f} |")
 
 
