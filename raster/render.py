@@ -175,8 +175,9 @@ def _one_at_a_time(method):
 def run_tiles(tile_count: int, bundles: tuple) -> None:
     """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
     else in lists of whole rows of tiles (up to ``4 x threads`` lists, row ``r`` in list ``r mod lists``,
-    so a model in the middle is shared) taken one by one, as each comes free, by the calling thread and
-    ``threads - 1`` pool threads (a thread the OS has put aside takes fewer lists).  Each thread has
+    so a model in the middle is shared), the lists with the most binned primitives first, taken one by
+    one, as each comes free, by the calling thread and ``threads - 1`` pool threads (a thread the OS
+    has put aside takes fewer lists).  Each thread has
     its own span scratch.  NB: whole rows, not single tiles, go to a list: two threads writing tiles
     side by side share the cache lines where the tiles meet on every pixel row (a colour row of 784
     pixels is not a whole number of cache lines), and bouncing those lines between the cores made a
@@ -189,7 +190,13 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
         return
     list_count = min(tile_rows, 4 * workers)
     every_tile = np.arange(tile_count, dtype=np.int64).reshape(tile_rows, tiles_x)
-    lists = iter([every_tile[start::list_count].ravel() for start in range(list_count)])
+    # the lists with the most binned primitives first: what is left at the end is short, so a thread
+    # slowed by another process does not hold the frame up with a long list
+    tile_start = bundles[0][0]
+    row_work = np.diff(tile_start).reshape(tile_rows, tiles_x).sum(axis=1)
+    work = [int(row_work[start::list_count].sum()) for start in range(list_count)]
+    order = sorted(range(list_count), key=lambda start: -work[start])
+    lists = iter([every_tile[start::list_count].ravel() for start in order])
 
     def take_lists():
         scratch = tiles.span_scratch(tile_size)

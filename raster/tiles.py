@@ -15,7 +15,7 @@ so no function takes more than a handful of parameters)::
     scratch   = span_scratch(tile_size): one per thread, the per-pixel values of a run
 
 Parallelism: ``raster_tile_list`` releases the GIL, and ``raster.render`` hands
-interleaved lists of tiles to a pool of Python threads, whichever is free (a thread
+interleaved lists of whole tile rows to a pool of Python threads, whichever is free (a thread
 the OS has put aside does not hold the frame up).  Each tile's pixels are written
 only by the thread that took it, and within a tile primitives go in submission
 order, so the image does not depend on the thread count or the tile size.  NB: not
@@ -191,7 +191,8 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
 def span_scratch(tile_size: int) -> tuple:
     """One thread's scratch for ``shade_span``: the per-pixel values of a run of at most ``tile_size``
     pixels, ``(bary_clip (3, n), inv_q (n), uv (2, n), rgb (3, n), (taps (4, n) int64, fractions (2, n),
-    texel_values (4, n) uint32))``.  About 200 bytes a pixel of a tile row: it stays in L1."""
+    texel_values (4, n) uint32))``.  136 bytes a pixel of a tile row (17 KB for 128-pixel tiles): it stays
+    in the L1 cache."""
     n = int(tile_size)
     return (np.empty((3, n)), np.empty(n), np.empty((2, n)), np.empty((3, n)),
             (np.empty((4, n), np.int64), np.empty((2, n)), np.empty((4, n), np.uint32)))
