@@ -92,5 +92,32 @@ def test_waiting_for_the_helper_ends_at_its_line_at_its_end_or_at_the_timeout(mo
     started = time.monotonic()
     compile_ahead._wait_for_line(silent, "visibility")
     assert 0.4 < time.monotonic() - started < 10
+    started = time.monotonic()
     compile_ahead._finish(silent)  # waits at most the timeout, then stops it
-    assert silent.returncode is not None
+    assert silent.returncode is not None and time.monotonic() - started < 10
+
+
+def test_ctrl_c_while_compiling_stops_the_helper_at_once(monkeypatch):
+    import time
+
+    import raster.numba_cache
+
+    started_helpers = []
+    real_popen = subprocess.Popen
+
+    def recording_popen(*args, **kwargs):
+        started_helpers.append(real_popen(*args, **kwargs))
+        return started_helpers[-1]
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(raster.numba_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
+    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
+    monkeypatch.setattr(compile_ahead.subprocess, "Popen", recording_popen)
+    monkeypatch.setattr(compile_ahead, "_tiny_renderer", interrupted)
+    began = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        compile_ahead.compile_ahead(("front-end",))
+    assert time.monotonic() - began < 10
+    assert len(started_helpers) == 1 and started_helpers[0].returncode is not None

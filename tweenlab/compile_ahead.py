@@ -13,9 +13,8 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
 - meanwhile this process compiles the shading pass (``Renderer.compile_tile_pass``: with the
   argument types the tile kernel gives it, from an empty frame's bundles), waits for the
   helper's "visibility", then compiles the tile kernel itself (``compile_tile_kernel``),
-  which finds both passes in the cache, waits for the helper's "front-end" and goes on with
-  its work; the helper's later jobs (SSIM) land in the cache before the work needs them, and
-  this process waits for the helper at its exit.
+  which finds both passes in the cache, and waits for the helper to finish its jobs (a kernel
+  the helper is still compiling when the work first calls it would be compiled twice).
 
 numba writes each cache file whole (a temporary file, renamed), so neither process reads
 half a file; a kernel the helper did not manage to compile is compiled here when first
@@ -26,7 +25,6 @@ compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper.
 """
 from __future__ import annotations
 
-import atexit
 import os
 import select
 import subprocess
@@ -99,23 +97,27 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         [sys.executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), "visibility",
          *[job for job in jobs if job != "visibility"]],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
-    atexit.register(_finish, helper)  # the jobs this process does not wait for below finish by its exit
-    renderer = _tiny_renderer()
-    renderer.compile_tile_pass("shading_pass")
-    _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
-    renderer.compile_tile_kernel()
-    if "front-end" in jobs:
-        _wait_for_line(helper, "front-end")  # the first frame needs it at once; SSIM only later
+    try:
+        renderer = _tiny_renderer()
+        renderer.compile_tile_pass("shading_pass")
+        _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
+        renderer.compile_tile_kernel()
+    except BaseException:  # Ctrl-C, or a failure here: stop the helper at once
+        _finish(helper, timeout=0.0)
+        raise
+    _finish(helper)  # all its jobs: a kernel it is still compiling would be compiled again here
     return True
 
 
-def _finish(helper: subprocess.Popen) -> None:
-    """Wait for the helper (at most ``HELPER_TIMEOUT_SECONDS``), then stop it."""
+def _finish(helper: subprocess.Popen, timeout: float | None = None) -> None:
+    """Wait for the helper (at most ``timeout`` seconds, by default ``HELPER_TIMEOUT_SECONDS``), then stop it."""
     try:
-        helper.wait(timeout=HELPER_TIMEOUT_SECONDS)
+        helper.wait(timeout=HELPER_TIMEOUT_SECONDS if timeout is None else timeout)
     except subprocess.TimeoutExpired:
         helper.kill()
         helper.wait()
+    if helper.stdout is not None:
+        helper.stdout.close()
 
 
 def _wait_for_line(helper: subprocess.Popen, wanted: str) -> None:
