@@ -41,6 +41,14 @@ AFTER_WARM_UP = textwrap.dedent("""
     mesh = load_default_jeep()
     frames = [Renderer(mesh, RenderSettings(width=96, height=48, shading=shading)).render(
         mesh.positions, default_camera(mesh.positions, 2.0)).color for shading in ("none", "phong")]
+    # The helper compiles SSIM after the front end, while the command goes on; an experiment renders all its
+    # reference frames first, two tiny frames here may not take as long: wait for SSIM's cache index.
+    import time
+    from imaging.metrics import _ssim_valid
+    from raster.numba_cache import is_cached
+    deadline = time.monotonic() + 300
+    while warmed and not is_cached(_ssim_valid) and time.monotonic() < deadline:
+        time.sleep(0.05)
     ssim(frames[0], frames[1])
     print(json.dumps({"warmed": warmed, "compiled": compiled}))
 """)
@@ -92,5 +100,49 @@ def test_waiting_for_the_helper_ends_at_its_line_at_its_end_or_at_the_timeout(mo
     started = time.monotonic()
     compile_ahead._wait_for_line(silent, "visibility")
     assert 0.4 < time.monotonic() - started < 10
-    compile_ahead._finish(silent)  # waits at most the timeout, then stops it
-    assert silent.returncode is not None
+    assert silent.returncode is not None  # a silent helper is stopped: the next wait and the exit do not wait again
+    started = time.monotonic()
+    compile_ahead._wait_for_line(silent, "front-end")
+    compile_ahead._finish(silent)
+    assert time.monotonic() - started < 0.4
+
+
+def test_at_exit_the_helper_is_waited_for_at_most_the_timeout_and_a_ctrl_c_stops_it(monkeypatch):
+    monkeypatch.setattr(compile_ahead, "HELPER_TIMEOUT_SECONDS", 0.5)
+    slow = _fake_helper("import time; time.sleep(30)")
+    compile_ahead._finish(slow)  # waits at most the timeout, then stops it
+    assert slow.returncode is not None
+    monkeypatch.setattr(compile_ahead, "HELPER_TIMEOUT_SECONDS", 60)
+    interrupted = _fake_helper("import time; time.sleep(30)")
+    real_wait = interrupted.wait
+
+    def ctrl_c_while_waiting(timeout=None):
+        if timeout is not None:
+            raise KeyboardInterrupt
+        return real_wait()
+
+    interrupted.wait = ctrl_c_while_waiting
+    compile_ahead._finish(interrupted)  # no KeyboardInterrupt out of an atexit handler (a traceback)
+    assert interrupted.returncode is not None
+
+
+def test_no_helper_when_none_can_be_started(monkeypatch):
+    """An embedded interpreter naming no Python, or one that cannot start: compile here, as without the helper."""
+    import numba
+
+    import raster.numba_cache
+
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the checks before the helper only: nothing compiles
+    monkeypatch.setattr(raster.numba_cache, "is_cached", lambda dispatcher: False)
+    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
+    for executable in ("", "/nonexistent/tweenlab-test/python"):
+        monkeypatch.setattr(compile_ahead, "_interpreter", lambda: executable)
+        assert compile_ahead.compile_ahead(("front-end",)) is False
+
+
+def test_the_helper_is_started_with_the_interpreter_multiprocessing_starts(monkeypatch):
+    import multiprocessing.spawn
+
+    assert compile_ahead._interpreter() == sys.executable
+    monkeypatch.setattr(multiprocessing.spawn, "get_executable", lambda: None)  # sys.executable None: embedded
+    assert compile_ahead._interpreter() == ""

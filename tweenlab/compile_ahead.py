@@ -14,15 +14,18 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
   argument types the tile kernel gives it, from an empty frame's bundles), waits for the
   helper's "visibility", then compiles the tile kernel itself (``compile_tile_kernel``),
   which finds both passes in the cache, waits for the helper's "front-end" and goes on with
-  its work; the helper's later jobs (SSIM) land in the cache before the work needs them, and
-  this process waits for the helper at its exit.
+  its work; the helper's later jobs (SSIM) normally land in the cache before the work needs them
+  (else this process compiles them too), and this process waits for the helper at its exit.
 
 numba writes each cache file whole (a temporary file, renamed), so neither process reads
 half a file; a kernel the helper did not manage to compile is compiled here when first
 called, as it would have been.  Nothing happens with ``NUMBA_DISABLE_JIT=1``, with one
-usable core, or when the cache already holds the tile kernel.  Measured on the 2-core
-machine (15 Dec 2026): the README's first command with an empty cache took 9.5-9.7 s wall
-compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper.
+usable core, when the cache already holds the tile kernel, off POSIX (``select`` waits on
+pipes only there) or when no helper can be started (``_interpreter``).  A helper that dies
+is a helper that said nothing more; one silent for ``HELPER_TIMEOUT_SECONDS`` is stopped, and
+this process compiles what is missing, so the helper never holds up the command for longer.
+Measured on the 2-core machine (15 Dec 2026): the README's first command with an empty cache
+took 9.5-9.7 s wall compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper.
 """
 from __future__ import annotations
 
@@ -93,12 +96,18 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     unknown = [job for job in jobs if job not in HELPER_JOBS]
     if unknown:
         raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
-    if numba.config.DISABLE_JIT or is_cached(tiles.raster_tile_list) or usable_cores() < 2:
+    if numba.config.DISABLE_JIT or os.name != "posix" or is_cached(tiles.raster_tile_list) or usable_cores() < 2:
         return False
-    helper = subprocess.Popen(
-        [sys.executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), "visibility",
-         *[job for job in jobs if job != "visibility"]],
-        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
+    executable = _interpreter()
+    if not executable:
+        return False
+    try:
+        helper = subprocess.Popen(
+            [executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), "visibility",
+             *[job for job in jobs if job != "visibility"]],
+            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
+    except OSError:  # no such interpreter, or no process to spare: numba compiles here, as without the helper
+        return False
     atexit.register(_finish, helper)  # the jobs this process does not wait for below finish by its exit
     renderer = _tiny_renderer()
     renderer.compile_tile_pass("shading_pass")
@@ -109,27 +118,41 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     return True
 
 
+def _interpreter() -> str:
+    """The Python to start the helper with, "" when there is none: the one ``multiprocessing`` starts, which is
+    ``sys.executable`` unless an application embedding Python named another (``multiprocessing.set_executable``),
+    the same as ``tweenlab.render_pool``'s spawned workers."""
+    from multiprocessing import spawn
+
+    executable = spawn.get_executable()
+    return os.fsdecode(executable) if executable else ""
+
+
 def _finish(helper: subprocess.Popen) -> None:
-    """Wait for the helper (at most ``HELPER_TIMEOUT_SECONDS``), then stop it."""
+    """Wait for the helper (at most ``HELPER_TIMEOUT_SECONDS``), then stop it; a Ctrl-C meanwhile stops it at once
+    (at exit, where an exception would print a traceback)."""
     try:
         helper.wait(timeout=HELPER_TIMEOUT_SECONDS)
-    except subprocess.TimeoutExpired:
+    except (subprocess.TimeoutExpired, KeyboardInterrupt):
         helper.kill()
         helper.wait()
 
 
 def _wait_for_line(helper: subprocess.Popen, wanted: str) -> None:
     """Read the helper's lines until ``wanted``, its end (it failed: we compile what is missing ourselves)
-    or ``HELPER_TIMEOUT_SECONDS``.  NB: the pipe is unbuffered (``bufsize=0``), so ``readline`` takes no
-    more than one line and ``select`` sees the next one."""
+    or ``HELPER_TIMEOUT_SECONDS``, when the helper is stopped (so that neither the next wait nor ``_finish``
+    waits for it again).  NB: the pipe is unbuffered (``bufsize=0``), so ``readline`` takes no more than one
+    line and ``select`` sees the next one."""
     deadline = time.monotonic() + HELPER_TIMEOUT_SECONDS
     while time.monotonic() < deadline:
         ready, _, _ = select.select([helper.stdout], [], [], max(0.0, deadline - time.monotonic()))
         if not ready:
-            return
+            break
         line = helper.stdout.readline()
         if not line or line.decode(errors="replace").strip() == wanted:
             return
+    helper.kill()
+    helper.wait()
 
 
 def main(argv: list[str]) -> int:
