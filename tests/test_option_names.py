@@ -63,8 +63,8 @@ def test_the_rasterizer_uses_the_one_definition():
 
     assert raster.texture.FILTERS is option_names.FILTERS and raster.texture.WRAPS is option_names.WRAPS
     assert raster.render.FILTERS is option_names.FILTERS
-    # raster.render still spells SHADINGS itself (its owner imports it from option_names at merge): they must agree.
-    assert tuple(raster.render.SHADINGS) == option_names.SHADINGS
+    assert raster.render.SHADINGS is option_names.SHADINGS
+    assert raster.render.NORMAL_SHADINGS is option_names.NORMAL_SHADINGS
     assert set(option_names.NORMAL_SHADINGS) < set(option_names.SHADINGS)
     # the kernels' filter/wrap codes are the names' positions
     assert option_names.FILTERS.index("trilinear") == raster.texture.FILTER_TRILINEAR
