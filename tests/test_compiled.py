@@ -1,0 +1,60 @@
+"""imaging.compiled: an @inner function refuses a call from Python (it would crash the interpreter) and runs
+through callable_from_python; run_parts runs every part once, on the pool's threads and the caller's."""
+from __future__ import annotations
+
+import threading
+
+import numba
+import numpy as np
+import pytest
+
+import imaging._passes as passes
+from imaging.compiled import (InnerDispatcher, InnerFunctionCalledFromPython, callable_from_python, python_callables,
+                              run_parts)
+
+JIT = not numba.config.DISABLE_JIT
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 an @inner function is the plain Python function")
+def test_an_inner_function_called_from_python_is_refused_naming_it():
+    values, out = np.array([0.4, 0.6]), np.zeros(2)
+    assert isinstance(passes._write_line, InnerDispatcher)
+    with pytest.raises(InnerFunctionCalledFromPython, match=r"imaging\._passes\._write_line .*callable_from_python"):
+        passes._write_line(values, out, 0.5, 0.0, 255.0)
+    assert isinstance(InnerFunctionCalledFromPython("x"), TypeError)  # a programming error, not bad input
+    assert not out.any()
+
+
+def test_callable_from_python_runs_the_inner_function():
+    values = np.array([-3.0, 0.49, 0.5, 254.5, 300.0])
+    rounded = np.zeros(5)
+    callable_from_python(passes._write_line)(values, rounded, 0.5, 0.0, 255.0)  # an integer target: round, clip
+    assert rounded.tolist() == np.clip(np.floor(values + 0.5), 0, 255).tolist()
+    copied = np.zeros(5)
+    python_callables(passes)._write_line(values, copied, 0.5, 0.0, 0.0)  # high = 0: a float target, copied
+    assert copied.tolist() == values.tolist()
+    assert python_callables(passes).run_parts is run_parts  # other names stay as they are
+
+
+@pytest.mark.parametrize("parts", [1, 2, 3])
+def test_run_parts_runs_each_part_once_with_the_part_count(parts):
+    calls, threads = [], set()
+    lock = threading.Lock()
+
+    def kernel(label, part, count):
+        with lock:
+            calls.append((label, part, count))
+            threads.add(threading.get_ident())
+
+    run_parts(kernel, ("x",), parts)
+    assert sorted(calls) == [("x", part, parts) for part in range(parts)]
+    assert threading.get_ident() in threads  # the caller takes part 0
+
+
+def test_run_parts_raises_a_parts_error():
+    def kernel(part, count):
+        if part == count - 1:
+            raise ValueError(f"part {part} failed")
+
+    with pytest.raises(ValueError, match="part 1 failed"):
+        run_parts(kernel, (), 2)
