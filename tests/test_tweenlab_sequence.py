@@ -217,3 +217,15 @@ def test_fps_schedule_spacing_and_end(gaps, fps):
     assert frames.times[0] == 0.0 and frames.times[-1] <= key_times[-1] + 1e-9
     assert key_times[-1] - frames.times[-1] < 1.0 / fps + 1e-9  # no frame missing at the end
     np.testing.assert_allclose(frames.durations_ms, 1000.0 / fps, rtol=1e-9)
+
+
+def test_the_frame_glob_matches_the_frame_names_and_a_render_removes_only_its_outputs():
+    """``--force`` removes ``RENDER_OUTPUTS``: every frame name ``FRAME_PATTERN`` makes and the animation files."""
+    from fnmatch import fnmatch
+
+    from tweenlab.animation_files import ANIMATION_FORMATS, FRAME_GLOB, FRAME_PATTERN
+    from tweenlab.sequence import RENDER_OUTPUTS
+
+    assert all(fnmatch(FRAME_PATTERN.format(index), FRAME_GLOB) for index in (0, 7, 9999, 123456))
+    assert not fnmatch("frame_0001.png.tmp", FRAME_GLOB)
+    assert set(RENDER_OUTPUTS) == {FRAME_GLOB, *(name for name, _ in ANIMATION_FORMATS.values())}

@@ -18,6 +18,8 @@ from .frame_schedule import SequenceError
 
 #: The numbered frame files of a rendered sequence (``str.format`` with the frame index).
 FRAME_PATTERN = "frame_{:04d}.png"
+#: The glob that matches every ``FRAME_PATTERN`` file (what a folder's ``--force`` may remove).
+FRAME_GLOB = "frame_*.png"
 #: ``--animation`` choice -> (file name, Pillow format).
 ANIMATION_FORMATS = {"gif": ("animation.gif", "GIF"), "apng": ("animation.apng", "PNG")}
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .animation_files import FRAME_GLOB
 from .experiment import DIFFERENCE_GAIN, ExperimentResult
 from .experiment_tables import _fmt, results_document, table_csv, table_markdown
 
@@ -100,7 +101,7 @@ def contact_sheet(result: ExperimentResult) -> np.ndarray:
 
 #: The files ``tweenlab experiment`` writes (globs in its folder): what its manifest records and ``--force`` may remove.
 EXPERIMENT_OUTPUTS = ("results.json", "table.md", "table.csv", "sheet.png", "report.md", "*.gif",
-                      "reference/frame_*.png", "frames/*/frame_*.png", "plots/*.png")
+                      f"reference/{FRAME_GLOB}", f"frames/*/{FRAME_GLOB}", "plots/*.png")
 
 
 def write_outputs(result: ExperimentResult, out_dir: Path, progress: bool = True) -> dict[str, Path]:

@@ -25,7 +25,7 @@ import numpy as np
 
 from interp.ends import ENDS
 
-from .animation_files import ANIMATION_FORMATS, FRAME_PATTERN, LazyFrames, write_animation
+from .animation_files import ANIMATION_FORMATS, FRAME_GLOB, FRAME_PATTERN, LazyFrames, write_animation
 from .frame_schedule import MAX_FRAMES, Schedule, SequenceError, schedule
 from .motion import Pose, pose_mesh
 from .render_pool import default_workers, render_frames
@@ -218,7 +218,7 @@ def _check_frame_budget(width: int, height: int, ssaa: int) -> None:
 
 
 #: The files ``render_sequence`` writes (globs in its folder): what ``--force`` may remove.
-RENDER_OUTPUTS = ("frame_*.png", "animation.gif", "animation.apng")
+RENDER_OUTPUTS = (FRAME_GLOB, *(name for name, _ in ANIMATION_FORMATS.values()))
 
 
 def _render_record(spec, method, interpolate, ends, inbetweens, fps, asset_paths, frame_count) -> dict:
