@@ -30,6 +30,7 @@ def _check_frame_budget(settings) -> None:
 
 def register(subparsers) -> None:
     from ..experiment import DEFAULT_METHODS, EXPERIMENT_ENDS, SHADINGS
+    from ..frame_schedule import MAX_FRAMES
 
     parser = subparsers.add_parser(
         "experiment",
@@ -46,7 +47,7 @@ def register(subparsers) -> None:
                         help="number of keys, equally spaced in time (default 3; with --animation: the file's keys)")
     parser.add_argument("--inbetweens", type=int, default=3, help="in-betweens per key interval, at t = q/(n+1) (default 3)")
     parser.add_argument("--max-frames", type=int, default=None, metavar="N",
-                        help="refuse more than N frames per method (default tweenlab.frame_schedule.MAX_FRAMES = 5000, "
+                        help=f"refuse more than N frames per method (default tweenlab.frame_schedule.MAX_FRAMES = {MAX_FRAMES}, "
                              "the render's limit)")
     parser.add_argument("--angle", type=float, default=30.0, help="degrees every wheel turns per key interval, rolling forward (default 30)")
     parser.add_argument("--step", type=float, default=2.0, help="units the model moves towards -z (its front) per key interval (default 2)")

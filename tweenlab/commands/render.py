@@ -9,6 +9,7 @@ import numpy as np
 
 def register(subparsers) -> None:
     from ..animation_files import ANIMATION_FORMATS
+    from ..frame_schedule import MAX_FRAMES
     from ..sequence import INTERPOLATE, RENDER_ENDS
     from ..video import DEFAULT_CRF, MAX_CRF
 
@@ -48,7 +49,7 @@ def register(subparsers) -> None:
     parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
                         help="a folder the model's textures and material libraries may come from besides its own (repeatable)")
     parser.add_argument("--max-frames", type=int, default=None, metavar="N",
-                        help="refuse schedules of more than N frames (default tweenlab.frame_schedule.MAX_FRAMES = 5000)")
+                        help=f"refuse schedules of more than N frames (default tweenlab.frame_schedule.MAX_FRAMES = {MAX_FRAMES})")
     parser.set_defaults(run=run)
 
 
