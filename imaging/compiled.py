@@ -26,7 +26,7 @@ body is one call.  Cost of the pool: ~0.1 ms a call.
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 from functools import lru_cache
 from types import SimpleNamespace
 
@@ -105,6 +105,9 @@ def run_parts(kernel, arguments: tuple, parts: int | None = None) -> None:
         kernel(*arguments, 0, 1)
         return
     done = [helper_threads(parts - 1).submit(kernel, *arguments, part, parts) for part in range(1, parts)]
-    kernel(*arguments, 0, parts)
+    try:
+        kernel(*arguments, 0, parts)
+    finally:
+        wait(done)  # every part has ended before the caller goes on or raises: they write into its arrays
     for future in done:
         future.result()

@@ -58,3 +58,19 @@ def test_run_parts_raises_a_parts_error():
 
     with pytest.raises(ValueError, match="part 1 failed"):
         run_parts(kernel, (), 2)
+
+
+def test_run_parts_returns_or_raises_only_when_every_part_has_ended():
+    import time
+
+    ended = []
+
+    def kernel(part, count):
+        if part == 0:
+            raise ValueError("part 0 failed")
+        time.sleep(0.2)
+        ended.append(part)
+
+    with pytest.raises(ValueError, match="part 0 failed"):
+        run_parts(kernel, (), 2)
+    assert ended == [1]  # the caller's error waited for the part still writing into its arrays
