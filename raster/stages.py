@@ -141,9 +141,12 @@ def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count,
     update is written as selects, so LLVM can vectorise the loop.
     """
     depth_a, depth_b, depth_c = depth_abc
-    # The edge functions as float64: within the guard band a fixed-point coordinate is below 2^24, so an edge
-    # function is an integer below 2^50, which float64 holds exactly, as it does E + k step: the same values
-    # as int64 arithmetic, in a loop of float operations on views, which LLVM vectorises.
+    # The edge functions as float64, exactly: the clipper cuts every triangle to the guard band, so the corners
+    # and the pixel centres lie in a square of side (16384 + 2 * 8192) * 256 = 2^23 in fixed point (the largest
+    # side RenderSettings allows, clip.GUARD_PIXELS each way), and an edge function there, twice a triangle's
+    # area, is an integer of at most 2^46 (as is E + k step at every pixel of the row): float64 holds every
+    # integer up to 2^53, so these are the int64 values, in a loop of float operations that LLVM vectorises.
+    # (clip.SCREEN_LIMIT, far outside the guard band, bounds only the int64 arithmetic.)
     edge_a, edge_b, edge_c = np.float64(edge_first[1]), np.float64(edge_first[2]), np.float64(edge_first[0])
     step_a, step_b, step_c = np.float64(step_x[1]), np.float64(step_x[2]), np.float64(step_x[0])
     depth_row = depth[first_pixel:first_pixel + count]

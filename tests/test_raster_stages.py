@@ -103,7 +103,7 @@ guard_coordinate = st.integers(-(8192 + 64) * SUBPIXEL_ONE, (16384 + 8192 + 64) 
 @settings(max_examples=60)
 def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, seed):
     """depth_test_span steps the edge functions in float64: for the largest triangles the guard band lets
-    through (edge functions near 2^49) its depths are still, bit for bit, the exact integers' ones."""
+    through (edge functions up to ~2^46) its depths are still, bit for bit, the exact integers' ones."""
     corners_fixed, area = oriented(corners_fixed)
     assume(area > 0)
     width = 40
@@ -115,7 +115,7 @@ def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, 
     stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
     pixel_x, pixel_y = pixel_centres(width, 1)
     e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
-    assert max(abs(int(e)) for e in (e_ab.max(), e_ab.min(), e_bc.max(), e_bc.min())) < 2**53
+    assert max(abs(int(e)) for edge in (e_ab, e_bc, e_ca) for e in (edge.max(), edge.min())) < 2**53
     inv_area = 1.0 / area
     depth_window = ((e_bc * inv_area) * depth_abc[0] + (e_ca * inv_area) * depth_abc[1]
                     + (e_ab * inv_area) * depth_abc[2]).astype(np.float32)[0]
