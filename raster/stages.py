@@ -133,14 +133,16 @@ def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
 # -- 3. depth test -------------------------------------------------------------------------------
 
 @inner
-def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count, prim, depth, visible):
-    """Depth-test ``count`` covered pixels of one row from ``first_pixel``; the closer ones record ``prim``.
+def depth_test_span(edge_first, step_x, inv_area, depth_abc, pixels, prim, depth, visible):
+    """Depth-test ``count`` covered pixels of one row from ``first_pixel`` (``pixels = (first_pixel, count)``);
+    the closer ones record ``prim``.
 
     ``depth_window = bary_screen . (z_a, z_b, z_c)`` in float32, less-than; the edge
     functions come from the pixel number (``E + k step``, exact integers) and the
     update is written as selects, so LLVM can vectorise the loop.
     """
     depth_a, depth_b, depth_c = depth_abc
+    first_pixel, count = pixels
     # The edge functions as float64, exactly: the clipper cuts every triangle to the guard band, so the corners
     # and the pixel centres lie in a square of side (16384 + 2 * 8192) * 256 = 2^23 in fixed point (the largest
     # side RenderSettings allows, clip.GUARD_PIXELS each way), and an edge function there, twice a triangle's

@@ -137,8 +137,8 @@ def visibility_pass(tile, bins, geometry, frame, tile_box):
             if first_k <= last_k:
                 edge_first = (edge_row[0] + first_k * step_x[0], edge_row[1] + first_k * step_x[1],
                               edge_row[2] + first_k * step_x[2])
-                depth_test_span(edge_first, step_x, inv_area, depth_abc, j * width + i0 + first_k,
-                                last_k - first_k + 1, np.int32(prim), depth, visible)
+                pixels = (j * width + i0 + first_k, last_k - first_k + 1)  # (first pixel, count)
+                depth_test_span(edge_first, step_x, inv_area, depth_abc, pixels, np.int32(prim), depth, visible)
             edge_row = (edge_row[0] + step_y[0], edge_row[1] + step_y[1], edge_row[2] + step_y[2])
 
 

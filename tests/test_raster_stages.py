@@ -83,7 +83,8 @@ def test_depth_test_span_keeps_the_reference_winners(corners_fixed, seed):
     old_row = depth_row.copy()
     visible_row = np.full(width, -1, np.int32)
     edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
-    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
+    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, width), np.int32(7), depth_row,
+                           visible_row)
     pixel_x, pixel_y = pixel_centres(width, 1)
     e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
     inv_area = 1.0 / area
@@ -112,7 +113,8 @@ def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, 
     depth_row = np.full(width, np.inf, np.float32)  # every pixel passes: the written depths are compared
     visible_row = np.full(width, -1, np.int32)
     edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
-    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
+    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, width), np.int32(7), depth_row,
+                           visible_row)
     pixel_x, pixel_y = pixel_centres(width, 1)
     e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
     assert max(abs(int(e)) for edge in (e_ab, e_bc, e_ca) for e in (edge.max(), edge.min())) < 2**53
