@@ -3,17 +3,23 @@
 Each stage has a plain twin in ``raster/reference.py`` (numpy, whole image at once)
 and a test holding the two together in ``tests/test_raster_stages.py``:
 
-===========================  ==========================  =================================
-stage                        here                        plain twin
-===========================  ==========================  =================================
-triangle setup               ``triangle_setup``          ``reference.py:edge_functions``
-coverage of a span           ``span_coverage``           ``reference.py:covered``
-depth test                   ``depth_test_span``         ``reference.py:depth_test_stage``
-bary_screen -> bary_clip     ``bary_screen_to_clip``     ``reference.py:bary_clip_from_screen``
-attribute interpolation      ``interpolate``             ``reference.py:interpolate``
-texel fetch                  ``fetch_texel``             ``reference.py:sample``
-shading                      ``shade_intensity``         ``reference.py:shade``
-===========================  ==========================  =================================
+===========================  ===========================  =================================
+stage                        here                         plain twin
+===========================  ===========================  =================================
+triangle setup               ``triangle_setup``           ``reference.py:edge_functions``
+coverage of a span           ``span_coverage``            ``reference.py:covered``
+depth test                   ``depth_test_span``          ``reference.py:depth_test_stage``
+bary_screen -> bary_clip     ``bary_screen_to_clip``;     ``reference.py:bary_clip_from_screen``
+                             along a run
+                             ``bary_screen_span``,
+                             ``bary_clip_span``
+attribute interpolation      ``interpolate``;             ``reference.py:interpolate``
+                             ``interpolate_span``
+texel fetch                  ``fetch_texel`` (bilinear    ``reference.py:sample``
+                             along a run:
+                             ``texture.bilinear_span``)
+shading                      ``shade_intensity``          ``reference.py:shade``
+===========================  ===========================  =================================
 
 Fixed point: ``x_fixed = round(x_screen * 256)`` (``raster.clip``).  The edge
 function of edge ``a -> b`` at a pixel centre ``p`` is, in exact int64::

@@ -141,6 +141,20 @@ def test_interpolate_is_the_reference_sum(bary, values):
     assert stages.interpolate(bary, values) == reference.interpolate(np.array([bary]), np.array(values))[0]
 
 
+@given(bary=st.lists(st.tuples(*[st.floats(-2.0, 2.0)] * 3), min_size=0, max_size=9),
+       values=st.tuples(*[st.floats(-100.0, 100.0)] * 3))
+def test_interpolate_span_is_interpolate_at_every_pixel(bary, values):
+    """The span loop writes ``interpolate`` of each pixel's bary_clip column, bit for bit, and nothing past the run."""
+    count = len(bary)
+    bary_clip = np.zeros((3, 9))
+    bary_clip[:, :count] = np.array(bary).reshape(-1, 3).T
+    out = np.full(9, np.nan)
+    stages.interpolate_span(bary_clip, values, count, out)
+    for k in range(count):
+        assert out[k] == stages.interpolate(tuple(bary_clip[:, k]), values)
+    assert np.all(np.isnan(out[count:]))
+
+
 @given(tex_width=st.integers(1, 9), tex_height=st.integers(1, 9), seed=st.integers(0, 2**31),
        filter_name=st.sampled_from(["nearest", "bilinear"]), wrap=st.sampled_from(list(WRAPS)),
        u=st.floats(-3.0, 3.0), v=st.floats(-3.0, 3.0))
