@@ -23,6 +23,7 @@ from .camera import Camera
 from .clip import GUARD_PIXELS, SCREEN_LIMIT, SUBPIXEL_ONE
 from .mesh import Mesh
 from .render import FrameBuffer, Renderer, RenderSettings
+from .stages import NO_MATERIAL_GREY
 from .texture import UV_LIMIT
 
 
@@ -281,7 +282,7 @@ def reference_render(mesh: Mesh, verts_world: np.ndarray, camera: Camera, settin
                 else:
                     rgb = sample(chain, np.zeros(u.shape, np.int64), u, v, settings.texture_filter, settings.texture_wrap)
             else:
-                base = prepared.material_colour[material] if material >= 0 else np.full(3, 204.0)
+                base = prepared.material_colour[material] if material >= 0 else np.full(3, NO_MATERIAL_GREY)
                 rgb = np.repeat(base[None], len(bary_clip), axis=0)
             flat_intensity = 1.0
             if settings.shading == "flat":

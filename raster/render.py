@@ -39,7 +39,6 @@ from .option_names import NORMAL_SHADINGS, SHADINGS
 from .texture import FILTERS, WRAPS, TextureAtlas, clamp_uvs, pack_textures
 
 
-
 class RenderError(ValueError):
     """Bad render settings or vertex arrays: the message names the field and the value."""
 
@@ -247,7 +246,7 @@ class Renderer:
         self.atlas: TextureAtlas = pack_textures(images, mipmaps=True)  # mipmaps once per texture
         self.material_texture = np.asarray(material_texture + [-1], dtype=np.int64)
         colours = [np.asarray(m.diffuse, dtype=np.float64)[:3] * 255.0 for m in mesh.materials]
-        self.material_colour = np.asarray(colours + [[204.0, 204.0, 204.0]], dtype=np.float64).reshape(-1, 3)
+        self.material_colour = np.asarray(colours + [[stages.NO_MATERIAL_GREY] * 3], dtype=np.float64).reshape(-1, 3)
         self._scratch: _Scratch | None = None
         self._background = np.asarray(self.settings.background, dtype=np.uint8)
         self._camera_key = None
