@@ -264,7 +264,8 @@ def edit_loop_section(model_path, filter_name) -> None:
     print("| step | process start to frame wall s | CPU s |")
     print("|---|---:|---:|")
     for name, run in (("edited", edited), ("reverted", reverted), ("unchanged (warm)", again),
-                      ("edited, the command line's way (compile_ahead: two processes)", edited_ahead)):
+                      ("edited, the command line's way (compile_ahead: two processes; CPU s of this one only, "
+                       "not the helper's)", edited_ahead)):
         print(f"| {name} | {run['total_s']:.2f} | {run['total_cpu_s']:.2f} |")
 
 
