@@ -176,11 +176,11 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     else in lists of whole rows of tiles (up to ``4 x threads`` lists, row ``r`` in list ``r mod lists``,
     so a model in the middle is shared), the lists with the most binned primitives first, taken one by
     one, as each comes free, by the calling thread and ``threads - 1`` pool threads (a thread the OS
-    has put aside takes fewer lists).  Each thread has
-    its own span scratch.  NB: whole rows, not single tiles, go to a list: two threads writing tiles
-    side by side share the cache lines where the tiles meet on every pixel row (a colour row of 784
-    pixels is not a whole number of cache lines), and bouncing those lines between the cores made a
-    2-thread frame of the jeep barely faster than a 1-thread one."""
+    has put aside takes fewer lists).  Each thread has its own span scratch.  NB: whole rows, not single
+    tiles, go to a list: two threads writing tiles side by side share the cache lines where the tiles
+    meet on every pixel row (a colour row of 784 pixels is not a whole number of cache lines), and
+    bouncing those lines between the cores made a 2-thread frame of the jeep barely faster than a
+    1-thread one."""
     workers = get_num_threads()
     tile_size, tiles_x = bundles[0][3], bundles[0][2]
     tile_rows = tile_count // tiles_x

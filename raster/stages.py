@@ -277,8 +277,8 @@ def fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q):
     """The texture's colour at ``(u, v)``, (r, g, b) floats 0..255.
 
     ``texels, texel_levels`` are the atlas's ``packed, packed_levels``; ``sampling = (level0,
-    level_count, filter, wrap)`` of the texture (integers only: no arrays travel in tuples through
-    the per-pixel calls, whose reference counts would cost more than the sampling).  Trilinear
+    level_count, filter, wrap)`` of the texture (integers only: the per-pixel stages take numbers and
+    bare arrays, see the module docstring).  Trilinear
     reads its level of detail from the footprint (``du/dx = (d(u/w)/dx - u dq/dx) / q``).
     """
     level0, level_count, texture_filter, texture_wrap = sampling
