@@ -270,18 +270,25 @@ def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monk
 
     from raster import numba_cache
     from tweenlab import commands
+    from tweenlab import compile_ahead
 
+    # the notice's own logic only: the compile it starts is tests/test_compile_ahead.py's (and with
+    # NUMBA_DISABLE_JIT=1 the kernels are plain functions, with nothing to compile)
+    started = []
+    monkeypatch.setattr(compile_ahead, "compile_ahead", lambda jobs: started.append(jobs))
     monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: False)
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)
     assert commands.compile_notice() is True
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("compiling tweenlab's kernels for this machine (once, ~")
+    assert started == [("front-end",)]
     monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: True)
     assert commands.compile_notice() is False
     monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: False)
     monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
     assert commands.compile_notice() is False
     assert capsys.readouterr().err == ""
+    assert started == [("front-end",)]  # neither cached nor without the JIT did it compile
 
 
 def test_is_cached_sees_the_tile_kernel_after_a_render():
