@@ -317,10 +317,11 @@ def test_render_settings_reject_bad_values():
 
 def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     """Tiles are independent and keep submission order: 8-pixel tiles on one thread give the 64-pixel,
-    all-threads image bit for bit (clipped and textured triangles included)."""
+    all-threads image bit for bit (clipped and textured triangles included).  The image has two rows of
+    64-pixel tiles, so that with more than one thread ``run_tiles`` really hands out several row lists."""
     import numba
 
-    from raster import rasterize
+    from raster import rasterize, tiles
 
     rng = np.random.default_rng(11)
     count = 40
@@ -329,10 +330,19 @@ def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
                      texture=texture)
     camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
-    render_settings = RenderSettings(width=70, height=45, texture_filter="trilinear")
+    render_settings = RenderSettings(width=140, height=90, texture_filter="trilinear")
+    lists_rendered = []
+    tile_kernel = tiles.raster_tile_list
+
+    def counted(tile_list, *arguments):
+        lists_rendered.append(len(tile_list))
+        return tile_kernel(tile_list, *arguments)
+
+    monkeypatch.setattr(tiles, "raster_tile_list", counted)
     wide = Renderer(mesh, render_settings).render(mesh.positions, camera, want_depth=True)
-    monkeypatch.setattr(rasterize, "tile_size_for", lambda width, height: 8)
     threads = numba.get_num_threads()
+    assert sum(lists_rendered) == 3 * 2 and (threads == 1 or len(lists_rendered) == 2)  # one list per tile row
+    monkeypatch.setattr(rasterize, "tile_size_for", lambda width, height: 8)
     numba.set_num_threads(1)
     try:
         narrow = Renderer(mesh, render_settings).render(mesh.positions, camera, want_depth=True)
