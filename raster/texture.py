@@ -308,8 +308,9 @@ def sample_bilinear(texels, levels, level, u, v, wrap):
 @inner
 def bilinear_span(texels, geometry, wrap, uv, count, span_texture, rgb):
     """``sample_bilinear`` of ``count`` pixels at once (``uv`` (2, n): u and v), into ``rgb`` (3, n), the
-    same numbers, in three loops that LLVM vectorises: the taps and fractions of every pixel, the texel
-    reads (gathers), the blends.  ``span_texture = (taps (4, n) int64, fractions (2, n), texel_values
+    same numbers, in three loops: the taps and fractions of every pixel, the texel reads (gathers), the
+    blends.  NB: LLVM vectorises the blends; the taps (floors, wraps) and the reads stay scalar (on an
+    AVX2 machine the machine code has no gather instruction).  ``span_texture = (taps (4, n) int64, fractions (2, n), texel_values
     (4, n) uint32)`` is scratch (see ``raster.tiles.span_scratch``)."""
     taps, fractions, texel_values = span_texture
     for k in range(count):
