@@ -39,7 +39,6 @@ from .option_names import NORMAL_SHADINGS, SHADINGS
 from .texture import FILTERS, WRAPS, TextureAtlas, clamp_uvs, pack_textures
 
 
-
 class RenderError(ValueError):
     """Bad render settings or vertex arrays: the message names the field and the value."""
 
@@ -177,11 +176,11 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     else in lists of whole rows of tiles (up to ``4 x threads`` lists, row ``r`` in list ``r mod lists``,
     so a model in the middle is shared), the lists with the most binned primitives first, taken one by
     one, as each comes free, by the calling thread and ``threads - 1`` pool threads (a thread the OS
-    has put aside takes fewer lists).  Each thread has
-    its own span scratch.  NB: whole rows, not single tiles, go to a list: two threads writing tiles
-    side by side share the cache lines where the tiles meet on every pixel row (a colour row of 784
-    pixels is not a whole number of cache lines), and bouncing those lines between the cores made a
-    2-thread frame of the jeep barely faster than a 1-thread one."""
+    has put aside takes fewer lists).  Each thread has its own span scratch.  NB: whole rows, not single
+    tiles, go to a list: two threads writing tiles side by side share the cache lines where the tiles
+    meet on every pixel row (a colour row of 784 pixels is not a whole number of cache lines), and
+    bouncing those lines between the cores made a 2-thread frame of the jeep barely faster than a
+    1-thread one."""
     workers = get_num_threads()
     tile_size, tiles_x = bundles[0][3], bundles[0][2]
     tile_rows = tile_count // tiles_x
@@ -247,7 +246,7 @@ class Renderer:
         self.atlas: TextureAtlas = pack_textures(images, mipmaps=True)  # mipmaps once per texture
         self.material_texture = np.asarray(material_texture + [-1], dtype=np.int64)
         colours = [np.asarray(m.diffuse, dtype=np.float64)[:3] * 255.0 for m in mesh.materials]
-        self.material_colour = np.asarray(colours + [[204.0, 204.0, 204.0]], dtype=np.float64).reshape(-1, 3)
+        self.material_colour = np.asarray(colours + [[stages.NO_MATERIAL_GREY] * 3], dtype=np.float64).reshape(-1, 3)
         self._scratch: _Scratch | None = None
         self._background = np.asarray(self.settings.background, dtype=np.uint8)
         self._camera_key = None

@@ -3,17 +3,23 @@
 Each stage has a plain twin in ``raster/reference.py`` (numpy, whole image at once)
 and a test holding the two together in ``tests/test_raster_stages.py``:
 
-===========================  ==========================  =================================
-stage                        here                        plain twin
-===========================  ==========================  =================================
-triangle setup               ``triangle_setup``          ``reference.py:edge_functions``
-coverage of a span           ``span_coverage``           ``reference.py:covered``
-depth test                   ``depth_test_span``         ``reference.py:depth_test_stage``
-bary_screen -> bary_clip     ``bary_screen_to_clip``     ``reference.py:bary_clip_from_screen``
-attribute interpolation      ``interpolate``             ``reference.py:interpolate``
-texel fetch                  ``fetch_texel``             ``reference.py:sample``
-shading                      ``shade_intensity``         ``reference.py:shade``
-===========================  ==========================  =================================
+===========================  ===========================  =================================
+stage                        here                         plain twin
+===========================  ===========================  =================================
+triangle setup               ``triangle_setup``           ``reference.py:edge_functions``
+coverage of a span           ``span_coverage``            ``reference.py:covered``
+depth test                   ``depth_test_span``          ``reference.py:depth_test_stage``
+bary_screen -> bary_clip     ``bary_screen_to_clip``;     ``reference.py:bary_clip_from_screen``
+                             along a run
+                             ``bary_screen_span``,
+                             ``bary_clip_span``
+attribute interpolation      ``interpolate``;             ``reference.py:interpolate``
+                             ``interpolate_span``
+texel fetch                  ``fetch_texel`` (bilinear    ``reference.py:sample``
+                             along a run:
+                             ``texture.bilinear_span``)
+shading                      ``shade_intensity``          ``reference.py:shade``
+===========================  ===========================  =================================
 
 Fixed point: ``x_fixed = round(x_screen * 256)`` (``raster.clip``).  The edge
 function of edge ``a -> b`` at a pixel centre ``p`` is, in exact int64::
@@ -133,17 +139,22 @@ def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
 # -- 3. depth test -------------------------------------------------------------------------------
 
 @inner
-def depth_test_span(edge_first, step_x, inv_area, depth_abc, first_pixel, count, prim, depth, visible):
-    """Depth-test ``count`` covered pixels of one row from ``first_pixel``; the closer ones record ``prim``.
+def depth_test_span(edge_first, step_x, inv_area, depth_abc, pixels, prim, depth, visible):
+    """Depth-test ``count`` covered pixels of one row from ``first_pixel`` (``pixels = (first_pixel, count)``);
+    the closer ones record ``prim``.
 
     ``depth_window = bary_screen . (z_a, z_b, z_c)`` in float32, less-than; the edge
     functions come from the pixel number (``E + k step``, exact integers) and the
     update is written as selects, so LLVM can vectorise the loop.
     """
     depth_a, depth_b, depth_c = depth_abc
-    # The edge functions as float64: within the guard band a fixed-point coordinate is below 2^24, so an edge
-    # function is an integer below 2^50, which float64 holds exactly, as it does E + k step: the same values
-    # as int64 arithmetic, in a loop of float operations on views, which LLVM vectorises.
+    first_pixel, count = pixels
+    # The edge functions as float64, exactly: the clipper cuts every triangle to the guard band, so the corners
+    # and the pixel centres lie in a square of side (16384 + 2 * 8192) * 256 = 2^23 in fixed point (the largest
+    # side RenderSettings allows, clip.GUARD_PIXELS each way), and an edge function there, twice a triangle's
+    # area, is an integer of at most 2^46 (as is E + k step at every pixel of the row): float64 holds every
+    # integer up to 2^53, so these are the int64 values, in a loop of float operations that LLVM vectorises.
+    # (clip.SCREEN_LIMIT, far outside the guard band, bounds only the int64 arithmetic.)
     edge_a, edge_b, edge_c = np.float64(edge_first[1]), np.float64(edge_first[2]), np.float64(edge_first[0])
     step_a, step_b, step_c = np.float64(step_x[1]), np.float64(step_x[2]), np.float64(step_x[0])
     depth_row = depth[first_pixel:first_pixel + count]
@@ -266,8 +277,8 @@ def fetch_texel(texels, texel_levels, sampling, u, v, footprint, inv_q):
     """The texture's colour at ``(u, v)``, (r, g, b) floats 0..255.
 
     ``texels, texel_levels`` are the atlas's ``packed, packed_levels``; ``sampling = (level0,
-    level_count, filter, wrap)`` of the texture (integers only: no arrays travel in tuples through
-    the per-pixel calls, whose reference counts would cost more than the sampling).  Trilinear
+    level_count, filter, wrap)`` of the texture (integers only: the per-pixel stages take numbers and
+    bare arrays, see the module docstring).  Trilinear
     reads its level of detail from the footprint (``du/dx = (d(u/w)/dx - u dq/dx) / q``).
     """
     level0, level_count, texture_filter, texture_wrap = sampling

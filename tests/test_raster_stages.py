@@ -83,7 +83,8 @@ def test_depth_test_span_keeps_the_reference_winners(corners_fixed, seed):
     old_row = depth_row.copy()
     visible_row = np.full(width, -1, np.int32)
     edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
-    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
+    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, width), np.int32(7), depth_row,
+                           visible_row)
     pixel_x, pixel_y = pixel_centres(width, 1)
     e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
     inv_area = 1.0 / area
@@ -103,7 +104,7 @@ guard_coordinate = st.integers(-(8192 + 64) * SUBPIXEL_ONE, (16384 + 8192 + 64) 
 @settings(max_examples=60)
 def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, seed):
     """depth_test_span steps the edge functions in float64: for the largest triangles the guard band lets
-    through (edge functions near 2^49) its depths are still, bit for bit, the exact integers' ones."""
+    through (edge functions up to ~2^46) its depths are still, bit for bit, the exact integers' ones."""
     corners_fixed, area = oriented(corners_fixed)
     assume(area > 0)
     width = 40
@@ -112,10 +113,11 @@ def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, 
     depth_row = np.full(width, np.inf, np.float32)  # every pixel passes: the written depths are compared
     visible_row = np.full(width, -1, np.int32)
     edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
-    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, 0, width, np.int32(7), depth_row, visible_row)
+    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, width), np.int32(7), depth_row,
+                           visible_row)
     pixel_x, pixel_y = pixel_centres(width, 1)
     e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
-    assert max(abs(int(e)) for e in (e_ab.max(), e_ab.min(), e_bc.max(), e_bc.min())) < 2**53
+    assert max(abs(int(e)) for edge in (e_ab, e_bc, e_ca) for e in (edge.max(), edge.min())) < 2**53
     inv_area = 1.0 / area
     depth_window = ((e_bc * inv_area) * depth_abc[0] + (e_ca * inv_area) * depth_abc[1]
                     + (e_ab * inv_area) * depth_abc[2]).astype(np.float32)[0]
@@ -137,6 +139,20 @@ def test_bary_screen_to_clip_is_the_reference_formula(bary, inv_w):
 @given(bary=st.tuples(*[st.floats(-2.0, 2.0)] * 3), values=st.tuples(*[st.floats(-100.0, 100.0)] * 3))
 def test_interpolate_is_the_reference_sum(bary, values):
     assert stages.interpolate(bary, values) == reference.interpolate(np.array([bary]), np.array(values))[0]
+
+
+@given(bary=st.lists(st.tuples(*[st.floats(-2.0, 2.0)] * 3), min_size=0, max_size=9),
+       values=st.tuples(*[st.floats(-100.0, 100.0)] * 3))
+def test_interpolate_span_is_interpolate_at_every_pixel(bary, values):
+    """The span loop writes ``interpolate`` of each pixel's bary_clip column, bit for bit, and nothing past the run."""
+    count = len(bary)
+    bary_clip = np.zeros((3, 9))
+    bary_clip[:, :count] = np.array(bary).reshape(-1, 3).T
+    out = np.full(9, np.nan)
+    stages.interpolate_span(bary_clip, values, count, out)
+    for k in range(count):
+        assert out[k] == stages.interpolate(tuple(bary_clip[:, k]), values)
+    assert np.all(np.isnan(out[count:]))
 
 
 @given(tex_width=st.integers(1, 9), tex_height=st.integers(1, 9), seed=st.integers(0, 2**31),
