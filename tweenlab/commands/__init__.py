@@ -3,7 +3,7 @@
 
 #: Seconds a cold compile of the kernels took on the 2-core reference machine (quiet, compiling on both
 #: cores: ``tweenlab.compile_ahead``), for the notice.
-COLD_COMPILE_SECONDS = 6
+COLD_COMPILE_SECONDS = 5
 
 
 def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> bool:
