@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import threading
+from concurrent.futures import wait
 from dataclasses import dataclass
 
 import numpy as np
@@ -204,7 +205,10 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
 
     pool = helper_threads(workers - 1)
     helpers = [pool.submit(take_lists) for _ in range(workers - 1)]
-    take_lists()
+    try:
+        take_lists()
+    finally:
+        wait(helpers)  # every thread has ended before the caller goes on or raises: they write into its frame
     for helper in helpers:
         helper.result()
 

@@ -367,3 +367,27 @@ def test_trilinear_with_infinite_uvs_matches_the_reference():
         slow = reference_render(mesh, mesh.positions, camera, settings)
     assert np.any(fast.depth < 1)
     assert np.abs(fast.color.astype(int) - slow.color).max() <= 1
+
+
+def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
+    """A failure in the calling thread's tile list waits for the pool threads still writing into the frame."""
+    import threading
+    import time
+
+    import raster.render as render_module
+
+    ended = []
+
+    def tile_list_kernel(tile_list, *bundles_and_scratch):
+        if threading.current_thread() is threading.main_thread():
+            raise ValueError("the caller's list failed")
+        time.sleep(0.2)
+        ended.append(len(tile_list))
+
+    monkeypatch.setattr(render_module.tiles, "raster_tile_list", tile_list_kernel)
+    monkeypatch.setattr(render_module, "get_num_threads", lambda: 2)
+    tile_start = np.zeros(4 * 2 + 1, np.int64)  # 2 x 4 tiles, nothing binned
+    bins = (tile_start, np.zeros(0, np.int64), 2, 64)
+    with pytest.raises(ValueError, match="the caller's list failed"):
+        render_module.run_tiles(8, (bins, None, None, None, None, None))
+    assert ended  # the pool thread took a list and finished it before the error reached us
