@@ -42,6 +42,23 @@ def pixel_centres(width, height):
     return pixel_x, pixel_y
 
 
+def fast_depth_test_row(corners_fixed, area, depth_abc, depth_row):
+    """``stages.depth_test_span`` over the row of pixels from (0, 0), primitive 7; returns the visible row."""
+    visible_row = np.full(depth_row.shape[0], -1, np.int32)
+    edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
+    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, depth_row.shape[0]), np.int32(7), depth_row,
+                           visible_row)
+    return visible_row
+
+
+def reference_depth_window(corners_fixed, area, depth_abc, width):
+    """The reference's float32 window depth at the first ``width`` pixel centres of row 0: from exact edges."""
+    e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, *pixel_centres(width, 1))
+    inv_area = 1.0 / area
+    return ((e_bc * inv_area) * depth_abc[0] + (e_ca * inv_area) * depth_abc[1]
+            + (e_ab * inv_area) * depth_abc[2]).astype(np.float32)[0]
+
+
 @given(corners_fixed=corners)
 @settings(max_examples=150)
 def test_setup_and_span_coverage_cover_the_reference_pixels_exactly(corners_fixed):
@@ -81,15 +98,8 @@ def test_depth_test_span_keeps_the_reference_winners(corners_fixed, seed):
     depth_abc = tuple(rng.uniform(0, 1, 3))
     depth_row = rng.uniform(0, 1, width).astype(np.float32)
     old_row = depth_row.copy()
-    visible_row = np.full(width, -1, np.int32)
-    edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
-    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, width), np.int32(7), depth_row,
-                           visible_row)
-    pixel_x, pixel_y = pixel_centres(width, 1)
-    e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
-    inv_area = 1.0 / area
-    depth_window = ((e_bc * inv_area) * depth_abc[0] + (e_ca * inv_area) * depth_abc[1]
-                    + (e_ab * inv_area) * depth_abc[2]).astype(np.float32)[0]
+    visible_row = fast_depth_test_row(corners_fixed, area, depth_abc, depth_row)
+    depth_window = reference_depth_window(corners_fixed, area, depth_abc, width)
     every_pixel = np.ones(width, bool)  # the span's pixels are all covered; only the z comparison is tested
     wins = reference.depth_test_stage(depth_window, old_row, every_pixel)
     np.testing.assert_array_equal(visible_row == 7, wins)
@@ -111,16 +121,10 @@ def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, 
     rng = np.random.default_rng(seed)
     depth_abc = tuple(rng.uniform(0, 1, 3))
     depth_row = np.full(width, np.inf, np.float32)  # every pixel passes: the written depths are compared
-    visible_row = np.full(width, -1, np.int32)
-    edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
-    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, width), np.int32(7), depth_row,
-                           visible_row)
-    pixel_x, pixel_y = pixel_centres(width, 1)
-    e_ab, e_bc, e_ca = reference.edge_functions(corners_fixed, pixel_x, pixel_y)
-    assert max(abs(int(e)) for edge in (e_ab, e_bc, e_ca) for e in (edge.max(), edge.min())) < 2**53
-    inv_area = 1.0 / area
-    depth_window = ((e_bc * inv_area) * depth_abc[0] + (e_ca * inv_area) * depth_abc[1]
-                    + (e_ab * inv_area) * depth_abc[2]).astype(np.float32)[0]
+    visible_row = fast_depth_test_row(corners_fixed, area, depth_abc, depth_row)
+    edges = reference.edge_functions(corners_fixed, *pixel_centres(width, 1))
+    assert max(abs(int(e)) for edge in edges for e in (edge.max(), edge.min())) < 2**53
+    depth_window = reference_depth_window(corners_fixed, area, depth_abc, width)
     finite = np.isfinite(depth_window)
     np.testing.assert_array_equal(depth_row[finite], depth_window[finite])
     assert np.all(visible_row[finite] == 7)
