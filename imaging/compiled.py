@@ -7,7 +7,8 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
   cold compile skips building both, which was ~20 % of the rasterizer's first
   frame.  No numba runtime (``_nrt=False``): inner functions allocate nothing, so
   arrays passed in are not reference-counted.  ``callable_from_python`` wraps one
-  for a test.
+  for a test.  ``@inner_inlined``: the same, always inlined by LLVM (for a stage called per
+  pixel in a loop that should vectorise).
 - ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops).
   It releases the GIL, so ``run_parts`` can run several at once on threads.
 
@@ -53,10 +54,22 @@ class InnerDispatcher(CPUDispatcher):
 
 def inner(function):
     """Decorator: a numba function called only from numba code (see the module docstring)."""
+    return _inner_dispatcher(function, {})
+
+
+def inner_inlined(function):
+    """Decorator: an ``@inner`` function that LLVM always inlines where it is called.  For a stage called once
+    per pixel inside a loop that should vectorise, when the stage is too big for LLVM's inliner to take on its
+    own (then the loop keeps a call per pixel and stays scalar): ``raster.texture.bilinear_taps``."""
+    return _inner_dispatcher(function, {"forceinline": True})
+
+
+def _inner_dispatcher(function, extra_options: dict):
     if config.DISABLE_JIT:
         return function
     options = {key: value for key, value in INNER_OPTIONS.items() if key != "cache"}
-    dispatcher = InnerDispatcher(py_func=function, locals={}, targetoptions=dict(nopython=True, **options))
+    dispatcher = InnerDispatcher(py_func=function, locals={}, targetoptions=dict(nopython=True, **options,
+                                                                                  **extra_options))
     dispatcher.enable_caching()
     return dispatcher
 

@@ -34,10 +34,9 @@ Per tile, two passes:
    ``bary_clip_span``, ``interpolate_span``, the texel fetch (bilinear: ``texture.bilinear_span``;
    nearest and trilinear: ``fetch_texel`` per pixel), then ``shade_intensity`` and
    ``clamp_byte`` per pixel.  Each stage is a loop of the same formula over the run, which
-   LLVM can turn into vector instructions (in the machine code on an AVX2 machine it does for
-   ``bary_clip_span``, ``interpolate_span`` and the bilinear blends; the taps, with their floors
-   and wraps, and the texel reads stay scalar loops): the same numbers as one pixel at a time,
-   1.2-1.4x faster frames.  A primitive's
+   LLVM can turn into vector instructions (in the machine code it does for ``bary_clip_span``,
+   ``interpolate_span`` and the bilinear taps and blends; the texel reads stay scalar loads):
+   the same numbers as one pixel at a time, 1.3-1.6x faster frames.  A primitive's
    setup (``primitive_setup``) is shared by its runs until another primitive comes.
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).

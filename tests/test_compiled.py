@@ -74,3 +74,14 @@ def test_run_parts_returns_or_raises_only_when_every_part_has_ended():
     with pytest.raises(ValueError, match="part 0 failed"):
         run_parts(kernel, (), 2)
     assert ended == [1]  # the caller's error waited for the part still writing into its arrays
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 an @inner function is the plain Python function")
+def test_an_inlined_inner_function_is_an_inner_one_that_llvm_always_inlines():
+    import raster.texture as texture
+
+    taps = texture.bilinear_taps
+    assert isinstance(taps, InnerDispatcher) and taps.targetoptions.get("forceinline") is True
+    assert not texture.sample_bilinear.targetoptions.get("forceinline")
+    with pytest.raises(InnerFunctionCalledFromPython, match="bilinear_taps"):
+        taps((0, 4, 4, 1), 0.5, 0.5, 0)

@@ -47,7 +47,7 @@ def test_a_cache_folder_of_the_callers_is_left_alone(tmp_path, monkeypatch):
 
 def test_the_fingerprint_covers_exactly_the_modules_that_define_numba_functions():
     package = Path(raster.__file__).parent
-    decorators = re.compile(r"^@(njit|inner|entry|entry_parallel)\b", re.M)  # numba's and imaging.compiled's
+    decorators = re.compile(r"^@(njit|inner|inner_inlined|entry|entry_parallel)\b", re.M)  # numba's and imaging.compiled's
     defining = {path.name for path in package.glob("*.py") if decorators.search(path.read_text())}
     assert defining == set(numba_cache.KERNEL_MODULES)
 
