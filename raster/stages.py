@@ -64,6 +64,20 @@ def is_top_left(dx, dy):
 
 
 @inner
+def edge_functions_at(corners_fixed, i, j):
+    """The three edge functions ``(E_ab, E_bc, E_ca)`` of ``corners_fixed = (ax, ay, bx, by, cx, cy)`` at the
+    centre of pixel ``(i, j)``, and their steps per pixel to the right, in exact int64 fixed point."""
+    ax, ay, bx, by, cx, cy = corners_fixed
+    px = (np.int64(i) << SUBPIXEL_BITS) + HALF
+    py = (np.int64(j) << SUBPIXEL_BITS) + HALF
+    edge = ((bx - ax) * (py - ay) - (by - ay) * (px - ax),
+            (cx - bx) * (py - by) - (cy - by) * (px - bx),
+            (ax - cx) * (py - cy) - (ay - cy) * (px - cx))
+    step_x = (-(by - ay) << SUBPIXEL_BITS, -(cy - by) << SUBPIXEL_BITS, -(ay - cy) << SUBPIXEL_BITS)
+    return edge, step_x
+
+
+@inner
 def triangle_setup(corners_fixed, i0, j0):
     """Edge functions of the oriented triangle ``corners_fixed = (ax, ay, bx, by, cx, cy)`` at the pixel
     centre ``(i0, j0)``, their steps per column and per row, and the top-left biases.
@@ -74,12 +88,7 @@ def triangle_setup(corners_fixed, i0, j0):
     step_x`` (0 for a horizontal edge) keeps divisions out of the row loop.
     """
     ax, ay, bx, by, cx, cy = corners_fixed
-    px0 = (np.int64(i0) << SUBPIXEL_BITS) + HALF
-    py0 = (np.int64(j0) << SUBPIXEL_BITS) + HALF
-    edge_first = ((bx - ax) * (py0 - ay) - (by - ay) * (px0 - ax),
-                  (cx - bx) * (py0 - by) - (cy - by) * (px0 - bx),
-                  (ax - cx) * (py0 - cy) - (ay - cy) * (px0 - cx))
-    step_x = (-(by - ay) << SUBPIXEL_BITS, -(cy - by) << SUBPIXEL_BITS, -(ay - cy) << SUBPIXEL_BITS)
+    edge_first, step_x = edge_functions_at(corners_fixed, i0, j0)
     step_y = ((bx - ax) << SUBPIXEL_BITS, (cx - bx) << SUBPIXEL_BITS, (ax - cx) << SUBPIXEL_BITS)
     bias = (np.int64(0) if is_top_left(bx - ax, by - ay) else np.int64(-1),
             np.int64(0) if is_top_left(cx - bx, cy - by) else np.int64(-1),
@@ -177,14 +186,8 @@ def bary_screen_span(corners_fixed, i, j):
     """``bary_screen`` along a row from the centre of pixel ``(i, j)``, as exact integers: the edge
     functions ``(E_bc, E_ca, E_ab)`` there and their steps per pixel to the right.  Pixel ``i + k`` has
     ``bary_screen = (edge + k step) / area``: the same integers the visibility pass tested."""
-    ax, ay, bx, by, cx, cy = corners_fixed
-    px = (np.int64(i) << SUBPIXEL_BITS) + HALF
-    py = (np.int64(j) << SUBPIXEL_BITS) + HALF
-    edge = ((cx - bx) * (py - by) - (cy - by) * (px - bx),
-            (ax - cx) * (py - cy) - (ay - cy) * (px - cx),
-            (bx - ax) * (py - ay) - (by - ay) * (px - ax))
-    step = (-(cy - by) << SUBPIXEL_BITS, -(ay - cy) << SUBPIXEL_BITS, -(by - ay) << SUBPIXEL_BITS)
-    return edge, step
+    (edge_ab, edge_bc, edge_ca), (step_ab, step_bc, step_ca) = edge_functions_at(corners_fixed, i, j)
+    return (edge_bc, edge_ca, edge_ab), (step_bc, step_ca, step_ab)
 
 
 @inner
