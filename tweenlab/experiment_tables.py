@@ -13,6 +13,7 @@ import math
 
 from .experiment import SEED_MEAN_PSNR, SEED_METHODS, SEED_PSNR, ExperimentResult
 from .experiment_measures import FRAME_FIELDS, MEAN_FIELDS
+from .html.page import fmt as _fmt  # the pages and the Markdown tables format numbers alike
 
 # --------------------------------------------------------------------------- results as data
 
@@ -88,20 +89,6 @@ def results_document(result: ExperimentResult) -> dict:
 
 
 # --------------------------------------------------------------------------- tables
-
-
-def _fmt(value, digits: int = 4) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, str):
-        return value
-    if math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    if math.isnan(value):
-        return "nan"
-    if value != 0 and abs(value) < 10 ** -(digits - 1):
-        return f"{value:.{digits - 1}e}"
-    return f"{value:.{digits}f}"
 
 
 def table_markdown(result: ExperimentResult) -> str:
