@@ -36,7 +36,7 @@ Per tile, two passes:
    ``clamp_byte`` per pixel.  Each stage is a loop of the same formula over the run, which
    LLVM can turn into vector instructions (in the machine code it does for ``bary_clip_span``,
    ``interpolate_span`` and the bilinear taps and blends; the texel reads stay scalar loads):
-   the same numbers as one pixel at a time, 1.3-1.6x faster frames.  A primitive's
+   the same numbers as one pixel at a time; frames 1.2x (784x364) to 1.6x (1920x1080) faster.  A primitive's
    setup (``primitive_setup``) is shared by its runs until another primitive comes.
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
