@@ -104,30 +104,25 @@ def triangle_setup(corners_fixed, i0, j0):
 def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
 
-    The bound ``-edge / step`` is estimated in floating point (``inv_step = 1 / step``)
-    and then corrected
-    with exact integer tests, so the span is the one the per-pixel test gives.  An
-    empty span comes back with ``first_k > last_k``.  Cost: O(1) per row.
+    The bound ``q = -edge / step`` is estimated in floating point (``inv_step = 1 / step``), clamped
+    to the span and rounded to the first (last) covered ``k``, then checked one pixel each way with
+    exact integer tests.  One check suffices: the edge functions are whole numbers below 2^53 and a
+    step is a multiple of 256, so ``|q| < 2^45`` and the estimate is within ``2^45 * 2^-51`` of it, far
+    less than a pixel: the rounding is off by at most one, and only when ``q`` is within that of a whole
+    number.  Straight-line code (selects, no loop), so the row loop runs without branch
+    mispredictions.  An empty span comes back with ``first_k > last_k``.  Cost: O(1) per row.
     """
-    if step > 0:
-        estimate = -edge_at_first * inv_step
-        k = last_k + 1
-        if estimate < last_k + 1:
-            k = first_k if estimate < first_k else np.int64(np.ceil(estimate))
-        while k > first_k and edge_at_first + (k - 1) * step >= 0:
-            k -= 1
-        while k <= last_k and edge_at_first + k * step < 0:
-            k += 1
+    if step > 0:  # covered from the bound onwards
+        estimate = min(max(-edge_at_first * inv_step, np.float64(first_k)), np.float64(last_k + 1))
+        k = np.int64(np.ceil(estimate))
+        k -= 1 if k > first_k and edge_at_first + (k - 1) * step >= 0 else 0
+        k += 1 if k <= last_k and edge_at_first + k * step < 0 else 0
         first_k = k
-    elif step < 0:
-        estimate = -edge_at_first * inv_step
-        k = first_k - 1
-        if estimate > first_k - 1:
-            k = last_k if estimate > last_k else np.int64(np.floor(estimate))
-        while k < last_k and edge_at_first + (k + 1) * step >= 0:
-            k += 1
-        while k >= first_k and edge_at_first + k * step < 0:
-            k -= 1
+    elif step < 0:  # covered up to the bound
+        estimate = min(max(-edge_at_first * inv_step, np.float64(first_k - 1)), np.float64(last_k))
+        k = np.int64(np.floor(estimate))
+        k += 1 if k < last_k and edge_at_first + (k + 1) * step >= 0 else 0
+        k -= 1 if k >= first_k and edge_at_first + k * step < 0 else 0
         last_k = k
     elif edge_at_first < 0:
         last_k = first_k - 1
@@ -137,12 +132,13 @@ def edge_span(edge_at_first, step, inv_step, first_k, last_k):
 @inner
 def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
     """The covered pixels ``first_k .. last_k`` of a row of ``last_k + 1`` pixels, from the edge
-    functions ``edge_row`` at its first pixel: the three edges' spans intersected."""
-    first_k = np.int64(0)
-    first_k, last_k = edge_span(edge_row[0] + bias[0], step_x[0], inv_step_x[0], first_k, last_k)
-    first_k, last_k = edge_span(edge_row[1] + bias[1], step_x[1], inv_step_x[1], first_k, last_k)
-    first_k, last_k = edge_span(edge_row[2] + bias[2], step_x[2], inv_step_x[2], first_k, last_k)
-    return first_k, last_k
+    functions ``edge_row`` at its first pixel: each edge's span of the whole row, then their
+    intersection.  NB: the three spans are independent (not one narrowed by the next), so the CPU
+    works on the three at once rather than waiting for each in turn."""
+    first_ab, last_ab = edge_span(edge_row[0] + bias[0], step_x[0], inv_step_x[0], np.int64(0), last_k)
+    first_bc, last_bc = edge_span(edge_row[1] + bias[1], step_x[1], inv_step_x[1], np.int64(0), last_k)
+    first_ca, last_ca = edge_span(edge_row[2] + bias[2], step_x[2], inv_step_x[2], np.int64(0), last_k)
+    return max(first_ab, first_bc, first_ca), min(last_ab, last_bc, last_ca)
 
 
 # -- 3. depth test -------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ one idea at a time, so a student who edits a stage learns which one broke.
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from imaging.compiled import python_callables
@@ -84,6 +84,29 @@ def test_edge_span_is_the_per_pixel_test(edge, step, first, length):
     inside = [k for k in range(first, last + 1) if edge + k * step >= 0]
     if inside:
         assert (first_k, last_k) == (inside[0], inside[-1]) and inside == list(range(inside[0], inside[-1] + 1))
+    else:
+        assert first_k > last_k
+
+
+@given(quotient=st.integers(-2**20, 2**20), offset=st.integers(-3, 3), step=st.integers(1, 2**23).map(lambda s: 256 * s),
+       sign=st.sampled_from([-1, 1]), first=st.integers(-2**20, 2**20), length=st.integers(-1, 130))
+# bounds on a whole number where the float estimate lands one past it (found by search): ceil one too high,
+# floor one too low, so each of the two one-pixel checks is needed
+@example(quotient=-58131, offset=0, step=268413184, sign=1, first=70, length=20)
+@example(quotient=2750, offset=0, step=2130876928, sign=-1, first=60, length=20)
+def test_edge_span_is_exact_at_guard_band_magnitudes(quotient, offset, step, sign, first, length):
+    """The one-pixel check each way suffices: edges up to 2^46 whose bound -edge/step falls on, or a few
+    units either side of, a whole number (where the float estimate rounds the wrong way), and spans
+    on either side of the bound or across it."""
+    step *= sign
+    edge = -quotient * step + offset
+    assume(abs(edge) < 2**46)
+    first = quotient + first % 140 - 70  # spans near the bound, where it matters
+    last = first + length
+    first_k, last_k = stages.edge_span(edge, step, 1.0 / step, first, last)
+    inside = [k for k in range(first, last + 1) if edge + k * step >= 0]
+    if inside:
+        assert (first_k, last_k) == (inside[0], inside[-1])
     else:
         assert first_k > last_k
 
