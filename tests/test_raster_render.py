@@ -391,3 +391,48 @@ def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
     with pytest.raises(ValueError, match="the caller's list failed"):
         render_module.run_tiles(8, (bins, None, None, None, None, None))
     assert ended  # the pool thread took a list and finished it before the error reached us
+
+
+SHORT_RUNS_SCRIPT = """
+import json, sys
+import numpy as np
+from raster import tiles
+from raster.camera import Camera
+from raster.mesh import flat_mesh
+from raster.render import Renderer, RenderSettings
+
+rng = np.random.default_rng(5)
+count = 30
+corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
+texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
+mesh = flat_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
+                 texture=texture)
+camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
+tiles.SHORT_RUN = int(sys.argv[1])  # read at each call: the JIT is off
+images = []
+for shading, filter_name in [("none", "bilinear"), ("phong", "trilinear"), ("flat", "nearest"), ("gouraud", "bilinear")]:
+    settings = RenderSettings(width=48, height=36, shading=shading, texture_filter=filter_name)
+    images.append(Renderer(mesh, settings).render(mesh.positions, camera).color.tolist())
+json.dump(images, sys.stdout)
+"""
+
+
+def test_short_runs_one_pixel_at_a_time_give_the_span_path_bytes():
+    """``tiles.shade_pixels`` (runs of up to ``SHORT_RUN`` pixels) and ``tiles.shade_span`` (the vector loops)
+    give the same bytes: every run of a frame through one, then through the other (uncompiled, so that the
+    threshold can be moved), for each shading and filter."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    outputs = []
+    for short_run in ("0", "1000000"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+        result = subprocess.run([sys.executable, "-c", SHORT_RUNS_SCRIPT, short_run], env=env, capture_output=True,
+                                text=True, timeout=600)
+        assert result.returncode == 0, result.stderr[-2000:]
+        outputs.append(np.array(json.loads(result.stdout), dtype=np.uint8))
+    spans, pixels = outputs
+    assert np.count_nonzero(spans) > 0.2 * spans.size  # the triangles fill much of each frame
+    np.testing.assert_array_equal(spans, pixels)
