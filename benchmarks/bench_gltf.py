@@ -7,9 +7,12 @@
   and normals) against ``trimesh.load(path, process=False)`` (its scene of meshes).  Target
   (issue 11): ours / trimesh <= 1.5.
 * Skinning: ``V`` vertices, 4 influences each over 64 joints; ``raster.gltf_pose.skin`` (numba,
-  blends the influences' 3x4 matrices, then one product per vertex) against the numpy floor
+  each influence's 3x4 matrix applied to the point, weighted and summed) against the numpy floor
   written here: one batched matrix-vector product per vertex and influence, weighted and
   summed.  Target: ours / floor <= 2.
+* Skinned normals: ``raster.gltf_pose.skin_directions`` (numba: the blended 3x3 part's cofactors,
+  renormalised) against the numpy floor: the blends by einsum, ``np.linalg.inv`` of each, its
+  transpose applied, renormalised.  Target: ours / floor <= 2.
 
 Times are medians over the repeats (after one warm-up call: numba compilation or cache load is
 excluded); the machine is shared, so quote the ratios.
@@ -31,7 +34,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from raster.gltf import load_gltf  # noqa: E402
-from raster.gltf_pose import skin  # noqa: E402
+from raster.gltf_pose import skin, skin_directions  # noqa: E402
 
 
 def grid_glb(path: Path, triangles: int) -> Path:
@@ -91,6 +94,13 @@ def skin_floor(points, joints, weights, matrices):
     return out
 
 
+def skin_normals_floor(normals, joints, weights, matrices):
+    """The numpy floor for normals: each vertex's blended 3x3 part inverted, transposed, applied, renormalised."""
+    blends = np.einsum("vi,virc->vrc", weights, matrices[joints][:, :, :3, :3])
+    moved = np.einsum("vcr,vc->vr", np.linalg.inv(blends), normals)  # inv(A)^T n
+    return moved / np.linalg.norm(moved, axis=1, keepdims=True)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
@@ -131,6 +141,14 @@ def main() -> int:
     print(f"  ours    gltf_pose.skin       {ours * 1e3:8.2f} ms")
     print(f"  floor   numpy einsum         {floor * 1e3:8.2f} ms")
     print(f"  skin_ratio_ours_over_floor={ours / floor:.2f}  (target <= 2)")
+    normals = rng.normal(size=(vertices, 3))
+    np.testing.assert_allclose(skin_directions(normals, joints, weights, matrices),
+                               skin_normals_floor(normals, joints, weights, matrices), atol=1e-6)
+    ours = median_seconds(lambda: skin_directions(normals, joints, weights, matrices), args.repeats)
+    floor = median_seconds(lambda: skin_normals_floor(normals, joints, weights, matrices), args.repeats)
+    print(f"  ours    gltf_pose.skin_directions {ours * 1e3:8.2f} ms")
+    print(f"  floor   numpy einsum + inv   {floor * 1e3:8.2f} ms")
+    print(f"  skin_normals_ratio_ours_over_floor={ours / floor:.2f}  (target <= 2)")
     return 0
 
 
