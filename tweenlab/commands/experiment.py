@@ -1,17 +1,9 @@
 """``tweenlab experiment``: the seed's study (its Table 1) reproduced, measured and explained."""
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 DEFAULT_OUT = "tweenlab-experiment"
-
-
-def _method_list(text: str) -> tuple[str, ...]:
-    names = tuple(name.strip() for name in text.split(",") if name.strip())
-    if not names:
-        raise argparse.ArgumentTypeError("give a comma-separated list of methods")
-    return names
 
 
 def _check_frame_budget(settings) -> None:
@@ -57,7 +49,7 @@ def register(subparsers) -> None:
     parser.add_argument("--shading", default="none", choices=SHADINGS, metavar="SHADING",
                         help="one of %(choices)s (default none: texture only)")
     parser.add_argument("--camera", help="camera fields overriding the default framing, e.g. 'eye=20,8,-20 fov=30'")
-    parser.add_argument("--methods", type=_method_list, default=DEFAULT_METHODS,
+    parser.add_argument("--methods", default=None,
                         help=f"comma-separated, from {','.join(DEFAULT_METHODS)} (default all)")
     parser.add_argument("--ends", default="explicit",
                         help=f"phantom end keys: {', '.join(EXPERIMENT_ENDS)} (default explicit: exact poses one key "
@@ -85,16 +77,18 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import time
 
-    from ..experiment import ExperimentSettings, run_experiment
+    from ..experiment import DEFAULT_METHODS, ExperimentSettings, run_experiment
     from ..experiment_outputs import EXPERIMENT_OUTPUTS, write_outputs
     from ..experiment_tables import table_markdown
+    from ..option_lists import comma_separated
     from ..outputs import claimed_output_dir
 
     started = time.perf_counter()
+    methods = DEFAULT_METHODS if args.methods is None else comma_separated(args.methods, "--methods")
     settings = ExperimentSettings(
         model=args.model, keys=3 if args.keys is None else args.keys, inbetweens=args.inbetweens, angle=args.angle, step=args.step,
         width=args.width, height=args.height, ssaa=args.ssaa, shading=args.shading, camera=args.camera,
-        methods=tuple(args.methods), ends=args.ends, pose_method=args.pose_method, fps=args.fps,
+        methods=methods, ends=args.ends, pose_method=args.pose_method, fps=args.fps,
         asset_paths=tuple(getattr(args, "asset_path", ())),
         **({} if getattr(args, "max_frames", None) is None else {"max_frames": args.max_frames}),
     )

@@ -35,6 +35,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from ..option_lists import comma_separated
     from ..outputs import claimed_output_dir
     from ..plots import PLOT_FILES, PlotsUnavailable, check_plot_request, write_plots
     from ..sequence import load_mesh
@@ -46,7 +47,7 @@ def run(args) -> int:
     except PlotsUnavailable as error:
         print(f"tweenlab plot: {error}", file=sys.stderr)
         return 2
-    methods = tuple(name.strip() for name in args.methods.split(",") if name.strip())
+    methods = comma_separated(args.methods, "--methods")
     check_plot_request(methods, args.keys)
     mesh = None if args.bounce else load_mesh(args.model)
     settings = {"bounce": args.bounce, "model": None if args.bounce or args.model is None else str(args.model),
