@@ -65,9 +65,23 @@ def main(argv: list[str] | None = None) -> int:
         warnings.formatwarning = previous
 
 
+def _import_failed(prefix: str, error: ImportError) -> int:
+    """A package we need is missing or broken: one line naming it and the fix (``tweenlab.import_failures``)."""
+    from .import_failures import import_failure_line
+
+    line = import_failure_line(error)
+    if line is None:  # an import of our own code failed: a bug, shown in full
+        raise error
+    print(f"{prefix}: error: {one_line(line)}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)  # may import raster: tweenlab.lazy_names
+    except ImportError as error:
+        return _import_failed("tweenlab", error)
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
@@ -80,6 +94,8 @@ def _main(argv: list[str] | None) -> int:
     except (ValueError, OSError) as error:
         print(f"tweenlab {args.command}: error: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except ImportError as error:
+        return _import_failed(f"tweenlab {args.command}", error)
     except MemoryError as error:
         detail = f" ({one_line(error)})" if str(error) else ""
         print(f"tweenlab {args.command}: error: out of memory{detail}; ask for less (smaller sizes, fewer frames)",

@@ -8,7 +8,9 @@ command line builds every command's parser on every call, so it must not import 
 imports the module the first time it is indexed, iterated or asked ``in``: argparse does so only
 when it checks a value given for the option or prints a help text (give the option a ``metavar``:
 argparse formats the metavar, not the choices, when the option is added).  Nothing is cached
-here (``sys.modules`` is the cache), so no state lives in this module.
+here (``sys.modules`` is the cache), so no state lives in this module.  When the import fails (numba
+missing or broken), the ``ImportError`` leaves argparse as it is; ``tweenlab.cli`` turns it into one line
+naming the package and the fix (``tweenlab.import_failures``), as it does for the commands' own imports.
 """
 from __future__ import annotations
 
