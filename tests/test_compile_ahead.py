@@ -164,3 +164,35 @@ def test_ctrl_c_while_compiling_stops_the_helper_at_once(monkeypatch):
         compile_ahead.compile_ahead(("front-end",))
     assert time.monotonic() - began < 10
     assert len(started_helpers) == 1 and started_helpers[0].returncode is not None
+
+
+def test_numba_num_threads_1_compiles_in_this_process_only(monkeypatch):
+    """The user asked numba for one thread: no helper process (a second core's worth of compiling)."""
+    import numba
+
+    import raster.numba_cache
+
+    started_helpers = []
+
+    def refused_renderer():
+        raise AssertionError("compile_ahead must leave the compiling to the first call, in this process")
+
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the checks before the helper only: nothing compiles
+    monkeypatch.setattr(raster.numba_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
+    monkeypatch.setattr(compile_ahead.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    monkeypatch.setattr(compile_ahead.subprocess, "Popen", lambda *args, **kwargs: started_helpers.append(args))
+    monkeypatch.setattr(compile_ahead, "_tiny_renderer", refused_renderer)
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 2)
+    assert compile_ahead.usable_cores() == 2  # two cores and no limit: the helper would start
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
+    assert compile_ahead.usable_cores() == 1
+    assert compile_ahead.compile_ahead(("front-end", "ssim")) is False
+    assert started_helpers == []
+
+
+def test_numba_num_threads_is_read_from_the_environment():
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=str(REPO))
+    result = subprocess.run([sys.executable, "-c", "from tweenlab.compile_ahead import usable_cores; print(usable_cores())"],
+                            capture_output=True, text=True, env=env, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "1"

@@ -19,8 +19,9 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
 numba writes each cache file whole (a temporary file, renamed), so neither process reads
 half a file; a kernel the helper did not manage to compile is compiled here when first
 called, as it would have been.  Nothing happens with ``NUMBA_DISABLE_JIT=1``, with one
-usable core, when the cache already holds the tile kernel, off POSIX (``select`` waits on
-pipes only there) or when no helper can be started (``_interpreter``).  A helper that dies
+usable core (``NUMBA_NUM_THREADS=1`` included: ``usable_cores``), when the cache already holds
+the tile kernel, off POSIX (``select`` waits on pipes only there) or when no helper can be
+started (``_interpreter``).  A helper that dies
 is a helper that said nothing more; one silent for ``HELPER_TIMEOUT_SECONDS`` is stopped, and
 this process compiles what is missing, so the helper never holds up the command for longer.
 Measured on the 2-core machine (15 Dec 2026): the README's first command with an empty cache
@@ -76,11 +77,16 @@ HELPER_JOBS = {"visibility": compile_visibility, "front-end": compile_front_end,
 
 
 def usable_cores() -> int:
-    """The cores this process may run on."""
+    """The cores this process may use: those it may run on, at most ``NUMBA_NUM_THREADS`` (the user's
+    limit on numba's threads, read by numba at import; ``NUMBA_NUM_THREADS=1`` asks for one core, so
+    everything compiles in this process)."""
+    import numba
+
     try:
-        return len(os.sched_getaffinity(0))
+        cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
-        return os.cpu_count() or 1
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, numba.config.NUMBA_NUM_THREADS))
 
 
 def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
