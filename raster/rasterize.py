@@ -199,16 +199,18 @@ def _prim_bbox(prim, status, bbox, extra_bbox, triangle_count):
 @inner
 def _count_chunk(chunk, chunk_count, prims, grid, counts):
     """``counts[chunk, tile]`` for the primitives of one chunk.  ``prims = (status, bbox, extra_bbox,
-    extra_count)``, ``grid = (tile_size, tiles_x)``."""
+    extra_count)``, ``grid = (tile_shift, tiles_x)``: tiles of ``2**tile_shift`` pixels, so a pixel's tile
+    is a shift (the bounding boxes are inside the image: no negative pixel), not an integer division,
+    the slowest arithmetic instruction, four of them per primitive and pass."""
     status, bbox, extra_bbox, extra_count = prims
-    tile_size, tiles_x = grid
+    tile_shift, tiles_x = grid
     triangle_count = status.shape[0]
     total = triangle_count + extra_count
     for prim in range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count):
         drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
         if drawn:
-            for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
-                for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
+            for tile_y in range(j0 >> tile_shift, (j1 >> tile_shift) + 1):
+                for tile_x in range(i0 >> tile_shift, (i1 >> tile_shift) + 1):
                     counts[chunk, tile_y * tiles_x + tile_x] += 1
 
 
@@ -216,7 +218,7 @@ def _count_chunk(chunk, chunk_count, prims, grid, counts):
 def _fill_chunk(chunk, prims, grid, offsets, tile_prims):
     """One chunk's primitives into the tile lists, from ``offsets[chunk]`` on (which this advances)."""
     status, bbox, extra_bbox, extra_count = prims
-    tile_size, tiles_x = grid
+    tile_shift, tiles_x = grid
     triangle_count = status.shape[0]
     total = triangle_count + extra_count
     chunk_count = offsets.shape[0]
@@ -224,8 +226,8 @@ def _fill_chunk(chunk, prims, grid, offsets, tile_prims):
     for prim in range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count):
         drawn, i0, j0, i1, j1 = _prim_bbox(prim, status, bbox, extra_bbox, triangle_count)
         if drawn:
-            for tile_y in range(j0 // tile_size, j1 // tile_size + 1):
-                for tile_x in range(i0 // tile_size, i1 // tile_size + 1):
+            for tile_y in range(j0 >> tile_shift, (j1 >> tile_shift) + 1):
+                for tile_x in range(i0 >> tile_shift, (i1 >> tile_shift) + 1):
                     tile = tile_y * tiles_x + tile_x
                     tile_prims[cursor[tile]] = prim
                     cursor[tile] += 1
@@ -258,7 +260,10 @@ def bin_serial(prims, grid, counts, pass_number, offsets, tile_prims):
 
 def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
     """Per-tile primitive lists: ``(tile_start (tiles+1,), tile_prims)``; tile ``t``'s list is
-    ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two parallel passes (count, fill) and a prefix sum."""
+    ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two parallel passes (count, fill) and a prefix sum.
+    ``tile_size`` is a power of two."""
+    if tile_size < 1 or tile_size & (tile_size - 1):
+        raise ValueError(f"bin_primitives: tile_size must be a power of two, got {tile_size}")
     tiles_x = (width + tile_size - 1) // tile_size
     tiles_y = (height + tile_size - 1) // tile_size
     tile_count = tiles_x * tiles_y
@@ -267,7 +272,7 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     chunk_count = 4 * get_num_threads() if parallel else 1
     counts = np.zeros((chunk_count, tile_count), np.int64)
     prims = (status, bbox, extra_bbox, int(extra_count))
-    grid = (int(tile_size), int(tiles_x))
+    grid = (int(tile_size).bit_length() - 1, int(tiles_x))  # (tile_shift, tiles_x)
     if parallel:
         bin_count(prims, grid, counts)
     else:
