@@ -19,6 +19,16 @@ error model is part of the compiled code, so a function and the functions it cal
 NB: numba's cache is keyed on each function's own source file, so after changing these options
 delete the ``__pycache__`` folders of imaging and raster (or point ``NUMBA_CACHE_DIR`` somewhere new).
 
+Loop tails: ``masked_tails`` gives the same decorators (``inner_masked``, ``entry_masked``...)
+compiling with LLVM's loop vectoriser told to do the last, partial vector of a loop with masked
+vector instructions instead of a scalar remainder loop, where it can
+(``-prefer-predicate-over-epilogue``, switched on only while such a function compiles, under numba's
+compiler lock).  The rasterizer's loops are short (a run of 8 pixels of one triangle, a row of a
+small triangle), so without it most of their pixels went through the scalar remainder: ``raster``
+uses them (``raster/compiled.py``): its 784x364 jeep frame 9-18 % faster, 1920x1080 7-8 %, the
+same numbers.  Imaging's loops run over whole image rows, where the masks cost more than the tail
+saves (SSIM 25 % slower with them): it keeps the plain ones.
+
 Parallelism: ``run_parts(kernel, arguments)`` calls ``kernel(*arguments, part, parts)``
 once per part on a pool of Python threads (the calling thread takes part 0), instead of
 numba's ``prange``, whose parallel passes cost seconds of compile time for a loop whose
@@ -28,14 +38,45 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ThreadPoolExecutor, wait
+from contextlib import contextmanager
 from functools import lru_cache
 from types import SimpleNamespace
 
 from numba import config, get_num_threads, njit
+from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
 INNER_OPTIONS = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
 ENTRY_OPTIONS = dict(cache=True, no_cfunc_wrapper=True, error_model="numpy", nogil=True)
+
+
+#: LLVM's setting for loop tails while a ``masked_tails`` function compiles, and its default (see "Loop tails").
+MASKED_TAILS, SCALAR_TAILS = ("-prefer-predicate-over-epilogue=predicate-else-scalar-epilogue",
+                              "-prefer-predicate-over-epilogue=scalar-epilogue")
+
+
+@contextmanager
+def masked_loop_tails():
+    """``MASKED_TAILS`` in LLVM for the compiles inside the block, under numba's compiler lock (which is
+    re-entrant: the functions a compile calls compile inside it), so no other thread's compile sees it.
+    An LLVM without the option ignores it."""
+    import llvmlite.binding as llvm
+
+    with global_compiler_lock:
+        llvm.set_option("tweenlab", MASKED_TAILS)
+        try:
+            yield
+        finally:
+            llvm.set_option("tweenlab", SCALAR_TAILS)
+
+
+class MaskedTailsDispatcher(CPUDispatcher):
+    """numba's dispatcher, compiling with masked loop tails (``masked_loop_tails``).  Loading from the
+    cache compiles nothing and is unchanged."""
+
+    def compile(self, sig):
+        with masked_loop_tails():
+            return super().compile(sig)
 
 
 class InnerFunctionCalledFromPython(TypeError):
@@ -52,24 +93,28 @@ class InnerDispatcher(CPUDispatcher):
             "a Python wrapper: call it from numba code, or wrap it with imaging.compiled.callable_from_python")
 
 
+class MaskedTailsInnerDispatcher(MaskedTailsDispatcher, InnerDispatcher):
+    """An ``InnerDispatcher`` compiling with masked loop tails."""
+
+
 def inner(function):
     """Decorator: a numba function called only from numba code (see the module docstring)."""
-    return _inner_dispatcher(function, {})
+    return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {})
 
 
 def inner_inlined(function):
     """Decorator: an ``@inner`` function that LLVM always inlines where it is called.  For a stage called once
     per pixel inside a loop that should vectorise, when the stage is too big for LLVM's inliner to take on its
     own (then the loop keeps a call per pixel and stays scalar): ``raster.texture.bilinear_taps``."""
-    return _inner_dispatcher(function, {"forceinline": True})
+    return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {"forceinline": True})
 
 
-def _inner_dispatcher(function, extra_options: dict):
+def _dispatcher(function, kind, options: dict, extra_options: dict):
+    """``function`` as a cached numba dispatcher of class ``kind`` (the function itself with the JIT off)."""
     if config.DISABLE_JIT:
         return function
-    options = {key: value for key, value in INNER_OPTIONS.items() if key != "cache"}
-    dispatcher = InnerDispatcher(py_func=function, locals={}, targetoptions=dict(nopython=True, **options,
-                                                                                  **extra_options))
+    options = {key: value for key, value in options.items() if key != "cache"}
+    dispatcher = kind(py_func=function, locals={}, targetoptions=dict(nopython=True, **options, **extra_options))
     dispatcher.enable_caching()
     return dispatcher
 
@@ -78,6 +123,26 @@ def _inner_dispatcher(function, extra_options: dict):
 entry = njit(**ENTRY_OPTIONS)
 #: Decorator: an ``entry`` whose ``prange`` loops numba parallelises (seconds more to compile).
 entry_parallel = njit(**ENTRY_OPTIONS, parallel=True)
+
+
+def inner_masked(function):
+    """Decorator: ``inner`` with masked loop tails (see "Loop tails")."""
+    return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {})
+
+
+def inner_inlined_masked(function):
+    """Decorator: ``inner_inlined`` with masked loop tails."""
+    return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {"forceinline": True})
+
+
+def entry_masked(function):
+    """Decorator: ``entry`` with masked loop tails."""
+    return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {})
+
+
+def entry_parallel_masked(function):
+    """Decorator: ``entry_parallel`` with masked loop tails."""
+    return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {"parallel": True})
 
 
 def callable_from_python(function):

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import prange
-from imaging.compiled import entry, entry_parallel, inner
+from .compiled import entry, entry_parallel, inner
 
 SUBPIXEL_BITS = 8
 SUBPIXEL_ONE = 1 << SUBPIXEL_BITS

@@ -32,20 +32,26 @@ KERNEL_DEPENDENCIES = {
     "tiles.py": ("rasterize.py", "stages.py", "texture.py"),
 }
 KERNEL_MODULES = tuple(sorted(KERNEL_DEPENDENCIES))
+#: The sources that say how every kernel is compiled (numba's options, LLVM's loop tails), relative to the
+#: package: a change to one of them drops the whole cache.
+COMPILE_SETTINGS = ("compiled.py", "../imaging/compiled.py")
 FINGERPRINT_FILE = "numba-sources.json"
 
 
 def module_fingerprints(package_dir: Path) -> dict[str, str]:
-    """SHA-256 of each kernel module's bytes ("" for a missing file)."""
+    """SHA-256 of each kernel module's and compile setting's bytes ("" for a missing file)."""
     fingerprints = {}
-    for name in KERNEL_MODULES:
+    for name in KERNEL_MODULES + COMPILE_SETTINGS:
         path = package_dir / name
         fingerprints[name] = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else ""
     return fingerprints
 
 
 def stale_modules(changed: set[str]) -> set[str]:
-    """The changed modules and every kernel module that depends on one of them, directly or not."""
+    """The changed modules and every kernel module that depends on one of them, directly or not (all of
+    them after a change to a compile setting)."""
+    if set(changed) & set(COMPILE_SETTINGS):
+        return set(KERNEL_MODULES)
     stale = set(changed)
     grew = True
     while grew:
@@ -82,7 +88,7 @@ def drop_stale_cache(package_dir: Path) -> bool:
         stored = {}  # no stamp yet (a fresh cache, or one from before the stamp existed): drop it all
     if not isinstance(stored, dict):
         stored = {}
-    changed = {name for name in KERNEL_MODULES if stored.get(name) != fingerprints[name]}
+    changed = {name for name in fingerprints if stored.get(name) != fingerprints[name]}
     if not changed:
         return False
     stems = {name[:-len(".py")] for name in stale_modules(changed)}

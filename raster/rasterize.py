@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import get_num_threads, prange
-from imaging.compiled import entry, entry_parallel, inner
+from .compiled import entry, entry_parallel, inner
 
 from .clip import (HALF, MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
                    SUBPIXEL_ONE, clip_polygon, to_screen)

@@ -44,7 +44,7 @@ numba's runtime (they allocate nothing, so no reference counting).
 from __future__ import annotations
 
 import numpy as np
-from imaging.compiled import inner
+from .compiled import inner
 
 from .clip import HALF, SUBPIXEL_BITS
 from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,

@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from imaging.compiled import inner, inner_inlined
+from .compiled import inner, inner_inlined
 
 from .option_names import FILTERS, WRAPS  # noqa: F401  (defined there, numba-free; raster.render imports them from here)
 

@@ -46,7 +46,7 @@ Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter tap
 from __future__ import annotations
 
 import numpy as np
-from imaging.compiled import entry, inner
+from .compiled import entry, inner
 
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_clip_span,

@@ -85,3 +85,60 @@ def test_an_inlined_inner_function_is_an_inner_one_that_llvm_always_inlines():
     assert not texture.sample_bilinear.targetoptions.get("forceinline")
     with pytest.raises(InnerFunctionCalledFromPython, match="bilinear_taps"):
         taps((0, 4, 4, 1), 0.5, 0.5, 0)
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 the decorators return the plain Python functions")
+def test_raster_kernels_compile_with_masked_loop_tails_and_imaging_kernels_without():
+    """Every numba function of raster's kernel modules but gltf_pose's is a masked-tails dispatcher
+    (raster/compiled.py); imaging's are not (its long loops are faster with scalar tails)."""
+    import importlib
+
+    import imaging._passes
+    from imaging.compiled import MaskedTailsDispatcher
+    from raster import numba_cache
+
+    for name in numba_cache.KERNEL_MODULES:
+        module = importlib.import_module(f"raster.{name[:-3]}")
+        kernels = [value for value in vars(module).values() if isinstance(value, numba.core.registry.CPUDispatcher)
+                   and value.py_func.__module__ == module.__name__]
+        assert kernels, name
+        masked = {isinstance(kernel, MaskedTailsDispatcher) for kernel in kernels}
+        assert masked == {name != "gltf_pose.py"}, name
+    assert not any(isinstance(value, MaskedTailsDispatcher) for value in vars(imaging._passes).values())
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
+def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain_numbers(monkeypatch):
+    """The compile runs inside ``masked_loop_tails`` (the LLVM setting on, then back to the default), and a
+    short loop compiled so gives the same values as the plain decorator's."""
+    import contextlib
+
+    import imaging.compiled as compiled
+
+    calls = []
+    real = compiled.masked_loop_tails
+
+    @contextlib.contextmanager
+    def recorded():
+        calls.append("on")
+        with real():
+            yield
+        calls.append("off")
+
+    monkeypatch.setattr(compiled, "masked_loop_tails", recorded)
+
+    def scaled_sum(values, count, out):
+        total = 0.0
+        for k in range(count):
+            out[k] = values[k] * 0.5 + 1.0
+            total += out[k]
+        return total
+
+    masked = compiled.entry_masked(scaled_sum)
+    plain = numba.njit(error_model="numpy")(scaled_sum)
+    values = np.linspace(-3.0, 7.0, 11)
+    for count in (0, 1, 3, 7, 11):
+        got, expected = np.full(11, np.nan), np.full(11, np.nan)
+        assert masked(values, count, got) == plain(values, count, expected)
+        np.testing.assert_array_equal(got, expected)  # nothing written past count either
+    assert calls == ["on", "off"]  # one compile, inside the setting

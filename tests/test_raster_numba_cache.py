@@ -75,3 +75,16 @@ def test_the_dependencies_are_the_kernel_modules_imports():
         source = (package / name).read_text()
         imported = {other for other in numba_cache.KERNEL_MODULES if f"from .{other[:-3]} import" in source}
         assert imported == set(needs), name
+
+
+def test_a_change_to_how_kernels_compile_drops_every_kernel_module(tmp_path, monkeypatch):
+    """raster/compiled.py (and imaging's) decide how every kernel compiles: editing one drops the whole cache."""
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    cache = make_package(tmp_path)
+    (tmp_path / "compiled.py").write_text("# compiled.py\n")
+    numba_cache.drop_stale_cache(tmp_path)
+    planted = [plant_cache(cache, name[:-3]) for name in numba_cache.KERNEL_MODULES]
+    assert numba_cache.drop_stale_cache(tmp_path) is False
+    (tmp_path / "compiled.py").write_text("# compiled.py, edited\n")
+    assert numba_cache.drop_stale_cache(tmp_path) is True
+    assert not any(path.exists() for files in planted for path in files)

@@ -1,0 +1,19 @@
+"""How raster's numba functions are compiled: ``imaging.compiled``'s kinds of function (``inner``,
+``inner_inlined``, ``entry``, ``entry_parallel``), with masked loop tails.
+
+The rasterizer's loops are short: a run of 8 pixels of one triangle, a row of a small triangle.
+LLVM vectorises a loop 4 or 8 values at a time and does what is left over one value at a
+time, so in such loops most pixels went through that scalar remainder.  With masked tails the
+last, partial vector is done with masked vector instructions instead (see "Loop tails" in
+``imaging/compiled.py``): the same numbers, the jeep's 784x364 frame 9-18 % faster.  Every kernel
+module of raster takes its decorators from here, except ``gltf_pose`` (loops over all vertices,
+where a tail is nothing), which takes imaging's.
+"""
+from __future__ import annotations
+
+from imaging.compiled import entry_masked, entry_parallel_masked, inner_inlined_masked, inner_masked
+
+inner = inner_masked
+inner_inlined = inner_inlined_masked
+entry = entry_masked
+entry_parallel = entry_parallel_masked
