@@ -16,10 +16,11 @@ Both are cached on disk (``cache=True``) and use numpy's error model: a division
 gives inf or nan instead of a check and a raise compiled into every loop (the kernels never
 divide by zero on purpose; the Python side checks the input before calling them).  NB: the
 error model is part of the compiled code, so a function and the functions it calls agree on it.
-NB: numba's cache is keyed on each function's own source file, so after changing these options
-delete the ``__pycache__`` folders of imaging and raster (or point ``NUMBA_CACHE_DIR`` somewhere new).
+NB: numba's cache is keyed on each function's own source file: raster's stale-cache guard
+(``raster/numba_cache.py``) drops raster's cache when this file changes, but after changing these
+options delete imaging's ``__pycache__`` by hand (or point ``NUMBA_CACHE_DIR`` somewhere new).
 
-Loop tails: ``masked_tails`` gives the same decorators (``inner_masked``, ``entry_masked``...)
+Loop tails: the ``*_masked`` decorators (``inner_masked``, ``entry_masked``...) are the same kinds,
 compiling with LLVM's loop vectoriser told to do the last, partial vector of a loop with masked
 vector instructions instead of a scalar remainder loop, where it can
 (``-prefer-predicate-over-epilogue``, switched on only while such a function compiles, under numba's

@@ -36,10 +36,8 @@ Per tile, two passes:
    ``clamp_byte`` per pixel.  Each stage is a loop of the same formula over the run, which
    LLVM can turn into vector instructions (in the machine code it does for ``bary_clip_span``,
    ``interpolate_span`` and the bilinear taps and blends; the texel reads stay scalar loads):
-   the same numbers as one pixel at a time; frames 1.2x (784x364) to 1.6x (1920x1080) faster.  Runs of up
-   to ``SHORT_RUN`` pixels go one pixel at a time instead (``shade_pixels``, the same stages and numbers:
-   there the loops cost more to start than they save).  A primitive's setup (``primitive_setup``) is
-   shared by its runs until another primitive comes.
+   the same numbers as one pixel at a time; frames 1.2x (784x364) to 1.6x (1920x1080) faster.  A primitive's
+   setup (``primitive_setup``) is shared by its runs until another primitive comes.
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
 """
@@ -50,8 +48,7 @@ from .compiled import entry, inner
 
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_clip_span,
-                     bary_screen_span, bary_screen_to_clip, clamp_byte, corner_triple, depth_test_span, fetch_texel,
-                     interpolate, interpolate_span,
+                     bary_screen_span, clamp_byte, corner_triple, depth_test_span, fetch_texel, interpolate_span,
                      shade_intensity, span_coverage, triangle_setup, uv_footprint)
 from .texture import bilinear_span, level_geometry
 
@@ -237,35 +234,6 @@ def shade_span(setup, texels, texel_levels, light, span, color, scratch):
         color[3 * pixel + 2] = clamp_byte(rgb[2, k] * intensity)
 
 
-#: Runs of at most this many pixels are shaded one pixel at a time (``shade_pixels``): for them the
-#: vector loops of ``shade_span`` cost more in setting up than they save (measured: tiny triangles).
-SHORT_RUN = 4
-
-
-@inner
-def shade_pixels(setup, texels, texel_levels, light, span, color):
-    """``shade_span`` one pixel at a time, all stages per pixel, with the scalar stages: the same numbers
-    (``bilinear_span`` is ``sample_bilinear`` at every pixel, see its test), for short runs."""
-    (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity,
-     corner_shade, footprint) = setup
-    shading, light_ambient = light
-    i, j, count, first_pixel = span
-    edge, step = bary_screen_span(corners_fixed, i, j)
-    for k in range(count):
-        bary_screen = ((edge[0] + k * step[0]) * inv_area, (edge[1] + k * step[1]) * inv_area,
-                       (edge[2] + k * step[2]) * inv_area)
-        bary_clip, inv_q = bary_screen_to_clip(bary_screen, inv_w)
-        red, green, blue = base_rgb
-        if texture >= 0:
-            red, green, blue = fetch_texel(texels, texel_levels, sampling, interpolate(bary_clip, uv_u),
-                                           interpolate(bary_clip, uv_v), footprint, inv_q)
-        intensity = shade_intensity(shading, light_ambient, bary_clip, flat_intensity, corner_shade)
-        pixel = first_pixel + k
-        color[3 * pixel] = clamp_byte(red * intensity)
-        color[3 * pixel + 1] = clamp_byte(green * intensity)
-        color[3 * pixel + 2] = clamp_byte(blue * intensity)
-
-
 @inner
 def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scratch):
     """Pass 2: shade each visible pixel of the tile once, a run of pixels of one primitive at a time
@@ -295,11 +263,7 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
                 if prim != current:
                     current = prim
                     setup = primitive_setup(prim, geometry, materials, sampler, lighting)
-                span = (i, j, end - i, row_first + i)
-                if end - i <= SHORT_RUN:
-                    shade_pixels(setup, texels, texel_levels, light, span, color)
-                else:
-                    shade_span(setup, texels, texel_levels, light, span, color, scratch)
+                shade_span(setup, texels, texel_levels, light, (i, j, end - i, row_first + i), color, scratch)
             i = end
 
 
