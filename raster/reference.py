@@ -94,7 +94,7 @@ def covered(edges, corners_fixed, fill_rule: bool = True) -> np.ndarray:
     """Pixels inside the (area > 0) triangle: every edge function positive, or zero on a top-left
     edge.  ``fill_rule=False`` counts a centre exactly on any edge as inside (``E >= 0``): the pixels
     on an edge two triangles share are then drawn twice (with ``E > 0`` they would be drawn by
-    neither).  Twin of ``stages.span_coverage``."""
+    neither).  Twin of ``stages.span_coverage`` with the edge test of ``stages.depth_test_span``."""
     ax, ay, bx, by, cx, cy = corners_fixed
     inside = np.ones(np.broadcast(*edges).shape, bool)
     for edge, (dx, dy) in zip(edges, ((bx - ax, by - ay), (cx - bx, cy - by), (ax - cx, ay - cy))):

@@ -100,30 +100,31 @@ def triangle_setup(corners_fixed, i0, j0):
 
 # -- 2. coverage of a span -----------------------------------------------------------------------
 
+#: How far (in pixels) ``edge_span`` widens each float estimate of a bound: far more than the estimate's
+#: rounding error (under 2^-40 of a pixel, see ``edge_span``), far less than a pixel.
+BOUND_MARGIN = 2.0 ** -8
+
+
 @inner
 def edge_span(edge_at_first, step, inv_step, first_k, last_k):
-    """Narrow ``[first_k, last_k]`` to the ``k`` with ``edge_at_first + k * step >= 0``, exactly.
+    """Narrow ``[first_k, last_k]`` towards the ``k`` with ``edge_at_first + k * step >= 0``: to a span that
+    holds every one of them, and at most the pixel next to each end besides.
 
-    The bound ``q = -edge / step`` is estimated in floating point (``inv_step = 1 / step``), clamped
-    to the span and rounded to the first (last) covered ``k``, then checked one pixel each way with
-    exact integer tests.  One check suffices: the edge functions are whole numbers below 2^53 and a
-    step is a multiple of 256, so ``|q| < 2^45`` and the estimate is within ``2^45 * 2^-51`` of it, far
-    less than a pixel: the rounding is off by at most one, and only when ``q`` is within that of a whole
-    number.  Straight-line code (selects, no loop), so the row loop runs without branch
-    mispredictions.  An empty span comes back with ``first_k > last_k``.  Cost: O(1) per row.
+    The bound ``q = -edge / step`` is estimated in floating point (``inv_step = 1 / step``; the edge
+    functions are whole numbers below 2^53, so exact as floats): two roundings, so the estimate is within
+    ``|q| 2^-51`` of ``q``, under 2^-40 of a pixel for a bound that falls inside a row (``|q| <= 2^9``;
+    one outside is clamped to the row's end, where the error cannot move it).  Widened by
+    ``BOUND_MARGIN`` and rounded outwards, it cuts no covered pixel, and lets one past the bound in only
+    when ``q`` lies within the margin of a whole number.  The exact test is ``depth_test_span``'s, per
+    pixel.  No integer test and no loop: a row costs three multiplications and roundings.  An empty span
+    comes back with ``first_k > last_k``.  Cost: O(1) per row.
     """
     if step > 0:  # covered from the bound onwards
-        estimate = min(max(-edge_at_first * inv_step, np.float64(first_k)), np.float64(last_k + 1))
-        k = np.int64(np.ceil(estimate))
-        k -= 1 if k > first_k and edge_at_first + (k - 1) * step >= 0 else 0
-        k += 1 if k <= last_k and edge_at_first + k * step < 0 else 0
-        first_k = k
+        estimate = min(max(-edge_at_first * inv_step - BOUND_MARGIN, np.float64(first_k)), np.float64(last_k + 1))
+        first_k = np.int64(np.ceil(estimate))
     elif step < 0:  # covered up to the bound
-        estimate = min(max(-edge_at_first * inv_step, np.float64(first_k - 1)), np.float64(last_k))
-        k = np.int64(np.floor(estimate))
-        k += 1 if k < last_k and edge_at_first + (k + 1) * step >= 0 else 0
-        k -= 1 if k >= first_k and edge_at_first + k * step < 0 else 0
-        last_k = k
+        estimate = min(max(-edge_at_first * inv_step + BOUND_MARGIN, np.float64(first_k - 1)), np.float64(last_k))
+        last_k = np.int64(np.floor(estimate))
     elif edge_at_first < 0:
         last_k = first_k - 1
     return first_k, last_k
@@ -131,10 +132,10 @@ def edge_span(edge_at_first, step, inv_step, first_k, last_k):
 
 @inner
 def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
-    """The covered pixels ``first_k .. last_k`` of a row of ``last_k + 1`` pixels, from the edge
-    functions ``edge_row`` at its first pixel: each edge's span of the whole row, then their
-    intersection.  NB: the three spans are independent (not one narrowed by the next), so the CPU
-    works on the three at once rather than waiting for each in turn."""
+    """A span ``first_k .. last_k`` of a row of ``last_k + 1`` pixels that holds every covered pixel (see
+    ``edge_span``), from the edge functions ``edge_row`` at its first pixel: each edge's span of the
+    whole row, then their intersection.  NB: the three spans are independent (not one narrowed by the
+    next), so the CPU works on the three at once rather than waiting for each in turn."""
     first_ab, last_ab = edge_span(edge_row[0] + bias[0], step_x[0], inv_step_x[0], np.int64(0), last_k)
     first_bc, last_bc = edge_span(edge_row[1] + bias[1], step_x[1], inv_step_x[1], np.int64(0), last_k)
     first_ca, last_ca = edge_span(edge_row[2] + bias[2], step_x[2], inv_step_x[2], np.int64(0), last_k)
@@ -144,14 +145,16 @@ def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
 # -- 3. depth test -------------------------------------------------------------------------------
 
 @inner
-def depth_test_span(edge_first, step_x, inv_area, depth_abc, pixels, prim, depth, visible):
-    """Depth-test ``count`` covered pixels of one row from ``first_pixel`` (``pixels = (first_pixel, count)``);
-    the closer ones record ``prim``.
+def depth_test_span(edges, inv_area, depth_abc, pixels, prim, depth, visible):
+    """Coverage and depth test of ``count`` pixels of one row from ``first_pixel`` (``pixels = (first_pixel,
+    count)``, a span from ``span_coverage``); the covered, closer ones record ``prim``.
 
-    ``depth_window = bary_screen . (z_a, z_b, z_c)`` in float32, less-than; the edge
-    functions come from the pixel number (``E + k step``, exact integers) and the
-    update is written as selects, so LLVM can vectorise the loop.
+    ``edges = (edge_first, step_x, bias)`` from ``triangle_setup``, ``edge_first`` at the span's first pixel.
+    A pixel is covered when every ``E + bias >= 0`` (the top-left rule, exactly as ``triangle_setup`` says);
+    ``depth_window = bary_screen . (z_a, z_b, z_c)`` in float32, less-than.  The edge functions come from
+    the pixel number (``E + k step``) and the update is written as selects, so LLVM vectorises the loop.
     """
+    edge_first, step_x, bias = edges
     depth_a, depth_b, depth_c = depth_abc
     first_pixel, count = pixels
     # The edge functions as float64, exactly: the clipper cuts every triangle to the guard band, so the corners
@@ -159,18 +162,21 @@ def depth_test_span(edge_first, step_x, inv_area, depth_abc, pixels, prim, depth
     # side RenderSettings allows, clip.GUARD_PIXELS each way), and an edge function there, twice a triangle's
     # area, is an integer of at most 2^46 (as is E + k step at every pixel of the row): float64 holds every
     # integer up to 2^53, so these are the int64 values, in a loop of float operations that LLVM vectorises.
-    # (clip.SCREEN_LIMIT, far outside the guard band, bounds only the int64 arithmetic.)
+    # (clip.SCREEN_LIMIT, far outside the guard band, bounds only the int64 arithmetic.)  E + bias >= 0 with
+    # bias 0 or -1 is E >= -bias: a whole-number threshold, exact too.
     edge_a, edge_b, edge_c = np.float64(edge_first[1]), np.float64(edge_first[2]), np.float64(edge_first[0])
     step_a, step_b, step_c = np.float64(step_x[1]), np.float64(step_x[2]), np.float64(step_x[0])
+    least_a, least_b, least_c = np.float64(-bias[1]), np.float64(-bias[2]), np.float64(-bias[0])
     depth_row = depth[first_pixel:first_pixel + count]
     visible_row = visible[first_pixel:first_pixel + count]
     for k in range(count):
-        bary_screen_a = (edge_a + k * step_a) * inv_area
-        bary_screen_b = (edge_b + k * step_b) * inv_area
-        bary_screen_c = (edge_c + k * step_c) * inv_area
-        depth_window = np.float32(bary_screen_a * depth_a + bary_screen_b * depth_b + bary_screen_c * depth_c)
+        e_a = edge_a + k * step_a
+        e_b = edge_b + k * step_b
+        e_c = edge_c + k * step_c
+        covered = (e_a >= least_a) & (e_b >= least_b) & (e_c >= least_c)
+        depth_window = np.float32((e_a * inv_area) * depth_a + (e_b * inv_area) * depth_b + (e_c * inv_area) * depth_c)
         stored = depth_row[k]
-        closer = depth_window < stored
+        closer = covered & (depth_window < stored)
         depth_row[k] = depth_window if closer else stored
         visible_row[k] = prim if closer else visible_row[k]
 

@@ -25,8 +25,9 @@ whose body is one call, and the pool costs ~0.1 ms a frame.
 Per tile, two passes:
 
 1. visibility, in submission order: ``triangle_setup`` at the first pixel centre of
-   the primitive's bounding box (clipped to the tile), then per row
-   ``span_coverage`` (exact integer spans) and ``depth_test_span`` (float32,
+   the primitive's bounding box (clipped to the tile), then per row ``span_coverage``
+   (a span holding every covered pixel, from float estimates of the edges' bounds) and
+   ``depth_test_span`` (the exact edge test per pixel, then the depth test, float32,
    less-than), which records the primitive in ``visible``;
 2. shading, once per visible pixel (deferred: with 3-4x overdraw on the jeep most
    fragments never get textured), a run of pixels of one primitive along a row at a time
@@ -139,7 +140,8 @@ def visibility_pass(tile, bins, geometry, frame, tile_box):
                 edge_first = (edge_row[0] + first_k * step_x[0], edge_row[1] + first_k * step_x[1],
                               edge_row[2] + first_k * step_x[2])
                 pixels = (j * width + i0 + first_k, last_k - first_k + 1)  # (first pixel, count)
-                depth_test_span(edge_first, step_x, inv_area, depth_abc, pixels, np.int32(prim), depth, visible)
+                edges = (edge_first, step_x, bias)
+                depth_test_span(edges, inv_area, depth_abc, pixels, np.int32(prim), depth, visible)
             edge_row = (edge_row[0] + step_y[0], edge_row[1] + step_y[1], edge_row[2] + step_y[2])
 
 

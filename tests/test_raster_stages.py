@@ -42,12 +42,18 @@ def pixel_centres(width, height):
     return pixel_x, pixel_y
 
 
-def fast_depth_test_row(corners_fixed, area, depth_abc, depth_row):
-    """``stages.depth_test_span`` over the row of pixels from (0, 0), primitive 7; returns the visible row."""
+#: A "bias" so low that every pixel counts as covered (E >= -2^60 for any edge function): the depth
+#: arithmetic of ``depth_test_span`` tested on its own.
+EVERY_PIXEL = (2**60, 2**60, 2**60)
+
+
+def fast_depth_test_row(corners_fixed, area, depth_abc, depth_row, bias=None):
+    """``stages.depth_test_span`` over the row of pixels from (0, 0), primitive 7, with the triangle's own
+    top-left biases (or ``bias``); returns the visible row."""
     visible_row = np.full(depth_row.shape[0], -1, np.int32)
-    edge_first, step_x, _step_y, _bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
-    stages.depth_test_span(edge_first, step_x, 1.0 / area, depth_abc, (0, depth_row.shape[0]), np.int32(7), depth_row,
-                           visible_row)
+    edge_first, step_x, _step_y, own_bias, _inv_step_x = stages.triangle_setup(corners_fixed, 0, 0)
+    edges = (edge_first, step_x, own_bias if bias is None else bias)
+    stages.depth_test_span(edges, 1.0 / area, depth_abc, (0, depth_row.shape[0]), np.int32(7), depth_row, visible_row)
     return visible_row
 
 
@@ -62,6 +68,8 @@ def reference_depth_window(corners_fixed, area, depth_abc, width):
 @given(corners_fixed=corners)
 @settings(max_examples=150)
 def test_setup_and_span_coverage_cover_the_reference_pixels_exactly(corners_fixed):
+    """Per row: the span holds every covered pixel and at most one more at each end, and the edge test of
+    ``depth_test_span`` over it (every depth passing) records exactly the reference's covered pixels."""
     corners_fixed, area = oriented(corners_fixed)
     assume(area > 0)
     width = height = 12
@@ -71,44 +79,50 @@ def test_setup_and_span_coverage_cover_the_reference_pixels_exactly(corners_fixe
     got = np.zeros((height, width), bool)
     for j in range(height):
         first_k, last_k = stages.span_coverage(edge_row, step_x, inv_step_x, bias, width - 1)
-        got[j, first_k:last_k + 1] = True
+        covered = np.flatnonzero(expected[j])
+        if covered.size:
+            assert first_k <= covered[0] and covered[-1] <= last_k
+            assert covered[0] - first_k <= 1 and last_k - covered[-1] <= 1
+        if first_k <= last_k:
+            edge_first = tuple(e + first_k * s for e, s in zip(edge_row, step_x))
+            depth_row, visible_row = np.full(width, np.inf, np.float32), np.full(width, -1, np.int32)
+            stages.depth_test_span((edge_first, step_x, bias), 1.0 / area, (0.5, 0.5, 0.5),
+                                   (first_k, last_k - first_k + 1), np.int32(7), depth_row, visible_row)
+            got[j] = visible_row == 7
         edge_row = tuple(e + s for e, s in zip(edge_row, step_y))
     np.testing.assert_array_equal(got, expected)
 
 
-@given(edge=st.integers(-10**9, 10**9), step=st.integers(-10**6, 10**6), first=st.integers(0, 40),
-       length=st.integers(-1, 60))
-def test_edge_span_is_the_per_pixel_test(edge, step, first, length):
-    last = first + length
+def check_edge_span(edge, step, first, last):
+    """``edge_span``'s span holds every k of [first, last] with edge + k step >= 0, and at most one k besides."""
     first_k, last_k = stages.edge_span(edge, step, 1.0 / step if step else 0.0, first, last)
     inside = [k for k in range(first, last + 1) if edge + k * step >= 0]
+    assert first <= first_k and last_k <= last  # within the row
     if inside:
-        assert (first_k, last_k) == (inside[0], inside[-1]) and inside == list(range(inside[0], inside[-1] + 1))
-    else:
-        assert first_k > last_k
+        assert first_k <= inside[0] and inside[-1] <= last_k
+    assert max(0, last_k - first_k + 1) - len(inside) <= 1
+
+
+@given(edge=st.integers(-10**9, 10**9), step=st.integers(-10**6, 10**6), first=st.integers(0, 40),
+       length=st.integers(-1, 60))
+def test_edge_span_holds_the_pixels_the_edge_test_passes(edge, step, first, length):
+    check_edge_span(edge, step, first, first + length)
 
 
 @given(quotient=st.integers(-2**20, 2**20), offset=st.integers(-3, 3), step=st.integers(1, 2**23).map(lambda s: 256 * s),
        sign=st.sampled_from([-1, 1]), first=st.integers(-2**20, 2**20), length=st.integers(-1, 130))
-# bounds on a whole number where the float estimate lands one past it (found by search): ceil one too high,
-# floor one too low, so each of the two one-pixel checks is needed
+# bounds on a whole number where the float estimate lands past it (found by search): rounded without the
+# margin, ceil would cut the first covered pixel, floor the last
 @example(quotient=-58131, offset=0, step=268413184, sign=1, first=70, length=20)
 @example(quotient=2750, offset=0, step=2130876928, sign=-1, first=60, length=20)
-def test_edge_span_is_exact_at_guard_band_magnitudes(quotient, offset, step, sign, first, length):
-    """The one-pixel check each way suffices: edges up to 2^46 whose bound -edge/step falls on, or a few
-    units either side of, a whole number (where the float estimate rounds the wrong way), and spans
-    on either side of the bound or across it."""
+def test_edge_span_holds_the_pixels_at_guard_band_magnitudes(quotient, offset, step, sign, first, length):
+    """Edges up to 2^46 whose bound -edge/step falls on, or a few units either side of, a whole number
+    (where the float estimate rounds the wrong way), and spans on either side of the bound or across it."""
     step *= sign
     edge = -quotient * step + offset
     assume(abs(edge) < 2**46)
     first = quotient + first % 140 - 70  # spans near the bound, where it matters
-    last = first + length
-    first_k, last_k = stages.edge_span(edge, step, 1.0 / step, first, last)
-    inside = [k for k in range(first, last + 1) if edge + k * step >= 0]
-    if inside:
-        assert (first_k, last_k) == (inside[0], inside[-1])
-    else:
-        assert first_k > last_k
+    check_edge_span(edge, step, first, first + length)
 
 
 @given(corners_fixed=corners, seed=st.integers(0, 2**31))
@@ -121,9 +135,9 @@ def test_depth_test_span_keeps_the_reference_winners(corners_fixed, seed):
     depth_abc = tuple(rng.uniform(0, 1, 3))
     depth_row = rng.uniform(0, 1, width).astype(np.float32)
     old_row = depth_row.copy()
-    visible_row = fast_depth_test_row(corners_fixed, area, depth_abc, depth_row)
+    visible_row = fast_depth_test_row(corners_fixed, area, depth_abc, depth_row, bias=EVERY_PIXEL)
     depth_window = reference_depth_window(corners_fixed, area, depth_abc, width)
-    every_pixel = np.ones(width, bool)  # the span's pixels are all covered; only the z comparison is tested
+    every_pixel = np.ones(width, bool)  # every pixel counts as covered: only the z comparison is tested
     wins = reference.depth_test_stage(depth_window, old_row, every_pixel)
     np.testing.assert_array_equal(visible_row == 7, wins)
     np.testing.assert_array_equal(depth_row, np.where(wins, depth_window, old_row))
@@ -144,7 +158,7 @@ def test_depth_test_span_is_exact_for_guard_band_sized_triangles(corners_fixed, 
     rng = np.random.default_rng(seed)
     depth_abc = tuple(rng.uniform(0, 1, 3))
     depth_row = np.full(width, np.inf, np.float32)  # every pixel passes: the written depths are compared
-    visible_row = fast_depth_test_row(corners_fixed, area, depth_abc, depth_row)
+    visible_row = fast_depth_test_row(corners_fixed, area, depth_abc, depth_row, bias=EVERY_PIXEL)
     edges = reference.edge_functions(corners_fixed, *pixel_centres(width, 1))
     assert max(abs(int(e)) for edge in edges for e in (edge.max(), edge.min())) < 2**53
     depth_window = reference_depth_window(corners_fixed, area, depth_abc, width)
