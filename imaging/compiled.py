@@ -106,7 +106,9 @@ def inner(function):
 def inner_inlined(function):
     """Decorator: an ``@inner`` function that LLVM always inlines where it is called.  For a stage called once
     per pixel inside a loop that should vectorise, when the stage is too big for LLVM's inliner to take on its
-    own (then the loop keeps a call per pixel and stays scalar): ``raster.texture.bilinear_taps``."""
+    own (then the loop keeps a call per pixel and stays scalar): ``raster.texture.bilinear_taps``; and for a
+    stage called once per short run of pixels, where passing its arrays costs more than its work (the
+    span stages of ``raster.tiles``)."""
     return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {"forceinline": True})
 
 

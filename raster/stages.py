@@ -44,7 +44,7 @@ numba's runtime (they allocate nothing, so no reference counting).
 from __future__ import annotations
 
 import numpy as np
-from .compiled import inner
+from .compiled import inner, inner_inlined
 
 from .clip import HALF, SUBPIXEL_BITS
 from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
@@ -130,7 +130,7 @@ def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     return first_k, last_k
 
 
-@inner
+@inner_inlined
 def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
     """A span ``first_k .. last_k`` of a row of ``last_k + 1`` pixels that holds every covered pixel (see
     ``edge_span``), from the edge functions ``edge_row`` at its first pixel: each edge's span of the
@@ -183,7 +183,7 @@ def depth_test_span(edges, inv_area, depth_abc, pixels, prim, depth, visible):
 
 # -- 4. bary_screen -> bary_clip -----------------------------------------------------------------
 
-@inner
+@inner_inlined
 def bary_screen_span(corners_fixed, i, j):
     """``bary_screen`` along a row from the centre of pixel ``(i, j)``, as exact integers: the edge
     functions ``(E_bc, E_ca, E_ab)`` there and their steps per pixel to the right.  Pixel ``i + k`` has
@@ -203,7 +203,7 @@ def bary_screen_to_clip(bary_screen, inv_w):
     return (weighted_a * inv_q, weighted_b * inv_q, weighted_c * inv_q), inv_q
 
 
-@inner
+@inner_inlined
 def bary_clip_span(edge, step, inv_area, inv_w, count, bary_clip, inv_q):
     """``bary_screen_to_clip`` at ``count`` pixels along a row (``edge, step`` from
     ``bary_screen_span``), into ``bary_clip`` (3, n) and ``inv_q`` (n): one loop of
@@ -226,7 +226,7 @@ def interpolate(bary_clip, values):
     return bary_clip[0] * values[0] + bary_clip[1] * values[1] + bary_clip[2] * values[2]
 
 
-@inner
+@inner_inlined
 def interpolate_span(bary_clip, values, count, out):
     """``interpolate`` at ``count`` pixels: ``out[k] = sum_j bary_clip[j, k] values_j``."""
     for k in range(count):

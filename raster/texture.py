@@ -305,7 +305,7 @@ def sample_bilinear(texels, levels, level, u, v, wrap):
     return bilinear_blend(texels[tap00], texels[tap01], texels[tap10], texels[tap11], fs, ft)
 
 
-@inner
+@inner_inlined
 def bilinear_span(texels, geometry, wrap, uv, count, span_texture, rgb):
     """``sample_bilinear`` of ``count`` pixels at once (``uv`` (2, n): u and v), into ``rgb`` (3, n), the
     same numbers, in three loops: the taps and fractions of every pixel, the texel reads (gathers), the

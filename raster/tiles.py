@@ -40,12 +40,18 @@ Per tile, two passes:
    the same numbers as one pixel at a time; frames 1.2x (784x364) to 1.6x (1920x1080) faster.  A primitive's
    setup (``primitive_setup``) is shared by its runs until another primitive comes.
 
+NB: what runs once per run or per row is ``@inner_inlined`` (``shade_span`` and the span stages it calls,
+``primitive_setup``, ``bary_screen_span``, ``span_coverage``): a run is ~8 pixels on the jeep, and a call
+hands over every array as seven to nine machine words (data, shape, strides...), which cost more than
+the run's arithmetic.  Inlined, the same numbers: frames 0.77x (784x364), 0.88x (1920x1080), 0.80x (20k
+triangles) the time, measured in one process against the calls.
+
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
 """
 from __future__ import annotations
 
 import numpy as np
-from .compiled import entry, inner
+from .compiled import entry, inner, inner_inlined
 
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_clip_span,
@@ -145,7 +151,7 @@ def visibility_pass(tile, bins, geometry, frame, tile_box):
             edge_row = (edge_row[0] + step_y[0], edge_row[1] + step_y[1], edge_row[2] + step_y[2])
 
 
-@inner
+@inner_inlined
 def primitive_setup(prim, geometry, materials, sampler, lighting):
     """What every pixel of one primitive shares: corners, 1/w, texture coordinates, material, the
     lighting inputs at its corners and (trilinear) the footprint's derivatives.
@@ -201,7 +207,7 @@ def span_scratch(tile_size: int) -> tuple:
             (np.empty((4, n), np.int64), np.empty((2, n)), np.empty((4, n), np.uint32)))
 
 
-@inner
+@inner_inlined
 def shade_span(setup, texels, texel_levels, light, span, color, scratch):
     """Shade ``count`` pixels of one primitive along a row, one stage at a time over all of them (each
     stage a loop LLVM can vectorise): bary_screen (exact edges) -> bary_clip -> u, v -> texels ->
