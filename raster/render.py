@@ -186,7 +186,7 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     tile_size, tiles_x = bundles[0][3], bundles[0][2]
     tile_rows = tile_count // tiles_x
     if workers == 1 or tile_rows < 2:
-        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles, tiles.span_scratch(tile_size))
+        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles, tiles.tile_scratch(tile_size))
         return
     list_count = min(tile_rows, 4 * workers)
     every_tile = np.arange(tile_count, dtype=np.int64).reshape(tile_rows, tiles_x)
@@ -199,7 +199,7 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     lists = iter([every_tile[start::list_count].ravel() for start in order])
 
     def take_lists():
-        scratch = tiles.span_scratch(tile_size)
+        scratch = tiles.tile_scratch(tile_size)
         for tile_list in lists:  # next() on a shared iterator: each list goes to exactly one thread
             tiles.raster_tile_list(tile_list, *bundles, scratch)
 
@@ -254,7 +254,6 @@ class Renderer:
         self._scratch: _Scratch | None = None
         self._background = np.asarray(self.settings.background, dtype=np.uint8)
         self._camera_key = None
-        self._visible: np.ndarray | None = None
         self._camera_matrix = None
         self._busy = threading.Lock()  # see _one_at_a_time
 
@@ -277,12 +276,6 @@ class Renderer:
     def corner_normals(self) -> np.ndarray:
         """(T, 3, 3) float64 model-space corner normals, made on first use (gouraud, phong)."""
         return np.ascontiguousarray(self.mesh.corner_normals, dtype=np.float64).reshape(-1, 3, 3)
-
-    def _visible_buffer(self, pixel_count: int) -> np.ndarray:
-        """The per-pixel primitive buffer of the visibility pass, kept between frames (no page faults)."""
-        if self._visible is None or self._visible.size != pixel_count:
-            self._visible = np.empty(pixel_count, np.int32)
-        return self._visible
 
     def _world_to_clip(self, camera: Camera, width: int, height: int) -> np.ndarray:
         """``camera.view_projection``, kept while the same camera is rendered again (a look-at costs ~0.3 ms)."""
@@ -330,7 +323,7 @@ class Renderer:
         factor = settings.ssaa
         width, height = settings.width * factor, settings.height * factor
         front = self._front_end(verts_world, camera, width, height)
-        color, depth = self._back_end(front, verts_world, part_normal_matrices)
+        color, depth = self._back_end(front, verts_world, part_normal_matrices, want_depth)
         if factor > 1:
             color = downsample_ssaa(color, factor, settings.width, settings.height)
             if want_depth:
@@ -344,7 +337,7 @@ class Renderer:
         rendering anything: the back end run on the front end of a frame with no primitive and no
         tile (the bundles' types do not depend on the mesh or the settings).  ``tweenlab.compile_ahead``
         runs it while another process compiles the front end's kernels."""
-        self._back_end(self._front_end(None, None, 1, 1), self.mesh.positions, None)
+        self._back_end(self._front_end(None, None, 1, 1), self.mesh.positions, None, False)
 
     @_one_at_a_time
     def compile_front_end(self) -> None:
@@ -404,22 +397,25 @@ class Renderer:
         return _FrontEnd(width, height, tile_size, tile_start, tile_prims, tiles_x, tiles_x * tiles_y, extra_tris,
                          extra_src, extra_bary, vert_fixed, vert_zw)
 
-    def _back_end(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices) -> tuple:
-        """Tile lists to pixels: ``run_tiles`` over the bundles of ``raster.tiles``; returns ``(color, depth)``."""
-        bundles, color, depth = self._tile_bundles(front, verts_world, part_normal_matrices)
+    def _back_end(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices, want_depth: bool) -> tuple:
+        """Tile lists to pixels: ``run_tiles`` over the bundles of ``raster.tiles``; returns ``(color, depth)``
+        (depth None unless ``want_depth``)."""
+        bundles, color, depth = self._tile_bundles(front, verts_world, part_normal_matrices, want_depth)
         run_tiles(front.tile_count, bundles)
         return color, depth
 
-    def _tile_bundles(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices) -> tuple:
+    def _tile_bundles(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices,
+                      want_depth: bool = False) -> tuple:
         """``((bins, geometry, materials, sampler, lighting, frame), color, depth)``: the bundles of
-        ``raster.tiles`` (see its docstring) and the image buffers the tiles fill."""
+        ``raster.tiles`` (see its docstring) and the image buffers the tiles fill (depth None unless
+        ``want_depth``: the tiles keep their depths in their own buffers)."""
         settings = self.settings
         width, height, tile_size = front.width, front.height, front.tile_size
         light = np.asarray(settings.light_direction, dtype=np.float64)
         light = light / np.linalg.norm(light)
         shading, tri_intensity, corner_shade = self._shading_inputs(verts_world, part_normal_matrices, light)
         color = np.empty((height, width, 3), np.uint8)  # cleared tile by tile in tiles.raster_tile_list
-        depth = np.empty((height, width), np.float32)
+        depth = np.empty((height, width), np.float32) if want_depth else None
         atlas = self.atlas
         bins = (front.tile_start, front.tile_prims, front.tiles_x, tile_size)
         geometry = (self.triangles, front.extra_tris, front.extra_src, front.extra_bary, front.vert_fixed,
@@ -428,7 +424,7 @@ class Renderer:
         sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
                    FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap))
         lighting = (shading, tri_intensity, corner_shade, light, float(settings.ambient))
-        frame = (color.reshape(-1), depth.reshape(-1), self._visible_buffer(width * height),
+        frame = (color.reshape(-1), depth.reshape(-1) if want_depth else np.zeros(0, np.float32),
                  np.tile(self._background, tile_size), width, height)
         return (bins, geometry, materials, sampler, lighting, frame), color, depth
 
@@ -444,11 +440,11 @@ class Renderer:
         bundles, _color, _depth = self._tile_bundles(front, self.mesh.positions, None)
         bins, geometry, materials, sampler, lighting, frame = bundles
         tile, tile_box = np.int64(0), (0, 0, 0, 0)
+        scratch = tiles.tile_scratch(front.tile_size)
         if name == "visibility_pass":
-            arguments = (tile, bins, geometry, frame, tile_box)
+            arguments = (tile, bins, geometry, frame, scratch[0], tile_box)
         elif name == "shading_pass":
-            arguments = ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame,
-                         tiles.span_scratch(front.tile_size))
+            arguments = ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch)
         else:
             raise ValueError(f"compile_tile_pass: {name!r} is not a pass of raster.tiles (visibility_pass, shading_pass)")
         getattr(tiles, name).compile(tuple(typeof(argument) for argument in arguments))

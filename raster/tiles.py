@@ -10,9 +10,10 @@ so no function takes more than a handful of parameters)::
     materials = (corner_uvs, tri_material, material_texture, material_colour)
     sampler   = (packed, packed_levels, first_level, level_count, texture_filter, texture_wrap)
     lighting  = (shading, tri_intensity, corner_shade, light_direction, ambient)
-    frame     = (color (H*W*3,) uint8, depth (H*W,) float32, visible (H*W,) int32,
+    frame     = (color (H*W*3,) uint8, depth (H*W,) float32 (or (0,): no depth image wanted),
                  background_row (3 * tile_size,) uint8, width, height)
-    scratch   = span_scratch(tile_size): one per thread, the per-pixel values of a run
+    scratch   = tile_scratch(tile_size): one per thread, ``(buffers, span)``: the tile's own depth and
+                visible buffers, and the per-pixel values of a run
 
 Parallelism: ``raster_tile_list`` releases the GIL, and ``raster.render`` hands
 interleaved lists of whole tile rows to a pool of Python threads, whichever is free (a thread
@@ -102,26 +103,45 @@ def primitive_corners(prim, geometry):
 
 
 @inner
-def clear_tile(frame, tile_box):
-    """Depth 1, no primitive, the background colour, over the tile's pixels (plain loops over rows,
-    which LLVM turns into fills and copies: in parallel, while the tile is in cache)."""
-    color, depth, visible, background_row, width, _height = frame
+def clear_tile(frame, buffers, tile_box):
+    """Depth 1 and no primitive in the tile's buffers, the background colour over the tile's pixels of
+    the image (plain loops, which LLVM turns into fills and copies)."""
+    color, _depth_image, background_row, width, _height = frame
+    depth, visible = buffers
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
     span = tile_x1 - tile_x0 + 1
+    depth[:] = 1.0  # a scalar into a slice: a fill, no shape check to compile
+    visible[:] = -1
     for j in range(tile_y0, tile_y1 + 1):
         first = j * width + tile_x0
-        depth[first:first + span] = 1.0  # a scalar into a slice: a fill, no shape check to compile
-        visible[first:first + span] = -1
         row = color[3 * first:3 * (first + span)]
         for k in range(3 * span):
             row[k] = background_row[k]
 
 
 @inner
-def visibility_pass(tile, bins, geometry, frame, tile_box):
-    """Pass 1: every primitive of the tile's list, in submission order, depth-tested into ``visible``."""
-    tile_start, tile_prims, _tiles_x, _tile_size = bins
-    _color, depth, visible, _background_row, width, height = frame
+def store_depth(frame, buffers, tile_box, tile_size):
+    """The tile's depths into the depth image, when one is wanted (``frame``'s depth not empty)."""
+    _color, depth_image, _background_row, width, _height = frame
+    depth = buffers[0]
+    if depth_image.shape[0] == 0:
+        return
+    tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
+    span = tile_x1 - tile_x0 + 1
+    for j in range(tile_y0, tile_y1 + 1):
+        image_row = depth_image[j * width + tile_x0:j * width + tile_x0 + span]
+        tile_row = depth[(j - tile_y0) * tile_size:(j - tile_y0) * tile_size + span]
+        for k in range(span):
+            image_row[k] = tile_row[k]
+
+
+@inner
+def visibility_pass(tile, bins, geometry, frame, buffers, tile_box):
+    """Pass 1: every primitive of the tile's list, in submission order, depth-tested into the tile's
+    ``buffers = (depth, visible)`` (tile_size x tile_size, row by row from the tile's first pixel)."""
+    tile_start, tile_prims, _tiles_x, tile_size = bins
+    _color, _depth_image, _background_row, width, height = frame
+    depth, visible = buffers
     vert_zw = geometry[5]
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
     for item in range(tile_start[tile], tile_start[tile + 1]):
@@ -145,7 +165,7 @@ def visibility_pass(tile, bins, geometry, frame, tile_box):
             if first_k <= last_k:
                 edge_first = (edge_row[0] + first_k * step_x[0], edge_row[1] + first_k * step_x[1],
                               edge_row[2] + first_k * step_x[2])
-                pixels = (j * width + i0 + first_k, last_k - first_k + 1)  # (first pixel, count)
+                pixels = ((j - tile_y0) * tile_size + i0 - tile_x0 + first_k, last_k - first_k + 1)  # in the tile
                 edges = (edge_first, step_x, bias)
                 depth_test_span(edges, inv_area, depth_abc, pixels, np.int32(prim), depth, visible)
             edge_row = (edge_row[0] + step_y[0], edge_row[1] + step_y[1], edge_row[2] + step_y[2])
@@ -197,14 +217,18 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
             footprint)
 
 
-def span_scratch(tile_size: int) -> tuple:
-    """One thread's scratch for ``shade_span``: the per-pixel values of a run of at most ``tile_size``
-    pixels, ``(bary_clip (3, n), inv_q (n), uv (2, n), rgb (3, n), (taps (4, n) int64, fractions (2, n),
-    texel_values (4, n) uint32))``.  136 bytes a pixel of a tile row (17 KB for 128-pixel tiles): it stays
-    in the L1 cache."""
+def tile_scratch(tile_size: int) -> tuple:
+    """One thread's scratch: ``(buffers, span)``.  ``buffers = (depth (n * n) float32, visible (n * n) int32)``
+    for the tile being drawn (``n = tile_size``, row by row): kept per thread rather than over the whole
+    image, they stay in the cache and never go out to memory (at 1920x1080 that was 16 MB a frame).  ``span``
+    is ``shade_span``'s: the per-pixel values of a run of at most ``n`` pixels, ``(bary_clip (3, n), inv_q (n),
+    uv (2, n), rgb (3, n), (taps (4, n) int64, fractions (2, n), texel_values (4, n) uint32))``, 136 bytes a
+    pixel of a tile row (17 KB for 128-pixel tiles): it stays in the L1 cache."""
     n = int(tile_size)
-    return (np.empty((3, n)), np.empty(n), np.empty((2, n)), np.empty((3, n)),
+    buffers = (np.empty(n * n, np.float32), np.empty(n * n, np.int32))
+    span = (np.empty((3, n)), np.empty(n), np.empty((2, n)), np.empty((3, n)),
             (np.empty((4, n), np.int64), np.empty((2, n)), np.empty((4, n), np.uint32)))
+    return buffers, span
 
 
 @inner_inlined
@@ -249,8 +273,9 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
     comes.  ``where = (tile, tile_box)``.  The bundles are unpacked here, once: the spans take numbers,
     the two texel arrays and the scratch."""
     tile, tile_box = where
-    tile_start, tile_prims, _tiles_x, _tile_size = bins
-    color, _depth, visible, _background_row, width, _height = frame
+    tile_start, tile_prims, _tiles_x, tile_size = bins
+    color, _depth_image, _background_row, width, _height = frame
+    (_depth, visible), span_scratch = scratch
     texels, texel_levels, _first_level, _level_count, _texture_filter, _texture_wrap = sampler
     shading, _tri_intensity, _corner_shade, light_direction, ambient = lighting
     light = (shading, (light_direction[0], light_direction[1], light_direction[2], ambient))
@@ -261,17 +286,18 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
     setup = primitive_setup(current, geometry, materials, sampler, lighting)
     for j in range(tile_y0, tile_y1 + 1):
         row_first = j * width
+        in_tile = (j - tile_y0) * tile_size - tile_x0  # visible[in_tile + i]: pixel (i, j) of the image
         i = tile_x0
         while i <= tile_x1:
-            prim = np.int64(visible[row_first + i])  # one type for primitive_setup: int64, as in the tile lists
+            prim = np.int64(visible[in_tile + i])  # one type for primitive_setup: int64, as in the tile lists
             end = i + 1
-            while end <= tile_x1 and visible[row_first + end] == prim:
+            while end <= tile_x1 and visible[in_tile + end] == prim:
                 end += 1
             if prim >= 0:  # (else background, already cleared)
                 if prim != current:
                     current = prim
                     setup = primitive_setup(prim, geometry, materials, sampler, lighting)
-                shade_span(setup, texels, texel_levels, light, (i, j, end - i, row_first + i), color, scratch)
+                shade_span(setup, texels, texel_levels, light, (i, j, end - i, row_first + i), color, span_scratch)
             i = end
 
 
@@ -279,14 +305,16 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
 def raster_tile_list(tile_list, bins, geometry, materials, sampler, lighting, frame, scratch):
     """Clear, make visible and shade the tiles in ``tile_list`` (int64), one after another.  Releases
     the GIL: ``raster.render`` runs one list at a time per worker thread, each thread with its own
-    ``scratch`` (``span_scratch``)."""
+    ``scratch`` (``tile_scratch``)."""
     _tile_start, _tile_prims, tiles_x, tile_size = bins
-    width, height = frame[4], frame[5]
+    width, height = frame[3], frame[4]
     for item in range(tile_list.shape[0]):
         tile = tile_list[item]
         tile_x0 = (tile % tiles_x) * tile_size
         tile_y0 = (tile // tiles_x) * tile_size
         tile_box = (tile_x0, tile_y0, min(tile_x0 + tile_size, width) - 1, min(tile_y0 + tile_size, height) - 1)
-        clear_tile(frame, tile_box)
-        visibility_pass(tile, bins, geometry, frame, tile_box)
+        buffers = scratch[0]
+        clear_tile(frame, buffers, tile_box)
+        visibility_pass(tile, bins, geometry, frame, buffers, tile_box)
+        store_depth(frame, buffers, tile_box, tile_size)
         shading_pass((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch)

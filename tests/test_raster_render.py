@@ -391,3 +391,25 @@ def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
     with pytest.raises(ValueError, match="the caller's list failed"):
         render_module.run_tiles(8, (bins, None, None, None, None, None))
     assert ended  # the pool thread took a list and finished it before the error reached us
+
+
+def test_the_depth_image_is_made_only_when_wanted_and_changes_nothing_else():
+    """Tiles keep their depths in their own buffers and copy them out only for ``want_depth``: the colour is
+    the same either way, and the depth image is the reference's."""
+    rng = np.random.default_rng(3)
+    count = 30
+    corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
+    texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
+    mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
+                     texture=texture)
+    camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
+    renderer = Renderer(mesh, RenderSettings(width=150, height=70))  # three tile columns, two rows, edge tiles
+    without = renderer.render(mesh.positions, camera)
+    with_depth = renderer.render(mesh.positions, camera, want_depth=True)
+    assert without.depth is None
+    np.testing.assert_array_equal(without.color, with_depth.color)
+    expected = reference_render(mesh, mesh.positions, camera, RenderSettings(width=150, height=70))
+    drawn = expected.depth < 1.0
+    assert drawn.mean() > 0.2
+    np.testing.assert_array_equal(with_depth.depth < 1.0, drawn)
+    np.testing.assert_allclose(with_depth.depth[drawn], expected.depth[drawn], rtol=0, atol=1e-6)
