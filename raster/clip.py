@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import prange
+
 from .compiled import entry, entry_parallel, inner
 
 SUBPIXEL_BITS = 8

@@ -25,10 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 from numba import get_num_threads, prange
-from .compiled import entry, entry_parallel, inner
 
 from .clip import (HALF, MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
                    SUBPIXEL_ONE, clip_polygon, to_screen)
+from .compiled import entry, entry_parallel, inner
 
 TILE_SIZE = 64
 

@@ -44,9 +44,9 @@ numba's runtime (they allocate nothing, so no reference counting).
 from __future__ import annotations
 
 import numpy as np
-from .compiled import inner, inner_inlined
 
 from .clip import HALF, SUBPIXEL_BITS
+from .compiled import inner, inner_inlined
 from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
                       sample_trilinear)
 

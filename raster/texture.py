@@ -23,8 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from .compiled import inner, inner_inlined
 
+from .compiled import inner, inner_inlined
 from .option_names import FILTERS, WRAPS  # noqa: F401  (defined there, numba-free; raster.render imports them from here)
 
 FILTER_NEAREST, FILTER_BILINEAR, FILTER_TRILINEAR = 0, 1, 2

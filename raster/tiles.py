@@ -52,8 +52,8 @@ Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter tap
 from __future__ import annotations
 
 import numpy as np
-from .compiled import entry, inner, inner_inlined
 
+from .compiled import entry, inner, inner_inlined
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_clip_span,
                      bary_screen_span, clamp_byte, corner_triple, depth_test_span, fetch_texel, interpolate_span,
