@@ -315,6 +315,17 @@ def test_render_settings_reject_bad_values():
         Renderer(mesh).render(np.zeros((2, 3)), pixel_camera(4, 4))
 
 
+def random_textured_triangles(seed: int, count: int):
+    """``count`` textured triangles scattered in front of (and some behind) a camera, some crossing its near
+    plane: ``(mesh, camera)``."""
+    rng = np.random.default_rng(seed)
+    corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
+    texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
+    mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
+                     texture=texture)
+    return mesh, Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
+
+
 def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     """Tiles are independent and keep submission order: 8-pixel tiles on one thread give the 64-pixel,
     all-threads image bit for bit (clipped and textured triangles included).  The image has two rows of
@@ -323,13 +334,7 @@ def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
 
     from raster import rasterize, tiles
 
-    rng = np.random.default_rng(11)
-    count = 40
-    corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
-    texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
-    mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
-                     texture=texture)
-    camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
+    mesh, camera = random_textured_triangles(seed=11, count=40)
     render_settings = RenderSettings(width=140, height=90, texture_filter="trilinear")
     lists_rendered = []
     tile_kernel = tiles.raster_tile_list
@@ -396,13 +401,7 @@ def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
 def test_the_depth_image_is_made_only_when_wanted_and_changes_nothing_else():
     """Tiles keep their depths in their own buffers and copy them out only for ``want_depth``: the colour is
     the same either way, and the depth image is the reference's."""
-    rng = np.random.default_rng(3)
-    count = 30
-    corners = rng.uniform([-4, -4, -8], [4, 4, 3.5], (3 * count, 3))
-    texture = rng.integers(0, 256, (16, 12, 3), dtype=np.uint8)
-    mesh = make_mesh(corners, np.arange(3 * count).reshape(count, 3), uvs=rng.uniform(-1, 2, (3 * count, 2)),
-                     texture=texture)
-    camera = Camera(eye=(0.3, 0.2, 4.0), target=(0, 0, 0), fov_y_deg=65, near=1.0, far=12)
+    mesh, camera = random_textured_triangles(seed=3, count=30)
     renderer = Renderer(mesh, RenderSettings(width=150, height=70))  # three tile columns, two rows, edge tiles
     without = renderer.render(mesh.positions, camera)
     with_depth = renderer.render(mesh.positions, camera, want_depth=True)
