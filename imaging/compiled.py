@@ -51,7 +51,7 @@ INNER_OPTIONS = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True,
 ENTRY_OPTIONS = dict(cache=True, no_cfunc_wrapper=True, error_model="numpy", nogil=True)
 
 
-#: LLVM's setting for loop tails while a ``masked_tails`` function compiles, and its default (see "Loop tails").
+#: LLVM's setting for loop tails while a ``*_masked`` function compiles, and its default (see "Loop tails").
 MASKED_TAILS, SCALAR_TAILS = ("-prefer-predicate-over-epilogue=predicate-else-scalar-epilogue",
                               "-prefer-predicate-over-epilogue=scalar-epilogue")
 
