@@ -313,7 +313,7 @@ def bilinear_span(texels, geometry, wrap, uv, count, span_texture, rgb):
     left a call per pixel and the loop scalar; 1920x1080 frames are ~12 % faster with it) and the
     blends; the texel reads stay scalar loads (the machine code has no gather instruction).
     ``span_texture = (taps (4, n) int64, fractions (2, n), texel_values (4, n) uint32)`` is scratch (see
-    ``raster.tiles.span_scratch``)."""
+    ``raster.tiles.tile_scratch``, its ``span`` part)."""
     taps, fractions, texel_values = span_texture
     for k in range(count):
         (tap00, tap01, tap10, tap11), fs, ft = bilinear_taps(geometry, uv[0, k], uv[1, k], wrap)

@@ -236,7 +236,7 @@ def shade_span(setup, texels, texel_levels, light, span, color, scratch):
     """Shade ``count`` pixels of one primitive along a row, one stage at a time over all of them (each
     stage a loop LLVM can vectorise): bary_screen (exact edges) -> bary_clip -> u, v -> texels ->
     light -> bytes.  ``setup`` from ``primitive_setup`` (numbers only), ``light = (shading, (l_x, l_y,
-    l_z, ambient))``, ``span = (i, j, count, first_pixel)``, ``scratch`` from ``span_scratch``."""
+    l_z, ambient))``, ``span = (i, j, count, first_pixel)``, ``scratch`` the ``span`` part of ``tile_scratch``."""
     (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity,
      corner_shade, footprint) = setup
     shading, light_ambient = light
