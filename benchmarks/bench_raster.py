@@ -10,7 +10,7 @@ Sections, each in fresh processes so that one does not warm the next:
    beside wall seconds (on a shared machine the wall clock also counts others' work);
 2. the edit loop: in a copy of the package with a warm cache, one line of
    ``raster/stages.py`` changed, then changed back: the next frame in a new
-   process each time (the stale-cache guard recompiles what depends on the edit);
+   process each time (the fingerprinted cache recompiles what depends on the edit);
 3. warm frame times against llvmpipe, one table per thread count
    (``NUMBA_NUM_THREADS = LP_NUM_THREADS``, set before either starts), medians over
    the repeats, llvmpipe's time including the read-back.  Scenes: the jeep at
@@ -198,7 +198,7 @@ COLD_SCRIPT = textwrap.dedent("""
 def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: str | None,
                ahead: bool = False) -> dict:
     """The first frame in a new process: with ``cache_dir`` numba's cache goes there (empty: compiles),
-    without it to the package's own __pycache__ (the stale-cache guard's case).  ``ahead``: first
+    without it to the package's own __pycache__ (as a student's edits are).  ``ahead``: first
     ``tweenlab.compile_ahead`` (the command line's way: two processes compile at once)."""
     import json
 

@@ -12,13 +12,12 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
 - ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops).
   It releases the GIL, so ``run_parts`` can run several at once on threads.
 
-Both are cached on disk (``cache=True``) and use numpy's error model: a division by zero
-gives inf or nan instead of a check and a raise compiled into every loop (the kernels never
-divide by zero on purpose; the Python side checks the input before calling them).  NB: the
-error model is part of the compiled code, so a function and the functions it calls agree on it.
-NB: numba's cache is keyed on each function's own source file: raster's stale-cache guard
-(``raster/numba_cache.py``) drops raster's cache when this file changes, but after changing these
-options delete imaging's ``__pycache__`` by hand (or point ``NUMBA_CACHE_DIR`` somewhere new).
+Both are cached on disk and use numpy's error model: a division by zero gives inf or nan
+instead of a check and a raise compiled into every loop (the kernels never divide by zero on
+purpose; the Python side checks the input before calling them).  NB: the error model is part of
+the compiled code, so a function and the functions it calls agree on it.  The cache is keyed on
+each function's fingerprint (``imaging/kernel_cache.py``): its code, the globals and numba
+functions it reads, and this file, so an edit anywhere recompiles exactly what it changes.
 
 Loop tails: the ``*_masked`` decorators (``inner_masked``, ``entry_masked``...) are the same kinds,
 compiling with LLVM's loop vectoriser told to do the last, partial vector of a loop with masked
@@ -47,6 +46,8 @@ from numba import config, get_num_threads, njit
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
+from .kernel_cache import FingerprintCaching
+
 INNER_OPTIONS = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
 ENTRY_OPTIONS = dict(cache=True, no_cfunc_wrapper=True, error_model="numpy", nogil=True)
 
@@ -71,7 +72,11 @@ def masked_loop_tails():
             llvm.set_option("tweenlab", SCALAR_TAILS)
 
 
-class MaskedTailsDispatcher(CPUDispatcher):
+class CachedDispatcher(FingerprintCaching, CPUDispatcher):
+    """numba's dispatcher, with its machine code cached on disk under the function's fingerprint."""
+
+
+class MaskedTailsDispatcher(CachedDispatcher):
     """numba's dispatcher, compiling with masked loop tails (``masked_loop_tails``).  Loading from the
     cache compiles nothing and is unchanged."""
 
@@ -84,7 +89,7 @@ class InnerFunctionCalledFromPython(TypeError):
     """An ``@inner`` numba function was called from Python (it has no wrapper to take Python arguments)."""
 
 
-class InnerDispatcher(CPUDispatcher):
+class InnerDispatcher(CachedDispatcher):
     """numba's dispatcher, refusing calls from Python: without a CPython wrapper such a call would crash
     the interpreter.  Calls from numba code do not go through ``__call__``."""
 
@@ -122,10 +127,14 @@ def _dispatcher(function, kind, options: dict, extra_options: dict):
     return dispatcher
 
 
-#: Decorator: a numba function called from Python; releases the GIL.
-entry = njit(**ENTRY_OPTIONS)
-#: Decorator: an ``entry`` whose ``prange`` loops numba parallelises (seconds more to compile).
-entry_parallel = njit(**ENTRY_OPTIONS, parallel=True)
+def entry(function):
+    """Decorator: a numba function called from Python; releases the GIL."""
+    return _dispatcher(function, CachedDispatcher, ENTRY_OPTIONS, {})
+
+
+def entry_parallel(function):
+    """Decorator: an ``entry`` whose ``prange`` loops numba parallelises (seconds more to compile)."""
+    return _dispatcher(function, CachedDispatcher, ENTRY_OPTIONS, {"parallel": True})
 
 
 def inner_masked(function):

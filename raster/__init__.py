@@ -8,13 +8,6 @@ The pipeline, each stage in its own module and each value named for its space::
 ``render.Renderer`` ties them together; ``reference.reference_render`` is the slow,
 obvious version (per-pixel barycentrics in numpy) that the tests hold it to.
 """
-from pathlib import Path as _Path
-
-from .numba_cache import drop_stale_cache as _drop_stale_cache
-
-# Before any kernel module is imported (and its cached machine code possibly loaded).
-_drop_stale_cache(_Path(__file__).resolve().parent)
-
 from .camera import Camera, CameraError, default_camera, parse_camera
 from .jeep import build_jeep, default_jeep_path, load_default_jeep
 from .loaders import MissingTextureWarning, ModelWarning, load_model, load_texture

@@ -122,10 +122,10 @@ def test_no_helper_when_none_can_be_started(monkeypatch):
     """An embedded interpreter naming no Python, or one that cannot start: compile here, as without the helper."""
     import numba
 
-    import raster.numba_cache
+    import imaging.kernel_cache
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the checks before the helper only: nothing compiles
-    monkeypatch.setattr(raster.numba_cache, "is_cached", lambda dispatcher: False)
+    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
     monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
     for executable in ("", "/nonexistent/tweenlab-test/python"):
         monkeypatch.setattr(compile_ahead, "_interpreter", lambda: executable)
@@ -143,7 +143,7 @@ def test_the_helper_is_started_with_the_interpreter_multiprocessing_starts(monke
 def test_ctrl_c_while_compiling_stops_the_helper_at_once(monkeypatch):
     import time
 
-    import raster.numba_cache
+    import imaging.kernel_cache
 
     started_helpers = []
     real_popen = subprocess.Popen
@@ -155,7 +155,7 @@ def test_ctrl_c_while_compiling_stops_the_helper_at_once(monkeypatch):
     def interrupted():
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(raster.numba_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
+    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
     monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
     monkeypatch.setattr(compile_ahead.subprocess, "Popen", recording_popen)
     monkeypatch.setattr(compile_ahead, "_tiny_renderer", interrupted)
@@ -170,7 +170,7 @@ def test_numba_num_threads_1_compiles_in_this_process_only(monkeypatch):
     """The user asked numba for one thread: no helper process (a second core's worth of compiling)."""
     import numba
 
-    import raster.numba_cache
+    import imaging.kernel_cache
 
     started_helpers = []
 
@@ -178,7 +178,7 @@ def test_numba_num_threads_1_compiles_in_this_process_only(monkeypatch):
         raise AssertionError("compile_ahead must leave the compiling to the first call, in this process")
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the checks before the helper only: nothing compiles
-    monkeypatch.setattr(raster.numba_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
+    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
     monkeypatch.setattr(compile_ahead.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
     monkeypatch.setattr(compile_ahead.subprocess, "Popen", lambda *args, **kwargs: started_helpers.append(args))
     monkeypatch.setattr(compile_ahead, "_tiny_renderer", refused_renderer)

@@ -91,20 +91,17 @@ def test_an_inlined_inner_function_is_an_inner_one_that_llvm_always_inlines():
 def test_raster_kernels_compile_with_masked_loop_tails_and_imaging_kernels_without():
     """Every numba function of raster's kernel modules but gltf_pose's is a masked-tails dispatcher
     (raster/compiled.py); imaging's are not (its long loops are faster with scalar tails)."""
-    import importlib
-
-    import imaging._passes
     from imaging.compiled import MaskedTailsDispatcher
-    from raster import numba_cache
+    from kernel_modules import kernels_by_module
 
-    for name in numba_cache.KERNEL_MODULES:
-        module = importlib.import_module(f"raster.{name[:-3]}")
-        kernels = [value for value in vars(module).values() if isinstance(value, numba.core.registry.CPUDispatcher)
-                   and value.py_func.__module__ == module.__name__]
-        assert kernels, name
+    raster_kernels = kernels_by_module("raster")
+    assert {"raster.tiles", "raster.stages", "raster.texture", "raster.gltf_pose"} <= set(raster_kernels)
+    for name, kernels in raster_kernels.items():
         masked = {isinstance(kernel, MaskedTailsDispatcher) for kernel in kernels}
-        assert masked == {name != "gltf_pose.py"}, name
-    assert not any(isinstance(value, MaskedTailsDispatcher) for value in vars(imaging._passes).values())
+        assert masked == {name != "raster.gltf_pose"}, name
+    imaging_kernels = kernels_by_module("imaging")
+    assert "imaging._passes" in imaging_kernels
+    assert not any(isinstance(kernel, MaskedTailsDispatcher) for kernels in imaging_kernels.values() for kernel in kernels)
 
 
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")

@@ -268,7 +268,7 @@ def test_render_model_through_the_cli_exits_2_on_bad_input(tmp_path, capsys):
 def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monkeypatch, capsys):
     import numba
 
-    from raster import numba_cache
+    from imaging import kernel_cache as numba_cache
     from tweenlab import commands
     from tweenlab import compile_ahead
 
@@ -294,7 +294,8 @@ def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monk
 def test_is_cached_sees_the_tile_kernel_after_a_render():
     import numba
 
-    from raster import numba_cache, tiles
+    from imaging import kernel_cache as numba_cache
+    from raster import tiles
 
     if numba.config.DISABLE_JIT:
         pytest.skip("no machine code to cache without the JIT")

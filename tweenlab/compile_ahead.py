@@ -95,7 +95,7 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     import numba
 
     from raster import tiles
-    from raster.numba_cache import is_cached
+    from imaging.kernel_cache import is_cached
 
     unknown = [job for job in jobs if job not in HELPER_JOBS]
     if unknown:

@@ -16,7 +16,7 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
     import numba
 
     from raster import tiles
-    from raster.numba_cache import is_cached
+    from imaging.kernel_cache import is_cached
 
     if numba.config.DISABLE_JIT or all(is_cached(d) for d in (tiles.raster_tile_list, *dispatchers)):
         return False

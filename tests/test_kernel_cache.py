@@ -1,0 +1,198 @@
+"""numba's cache keyed on each function's fingerprint (imaging/kernel_cache.py): an edit recompiles what it
+changes (in any file) and nothing else; undoing it loads; comments and moved lines recompile nothing."""
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numba
+import pytest
+
+from imaging import kernel_cache
+from imaging.compiled import CachedDispatcher, InnerDispatcher, MaskedTailsDispatcher
+from kernel_modules import kernels_by_module
+
+REPO = Path(__file__).resolve().parents[1]
+needs_jit = pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no dispatchers")
+
+#: A kernel module: ``top`` calls ``middle`` calls ``leaf``; ``other`` calls nothing of theirs.
+MODULE = '''\
+"""A small kernel module."""
+import numpy as np
+
+from imaging.compiled import entry, inner, inner_inlined
+
+SCALE = {scale}
+
+
+@{leaf_kind}
+def leaf(x):
+    return x * {factor}
+
+
+@inner
+def middle(x):
+    return leaf(x) + SCALE
+
+
+@entry
+def top(x):
+    return middle(x)
+
+
+@entry
+def other(x):
+    return np.float64(x) - 1.0
+'''
+NAMES = ("leaf", "middle", "top", "other")
+
+
+def module_source(scale="2.0", factor="3.0", leaf_kind="inner", preamble=""):
+    return preamble + MODULE.format(scale=scale, factor=factor, leaf_kind=leaf_kind)
+
+
+def fingerprints(folder: Path, source: str, name: str) -> dict[str, str]:
+    """Import ``source`` as module ``name`` (a file in ``folder``) and fingerprint its four functions."""
+    path = folder / f"{name}.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+        return {function: kernel_cache.fingerprint(getattr(module, function)) for function in NAMES}
+    finally:
+        del sys.modules[name]
+
+
+def changed(before: dict, after: dict) -> set[str]:
+    return {name for name in NAMES if before[name] != after[name]}
+
+
+@needs_jit
+def test_an_edit_changes_the_fingerprints_of_the_edited_function_and_of_its_callers_only(tmp_path):
+    base = fingerprints(tmp_path, module_source(), "kernels_base")
+    assert fingerprints(tmp_path, module_source(), "kernels_again") == base  # the module's name is not in it
+    assert changed(base, fingerprints(tmp_path, module_source(factor="4.0"), "kernels_leaf")) == {"leaf", "middle", "top"}
+    assert changed(base, fingerprints(tmp_path, module_source(scale="5.0"), "kernels_scale")) == {"middle", "top"}
+    inlined = fingerprints(tmp_path, module_source(leaf_kind="inner_inlined"), "kernels_inlined")
+    assert changed(base, inlined) == {"leaf", "middle", "top"}  # how a function compiles is part of it
+
+
+@needs_jit
+def test_comments_docstrings_and_moved_lines_leave_the_fingerprints_alone(tmp_path):
+    base = fingerprints(tmp_path, module_source(), "kernels_plain")
+    moved = module_source(preamble="# a comment\n\n\n").replace('"""A small kernel module."""', '"""Edited."""')
+    moved = moved.replace("    return x * 3.0", "    # why three\n    return x * 3.0  # three")
+    assert fingerprints(tmp_path, moved, "kernels_moved") == base
+
+
+@needs_jit
+def test_every_numba_function_of_raster_and_imaging_is_cached_under_its_fingerprint():
+    for package in ("raster", "imaging"):
+        kernels = [kernel for found in kernels_by_module(package).values() for kernel in found]
+        assert kernels, package
+        assert all(isinstance(kernel, kernel_cache.FingerprintCaching) for kernel in kernels), package
+        assert all(kernel._tweenlab_caching for kernel in kernels), package
+    assert issubclass(InnerDispatcher, CachedDispatcher) and issubclass(MaskedTailsDispatcher, CachedDispatcher)
+
+
+RUN = textwrap.dedent("""
+    import importlib.util, json, sys
+    sys.path.insert(0, {repo!r})
+    spec = importlib.util.spec_from_file_location("kernels", {path!r})
+    module = sys.modules["kernels"] = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.top(1.0) == {expected!r} and module.other(1.0) == 0.0
+    stats = {{name: [sum(getattr(module, name).stats.cache_hits.values()),
+                     sum(getattr(module, name).stats.cache_misses.values())] for name in {names!r}}}
+    from imaging.kernel_cache import fingerprint
+    print(json.dumps(dict(stats=stats, top=fingerprint(module.top))))
+""")
+
+
+def run(folder: Path, cache: Path, source: str, expected: float) -> dict:
+    """Import the module in a new process (numba's cache in ``cache``), call ``top`` and ``other``: the
+    cache hits and misses of each function, and ``top``'s fingerprint there."""
+    path = folder / "kernels.py"
+    path.write_text(source)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    script = RUN.format(repo=str(REPO), path=str(path), expected=expected, names=NAMES)
+    result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def compiled(stats: dict) -> set[str]:
+    return {name for name, (_, misses) in stats.items() if misses}
+
+
+@needs_jit
+def test_an_edit_recompiles_what_it_changes_and_undoing_it_loads(tmp_path):
+    cache = tmp_path / "cache"
+    first = run(tmp_path, cache, module_source(), 1.0 * 3.0 + 2.0)
+    assert compiled(first["stats"]) == set(NAMES)
+    again = run(tmp_path, cache, module_source(), 5.0)
+    assert compiled(again["stats"]) == set()
+    assert again["stats"]["top"][0] == 1 and again["stats"]["other"][0] == 1  # loaded, not compiled
+    assert again["top"] == first["top"]  # the same fingerprint in another process
+    edited = run(tmp_path, cache, module_source(factor="4.0"), 6.0)
+    assert compiled(edited["stats"]) == {"leaf", "middle", "top"}  # not `other`, of the same file
+    undone = run(tmp_path, cache, module_source(), 5.0)
+    assert compiled(undone["stats"]) == set() and undone["stats"]["top"][0] == 1
+    moved = run(tmp_path, cache, module_source(preamble="# moved down\n\n"), 5.0)
+    assert compiled(moved["stats"]) == set()
+
+
+def plant_versions(folder: Path, stem: str, count: int) -> list[Path]:
+    """``count`` versions of one function's cache files, the first the oldest."""
+    indexes = []
+    for number in range(count):
+        index = folder / f"{stem}-{number:016x}.py311.nbi"
+        for path in (index, folder / f"{stem}-{number:016x}.py311.1.nbc"):
+            path.write_bytes(b"cache")
+            os.utime(path, (1_000_000 + number, 1_000_000 + number))
+        indexes.append(index)
+    return indexes
+
+
+def test_old_versions_are_dropped_beyond_the_newest_ones(tmp_path):
+    indexes = plant_versions(tmp_path, "kernels.leaf", kernel_cache.KEEP_VERSIONS + 2)
+    neighbours = plant_versions(tmp_path, "kernels.leaf_two", 1)  # another function, whose name starts alike
+    cache = object.__new__(kernel_cache.FingerprintCache)
+    cache._cache_path, cache._name_stem = str(tmp_path), "kernels.leaf"
+    cache.drop_old_versions()
+    kept = sorted(path.name for path in tmp_path.glob("kernels.leaf-*.nbi"))
+    assert kept == sorted(path.name for path in indexes[2:])
+    assert len(list(tmp_path.glob("kernels.leaf-*.nbc"))) == kernel_cache.KEEP_VERSIONS
+    assert all(path.exists() for path in neighbours)
+
+
+@needs_jit
+def test_an_edit_to_one_stage_of_the_rasterizer_reaches_its_callers_only():
+    """docs/raster.md's example: an edit to stages.interpolate changes the fingerprints of the functions
+    that call it, directly or not (so they recompile), and of no other raster function (so they load)."""
+    from raster import stages
+
+    kernels = {f"{kernel.py_func.__module__}.{kernel.py_func.__name__}": kernel
+               for found in kernels_by_module("raster").values() for kernel in found}
+    memos = {name: kernel.__dict__.pop("_tweenlab_fingerprint", None) for name, kernel in kernels.items()}
+    try:
+        before = {name: kernel_cache.fingerprint(kernel) for name, kernel in kernels.items()}
+        for kernel in kernels.values():
+            del kernel._tweenlab_fingerprint
+        stages.interpolate._tweenlab_fingerprint = "an edited interpolate"
+        after = {name: kernel_cache.fingerprint(kernel) for name, kernel in kernels.items()}
+    finally:
+        for name, kernel in kernels.items():
+            kernel.__dict__.pop("_tweenlab_fingerprint", None)
+            if memos[name] is not None:
+                kernel._tweenlab_fingerprint = memos[name]
+    assert {name for name in kernels if before[name] != after[name]} == {
+        "raster.stages.interpolate", "raster.stages.interpolate_span", "raster.stages.shade_intensity",
+        "raster.tiles.shade_span", "raster.tiles.shading_pass", "raster.tiles.raster_tile_list"}
