@@ -196,3 +196,56 @@ def test_numba_num_threads_is_read_from_the_environment():
                             capture_output=True, text=True, env=env, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "1"
+
+
+class _RecordingRenderer:
+    """Stands in for ``_tiny_renderer()``: records what would compile, compiles nothing."""
+
+    def __init__(self, record):
+        self.record = record
+
+    def compile_tile_pass(self, name):
+        self.record.append(name)
+
+    def compile_tile_kernel(self):
+        self.record.append("tile kernel")
+
+
+@pytest.mark.parametrize("cached, helper_jobs, here", [
+    ({"visibility_pass"}, ["front-end"], ["shading_pass", "tile kernel"]),  # an edit to a shading stage
+    ({"visibility_pass", "front-end"}, None, []),  # the same, front end cached too: no helper for nothing
+    ({"shading_pass", "front-end"}, None, []),  # an edit to the visibility pass: one process's work
+    (set(), ["visibility", "front-end"], ["shading_pass", "tile kernel"]),  # a cold cache
+])
+def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs, here):
+    import numba
+
+    import imaging.kernel_cache
+    from raster import clip, rasterize
+
+    front_end = set(compile_ahead.job_kernels("front-end"))
+    assert {clip.project_vertex_range, rasterize.setup_triangles, rasterize.bin_fill} <= front_end
+
+    def is_cached(dispatcher):
+        name = dispatcher.py_func.__name__
+        return name in cached or ("front-end" in cached and dispatcher in front_end)
+
+    started, record = [], []
+
+    class Helper:
+        stdout = None
+
+        def __init__(self, args, **kwargs):
+            started.append(args[4:])  # after: python -m tweenlab.compile_ahead PARENT_PID
+
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
+    monkeypatch.setattr(imaging.kernel_cache, "is_cached", is_cached)
+    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
+    monkeypatch.setattr(compile_ahead.subprocess, "Popen", Helper)
+    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer(record))
+    monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: record.append(f"wait {line}"))
+    monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: record.append("finish"))
+    assert compile_ahead.compile_ahead(("front-end",)) is (helper_jobs is not None)
+    assert started == ([helper_jobs] if helper_jobs else [])
+    waits = ["wait visibility"] if helper_jobs and "visibility" in helper_jobs else []
+    assert record == (here[:1] + waits + here[1:] + ["finish"] if helper_jobs else [])

@@ -16,7 +16,9 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
   which finds both passes in the cache, and waits for the helper to finish its jobs (a kernel
   the helper is still compiling when the work first calls it would be compiled twice).
 
-numba writes each cache file whole (a temporary file, renamed), so neither process reads
+Only the jobs with something to compile are given to the helper (``pending_jobs``: after an edit to
+one stage most kernels load from the cache), and no helper starts when one process has all the
+work.  numba writes each cache file whole (a temporary file, renamed), so neither process reads
 half a file; a kernel the helper did not manage to compile is compiled here when first
 called, as it would have been.  Nothing happens with ``NUMBA_DISABLE_JIT=1``, with one
 usable core (``NUMBA_NUM_THREADS=1`` included: ``usable_cores``), when the cache already holds
@@ -76,6 +78,33 @@ def compile_ssim() -> None:
 HELPER_JOBS = {"visibility": compile_visibility, "front-end": compile_front_end, "ssim": compile_ssim}
 
 
+def job_kernels(job: str) -> list:
+    """The numba functions that the helper job ``job`` (or the tile kernel's shading pass, ``"shading"``)
+    compiles: when the cache holds all of them the job has nothing to do."""
+    from imaging.kernel_cache import FingerprintCaching
+    from raster import clip, rasterize, tiles
+
+    if job == "visibility":
+        return [tiles.visibility_pass]
+    if job == "shading":
+        return [tiles.shading_pass]
+    if job == "front-end":
+        return [value for module in (clip, rasterize) for value in vars(module).values()
+                if isinstance(value, FingerprintCaching) and value.py_func.__module__ == module.__name__]
+    if job == "ssim":
+        from imaging.metrics import _ssim_valid
+
+        return [_ssim_valid]
+    raise ValueError(f"compile_ahead: unknown job {job!r}; known: {', '.join(HELPER_JOBS)}")
+
+
+def pending_jobs(jobs: tuple[str, ...]) -> list[str]:
+    """Those of ``jobs`` whose kernels are not all in the cache (an edit to one stage leaves most of them cached)."""
+    from imaging.kernel_cache import is_cached
+
+    return [job for job in jobs if not all(is_cached(kernel) for kernel in job_kernels(job))]
+
+
 def usable_cores() -> int:
     """The cores this process may use: those it may run on, at most ``NUMBA_NUM_THREADS`` (the user's
     limit on numba's threads, read by numba at import; ``NUMBA_NUM_THREADS=1`` asks for one core, so
@@ -90,8 +119,9 @@ def usable_cores() -> int:
 
 
 def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
-    """Compile the tile kernel here while a helper process compiles ``jobs`` (names of ``HELPER_JOBS``); True
-    when it did (the cache was cold and two cores were usable)."""
+    """Compile the tile kernel here while a helper process compiles ``jobs`` (names of ``HELPER_JOBS``) and the
+    tile kernel's visibility pass; True when it did (two cores were usable and both processes had something to
+    compile: after an edit to one stage most kernels load from the cache, and a helper would only cost its start)."""
     import numba
 
     from raster import tiles
@@ -102,20 +132,23 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
     if numba.config.DISABLE_JIT or os.name != "posix" or is_cached(tiles.raster_tile_list) or usable_cores() < 2:
         return False
+    helper_jobs = pending_jobs(("visibility", *[job for job in jobs if job != "visibility"]))
+    if not helper_jobs or (helper_jobs == ["visibility"] and not pending_jobs(("shading",))):
+        return False  # one process's work at most: numba compiles it here when the frame needs it
     executable = _interpreter()
     if not executable:
         return False
     try:
         helper = subprocess.Popen(
-            [executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), "visibility",
-             *[job for job in jobs if job != "visibility"]],
+            [executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), *helper_jobs],
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
     except OSError:  # no such interpreter, or no process to spare: numba compiles here, as without the helper
         return False
     try:
         renderer = _tiny_renderer()
         renderer.compile_tile_pass("shading_pass")
-        _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
+        if "visibility" in helper_jobs:
+            _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
         renderer.compile_tile_kernel()
     except BaseException:  # Ctrl-C, or a failure here: stop the helper at once
         _finish(helper, timeout=0.0)
