@@ -117,12 +117,15 @@ def inner_inlined(function):
     return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {"forceinline": True})
 
 
-def _dispatcher(function, kind, options: dict, extra_options: dict):
-    """``function`` as a cached numba dispatcher of class ``kind`` (the function itself with the JIT off)."""
+def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_class=None):
+    """``function`` as a cached numba dispatcher of class ``kind`` (the function itself with the JIT off), compiled
+    by numba's pipeline or by ``pipeline_class``."""
     if config.DISABLE_JIT:
         return function
     options = {key: value for key, value in options.items() if key != "cache"}
-    dispatcher = kind(py_func=function, locals={}, targetoptions=dict(nopython=True, **options, **extra_options))
+    extra = {} if pipeline_class is None else {"pipeline_class": pipeline_class}
+    dispatcher = kind(py_func=function, locals={}, targetoptions=dict(nopython=True, **options, **extra_options),
+                      **extra)
     dispatcher.enable_caching()
     return dispatcher
 
@@ -155,6 +158,16 @@ def entry_masked(function):
 def entry_parallel_masked(function):
     """Decorator: ``entry_parallel`` with masked loop tails."""
     return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {"parallel": True})
+
+
+def entry_driver_masked(function):
+    """Decorator: ``entry_masked`` for a driver, a function whose work is calls to other numba functions (a loop
+    over tiles calling the passes): LLVM optimises it with its cheap module passes only, and the code it calls
+    stays as those functions' own compile optimised it, instead of being optimised again
+    (``imaging/driver_pipeline.py``)."""
+    from .driver_pipeline import DriverCompiler
+
+    return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {}, pipeline_class=DriverCompiler)
 
 
 def callable_from_python(function):

@@ -71,9 +71,10 @@ def _fingerprint(dispatcher: Dispatcher, in_progress: set) -> str:
     for value in py_func.__defaults__ or ():
         digest.update(b"\0default=" + _describe(value, in_progress))
     options = sorted((key, repr(value)) for key, value in dispatcher.targetoptions.items())
+    pipeline = getattr(getattr(dispatcher, "_compiler", None), "pipeline_class", None)
     digest.update(f"\0compiled by {type(dispatcher).__module__}.{type(dispatcher).__qualname__} {options}"
-                  f" locals {sorted(dispatcher.locals.items())!r}".encode())
-    for source in _compile_setting_sources(type(dispatcher)):
+                  f" locals {sorted(dispatcher.locals.items())!r} pipeline {_qualified_name(pipeline)}".encode())
+    for source in _compile_setting_sources(type(dispatcher), pipeline):
         digest.update(b"\0settings " + source)
     digest.update(f"\0numba settings {_numba_settings()!r}".encode())
     in_progress.discard(id(dispatcher))
@@ -148,10 +149,11 @@ def _qualified_name(value) -> str:
     return f"{getattr(value, '__module__', '?')}.{getattr(value, '__qualname__', getattr(value, '__name__', '?'))}"
 
 
-def _compile_setting_sources(kind: type) -> list[bytes]:
-    """The source of each module that defines ``kind`` or a class it derives from, numba's own (a version numba's
-    index records) and compiled ones excepted."""
-    modules = {cls.__module__ for cls in kind.__mro__} - {"builtins"}
+def _compile_setting_sources(kind: type, pipeline: type | None) -> list[bytes]:
+    """The source of each module that defines ``kind``, the compile's ``pipeline`` class or a class either derives
+    from, numba's own (a version numba's index records) and compiled ones excepted."""
+    classes = kind.__mro__ + (pipeline.__mro__ if isinstance(pipeline, type) else ())
+    modules = {cls.__module__ for cls in classes} - {"builtins"}
     return [_module_source(name) for name in sorted(modules)
             if name.split(".")[0] not in ("numba", "_dispatcher") and name in sys.modules]
 

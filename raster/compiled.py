@@ -11,9 +11,12 @@ where a tail is nothing), which takes imaging's.
 """
 from __future__ import annotations
 
-from imaging.compiled import entry_masked, entry_parallel_masked, inner_inlined_masked, inner_masked
+from imaging.compiled import (entry_driver_masked, entry_masked, entry_parallel_masked, inner_inlined_masked,
+                              inner_masked)
 
 inner = inner_masked
 inner_inlined = inner_inlined_masked
 entry = entry_masked
 entry_parallel = entry_parallel_masked
+#: An ``entry`` whose work is calls to the passes (the tile kernel): LLVM does not optimise their code again.
+entry_driver = entry_driver_masked

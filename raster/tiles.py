@@ -45,7 +45,9 @@ NB: what runs once per run or per row is ``@inner_inlined`` (``shade_span`` and 
 ``primitive_setup``, ``bary_screen_span``, ``span_coverage``): a run is ~8 pixels on the jeep, and a call
 hands over every array as seven to nine machine words (data, shape, strides...), which cost more than
 the run's arithmetic.  Inlined, the same numbers: frames 0.77x (784x364), 0.88x (1920x1080), 0.80x (20k
-triangles) the time, measured in one process against the calls.
+triangles) the time, measured in one process against the calls.  The tile kernel, ``raster_tile_list``, is an
+``@entry_driver``: its work is the calls to the two passes, so LLVM does not optimise their code over again
+inside it (``imaging/driver_pipeline.py``: the largest single cost of recompiling after an edit to a stage).
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
 """
@@ -53,7 +55,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .compiled import entry, inner, inner_inlined
+from .compiled import entry_driver, inner, inner_inlined
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_clip_span,
                      bary_screen_span, clamp_byte, corner_triple, depth_test_span, fetch_texel, interpolate_span,
@@ -301,7 +303,7 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
             i = end
 
 
-@entry
+@entry_driver
 def raster_tile_list(tile_list, bins, geometry, materials, sampler, lighting, frame, scratch):
     """Clear, make visible and shade the tiles in ``tile_list`` (int64), one after another.  Releases
     the GIL: ``raster.render`` runs one list at a time per worker thread, each thread with its own

@@ -139,3 +139,73 @@ def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain
         assert masked(values, count, got) == plain(values, count, expected)
         np.testing.assert_array_equal(got, expected)  # nothing written past count either
     assert calls == ["on", "off"]  # one compile, inside the setting
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
+def test_a_driver_compiles_into_a_driver_library_and_gives_the_plain_numbers(monkeypatch, tmp_path):
+    """``entry_driver_masked`` compiles through ``DriverCompiler`` into a ``DriverLibrary`` (LLVM's cheap module
+    passes, not the full ones again over the code it links); the numbers are those of a plain njit function, also
+    when numba's pass-manager method is missing (the fallback to numba's own optimisation)."""
+    import imaging.compiled as compiled
+    from imaging.driver_pipeline import DriverLibrary
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
+    optimised = []
+    real = DriverLibrary._optimize_final_module
+
+    def recorded(library):
+        optimised.append(library.name)
+        real(library)
+
+    monkeypatch.setattr(DriverLibrary, "_optimize_final_module", recorded)
+
+    def halve(values, k):
+        return values[k] * 0.5
+
+    halve_inner = compiled.inner_masked(halve)
+
+    def drive(values, out):
+        for k in range(values.shape[0]):
+            out[k] = halve_inner(values, k) + 1.0
+
+    def drive_plain(values, out):
+        for k in range(values.shape[0]):
+            out[k] = values[k] * 0.5 + 1.0
+
+    values, expected = np.linspace(-2.0, 5.0, 9), np.zeros(9)
+    numba.njit(error_model="numpy")(drive_plain)(values, expected)
+    driver = compiled.entry_driver_masked(drive)
+    got = np.zeros(9)
+    driver(values, got)
+    np.testing.assert_array_equal(got, expected)
+    assert [name.rsplit(".", 1)[-1] for name in optimised] == ["drive"]
+    assert all(isinstance(result.library, DriverLibrary) for result in driver.overloads.values())
+
+    codegen = type(next(iter(driver.overloads.values())).library._codegen)
+    real_passes, calls = codegen._module_pass_manager, []
+
+    def older_numba_once(self, **kwargs):  # the first call (the driver's) fails as on a numba with other internals
+        calls.append(kwargs.get("cost"))
+        if len(calls) == 1:
+            raise TypeError("cannot unpack non-iterable PassManager object")
+        return real_passes(self, **kwargs)
+
+    def drive_more(values, out):  # another function: compiled, not loaded from the cache
+        for k in range(values.shape[0]):
+            out[k] = halve_inner(values, k) + 2.0
+
+    monkeypatch.setattr(codegen, "_module_pass_manager", older_numba_once)
+    monkeypatch.setattr(DriverLibrary, "_optimize_final_module", real)
+    again = np.zeros(9)
+    compiled.entry_driver_masked(drive_more)(values, again)
+    np.testing.assert_array_equal(again, expected + 1.0)
+    assert calls[:3] == ["cheap", "cheap", None]  # ours failed, then numba's own: cheap and full
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 there are no dispatchers")
+def test_the_tile_kernel_is_a_driver():
+    from imaging.driver_pipeline import DriverCompiler
+    from raster import tiles
+
+    assert tiles.raster_tile_list._compiler.pipeline_class is DriverCompiler
+    assert tiles.shading_pass._compiler.pipeline_class is not DriverCompiler  # the per-pixel work: fully optimised
