@@ -8,6 +8,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numba
 import pytest
 
 from tweenlab import compile_ahead
@@ -143,6 +144,8 @@ def test_the_helper_is_started_with_the_interpreter_multiprocessing_starts(monke
 def test_ctrl_c_while_compiling_stops_the_helper_at_once(monkeypatch):
     import time
 
+    import numba
+
     import imaging.kernel_cache
 
     started_helpers = []
@@ -155,6 +158,7 @@ def test_ctrl_c_while_compiling_stops_the_helper_at_once(monkeypatch):
     def interrupted():
         raise KeyboardInterrupt
 
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # (under NUMBA_DISABLE_JIT=1 too): nothing compiles
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
     monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
     monkeypatch.setattr(compile_ahead.subprocess, "Popen", recording_popen)
@@ -211,6 +215,7 @@ class _RecordingRenderer:
         self.record.append("tile kernel")
 
 
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 @pytest.mark.parametrize("cached, helper_jobs, here", [
     ({"visibility_pass"}, ["front-end"], ["shading_pass", "tile kernel"]),  # an edit to a shading stage
     ({"visibility_pass", "front-end"}, None, []),  # the same, front end cached too: no helper for nothing
@@ -224,7 +229,7 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
     from raster import clip, rasterize
 
     front_end = set(compile_ahead.job_kernels("front-end"))
-    assert {clip.project_vertex_range, rasterize.setup_triangles, rasterize.bin_fill} <= front_end
+    assert {clip.project_vertex_range, rasterize.setup_triangle_range, rasterize.bin_chunk} <= front_end
 
     def is_cached(dispatcher):
         name = dispatcher.py_func.__name__
