@@ -37,6 +37,7 @@ body is one call.  Cost of the pool: ~0.1 ms a call.
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor, wait
 from contextlib import contextmanager
 from functools import lru_cache
@@ -214,3 +215,55 @@ def run_parts(kernel, arguments: tuple, parts: int | None = None) -> None:
         wait(done)  # every part has ended before the caller goes on or raises: they write into its arrays
     for future in done:
         future.result()
+
+
+def run_chunks(work, chunk_count: int, per_thread=None, workers: int | None = None) -> None:
+    """``work(chunk, state)`` for every chunk ``0 .. chunk_count - 1``, each exactly once, the chunks taken one by one,
+    as each thread comes free, by the calling thread and up to ``workers - 1`` pool threads (numba's thread count by
+    default); ``state`` is ``per_thread()``, made once by each thread that takes a chunk (None without it).
+
+    Returns when every chunk is done, not when every helper is: a pool thread the OS has not run yet (its core
+    given to another process) finds no chunk left when it runs, and the caller does not wait for it.  That is
+    the difference from a fork-join loop (numba's ``prange``), whose end waits for every thread: beside a busy
+    process, the 200k-triangle front end took 3.8x its quiet time so.  After a chunk raises no other chunk
+    starts, and the first error is raised here once no chunk is running."""
+    workers = get_num_threads() if workers is None else workers
+    if workers == 1 or chunk_count < 2:
+        state = per_thread() if per_thread is not None and chunk_count else None
+        for chunk in range(chunk_count):
+            work(chunk, state)
+        return
+    chunks = iter(range(chunk_count))  # next() on a shared iterator (under the GIL): each chunk to one thread
+    left, errors, finished = [chunk_count], [], threading.Condition()
+
+    def take():
+        state = None
+        for chunk in chunks:
+            if errors:  # a chunk failed: no more are started (those left are counted off by the caller)
+                with finished:
+                    left[0] -= 1
+                continue
+            try:
+                if state is None and per_thread is not None:
+                    state = per_thread()
+                work(chunk, state)
+            except Exception as error:  # handed to the caller, which raises it (a Ctrl-C in the caller goes on up)
+                errors.append(error)
+            finally:
+                with finished:
+                    left[0] -= 1
+                    finished.notify_all()
+
+    pool = helper_threads(workers - 1)
+    for _ in range(min(workers, chunk_count) - 1):
+        pool.submit(take)
+    try:
+        take()
+    finally:
+        for _ in chunks:  # a Ctrl-C here: no helper starts another chunk (the arrays are the caller's)
+            with finished:
+                left[0] -= 1
+        with finished:
+            finished.wait_for(lambda: left[0] == 0)  # the chunks still running on helpers (short)
+    if errors:
+        raise errors[0]

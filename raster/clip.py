@@ -30,9 +30,8 @@ and ``x_fixed = round(x_screen * 2^SUBPIXEL_BITS)`` (8 sub-pixel bits).
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
-from .compiled import entry, entry_parallel, inner
+from .compiled import entry, inner
 
 SUBPIXEL_BITS = 8
 SUBPIXEL_ONE = 1 << SUBPIXEL_BITS
@@ -140,15 +139,6 @@ def project_vertex_range(start, stop, verts_world, world_to_clip, viewport, proj
         vert_zw[vertex, 0] = depth
         vert_zw[vertex, 1] = inv_w
         vert_code[vertex] = code
-
-
-@entry_parallel
-def project_vertices(chunk_count, verts_world, world_to_clip, viewport, projected):
-    """``project_vertex_range`` over all vertices in ``chunk_count`` chunks, in parallel."""
-    total = verts_world.shape[0]
-    for chunk in prange(chunk_count):
-        project_vertex_range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count, verts_world,
-                             world_to_clip, viewport, projected)
 
 
 @inner

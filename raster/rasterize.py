@@ -2,9 +2,9 @@
 
 The frame's stages up to the tile lists, in pipeline order::
 
-    setup_triangle_range / setup_triangles   culled, drawn as is, or sent to the clipper; pixel bbox
-    clip_triangles                           Sutherland-Hodgman (raster.clip) and a fan per clipped triangle
-    bin_primitives                           per-tile lists of primitives, in submission order
+    setup_triangle_range   culled, drawn as is, or sent to the clipper; pixel bbox
+    clip_triangles         Sutherland-Hodgman (raster.clip) and a fan per clipped triangle
+    bin_primitives         per-tile lists of primitives, in submission order (bin_chunk: one chunk's part)
 
 Then ``raster/tiles.py`` rasterizes each tile with the per-pixel stages of
 ``raster/stages.py`` (edge functions, the top-left rule, the depth test, bary_screen ->
@@ -16,19 +16,23 @@ NDC (front-facing, OpenGL's default) has a negative doubled area ``E_ab(c)``;
 back-face culling drops ``area > 0``, and the tile walker swaps b and c of the
 others so that every primitive it rasterizes has ``area > 0``.
 
-Parallelism: the setup and binning passes run in parallel chunks from
-``PARALLEL_MIN`` triangles up (below, waking threads costs more than the work); the
-lists keep submission order within each tile, so the image does not depend on the
-thread count.
+Parallelism: the setup and binning passes run in chunks from ``PARALLEL_MIN`` triangles up
+(below, waking threads costs more than the work), each chunk one call of a serial kernel, the
+chunks taken by threads as they come free (``imaging.compiled.run_chunks``, not numba's
+``prange``: a fork-join loop waits for a thread the OS has put aside, and parallel loops
+cost seconds to compile); the lists keep submission order within each tile, so the image
+does not depend on the thread count.
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import get_num_threads, prange
+from numba import get_num_threads
+
+from imaging.compiled import run_chunks
 
 from .clip import (HALF, MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
                    SUBPIXEL_ONE, clip_polygon, to_screen)
-from .compiled import entry, entry_parallel, inner
+from .compiled import entry, inner
 
 TILE_SIZE = 64
 
@@ -60,15 +64,6 @@ def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
     i1 = min(i1, width - 1)
     j1 = min(j1, height - 1)
     return i0, j0, i1, j1
-
-
-@entry_parallel
-def setup_triangles(chunk_count, triangles, screen, image, classified):
-    """``setup_triangle_range`` over all triangles in ``chunk_count`` chunks, in parallel."""
-    total = triangles.shape[0]
-    for chunk in prange(chunk_count):
-        setup_triangle_range(total * chunk // chunk_count, total * (chunk + 1) // chunk_count, triangles, screen,
-                             image, classified)
 
 
 @entry
@@ -233,34 +228,19 @@ def _fill_chunk(chunk, prims, grid, offsets, tile_prims):
                     cursor[tile] += 1
 
 
-@entry_parallel
-def bin_count(prims, grid, counts):
-    """``counts[chunk, tile]``: how many primitives of each chunk touch each tile (parallel over chunks)."""
-    for chunk in prange(counts.shape[0]):
-        _count_chunk(chunk, counts.shape[0], prims, grid, counts)
-
-
-@entry_parallel
-def bin_fill(prims, grid, offsets, tile_prims):
-    """Write each primitive's index into the lists of the tiles it touches; ``offsets[chunk, tile]`` is
-    where that chunk's part of the tile's list starts (advanced in place), so the lists keep submission order."""
-    for chunk in prange(offsets.shape[0]):
-        _fill_chunk(chunk, prims, grid, offsets, tile_prims)
-
-
 @entry
-def bin_serial(prims, grid, counts, pass_number, offsets, tile_prims):
-    """Both passes as one chunk on the calling thread (pass 0: count, pass 1: fill): for small meshes
-    waking the thread pool costs more than the work."""
+def bin_chunk(chunk, prims, grid, counts, pass_number, offsets, tile_prims):
+    """One chunk's part of a binning pass (``counts.shape[0]`` chunks in all): pass 0 counts its primitives
+    per tile into ``counts[chunk]``, pass 1 writes them into the tile lists from ``offsets[chunk]`` on."""
     if pass_number == 0:
-        _count_chunk(np.int64(0), np.int64(1), prims, grid, counts)
+        _count_chunk(chunk, counts.shape[0], prims, grid, counts)
     else:
-        _fill_chunk(np.int64(0), prims, grid, offsets, tile_prims)
+        _fill_chunk(chunk, prims, grid, offsets, tile_prims)
 
 
 def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
     """Per-tile primitive lists: ``(tile_start (tiles+1,), tile_prims)``; tile ``t``'s list is
-    ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two parallel passes (count, fill) and a prefix sum.
+    ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two passes in chunks (count, fill) and a prefix sum.
     ``tile_size`` is a power of two."""
     if tile_size < 1 or tile_size & (tile_size - 1):
         raise ValueError(f"bin_primitives: tile_size must be a power of two, got {tile_size}")
@@ -273,18 +253,12 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     counts = np.zeros((chunk_count, tile_count), np.int64)
     prims = (status, bbox, extra_bbox, int(extra_count))
     grid = (int(tile_size).bit_length() - 1, int(tiles_x))  # (tile_shift, tiles_x)
-    if parallel:
-        bin_count(prims, grid, counts)
-    else:
-        bin_serial(prims, grid, counts, 0, counts, counts[0])
+    run_chunks(lambda chunk, _: bin_chunk(chunk, prims, grid, counts, 0, counts, counts[0]), chunk_count)
     order = counts.T.ravel()  # tile-major, chunk-minor: chunk 0's primitives first within each tile
     starts = np.zeros(order.size + 1, np.int64)
     np.cumsum(order, out=starts[1:])
     offsets = np.ascontiguousarray(starts[:-1].reshape(tile_count, chunk_count).T)
     tile_start = np.append(starts[:-1:chunk_count], starts[-1]) if tile_count else np.zeros(1, np.int64)
     tile_prims = np.empty(int(starts[-1]), np.int64)
-    if parallel:
-        bin_fill(prims, grid, offsets, tile_prims)
-    else:
-        bin_serial(prims, grid, counts, 1, offsets, tile_prims)
+    run_chunks(lambda chunk, _: bin_chunk(chunk, prims, grid, counts, 1, offsets, tile_prims), chunk_count)
     return tile_start, tile_prims, tiles_x, tiles_y

@@ -2,10 +2,10 @@
 
 One frame, stage by stage (numpy for whole arrays, numba for the loops)::
 
-    verts_world --world_to_clip--> verts_clip     clip.project_vertices   (parallel over vertices)
-    verts_clip  --classify-------> draw / clip    rasterize.setup_triangles (parallel over triangles)
+    verts_world --world_to_clip--> verts_clip     clip.project_vertex_range   (in chunks over vertices)
+    verts_clip  --classify-------> draw / clip    rasterize.setup_triangle_range (in chunks over triangles)
     clip list   --Sutherland-Hodgman--> extras    rasterize.clip_triangles (serial, few triangles)
-    primitives  --bbox---------> tile lists      rasterize.bin_primitives (parallel count + fill)
+    primitives  --bbox---------> tile lists      rasterize.bin_primitives (count + fill, in chunks)
     tiles       --edge functions, z, texture--> color, depth   tiles.raster_tile_list (a thread pool over
                                                                tile lists; its stages in raster/stages.py)
     (ssaa k)    --k x k box filter--> the output size
@@ -23,14 +23,13 @@ from __future__ import annotations
 
 import functools
 import threading
-from concurrent.futures import wait
 from dataclasses import dataclass
 
 import numpy as np
 from numba import get_num_threads
 
 from imaging import resize  # raster may import imaging (never tweenlab)
-from imaging.compiled import helper_threads
+from imaging.compiled import run_chunks
 
 from . import clip as clip_module
 from . import rasterize, stages, tiles
@@ -172,16 +171,23 @@ def _one_at_a_time(method):
     return exclusive
 
 
+def _chunk_count(items: int) -> int:
+    """Chunks for a front-end pass over ``items`` vertices or triangles: one below ``rasterize.PARALLEL_MIN``
+    (waking threads costs more than the work), else four per thread, so that a thread slowed by another
+    process takes fewer (``imaging.compiled.run_chunks``)."""
+    return 1 if items < rasterize.PARALLEL_MIN else 4 * get_num_threads()
+
+
 def run_tiles(tile_count: int, bundles: tuple) -> None:
     """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
     else in lists of whole rows of tiles (up to ``4 x threads`` lists, row ``r`` in list ``r mod lists``,
     so a model in the middle is shared), the lists with the most binned primitives first, taken one by
-    one, as each comes free, by the calling thread and ``threads - 1`` pool threads (a thread the OS
-    has put aside takes fewer lists).  Each thread has its own span scratch.  NB: whole rows, not single
-    tiles, go to a list: two threads writing tiles side by side share the cache lines where the tiles
-    meet on every pixel row (a colour row of 784 pixels is not a whole number of cache lines), and
-    bouncing those lines between the cores made a 2-thread frame of the jeep barely faster than a
-    1-thread one."""
+    one, as each comes free, by the calling thread and ``threads - 1`` pool threads (``run_chunks``: a
+    thread the OS has put aside takes fewer lists, and one it has not run yet none).  Each thread has its
+    own tile scratch.  NB: whole rows, not single tiles, go to a list: two threads writing tiles side by
+    side share the cache lines where the tiles meet on every pixel row (a colour row of 784 pixels is not
+    a whole number of cache lines), and bouncing those lines between the cores made a 2-thread frame of
+    the jeep barely faster than a 1-thread one."""
     workers = get_num_threads()
     tile_size, tiles_x = bundles[0][3], bundles[0][2]
     tile_rows = tile_count // tiles_x
@@ -196,21 +202,9 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     row_work = np.diff(tile_start).reshape(tile_rows, tiles_x).sum(axis=1)
     work = [int(row_work[start::list_count].sum()) for start in range(list_count)]
     order = sorted(range(list_count), key=lambda start: -work[start])
-    lists = iter([every_tile[start::list_count].ravel() for start in order])
-
-    def take_lists():
-        scratch = tiles.tile_scratch(tile_size)
-        for tile_list in lists:  # next() on a shared iterator: each list goes to exactly one thread
-            tiles.raster_tile_list(tile_list, *bundles, scratch)
-
-    pool = helper_threads(workers - 1)
-    helpers = [pool.submit(take_lists) for _ in range(workers - 1)]
-    try:
-        take_lists()
-    finally:
-        wait(helpers)  # every thread has ended before the caller goes on or raises: they write into its frame
-    for helper in helpers:
-        helper.result()
+    lists = [every_tile[start::list_count].ravel() for start in order]
+    run_chunks(lambda item, scratch: tiles.raster_tile_list(lists[item], *bundles, scratch), list_count,
+               per_thread=lambda: tiles.tile_scratch(tile_size), workers=workers)
 
 
 class Renderer:
@@ -362,20 +356,19 @@ class Renderer:
         world_to_clip = self._world_to_clip(camera, width, height)
         guard_x, guard_y = clip_module.guard_factors(width, height)
         vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
-        chunks = 4 * get_num_threads()
         viewport = (width, height, float(guard_x), float(guard_y))
         projected = (scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
-        if vertex_count >= rasterize.PARALLEL_MIN:
-            clip_module.project_vertices(chunks, verts_world, world_to_clip, viewport, projected)
-        else:
-            clip_module.project_vertex_range(0, vertex_count, verts_world, world_to_clip, viewport, projected)
+        chunks = _chunk_count(vertex_count)
+        run_chunks(lambda chunk, _: clip_module.project_vertex_range(
+            vertex_count * chunk // chunks, vertex_count * (chunk + 1) // chunks, verts_world, world_to_clip,
+            viewport, projected), chunks)
         cull = bool(settings.cull_backfaces)
         screen, image = (scratch.vert_fixed, scratch.vert_code), (width, height, cull)
         classified = (scratch.status, scratch.bbox)
-        if triangle_count >= rasterize.PARALLEL_MIN:
-            rasterize.setup_triangles(chunks, self.triangles, screen, image, classified)
-        else:
-            rasterize.setup_triangle_range(0, triangle_count, self.triangles, screen, image, classified)
+        triangles, chunks = self.triangles, _chunk_count(triangle_count)
+        run_chunks(lambda chunk, _: rasterize.setup_triangle_range(
+            triangle_count * chunk // chunks, triangle_count * (chunk + 1) // chunks, triangles, screen, image,
+            classified), chunks)
         clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
         capacity = clip_list.size
         extra_fixed = np.zeros((max(1, capacity * (clip_module.MAX_FAN + 2)), 2), np.int64)

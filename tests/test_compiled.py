@@ -209,3 +209,57 @@ def test_the_tile_kernel_is_a_driver():
 
     assert tiles.raster_tile_list._compiler.pipeline_class is DriverCompiler
     assert tiles.shading_pass._compiler.pipeline_class is not DriverCompiler  # the per-pixel work: fully optimised
+
+
+@pytest.mark.parametrize("workers, chunk_count", [(1, 5), (2, 1), (2, 9), (3, 2), (2, 0)])
+def test_run_chunks_does_every_chunk_once_with_one_state_per_thread_that_took_one(workers, chunk_count):
+    from imaging.compiled import run_chunks
+
+    done, states = [], []
+
+    def make_state():
+        states.append(threading.get_ident())
+        return threading.get_ident()
+
+    def work(chunk, state):
+        assert state == threading.get_ident()  # this thread's own state
+        done.append((chunk, state))
+
+    run_chunks(work, chunk_count, per_thread=make_state, workers=workers)
+    assert sorted(chunk for chunk, _ in done) == list(range(chunk_count))
+    assert sorted(states) == sorted({state for _, state in done})  # made once by each thread that took a chunk
+
+
+def test_run_chunks_returns_without_waiting_for_a_helper_that_has_not_started():
+    """The pool's thread is held (as the OS holds a thread whose core another process has): the caller does
+    every chunk itself and returns; the helper, when it runs, finds nothing left."""
+    from imaging.compiled import helper_threads, run_chunks
+
+    release, done = threading.Event(), []
+    blocker = helper_threads(1).submit(release.wait, 10)
+    try:
+        run_chunks(lambda chunk, _: done.append((chunk, threading.current_thread() is threading.main_thread())),
+                   6, workers=2)
+        assert sorted(done) == [(chunk, True) for chunk in range(6)]
+        assert not blocker.done()  # returned while the pool thread was still held
+    finally:
+        release.set()
+    blocker.result(timeout=10)
+
+
+def test_run_chunks_raises_a_helpers_error_and_starts_no_chunk_after_it():
+    import time
+
+    from imaging.compiled import run_chunks
+
+    started = []
+
+    def work(chunk, _):
+        started.append(chunk)
+        if threading.current_thread() is not threading.main_thread():
+            raise ValueError(f"chunk {chunk} failed")
+        time.sleep(0.05)
+
+    with pytest.raises(ValueError, match=r"chunk \d+ failed"):
+        run_chunks(work, 50, workers=2)
+    assert len(started) < 50  # the failure stopped the chunks

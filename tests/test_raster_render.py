@@ -375,17 +375,19 @@ def test_trilinear_with_infinite_uvs_matches_the_reference():
 
 
 def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
-    """A failure in the calling thread's tile list waits for the pool threads still writing into the frame."""
+    """A failure in the calling thread's tile list waits for the pool thread still writing into the frame."""
     import threading
     import time
 
     import raster.render as render_module
 
-    ended = []
+    started, ended = threading.Event(), []
 
     def tile_list_kernel(tile_list, *bundles_and_scratch):
         if threading.current_thread() is threading.main_thread():
+            assert started.wait(10), "the pool thread never took a list"
             raise ValueError("the caller's list failed")
+        started.set()
         time.sleep(0.2)
         ended.append(len(tile_list))
 
@@ -395,7 +397,7 @@ def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
     bins = (tile_start, np.zeros(0, np.int64), 2, 64)
     with pytest.raises(ValueError, match="the caller's list failed"):
         render_module.run_tiles(8, (bins, None, None, None, None, None))
-    assert ended  # the pool thread took a list and finished it before the error reached us
+    assert ended  # the pool thread's list was finished before the error reached us
 
 
 def test_the_depth_image_is_made_only_when_wanted_and_changes_nothing_else():
