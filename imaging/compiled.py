@@ -115,7 +115,9 @@ def inner_inlined(function):
     own (then the loop keeps a call per pixel and stays scalar): ``raster.texture.bilinear_taps``; and for a
     stage called once per short run of pixels, where passing its arrays costs more than its work (the
     span stages of ``raster.tiles``)."""
-    return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {"forceinline": True})
+    from .final_module import InlinedCompiler  # optimised where it is inlined, not in its own module
+
+    return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {"forceinline": True}, pipeline_class=InlinedCompiler)
 
 
 def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_class=None):
@@ -148,7 +150,10 @@ def inner_masked(function):
 
 def inner_inlined_masked(function):
     """Decorator: ``inner_inlined`` with masked loop tails."""
-    return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {"forceinline": True})
+    from .final_module import InlinedCompiler
+
+    return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {"forceinline": True},
+                       pipeline_class=InlinedCompiler)
 
 
 def entry_masked(function):
@@ -165,8 +170,8 @@ def entry_driver_masked(function):
     """Decorator: ``entry_masked`` for a driver, a function whose work is calls to other numba functions (a loop
     over tiles calling the passes): LLVM optimises it with its cheap module passes only, and the code it calls
     stays as those functions' own compile optimised it, instead of being optimised again
-    (``imaging/driver_pipeline.py``)."""
-    from .driver_pipeline import DriverCompiler
+    (``imaging/final_module.py``)."""
+    from .final_module import DriverCompiler
 
     return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {}, pipeline_class=DriverCompiler)
 

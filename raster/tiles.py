@@ -47,7 +47,7 @@ hands over every array as seven to nine machine words (data, shape, strides...),
 the run's arithmetic.  Inlined, the same numbers: frames 0.77x (784x364), 0.88x (1920x1080), 0.80x (20k
 triangles) the time, measured in one process against the calls.  The tile kernel, ``raster_tile_list``, is an
 ``@entry_driver``: its work is the calls to the two passes, so LLVM does not optimise their code over again
-inside it (``imaging/driver_pipeline.py``: the largest single cost of recompiling after an edit to a stage).
+inside it (``imaging/final_module.py``: the largest single cost of recompiling after an edit to a stage).
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
 """

@@ -143,11 +143,11 @@ def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain
 
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
 def test_a_driver_compiles_into_a_driver_library_and_gives_the_plain_numbers(monkeypatch, tmp_path):
-    """``entry_driver_masked`` compiles through ``DriverCompiler`` into a ``DriverLibrary`` (LLVM's cheap module
+    """``entry_driver_masked`` compiles through ``DriverCompiler`` into a ``CheapFinalModule`` library (LLVM's cheap module
     passes, not the full ones again over the code it links); the numbers are those of a plain njit function, also
     when numba's pass-manager method is missing (the fallback to numba's own optimisation)."""
     import imaging.compiled as compiled
-    from imaging.driver_pipeline import DriverLibrary
+    from imaging.final_module import CheapFinalModule as DriverLibrary
 
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
     optimised = []
@@ -203,12 +203,47 @@ def test_a_driver_compiles_into_a_driver_library_and_gives_the_plain_numbers(mon
 
 
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 there are no dispatchers")
-def test_the_tile_kernel_is_a_driver():
-    from imaging.driver_pipeline import DriverCompiler
-    from raster import tiles
+def test_the_tile_kernel_is_a_driver_and_inlined_functions_are_optimised_where_inlined():
+    from imaging.final_module import DriverCompiler, InlinedCompiler
+    from raster import texture, tiles
 
     assert tiles.raster_tile_list._compiler.pipeline_class is DriverCompiler
-    assert tiles.shading_pass._compiler.pipeline_class is not DriverCompiler  # the per-pixel work: fully optimised
+    for inlined in (tiles.shade_span, texture.bilinear_taps):
+        assert inlined._compiler.pipeline_class is InlinedCompiler
+    for optimised in (tiles.shading_pass, tiles.visibility_pass, texture.sample_bilinear):  # the per-pixel work
+        assert optimised._compiler.pipeline_class not in (DriverCompiler, InlinedCompiler)
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
+def test_an_inlined_function_compiles_into_an_unoptimised_module_and_gives_the_plain_numbers(monkeypatch, tmp_path):
+    """An ``@inner_inlined`` function's own module gets no LLVM module passes (its code is optimised in its
+    caller's); the caller's numbers are those of a plain njit function."""
+    import imaging.compiled as compiled
+    from imaging.final_module import UnoptimisedFinalModule
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
+
+    def scale(values, k):
+        return values[k] * 0.25 - 1.0
+
+    scale_inlined = compiled.inner_inlined_masked(scale)
+
+    def total(values):
+        sum_ = 0.0
+        for k in range(values.shape[0]):
+            sum_ += scale_inlined(values, k)
+        return sum_
+
+    def total_plain(values):
+        sum_ = 0.0
+        for k in range(values.shape[0]):
+            sum_ += values[k] * 0.25 - 1.0
+        return sum_
+
+    values = np.linspace(-3.0, 4.0, 13)
+    assert compiled.entry_masked(total)(values) == numba.njit(error_model="numpy")(total_plain)(values)
+    assert all(isinstance(result.library, UnoptimisedFinalModule) for result in scale_inlined.overloads.values())
+    assert scale_inlined.overloads  # it was compiled (for its caller's typing), into such a library
 
 
 @pytest.mark.parametrize("workers, chunk_count", [(1, 5), (2, 1), (2, 9), (3, 2), (2, 0)])

@@ -1,0 +1,102 @@
+"""How much LLVM optimises a numba function's *final module*: the function and the code it links.
+
+When a numba function calls another, numba links the callee's optimised LLVM code into the
+caller's module and runs LLVM's whole optimisation pipeline over the result: the callee's code
+is optimised again in every caller, then turned into machine code again.  Two kinds of function
+do not need that, and compile faster without it:
+
+- a *driver* (``DriverCompiler``), whose work is calls to other numba functions, such as
+  ``raster.tiles.raster_tile_list`` (a loop over tiles calling the visibility pass and the shading
+  pass, which hold the per-pixel work).  Its module gets LLVM's *cheap* module pipeline (the one
+  numba runs first on every module: inlining, simplification), not the full one: the callees' code
+  stays as their own compile optimised it.  The full pass over it was the largest single cost of
+  recompiling after an edit to a stage (0.84 s of LLVM's module passes on the 2-core machine).
+- an *inlined* function (``InlinedCompiler``, for ``@inner_inlined``): LLVM always inlines it where
+  it is called and optimises it there, in the caller's full pipeline, so its own module gets no module
+  passes (numba's per-function passes have run).  ``tiles.shade_span`` is the biggest: an edit to a
+  shading stage recompiles it and its caller.
+
+Measured on the 2-core machine in alternating runs (a slow spell): the edit loop's recompile 3.5-4.7 s
+against 5.7-7.8 s with the driver alone, then 5.2-7.1 s against 5.8-8.4 s with the inlined functions
+too; frames the same time (0.98-1.02x, alternating in one process) and the same images (the tests
+compare every frame with the reference).
+
+NB: ``CheapFinalModule`` calls numba's own (private) pass-manager method, as numba's method does; on a
+numba without it, it falls back to numba's full optimisation.
+"""
+from __future__ import annotations
+
+from numba.core.codegen import JITCodeLibrary
+from numba.core.compiler import CompilerBase, DefaultPassBuilder
+from numba.core.compiler_machinery import LoweringPass, register_pass
+from numba.core.typed_passes import AnnotateTypes
+
+
+class CheapFinalModule(JITCodeLibrary):
+    """numba's code library, whose final module gets LLVM's cheap module passes only."""
+
+    def _optimize_final_module(self):
+        codegen = self._codegen
+        try:
+            passes, builder = codegen._module_pass_manager(loop_vectorize=codegen._loopvect, slp_vectorize=False,
+                                                           opt=codegen._opt_level, cost="cheap")
+        except (AttributeError, TypeError):  # another numba's internals: its own optimisation
+            super()._optimize_final_module()
+            return
+        passes.run(self._final_module, builder)
+
+
+class UnoptimisedFinalModule(JITCodeLibrary):
+    """numba's code library, whose final module gets no module passes: for code optimised where it is inlined."""
+
+    def _optimize_final_module(self):
+        pass
+
+
+def _library_pass(library_class, name: str):
+    """A compiler pass, before numba's lowering, giving the function's code a ``library_class`` library."""
+
+    @register_pass(mutates_CFG=False, analysis_only=False)
+    class UseLibrary(LoweringPass):
+        _name = name
+
+        def __init__(self):
+            LoweringPass.__init__(self)
+
+        def run_pass(self, state):
+            if state.library is not None:  # a library given by the caller of the compile: left as it is
+                return False
+            state.library = library_class(state.targetctx.codegen(), state.func_id.func_qualname)
+            state.library.enable_object_caching()  # as numba's lowering does for its own, so the cache can keep it
+            return True
+
+    UseLibrary.__qualname__ = UseLibrary.__name__ = f"Use{library_class.__name__}"
+    return UseLibrary
+
+
+UseCheapFinalModule = _library_pass(CheapFinalModule, "tweenlab_cheap_final_module")
+UseUnoptimisedFinalModule = _library_pass(UnoptimisedFinalModule, "tweenlab_unoptimised_final_module")
+
+
+class _FinalModuleCompiler(CompilerBase):
+    """numba's nopython pipeline, compiling into the library that ``library_pass`` gives."""
+
+    library_pass = None
+
+    def define_pipelines(self):
+        pipeline = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pipeline.add_pass_after(self.library_pass, AnnotateTypes)
+        pipeline.finalize()
+        return [pipeline]
+
+
+class DriverCompiler(_FinalModuleCompiler):
+    """For a driver: its final module gets LLVM's cheap module passes (``CheapFinalModule``)."""
+
+    library_pass = UseCheapFinalModule
+
+
+class InlinedCompiler(_FinalModuleCompiler):
+    """For an always-inlined function: its final module gets no module passes (``UnoptimisedFinalModule``)."""
+
+    library_pass = UseUnoptimisedFinalModule
