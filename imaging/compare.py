@@ -128,6 +128,8 @@ def parse_peers(text: str | None) -> tuple[list[str], list[str]]:
     else:
         names = [] if text.strip() in ("", "none") else [part.strip().lower() for part in text.split(",")]
         explicit = True
+        if "" in names:
+            raise ImageError(f"--peers {text!r}: an empty name between commas; known: {', '.join(PEERS)} (or none)")
     for name in names:
         if name not in PEERS:
             raise ImageError(f"--peers: unknown peer {name!r}; known: {', '.join(PEERS)} (or none)")

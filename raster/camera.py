@@ -120,19 +120,21 @@ def pixel_camera(width: int, height: int) -> "Camera":
                   projection="orthographic", ortho_height=float(height))
 
 
-def parse_triple(text: str, field: str, kind=float, error: type[ValueError] = CameraError) -> tuple:
+def parse_triple(text: str, field: str, kind=float, error: type[ValueError] = CameraError,
+                 names: str = "X,Y,Z") -> tuple:
     """Read ``'X,Y,Z'`` as three finite ``kind`` values (``float`` or ``int``).
 
     ``field`` names the value in the message of ``error`` (a ``ValueError`` subclass,
-    default ``CameraError``), e.g. ``"--translate"`` or ``"camera field eye"``.
+    default ``CameraError``), e.g. ``"--translate"`` or ``"camera field eye"``; ``names`` are the
+    three values' names in it (``"R,G,B"`` for a colour).
     The one reader of such triples: the camera text and the command line's options.  Cost: O(len(text)).
     """
     try:
         values = tuple(kind(part) for part in text.split(","))
     except ValueError:
-        raise error(f"{field} {text!r}: expected three comma-separated numbers X,Y,Z") from None
+        raise error(f"{field} {text!r}: expected three comma-separated numbers {names}") from None
     if len(values) != 3 or not all(np.isfinite(values)):
-        raise error(f"{field} {text!r}: expected three finite comma-separated numbers X,Y,Z")
+        raise error(f"{field} {text!r}: expected three finite comma-separated numbers {names}")
     if kind is float:
         check_coordinates(values, field, error)
     return values

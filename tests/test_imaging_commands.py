@@ -159,6 +159,7 @@ def test_compare_upscale_bad_inputs_exit_2_with_one_line_and_write_nothing(tmp_p
     empty.mkdir()
     cases = [([str(tiny), "--scale", "4"], "tiny"), ([str(empty)], "no images"),
              ([str(picture), "--peers", "pillow,gimp"], "gimp"), ([str(picture), "--scale", "1"], "scale"),
+             ([str(picture), "--peers", ",,"], "an empty name between commas"),
              ([str(picture), "--methods", "magic"], "magic"), ([str(picture), "--crop", "1,2,3"], "--crop"),
              ([str(picture), "--crop", "40,40,30,30"], "does not fit")]
     for arguments, word in cases:

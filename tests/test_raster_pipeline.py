@@ -242,7 +242,8 @@ def test_render_model_command_end_to_end(tmp_path, capsys):
     (["--part-rotate", "spoiler:10"], "spoiler"),
     (["--camera", "eye=1,2"], "eye"),
     (["--background", "0,0,300"], "background"),
-    (["--translate", "1,x,2"], "translate"),
+    (["--background", ",,"], r"--background ',,': expected three comma-separated numbers R,G,B$"),
+    (["--translate", "1,x,2"], r"--translate '1,x,2': expected three comma-separated numbers X,Y,Z$"),
     (["--width", "0"], "width"),
 ])
 def test_render_model_bad_values_raise_value_errors(tmp_path, options, message):

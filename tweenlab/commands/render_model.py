@@ -144,7 +144,7 @@ def run(args) -> int:
     _check_outputs(args)
     _check_frame_budget(args)
     translation = parse_triple(args.translate, "--translate", error=RenderModelError)
-    background = parse_triple(args.background, "--background", kind=int, error=RenderModelError)
+    background = parse_triple(args.background, "--background", kind=int, error=RenderModelError, names="R,G,B")
     if not all(0 <= c <= 255 for c in background):
         raise RenderModelError(f"--background {args.background!r}: each channel must be 0..255")
     rotations = _part_rotations(args.part_rotate)
