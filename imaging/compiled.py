@@ -9,8 +9,9 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
   arrays passed in are not reference-counted.  ``callable_from_python`` wraps one
   for a test.  ``@inner_inlined``: the same, always inlined by LLVM (for a stage called per
   pixel in a loop that should vectorise).
-- ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops).
-  It releases the GIL, so ``run_parts`` can run several at once on threads.
+- ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops, those of
+  ``raster.gltf_pose``).  It releases the GIL, so ``run_parts`` and ``run_chunks`` can run several
+  at once on threads.
 
 Both are cached on disk and use numpy's error model: a division by zero gives inf or nan
 instead of a check and a raise compiled into every loop (the kernels never divide by zero on
@@ -32,7 +33,9 @@ saves (SSIM 25 % slower with them): it keeps the plain ones.
 Parallelism: ``run_parts(kernel, arguments)`` calls ``kernel(*arguments, part, parts)``
 once per part on a pool of Python threads (the calling thread takes part 0), instead of
 numba's ``prange``, whose parallel passes cost seconds of compile time for a loop whose
-body is one call.  Cost of the pool: ~0.1 ms a call.
+body is one call.  ``run_chunks(work, chunk_count)`` hands chunks out to the calling thread and
+the pool's as each comes free, and returns when the chunks are done (not waiting for a pool
+thread the OS has not run yet): the rasterizer's tiles and front end.  Cost of the pool: ~0.1 ms a call.
 """
 from __future__ import annotations
 
@@ -159,11 +162,6 @@ def inner_inlined_masked(function):
 def entry_masked(function):
     """Decorator: ``entry`` with masked loop tails."""
     return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {})
-
-
-def entry_parallel_masked(function):
-    """Decorator: ``entry_parallel`` with masked loop tails."""
-    return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {"parallel": True})
 
 
 def entry_driver_masked(function):

@@ -196,3 +196,32 @@ def test_an_edit_to_one_stage_of_the_rasterizer_reaches_its_callers_only():
     assert {name for name in kernels if before[name] != after[name]} == {
         "raster.stages.interpolate", "raster.stages.interpolate_span", "raster.stages.shade_intensity",
         "raster.tiles.shade_span", "raster.tiles.shading_pass", "raster.tiles.raster_tile_list"}
+
+
+FINGERPRINTS = textwrap.dedent("""
+    import json, sys
+    sys.path.insert(0, {repo!r})
+    sys.path.insert(0, {tests!r})
+    from imaging.kernel_cache import fingerprint
+    from kernel_modules import kernels_by_module
+    print(json.dumps({{f"{{kernel.py_func.__module__}}.{{kernel.py_func.__name__}}": fingerprint(kernel)
+                      for package in ("raster", "imaging") for found in kernels_by_module(package).values()
+                      for kernel in found}}))
+""")
+
+
+@needs_jit
+def test_every_kernels_fingerprint_is_the_same_in_every_process():
+    """What a fingerprint reads has no per-process part (an address, a hash seed): else a process would never
+    load what another compiled (compile_ahead's helper, the next command)."""
+    script = FINGERPRINTS.format(repo=str(REPO), tests=str(Path(__file__).parent))
+    runs = []
+    for seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stderr
+        runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
+    assert len(runs[0]) > 60 and runs[0] == runs[1]
+    here = {f"{kernel.py_func.__module__}.{kernel.py_func.__name__}": kernel_cache.fingerprint(kernel)
+            for package in ("raster", "imaging") for found in kernels_by_module(package).values() for kernel in found}
+    assert here == runs[0]
