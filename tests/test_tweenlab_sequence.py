@@ -229,3 +229,39 @@ def test_the_frame_glob_matches_the_frame_names_and_a_render_removes_only_its_ou
     assert all(fnmatch(FRAME_PATTERN.format(index), FRAME_GLOB) for index in (0, 7, 9999, 123456))
     assert not fnmatch("frame_0001.png.tmp", FRAME_GLOB)
     assert set(RENDER_OUTPUTS) == {FRAME_GLOB, *(name for name, _ in ANIMATION_FORMATS.values())}
+
+
+@pytest.mark.parametrize("fps, seconds_per_unit", [(4.0, 1.0), (3.0, 1.0), (2.5, 2.0), (24.0, 0.5)])
+def test_fps_frames_on_keys_are_those_within_a_billionth_of_a_frame_of_one(fps, seconds_per_unit):
+    """The keys a frame lands on, against the plain comparison of every frame with every key (in frame units)."""
+    rng = np.random.default_rng(5)
+    period = 1.0 / (fps * seconds_per_unit)
+    on_grid = np.sort(rng.choice(40, size=8, replace=False)) * period
+    keys = np.unique(np.concatenate([[0.0, 39 * period], on_grid, rng.uniform(0.0, 39 * period, 6)]))
+    frames = schedule(keys, fps=fps, seconds_per_unit=seconds_per_unit)
+    frame_positions = (frames.times - keys[0]) / period
+    key_positions = (keys - keys[0]) / period
+    expected = (np.abs(frame_positions[:, None] - key_positions[None, :]) <= 1e-9).any(axis=1)
+    np.testing.assert_array_equal(frames.is_key, expected)
+    assert frames.is_key[0] and frames.is_key[-1] and frames.is_key.sum() >= 8  # the grid keys at least
+
+
+def test_fps_schedule_with_a_tiny_fps_or_many_keys_warns_and_allocates_nothing_extra():
+    """Found by hypothesis: fps = 5e-324 made the old tolerance 1e-9 / fps infinite (numpy warned); and the old
+    comparison held frames x keys booleans (here 5,000 x 200,000: a gigabyte)."""
+    import tracemalloc
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tiny = schedule([0.0, 1.0], fps=5e-324)
+    assert len(tiny.times) == 1 and tiny.is_key.tolist() == [True]
+    keys = np.arange(199_961) / 40.0  # every 40th lands on a frame at 1 fps (0 .. 4999 time units)
+    tracemalloc.start()
+    try:
+        frames = schedule(keys, fps=1.0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(frames.times) == 5000 and frames.is_key.all()
+    assert peak < 50 * keys.nbytes  # O(keys + frames), not keys x frames

@@ -87,13 +87,26 @@ def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: flo
         # The small allowance keeps the last key when the span is a whole number of frames.
         count = int(np.floor(span * fps + 1e-9)) + 1
         times = key_times[0] + np.arange(count) / (fps * seconds_per_unit)
-        is_key = np.isclose(times[:, None], key_times[None, :], rtol=0, atol=1e-9 / fps).any(axis=1)
+        is_key = _frames_on_keys(key_times, fps * seconds_per_unit, count)
     if len(times) > 1:
         gaps = np.diff(times) * seconds_per_unit * 1000.0
         durations = np.append(gaps, gaps[-1])
     else:
         durations = np.array([1000.0 / (fps or 1.0)])
     return Schedule(times, is_key, durations)
+
+
+def _frames_on_keys(key_times: np.ndarray, frames_per_unit: float, count: int) -> np.ndarray:
+    """Which of the ``count`` frames at ``t_0 + k / frames_per_unit`` fall on a key, within 1e-9 of a frame (the
+    allowance ``schedule`` gives the last key).  Each key's frame position, rounded: O(frames + keys), where
+    comparing every frame with every key held frames x keys booleans, and a tolerance of 1e-9 / fps became
+    infinite for a tiny fps."""
+    positions = (key_times - key_times[0]) * frames_per_unit
+    nearest = np.rint(positions)
+    on_a_frame = (np.abs(positions - nearest) <= 1e-9) & (nearest >= 0) & (nearest < count)
+    is_key = np.zeros(count, dtype=bool)
+    is_key[nearest[on_a_frame].astype(np.int64)] = True
+    return is_key
 
 
 def _check_frame_count(key_times: np.ndarray, inbetweens, fps, seconds_per_unit: float, max_frames: int) -> None:
