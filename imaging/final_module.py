@@ -16,10 +16,10 @@ do not need that, and compile faster without it:
   passes (numba's per-function passes have run).  ``tiles.shade_span`` is the biggest: an edit to a
   shading stage recompiles it and its caller.
 
-Measured on the 2-core machine in alternating runs (a slow spell): the edit loop's recompile 3.5-4.7 s
-against 5.7-7.8 s with the driver alone, then 5.2-7.1 s against 5.8-8.4 s with the inlined functions
-too; frames the same time (0.98-1.02x, alternating in one process) and the same images (the tests
-compare every frame with the reference).
+Measured on the 2-core machine in alternating runs (a slow spell), an edit to one shading stage and the
+next frame in a new process: 4.2-5.3 s against 5.2-6.2 s with the driver, then 3.8-5.8 s against
+5.2-8.8 s with the inlined functions too; frames 0.94-1.02x the time (alternating in one process) and
+the same images (the tests compare every frame with the reference).
 
 NB: ``CheapFinalModule`` calls numba's own (private) pass-manager method, as numba's method does; on a
 numba without it, it falls back to numba's full optimisation.
