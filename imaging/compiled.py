@@ -47,13 +47,16 @@ from functools import lru_cache
 from types import SimpleNamespace
 
 from numba import config, get_num_threads, njit
+from numba.core.compiler import Compiler
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
+from .final_module import DriverCompiler, InlinedCompiler  # what LLVM optimises in a function's own module
 from .kernel_cache import FingerprintCaching
 
-INNER_OPTIONS = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
-ENTRY_OPTIONS = dict(cache=True, no_cfunc_wrapper=True, error_model="numpy", nogil=True)
+#: numba's options of the two kinds (caching is ``enable_caching``: ``kernel_cache.FingerprintCaching``).
+INNER_OPTIONS = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
+ENTRY_OPTIONS = dict(no_cfunc_wrapper=True, error_model="numpy", nogil=True)
 
 
 #: LLVM's setting for loop tails while a ``*_masked`` function compiles, and its default (see "Loop tails").
@@ -118,20 +121,16 @@ def inner_inlined(function):
     own (then the loop keeps a call per pixel and stays scalar): ``raster.texture.bilinear_taps``; and for a
     stage called once per short run of pixels, where passing its arrays costs more than its work (the
     span stages of ``raster.tiles``)."""
-    from .final_module import InlinedCompiler  # optimised where it is inlined, not in its own module
-
     return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {"forceinline": True}, pipeline_class=InlinedCompiler)
 
 
-def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_class=None):
+def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_class=Compiler):
     """``function`` as a cached numba dispatcher of class ``kind`` (the function itself with the JIT off), compiled
-    by numba's pipeline or by ``pipeline_class``."""
+    by ``pipeline_class`` (numba's own by default)."""
     if config.DISABLE_JIT:
         return function
-    options = {key: value for key, value in options.items() if key != "cache"}
-    extra = {} if pipeline_class is None else {"pipeline_class": pipeline_class}
     dispatcher = kind(py_func=function, locals={}, targetoptions=dict(nopython=True, **options, **extra_options),
-                      **extra)
+                      pipeline_class=pipeline_class)
     dispatcher.enable_caching()
     return dispatcher
 
@@ -153,8 +152,6 @@ def inner_masked(function):
 
 def inner_inlined_masked(function):
     """Decorator: ``inner_inlined`` with masked loop tails."""
-    from .final_module import InlinedCompiler
-
     return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {"forceinline": True},
                        pipeline_class=InlinedCompiler)
 
@@ -169,8 +166,6 @@ def entry_driver_masked(function):
     over tiles calling the passes): LLVM optimises it with its cheap module passes only, and the code it calls
     stays as those functions' own compile optimised it, instead of being optimised again
     (``imaging/final_module.py``)."""
-    from .final_module import DriverCompiler
-
     return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {}, pipeline_class=DriverCompiler)
 
 

@@ -53,29 +53,32 @@ class UnoptimisedFinalModule(JITCodeLibrary):
         pass
 
 
-def _library_pass(library_class, name: str):
+class _UseLibrary(LoweringPass):
     """A compiler pass, before numba's lowering, giving the function's code a ``library_class`` library."""
 
-    @register_pass(mutates_CFG=False, analysis_only=False)
-    class UseLibrary(LoweringPass):
-        _name = name
+    library_class = None
 
-        def __init__(self):
-            LoweringPass.__init__(self)
+    def __init__(self):
+        LoweringPass.__init__(self)
 
-        def run_pass(self, state):
-            if state.library is not None:  # a library given by the caller of the compile: left as it is
-                return False
-            state.library = library_class(state.targetctx.codegen(), state.func_id.func_qualname)
-            state.library.enable_object_caching()  # as numba's lowering does for its own, so the cache can keep it
-            return True
-
-    UseLibrary.__qualname__ = UseLibrary.__name__ = f"Use{library_class.__name__}"
-    return UseLibrary
+    def run_pass(self, state):
+        if state.library is not None:  # a library given by the caller of the compile: left as it is
+            return False
+        state.library = self.library_class(state.targetctx.codegen(), state.func_id.func_qualname)
+        state.library.enable_object_caching()  # as numba's lowering does for its own, so the cache can keep it
+        return True
 
 
-UseCheapFinalModule = _library_pass(CheapFinalModule, "tweenlab_cheap_final_module")
-UseUnoptimisedFinalModule = _library_pass(UnoptimisedFinalModule, "tweenlab_unoptimised_final_module")
+@register_pass(mutates_CFG=False, analysis_only=False)
+class UseCheapFinalModule(_UseLibrary):
+    _name = "tweenlab_cheap_final_module"
+    library_class = CheapFinalModule
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
+class UseUnoptimisedFinalModule(_UseLibrary):
+    _name = "tweenlab_unoptimised_final_module"
+    library_class = UnoptimisedFinalModule
 
 
 class _FinalModuleCompiler(CompilerBase):

@@ -238,6 +238,13 @@ def bin_chunk(chunk, prims, grid, counts, pass_number, offsets, tile_prims):
         _fill_chunk(chunk, prims, grid, offsets, tile_prims)
 
 
+def chunk_count_for(items: int) -> int:
+    """Chunks for a front-end pass over ``items`` vertices, triangles or primitives: one below ``PARALLEL_MIN``
+    (waking threads costs more than the work), else four per thread, so that a thread slowed by another
+    process takes fewer (``imaging.compiled.run_chunks``)."""
+    return 1 if items < PARALLEL_MIN else 4 * get_num_threads()
+
+
 def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
     """Per-tile primitive lists: ``(tile_start (tiles+1,), tile_prims)``; tile ``t``'s list is
     ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two passes in chunks (count, fill) and a prefix sum.
@@ -247,9 +254,7 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     tiles_x = (width + tile_size - 1) // tile_size
     tiles_y = (height + tile_size - 1) // tile_size
     tile_count = tiles_x * tiles_y
-    total = status.shape[0] + extra_count
-    parallel = total >= PARALLEL_MIN
-    chunk_count = 4 * get_num_threads() if parallel else 1
+    chunk_count = chunk_count_for(status.shape[0] + extra_count)
     counts = np.zeros((chunk_count, tile_count), np.int64)
     prims = (status, bbox, extra_bbox, int(extra_count))
     grid = (int(tile_size).bit_length() - 1, int(tiles_x))  # (tile_shift, tiles_x)

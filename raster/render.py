@@ -171,13 +171,6 @@ def _one_at_a_time(method):
     return exclusive
 
 
-def _chunk_count(items: int) -> int:
-    """Chunks for a front-end pass over ``items`` vertices or triangles: one below ``rasterize.PARALLEL_MIN``
-    (waking threads costs more than the work), else four per thread, so that a thread slowed by another
-    process takes fewer (``imaging.compiled.run_chunks``)."""
-    return 1 if items < rasterize.PARALLEL_MIN else 4 * get_num_threads()
-
-
 def run_tiles(tile_count: int, bundles: tuple) -> None:
     """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
     else in lists of whole rows of tiles (up to ``4 x threads`` lists, row ``r`` in list ``r mod lists``,
@@ -358,14 +351,14 @@ class Renderer:
         vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
         viewport = (width, height, float(guard_x), float(guard_y))
         projected = (scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
-        chunks = _chunk_count(vertex_count)
+        chunks = rasterize.chunk_count_for(vertex_count)
         run_chunks(lambda chunk, _: clip_module.project_vertex_range(
             vertex_count * chunk // chunks, vertex_count * (chunk + 1) // chunks, verts_world, world_to_clip,
             viewport, projected), chunks)
         cull = bool(settings.cull_backfaces)
         screen, image = (scratch.vert_fixed, scratch.vert_code), (width, height, cull)
         classified = (scratch.status, scratch.bbox)
-        triangles, chunks = self.triangles, _chunk_count(triangle_count)
+        triangles, chunks = self.triangles, rasterize.chunk_count_for(triangle_count)
         run_chunks(lambda chunk, _: rasterize.setup_triangle_range(
             triangle_count * chunk // chunks, triangle_count * (chunk + 1) // chunks, triangles, screen, image,
             classified), chunks)
