@@ -16,12 +16,13 @@ Sections, each in fresh processes so that one does not warm the next:
    the repeats, llvmpipe's time including the read-back.  Scenes: the jeep at
    784x364 textured with the depth test; tiled to ~20k, 200k (and 2M) triangles;
    the jeep at 1920x1080 (and 3840x2160);
-4. the same 2-thread table beside a busy process (one core spinning), as ratios
-   against the quiet table.
+4. the 2-thread frames quiet and beside a busy process (one core spinning), in
+   alternated spells in one process, as ratios: ours, llvmpipe's, and ours over llvmpipe's.
 
 The machine is shared: quote ``ours / llvmpipe`` from the same run and the load
 average the script prints.  Targets (issue 8): cold first frame <= 3 s, edit loop
-<= 4 s, ours / llvmpipe <= 1.0 on every row, busy ratio <= 1.2 x its quiet value.
+<= 4 s, ours / llvmpipe <= 1.0 on every row, ours / llvmpipe beside the busy process
+<= 1.2 x its quiet value.
 """
 from __future__ import annotations
 
@@ -81,15 +82,19 @@ def tiled(mesh: Mesh, target_triangles: int) -> Mesh:
                 mesh.part_materials, mesh.materials, source=f"{copies} x {mesh.source}")
 
 
-def median_ms(function, repeats: int, warmup: int = 1) -> float:
+def frame_times_ms(function, repeats: int, warmup: int = 1) -> list[float]:
     for _ in range(warmup):
         function()
     times = []
     for _ in range(repeats):
         started = time.perf_counter()
         function()
-        times.append(time.perf_counter() - started)
-    return float(np.median(times)) * 1e3
+        times.append((time.perf_counter() - started) * 1e3)
+    return times
+
+
+def median_ms(function, repeats: int, warmup: int = 1) -> float:
+    return float(np.median(frame_times_ms(function, repeats, warmup)))
 
 
 class Llvmpipe:
@@ -269,26 +274,36 @@ def edit_loop_section(model_path, filter_name) -> None:
         print(f"| {name} | {run['total_s']:.2f} | {run['total_cpu_s']:.2f} |")
 
 
-def frame_table(args) -> list[tuple]:
-    """The warm table in this process (threads fixed by the environment before import)."""
-    jeep, _jeep_name = load_jeep(args.model)
+def open_llvmpipe():
     try:
-        gl = Llvmpipe()
+        return Llvmpipe()
     except Exception as error:  # moderngl missing, or no EGL: say why and go on with ours alone
         print(f"# llvmpipe skipped: {type(error).__name__}: {error}", file=sys.stderr)
-        gl = None
-    scenes = [("jeep", jeep, 784, 364)]
+        return None
+
+
+def scenes(args):
+    """``(name, mesh, width, height, camera, repeats)`` of the tables, in order."""
+    jeep, _jeep_name = load_jeep(args.model)
+    listed = [("jeep", jeep, 784, 364)]
     for target in (20_000, 200_000) + (() if args.quick else (2_000_000,)):
-        scenes.append((f"tiled {target // 1000}k", tiled(jeep, target), 784, 364))
-    scenes.append(("jeep", jeep, 1920, 1080))
+        listed.append((f"tiled {target // 1000}k", tiled(jeep, target), 784, 364))
+    listed.append(("jeep", jeep, 1920, 1080))
     if not args.quick:
-        scenes.append(("jeep", jeep, 3840, 2160))
-    rows = []
-    for name, mesh, width, height in scenes:
+        listed.append(("jeep", jeep, 3840, 2160))
+    for name, mesh, width, height in listed:
         camera = default_camera(mesh.positions, width / height,
                                 direction=(-0.62, 0.42, -0.66) if name == "jeep" else (-0.2, 0.3, -1.0))
-        renderer = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter=args.filter))
         repeats = args.repeats if mesh.triangle_count < 1_000_000 and width < 3000 else max(5, args.repeats // 3)
+        yield name, mesh, width, height, camera, repeats
+
+
+def frame_table(args) -> list[tuple]:
+    """The warm table in this process (threads fixed by the environment before import)."""
+    gl = open_llvmpipe()
+    rows = []
+    for name, mesh, width, height, camera, repeats in scenes(args):
+        renderer = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter=args.filter))
         ours = median_ms(lambda: renderer.render(mesh.positions, camera), repeats)
         ours_image = renderer.render(mesh.positions, camera).color
         theirs, agreement = None, ""
@@ -304,20 +319,51 @@ def frame_table(args) -> list[tuple]:
     return rows
 
 
+#: Quiet and busy spells per scene in the busy table, alternated (the machine's own load falls on both).
+BUSY_ROUNDS = 3
+
+
+def busy_table(args) -> list[tuple]:
+    """Per scene, ``BUSY_ROUNDS`` rounds of: frames quiet, then frames beside a process spinning on one
+    core, ours and llvmpipe's in each spell.  Rows ``(name, size, ours quiet, ours busy, llvmpipe quiet,
+    llvmpipe busy)``, medians in ms over every round's frames."""
+    gl = open_llvmpipe()
+    rows = []
+    for name, mesh, width, height, camera, repeats in scenes(args):
+        renderer = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter=args.filter))
+        ours_frame = lambda: renderer.render(mesh.positions, camera)  # noqa: E731
+        gl_frame, release = gl.prepare(mesh, camera, width, height, args.filter) if gl else (None, None)
+        times = {key: [] for key in ("ours quiet", "ours busy", "gl quiet", "gl busy")}
+        per_spell = max(3, repeats // BUSY_ROUNDS)
+        for _round in range(BUSY_ROUNDS):
+            for spell in ("quiet", "busy"):
+                spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if spell == "busy" else None
+                try:
+                    if spinner is not None:
+                        time.sleep(0.2)  # the spinner running before the first frame
+                    times[f"ours {spell}"] += frame_times_ms(ours_frame, per_spell)
+                    if gl_frame is not None:
+                        times[f"gl {spell}"] += frame_times_ms(gl_frame, per_spell)
+                finally:
+                    if spinner is not None:
+                        spinner.kill()
+                        spinner.wait()
+        if release is not None:
+            release()
+        medians = [float(np.median(times[key])) if times[key] else None for key in times]
+        rows.append((name, f"{width}x{height}", *medians))
+        del renderer
+    return rows
+
+
 def run_table(args, threads: int, busy: bool = False) -> list:
-    """``frame_table`` in a child process with ``threads`` threads on both sides; with ``busy``, beside
-    a process that keeps one core spinning."""
+    """``frame_table`` (with ``busy``: ``busy_table``) in a child process with ``threads`` threads on both sides."""
     import json
 
     command = [sys.executable, __file__, "--threads-child", str(threads), "--repeats", str(args.repeats),
                "--filter", args.filter] + (["--quick"] if args.quick else []) + (["--model", args.model] if args.model else [])
-    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, check=True, timeout=3600)
-    finally:
-        if spinner is not None:
-            spinner.kill()
-            spinner.wait()
+    result = subprocess.run(command + (["--busy-child"] if busy else []), capture_output=True, text=True, check=True,
+                            timeout=3600)
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
@@ -328,6 +374,19 @@ def print_table(title: str, rows: list) -> None:
     for name, triangles, size, ours, theirs, agreement in rows:
         their_text = f"{theirs:.2f} | {1e3 / theirs:.0f} | {ours / theirs:.2f}" if theirs else "- | - | -"
         print(f"| {name} | {triangles:,} | {size} | {ours:.2f} | {1e3 / ours:.0f} | {their_text} | {agreement or '-'} |")
+
+
+def print_busy_table(rows: list) -> None:
+    print(f"\n## 4. warm frames, 2 threads, quiet and beside a process spinning on one core, {BUSY_ROUNDS} rounds "
+          f"alternated ({load_note()})\n")
+    print("The target is the last column: our ratio to llvmpipe beside the busy process over that ratio quiet, "
+          "<= 1.2 (ours degrades no more than 1.2x llvmpipe's degradation).\n")
+    print("| scene | size | ours quiet ms | ours busy ms | ours busy / quiet | llvmpipe busy / quiet "
+          "| (ours / llvmpipe) busy / quiet |")
+    print("|---|---|---:|---:|---:|---:|---:|")
+    for name, size, ours_q, ours_b, gl_q, gl_b in rows:
+        gl_text = f"{gl_b / gl_q:.2f} | {(ours_b / ours_q) / (gl_b / gl_q):.2f}" if gl_q and gl_b else "- | -"
+        print(f"| {name} | {size} | {ours_q:.2f} | {ours_b:.2f} | {ours_b / ours_q:.2f} | {gl_text} |")
 
 
 def main(argv=None) -> int:
@@ -342,9 +401,10 @@ def main(argv=None) -> int:
     parser.add_argument("--skip", action="append", default=[], choices=("compile", "edit", "frames", "busy"),
                         help="leave a section out (repeatable)")
     parser.add_argument("--threads-child", type=int, default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--busy-child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.threads_child is not None:
-        print(json.dumps(frame_table(args)))
+        print(json.dumps(busy_table(args) if args.busy_child else frame_table(args)))
         return 0
 
     jeep, jeep_name = load_jeep(args.model)
@@ -358,21 +418,12 @@ def main(argv=None) -> int:
         compile_section(model_path, args.filter)
     if "edit" not in args.skip:
         edit_loop_section(model_path, args.filter)
-    quiet = {}
     if "frames" not in args.skip:
         for threads in (int(t) for t in args.threads.split(",")):
-            quiet[threads] = run_table(args, threads)
             print_table(f"3. warm frames, {threads} thread{'s' if threads > 1 else ''} each ({load_note()})",
-                        quiet[threads])
+                        run_table(args, threads))
     if "busy" not in args.skip:
-        busy = run_table(args, 2, busy=True)
-        print_table(f"4. warm frames, 2 threads, beside a busy process ({load_note()})", busy)
-        if 2 in quiet:
-            print("\n| scene | size | ours busy / quiet | llvmpipe busy / quiet |")
-            print("|---|---|---:|---:|")
-            for (name, _t, size, ours_q, gl_q, _a), (_n, _t2, _s, ours_b, gl_b, _b) in zip(quiet[2], busy):
-                gl_text = f"{gl_b / gl_q:.2f}" if gl_q and gl_b else "-"
-                print(f"| {name} | {size} | {ours_b / ours_q:.2f} | {gl_text} |")
+        print_busy_table(run_table(args, 2, busy=True))
     return 0
 
 
