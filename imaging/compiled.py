@@ -51,7 +51,7 @@ from numba.core.compiler import Compiler
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
-from .final_module import DriverCompiler, InlinedCompiler  # what LLVM optimises in a function's own module
+from .final_module import DriverCompiler, InlinedCompiler, InnerCompiler  # what LLVM does with a function's own module
 from .kernel_cache import FingerprintCaching
 
 #: numba's options of the two kinds (caching is ``enable_caching``: ``kernel_cache.FingerprintCaching``).
@@ -112,7 +112,7 @@ class MaskedTailsInnerDispatcher(MaskedTailsDispatcher, InnerDispatcher):
 
 def inner(function):
     """Decorator: a numba function called only from numba code (see the module docstring)."""
-    return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {})
+    return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {}, pipeline_class=InnerCompiler)
 
 
 def inner_inlined(function):
@@ -147,7 +147,7 @@ def entry_parallel(function):
 
 def inner_masked(function):
     """Decorator: ``inner`` with masked loop tails (see "Loop tails")."""
-    return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {})
+    return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {}, pipeline_class=InnerCompiler)
 
 
 def inner_inlined_masked(function):

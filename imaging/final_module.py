@@ -21,11 +21,17 @@ next frame in a new process: 4.2-5.3 s against 5.2-6.2 s with the driver, then 3
 5.2-8.8 s with the inlined functions too; frames 0.94-1.02x the time (alternating in one process) and
 the same images (the tests compare every frame with the reference).
 
+And no function called only from numba code (``@inner``, ``@inner_inlined``) is turned into machine code of
+its own (``LinkOnly``): numba would, but nothing ever runs that code, since every caller links the function's
+LLVM code and turns it into machine code with its own.  The cache keeps the LLVM code callers link.
+
 NB: ``CheapFinalModule`` calls numba's own (private) pass-manager method, as numba's method does; on a
 numba without it, it falls back to numba's full optimisation.
 """
 from __future__ import annotations
 
+import llvmlite.binding as llvm
+from llvmlite import ir
 from numba.core.codegen import JITCodeLibrary
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import LoweringPass, register_pass
@@ -46,8 +52,44 @@ class CheapFinalModule(JITCodeLibrary):
         passes.run(self._final_module, builder)
 
 
-class UnoptimisedFinalModule(JITCodeLibrary):
-    """numba's code library, whose final module gets no module passes: for code optimised where it is inlined."""
+class LinkOnly(JITCodeLibrary):
+    """numba's code library for a function called only from numba code: optimised LLVM code for its callers to
+    link, and machine code for nothing but its environment pointer (which numba fills in when the compile ends;
+    numba's own library turns the whole function into machine code, for a function pointer nobody asks for).
+
+    Saved to the cache as numba saves a library (``"object"``: machine code, and the LLVM code to link), so that
+    numba's own loading reads it back."""
+
+    def _finalize_final_module(self):
+        self._finalize_dynamic_globals()  # (what the cache checks: a function with dynamic globals is not cached)
+        self._verify_declare_only_symbols()
+        self._codegen._engine.add_module(self._environment_module())
+        self._codegen._engine.finalize_object()
+        self._finalized = True
+
+    def _environment_module(self):
+        """A module of the function's environment pointers (numba's ``_ZN08NumbaEnv...`` globals, as its
+        ``declare_env_global`` makes them), and nothing else."""
+        module = self._codegen._create_empty_module(self.name + ".environment")
+        for variable in self._final_module.global_variables:
+            if variable.name.startswith("_ZN08NumbaEnv") and not variable.is_declaration:
+                pointer = ir.GlobalVariable(module, ir.IntType(8).as_pointer(), name=variable.name)
+                pointer.linkage = "common"
+                pointer.initializer = ir.Constant(pointer.type.pointee, None)
+        return llvm.parse_assembly(str(module))
+
+    def get_pointer_to_function(self, name):
+        self._ensure_finalized()
+        return 0  # no function's machine code here (numba asks for the Python wrapper, which there is none of)
+
+    def serialize_using_object_code(self):
+        self._ensure_finalized()
+        return (self.name, "object", (self._codegen._tm.emit_object(self._environment_module()),
+                                      self._get_module_for_linking().as_bitcode()))
+
+
+class UnoptimisedFinalModule(LinkOnly):
+    """A ``LinkOnly`` library whose final module gets no module passes: for code optimised where it is inlined."""
 
     def _optimize_final_module(self):
         pass
@@ -76,6 +118,12 @@ class UseCheapFinalModule(_UseLibrary):
 
 
 @register_pass(mutates_CFG=False, analysis_only=False)
+class UseLinkOnly(_UseLibrary):
+    _name = "tweenlab_link_only"
+    library_class = LinkOnly
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
 class UseUnoptimisedFinalModule(_UseLibrary):
     _name = "tweenlab_unoptimised_final_module"
     library_class = UnoptimisedFinalModule
@@ -99,7 +147,14 @@ class DriverCompiler(_FinalModuleCompiler):
     library_pass = UseCheapFinalModule
 
 
+class InnerCompiler(_FinalModuleCompiler):
+    """For a function called only from numba code: optimised, and no machine code of its own (``LinkOnly``)."""
+
+    library_pass = UseLinkOnly
+
+
 class InlinedCompiler(_FinalModuleCompiler):
-    """For an always-inlined function: its final module gets no module passes (``UnoptimisedFinalModule``)."""
+    """For an always-inlined function: its final module gets no module passes and no machine code
+    (``UnoptimisedFinalModule``)."""
 
     library_pass = UseUnoptimisedFinalModule

@@ -2,7 +2,12 @@
 through callable_from_python; run_parts runs every part once, on the pool's threads and the caller's."""
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -244,6 +249,82 @@ def test_an_inlined_function_compiles_into_an_unoptimised_module_and_gives_the_p
     assert compiled.entry_masked(total)(values) == numba.njit(error_model="numpy")(total_plain)(values)
     assert all(isinstance(result.library, UnoptimisedFinalModule) for result in scale_inlined.overloads.values())
     assert scale_inlined.overloads  # it was compiled (for its caller's typing), into such a library
+
+
+#: A kernel module for the test below: ``total`` (an entry) sums ``double`` (an inner function) over an array.
+LINKED_MODULE = """
+from imaging.compiled import entry, inner
+
+
+@inner
+def double(values, k):
+    return values[k] * 2.0
+
+
+@entry
+def total(values):
+    sum_ = {start}
+    for k in range(values.shape[0]):
+        sum_ += double(values, k)
+    return sum_
+"""
+
+LINKED_RUN = """
+import importlib.util, json, sys
+import numpy as np
+sys.path.insert(0, {repo!r})
+spec = importlib.util.spec_from_file_location("linked", {path!r})
+module = sys.modules["linked"] = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(module)
+result = module.total(np.arange(5.0))
+print(json.dumps([result, sum(module.double.stats.cache_hits.values()), sum(module.total.stats.cache_misses.values())]))
+"""
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
+def test_an_inner_function_has_no_machine_code_of_its_own_and_links_into_its_callers(monkeypatch, tmp_path):
+    """An ``@inner`` function compiles into a ``LinkOnly`` library: its LLVM code for the callers to link, and no
+    machine code for its functions (numba's own library makes it, and nothing runs it).  Its callers give the
+    plain numbers: one compiled beside it, and, in new processes, one loaded from the cache and one compiled
+    after an edit to it, linking the inner function loaded from the cache."""
+    import imaging.compiled as compiled
+    from imaging.final_module import LinkOnly
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
+
+    def halve(values, k):
+        return values[k] * 0.5
+
+    halve_inner = compiled.inner(halve)
+
+    def total(values):
+        sum_ = 0.0
+        for k in range(values.shape[0]):
+            sum_ += halve_inner(values, k)
+        return sum_
+
+    values = np.linspace(-3.0, 4.0, 13)
+    assert compiled.entry(total)(values) == float(np.sum(values * 0.5))
+    (result,) = halve_inner.overloads.values()
+    assert isinstance(result.library, LinkOnly)
+    engine = result.library._codegen._engine
+    defined = [function.name for function in result.library.get_defined_functions()]
+    assert defined and not any(engine.is_symbol_defined(name) for name in defined)
+
+    repo = Path(__file__).resolve().parents[1]
+    path = tmp_path / "linked.py"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def run(start: str) -> list:
+        path.write_text(LINKED_MODULE.format(start=start))
+        script = LINKED_RUN.format(repo=str(repo), path=str(path))
+        done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    assert run("0.0") == [20.0, 0, 1]  # both compiled
+    assert run("0.0") == [20.0, 0, 0]  # the caller loaded (the machine code of both: double is not asked for)
+    assert run("1.0") == [21.0, 1, 1]  # the caller compiled, linking the inner function loaded from the cache
 
 
 @pytest.mark.parametrize("workers, chunk_count", [(1, 5), (2, 1), (2, 9), (3, 2), (2, 0)])
