@@ -239,6 +239,44 @@ class FingerprintCaching:
         return super().compile(sig)
 
 
+def kernels_called(dispatcher) -> list:
+    """The numba functions ``dispatcher``'s code calls by name (the globals, closure cells and defaults it reads,
+    as its fingerprint reads them), each once; none for a plain function (``NUMBA_DISABLE_JIT=1``)."""
+    py_func = getattr(dispatcher, "py_func", None)
+    if not isinstance(dispatcher, Dispatcher) or py_func is None:
+        return []
+    values = [*_globals_read(py_func).values(), *(cell.cell_contents for cell in py_func.__closure__ or ()),
+              *(py_func.__defaults__ or ())]
+    called, seen = [], set()
+    while values:
+        value = values.pop(0)
+        if isinstance(value, (tuple, list)):
+            values.extend(value)
+        elif isinstance(value, Dispatcher) and id(value) not in seen and value is not dispatcher:
+            seen.add(id(value))
+            called.append(value)
+    return called
+
+
+def kernels_to_compile(dispatchers, cached=None) -> list:
+    """The numba functions that calling each of ``dispatchers`` will compile, callers before callees: each one the
+    cache does not hold, and of the functions it calls, those the cache does not hold, and so on.  (A function
+    loaded from the cache needs nothing of what it calls: their machine code is in its own.)  ``cached``:
+    whether the cache holds a function (``is_cached``; ``lambda kernel: False`` gives all that a cold cache
+    compiles)."""
+    cached = is_cached if cached is None else cached
+    pending, seen, queue = [], set(), list(dispatchers)
+    while queue:
+        kernel = queue.pop(0)
+        if id(kernel) in seen:
+            continue
+        seen.add(id(kernel))
+        if not cached(kernel):
+            pending.append(kernel)
+            queue.extend(kernels_called(kernel))
+    return pending
+
+
 def is_cached(dispatcher) -> bool:
     """True when the cache holds machine code of ``dispatcher`` as its sources are now (to load instead of
     compiling).  A function without a ``FingerprintCache`` counts as cold."""

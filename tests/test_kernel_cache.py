@@ -108,17 +108,19 @@ RUN = textwrap.dedent("""
     spec = importlib.util.spec_from_file_location("kernels", {path!r})
     module = sys.modules["kernels"] = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    from imaging.kernel_cache import fingerprint, kernels_to_compile
+    pending = [kernel.py_func.__name__ for kernel in kernels_to_compile([module.top, module.other])]
     assert module.top(1.0) == {expected!r} and module.other(1.0) == 0.0
     stats = {{name: [sum(getattr(module, name).stats.cache_hits.values()),
                      sum(getattr(module, name).stats.cache_misses.values())] for name in {names!r}}}
-    from imaging.kernel_cache import fingerprint
-    print(json.dumps(dict(stats=stats, top=fingerprint(module.top))))
+    print(json.dumps(dict(stats=stats, top=fingerprint(module.top), pending=pending)))
 """)
 
 
 def run(folder: Path, cache: Path, source: str, expected: float) -> dict:
     """Import the module in a new process (numba's cache in ``cache``), call ``top`` and ``other``: the
-    cache hits and misses of each function, and ``top``'s fingerprint there."""
+    cache hits and misses of each function, ``top``'s fingerprint there, and what ``kernels_to_compile``
+    said before the calls would compile (``pending``, callers first)."""
     path = folder / "kernels.py"
     path.write_text(source)
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
@@ -128,25 +130,28 @@ def run(folder: Path, cache: Path, source: str, expected: float) -> dict:
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
-def compiled(stats: dict) -> set[str]:
-    return {name for name, (_, misses) in stats.items() if misses}
+def compiled(run_result: dict) -> set[str]:
+    """The functions that compiled in the run, which are those ``kernels_to_compile`` named before it."""
+    names = {name for name, (_, misses) in run_result["stats"].items() if misses}
+    assert set(run_result["pending"]) == names and len(run_result["pending"]) == len(names)
+    return names
 
 
 @needs_jit
 def test_an_edit_recompiles_what_it_changes_and_undoing_it_loads(tmp_path):
     cache = tmp_path / "cache"
     first = run(tmp_path, cache, module_source(), 1.0 * 3.0 + 2.0)
-    assert compiled(first["stats"]) == set(NAMES)
+    assert compiled(first) == set(NAMES)
     again = run(tmp_path, cache, module_source(), 5.0)
-    assert compiled(again["stats"]) == set()
+    assert compiled(again) == set()
     assert again["stats"]["top"][0] == 1 and again["stats"]["other"][0] == 1  # loaded, not compiled
     assert again["top"] == first["top"]  # the same fingerprint in another process
     edited = run(tmp_path, cache, module_source(factor="4.0"), 6.0)
-    assert compiled(edited["stats"]) == {"leaf", "middle", "top"}  # not `other`, of the same file
+    assert compiled(edited) == {"leaf", "middle", "top"}  # not `other`, of the same file
     undone = run(tmp_path, cache, module_source(), 5.0)
-    assert compiled(undone["stats"]) == set() and undone["stats"]["top"][0] == 1
+    assert compiled(undone) == set() and undone["stats"]["top"][0] == 1
     moved = run(tmp_path, cache, module_source(preamble="# moved down\n\n"), 5.0)
-    assert compiled(moved["stats"]) == set()
+    assert compiled(moved) == set()
 
 
 def plant_versions(folder: Path, stem: str, count: int) -> list[Path]:

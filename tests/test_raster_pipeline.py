@@ -285,6 +285,16 @@ def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monk
     assert started == [("front-end",)]
     monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: True)
     assert commands.compile_notice() is False
+    from numba.core.dispatcher import Dispatcher
+    from raster import tiles
+
+    if isinstance(tiles.raster_tile_list, Dispatcher):  # after an edit to shade_span: it and its callers, by name
+        edited = {id(tiles.shade_span), id(tiles.shading_pass), id(tiles.raster_tile_list)}
+        monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: id(dispatcher) not in edited)
+        assert commands.compile_notice() is True
+        assert capsys.readouterr().err == ("recompiling the 3 numba functions changed since they were cached: "
+                                           "tiles.shade_span, tiles.shading_pass, tiles.raster_tile_list\n")
+        started.pop()
     monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: False)
     monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
     assert commands.compile_notice() is False

@@ -9,6 +9,8 @@ COLD_COMPILE_SECONDS = 5
 def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> bool:
     """Print one line on stderr when numba will compile (its cache holds no machine code for the
     rasterizer's tile kernel, or for any of ``dispatchers``); nothing with ``NUMBA_DISABLE_JIT=1``.
+    The line says what: the kernels, once, on a machine whose cache holds none of them; after an edit,
+    the functions it changed (those whose fingerprint is not in the cache, ``kernel_cache.kernels_to_compile``).
     Then compile on two cores at once (``tweenlab.compile_ahead``: the tile kernel here, the ``ahead``
     jobs in a helper process).  Returns whether it printed."""
     import sys
@@ -16,12 +18,25 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
     import numba
 
     from raster import tiles
-    from imaging.kernel_cache import is_cached
+    from imaging import kernel_cache
 
-    if numba.config.DISABLE_JIT or all(is_cached(d) for d in (tiles.raster_tile_list, *dispatchers)):
+    wanted = (tiles.raster_tile_list, *dispatchers)
+    if numba.config.DISABLE_JIT or all(kernel_cache.is_cached(d) for d in wanted):
         return False
-    print(f"compiling tweenlab's kernels for this machine (once, ~{COLD_COMPILE_SECONDS} s)", file=sys.stderr)
+    pending = kernel_cache.kernels_to_compile(wanted)
+    everything = {id(kernel) for kernel in kernel_cache.kernels_to_compile(wanted, cached=lambda kernel: False)}
+    if len(pending) < len(everything):
+        names = ", ".join(_kernel_name(kernel) for kernel in reversed(pending))
+        print(f"recompiling the {len(pending)} numba functions changed since they were cached: {names}", file=sys.stderr)
+    else:
+        print(f"compiling tweenlab's kernels for this machine (once, ~{COLD_COMPILE_SECONDS} s)", file=sys.stderr)
     from ..compile_ahead import compile_ahead
 
     compile_ahead(ahead)
     return True
+
+
+def _kernel_name(kernel) -> str:
+    """``stages.interpolate``: a kernel by its module's last name and its own."""
+    function = getattr(kernel, "py_func", kernel)
+    return f"{function.__module__.rsplit('.', 1)[-1]}.{function.__name__}"
