@@ -193,15 +193,21 @@ class FingerprintCache(FunctionCache):
         self.drop_old_versions()
 
     def drop_old_versions(self) -> None:
-        """Delete all but the ``KEEP_VERSIONS`` most recently used versions of this function's cache files."""
+        """Delete all but the ``KEEP_VERSIONS`` most recently used versions of this function's cache files, and
+        the files numba's own cache named after the function's first line (``stages.edge_span-108.py311.nbi``,
+        from before the fingerprints: nothing reads them)."""
         pattern = os.path.join(glob.escape(self._cache_path), glob.escape(self._name_stem) + "-*.nbi")
-        indexes = []
+        indexes, numba_named = [], []
         for path in glob.glob(pattern):
+            version = os.path.basename(path)[len(self._name_stem) + 1:].split(".", 1)[0]
+            if len(version) != NAME_DIGITS and version.isdigit():
+                numba_named.append(path)
+                continue
             try:
                 indexes.append((os.stat(path).st_mtime, path))
             except OSError:
                 continue  # deleted meanwhile by another process
-        for _, index in sorted(indexes, reverse=True)[KEEP_VERSIONS:]:
+        for index in [*numba_named, *(path for _, path in sorted(indexes, reverse=True)[KEEP_VERSIONS:])]:
             for path in [index, *glob.glob(glob.escape(index[:-len(".nbi")]) + ".*.nbc")]:
                 try:
                     os.unlink(path)

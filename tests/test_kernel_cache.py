@@ -166,15 +166,20 @@ def plant_versions(folder: Path, stem: str, count: int) -> list[Path]:
     return indexes
 
 
-def test_old_versions_are_dropped_beyond_the_newest_ones(tmp_path):
+def test_old_versions_and_numba_named_files_are_dropped_beyond_the_newest_ones(tmp_path):
     indexes = plant_versions(tmp_path, "kernels.leaf", kernel_cache.KEEP_VERSIONS + 2)
     neighbours = plant_versions(tmp_path, "kernels.leaf_two", 1)  # another function, whose name starts alike
+    numba_named = [tmp_path / "kernels.leaf-33.py311.nbi", tmp_path / "kernels.leaf-33.py311.1.nbc"]  # numba's own
+    neighbours += [tmp_path / "kernels.leaf_two-40.py311.nbi"]
+    for path in numba_named + neighbours[-1:]:
+        path.write_bytes(b"cache")  # the newest files of all: numba's names go whatever their age
     cache = object.__new__(kernel_cache.FingerprintCache)
     cache._cache_path, cache._name_stem = str(tmp_path), "kernels.leaf"
     cache.drop_old_versions()
     kept = sorted(path.name for path in tmp_path.glob("kernels.leaf-*.nbi"))
     assert kept == sorted(path.name for path in indexes[2:])
     assert len(list(tmp_path.glob("kernels.leaf-*.nbc"))) == kernel_cache.KEEP_VERSIONS
+    assert not any(path.exists() for path in numba_named)
     assert all(path.exists() for path in neighbours)
 
 
