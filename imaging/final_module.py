@@ -23,7 +23,9 @@ the same images (the tests compare every frame with the reference).
 
 And no function called only from numba code (``@inner``, ``@inner_inlined``) is turned into machine code of
 its own (``LinkOnly``): numba would, but nothing ever runs that code, since every caller links the function's
-LLVM code and turns it into machine code with its own.  The cache keeps the LLVM code callers link.
+LLVM code and turns it into machine code with its own.  The cache keeps the LLVM code callers link.  Counted
+with valgrind (instructions, the same in a busy minute as in a quiet one): the cold first frame 0.92x, the
+edit loop 0.88x the instructions; numba's LLVM timings: 0.91 -> 0.04 s of the inner functions' machine code.
 
 NB: ``CheapFinalModule`` calls numba's own (private) pass-manager method, as numba's method does; on a
 numba without it, it falls back to numba's full optimisation.
