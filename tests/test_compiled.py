@@ -219,6 +219,17 @@ def test_the_tile_kernel_is_a_driver_and_inlined_functions_are_optimised_where_i
         assert optimised._compiler.pipeline_class not in (DriverCompiler, InlinedCompiler)
 
 
+def summing(stage):
+    """A plain function summing ``stage(values, k)`` over ``values``: to compile as a function that calls ``stage``."""
+    def total(values):
+        sum_ = 0.0
+        for k in range(values.shape[0]):
+            sum_ += stage(values, k)
+        return sum_
+
+    return total
+
+
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
 def test_an_inlined_function_compiles_into_an_unoptimised_module_and_gives_the_plain_numbers(monkeypatch, tmp_path):
     """An ``@inner_inlined`` function's own module gets no LLVM module passes (its code is optimised in its
@@ -232,12 +243,7 @@ def test_an_inlined_function_compiles_into_an_unoptimised_module_and_gives_the_p
         return values[k] * 0.25 - 1.0
 
     scale_inlined = compiled.inner_inlined_masked(scale)
-
-    def total(values):
-        sum_ = 0.0
-        for k in range(values.shape[0]):
-            sum_ += scale_inlined(values, k)
-        return sum_
+    total = summing(scale_inlined)
 
     def total_plain(values):
         sum_ = 0.0
@@ -296,15 +302,8 @@ def test_an_inner_function_has_no_machine_code_of_its_own_and_links_into_its_cal
         return values[k] * 0.5
 
     halve_inner = compiled.inner(halve)
-
-    def total(values):
-        sum_ = 0.0
-        for k in range(values.shape[0]):
-            sum_ += halve_inner(values, k)
-        return sum_
-
     values = np.linspace(-3.0, 4.0, 13)
-    assert compiled.entry(total)(values) == float(np.sum(values * 0.5))
+    assert compiled.entry(summing(halve_inner))(values) == float(np.sum(values * 0.5))
     (result,) = halve_inner.overloads.values()
     assert isinstance(result.library, LinkOnly)
     engine = result.library._codegen._engine
