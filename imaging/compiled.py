@@ -6,8 +6,8 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
   CPython wrapper (the code that unboxes Python arguments) and no C wrapper: a
   cold compile skips building both, which was ~20 % of the rasterizer's first
   frame; and no machine code of its own (``final_module.LinkOnly``: its callers link its LLVM code
-  and make their own, so numba's was never run).  No numba runtime (``_nrt=False``): inner functions allocate nothing, so
-  arrays passed in are not reference-counted.  ``callable_from_python`` wraps one
+  and make their own, so numba's was never run).  No numba runtime (``_nrt=False``): inner functions
+  allocate nothing, so arrays passed in are not reference-counted.  ``callable_from_python`` wraps one
   for a test.  ``@inner_inlined``: the same, always inlined by LLVM (for a stage called per
   pixel in a loop that should vectorise).
 - ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops, those of

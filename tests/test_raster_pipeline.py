@@ -292,9 +292,15 @@ def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monk
         edited = {id(tiles.shade_span), id(tiles.shading_pass), id(tiles.raster_tile_list)}
         monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: id(dispatcher) not in edited)
         assert commands.compile_notice() is True
-        assert capsys.readouterr().err == ("recompiling the 3 numba functions changed since they were cached: "
+        assert capsys.readouterr().err == ("compiling the 3 numba functions not in the cache (new or changed): "
                                            "tiles.shade_span, tiles.shading_pass, tiles.raster_tile_list\n")
-        started.pop()
+        in_tiles = vars(tiles).values()  # every numba function tiles.py names: more than the line names
+        edited = {id(kernel) for kernel in in_tiles if isinstance(kernel, Dispatcher)}
+        assert commands.compile_notice() is True
+        line = capsys.readouterr().err
+        assert line.startswith("compiling the ") and line.endswith(" more\n")
+        assert line.count(", ") == commands.NAMES_SHOWN
+        started[-2:] = []
     monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: False)
     monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
     assert commands.compile_notice() is False

@@ -4,13 +4,15 @@
 #: Seconds a cold compile of the kernels took on the 2-core reference machine (quiet, compiling on both
 #: cores: ``tweenlab.compile_ahead``), for the notice.
 COLD_COMPILE_SECONDS = 5
+#: Functions named in the line about a partial compile (after an edit), before "and N more".
+NAMES_SHOWN = 8
 
 
 def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> bool:
     """Print one line on stderr when numba will compile (its cache holds no machine code for the
     rasterizer's tile kernel, or for any of ``dispatchers``); nothing with ``NUMBA_DISABLE_JIT=1``.
-    The line says what: the kernels, once, on a machine whose cache holds none of them; after an edit,
-    the functions it changed (those whose fingerprint is not in the cache, ``kernel_cache.kernels_to_compile``).
+    The line says what: the kernels, once, on a machine whose cache holds none of them; else the functions
+    that will compile, by name (after an edit, those it changed: ``kernel_cache.kernels_to_compile``).
     Then compile on two cores at once (``tweenlab.compile_ahead``: the tile kernel here, the ``ahead``
     jobs in a helper process).  Returns whether it printed."""
     import sys
@@ -26,8 +28,12 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
     pending = kernel_cache.kernels_to_compile(wanted)
     everything = {id(kernel) for kernel in kernel_cache.kernels_to_compile(wanted, cached=lambda kernel: False)}
     if len(pending) < len(everything):
-        names = ", ".join(_kernel_name(kernel) for kernel in reversed(pending))
-        print(f"recompiling the {len(pending)} numba functions changed since they were cached: {names}", file=sys.stderr)
+        names = [_kernel_name(kernel) for kernel in reversed(pending)]
+        if len(names) > NAMES_SHOWN:
+            names[NAMES_SHOWN:] = [f"and {len(names) - NAMES_SHOWN} more"]
+        functions = "function" if len(pending) == 1 else "functions"
+        print(f"compiling the {len(pending)} numba {functions} not in the cache (new or changed): {', '.join(names)}",
+              file=sys.stderr)
     else:
         print(f"compiling tweenlab's kernels for this machine (once, ~{COLD_COMPILE_SECONDS} s)", file=sys.stderr)
     from ..compile_ahead import compile_ahead
