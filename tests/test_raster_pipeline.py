@@ -296,6 +296,7 @@ def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monk
                                            "tiles.shade_span, tiles.shading_pass, tiles.raster_tile_list\n")
         in_tiles = vars(tiles).values()  # every numba function tiles.py names: more than the line names
         edited = {id(kernel) for kernel in in_tiles if isinstance(kernel, Dispatcher)}
+        monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: id(dispatcher) not in edited)
         assert commands.compile_notice() is True
         line = capsys.readouterr().err
         assert line.startswith("compiling the ") and line.endswith(" more\n")
