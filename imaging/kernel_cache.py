@@ -13,8 +13,9 @@ Here each function's cache is keyed on its **fingerprint** instead: a SHA-256 of
 - the value of each global it reads (a number, a tuple, an array's bytes, and for a numba
   function that it calls, *that* function's fingerprint, so an edit to a stage reaches every
   function that calls it, in any file, and nothing else),
-- how it is compiled (the dispatcher's class and options, and the source of the module
-  that defines the class: ``imaging/compiled.py``, where the loop-tail setting lives).
+- how it is compiled (the dispatcher's class and options, its compiler pipeline, and the source of the
+  modules that define them: ``imaging/compiled.py``, where the loop-tail setting lives,
+  ``imaging/final_module.py`` and this file).
 
 The fingerprint is part of the cache file's name, so the last ``KEEP_VERSIONS`` versions of a
 function stay in the cache side by side: try an edit, undo it, and the undone version loads
@@ -64,12 +65,8 @@ def _fingerprint(dispatcher: Dispatcher, in_progress: set) -> str:
     digest = hashlib.sha256(FINGERPRINT_FORMAT.encode())
     for part in _code_parts(py_func.__code__, py_func.__doc__):
         digest.update(part)
-    for name, value in sorted(_globals_read(py_func).items()):
-        digest.update(f"\0global {name}=".encode() + _describe(value, in_progress))
-    for cell in py_func.__closure__ or ():
-        digest.update(b"\0cell=" + _describe(cell.cell_contents, in_progress))
-    for value in py_func.__defaults__ or ():
-        digest.update(b"\0default=" + _describe(value, in_progress))
+    for label, value in _values_read(py_func):
+        digest.update(f"\0{label}=".encode() + _describe(value, in_progress))
     options = sorted((key, repr(value)) for key, value in dispatcher.targetoptions.items())
     pipeline = getattr(getattr(dispatcher, "_compiler", None), "pipeline_class", None)
     digest.update(f"\0compiled by {type(dispatcher).__module__}.{type(dispatcher).__qualname__} {options}"
@@ -102,6 +99,14 @@ def _names_read(code: types.CodeType) -> set[str]:
         if isinstance(constant, types.CodeType):
             names |= _names_read(constant)
     return names
+
+
+def _values_read(py_func) -> list[tuple[str, object]]:
+    """What ``py_func``'s code reads besides its arguments, labelled: each global (sorted by name), closure cell
+    and default value."""
+    return ([(f"global {name}", value) for name, value in sorted(_globals_read(py_func).items())]
+            + [("cell", cell.cell_contents) for cell in py_func.__closure__ or ()]
+            + [("default", value) for value in py_func.__defaults__ or ()])
 
 
 def _globals_read(py_func) -> dict:
@@ -246,13 +251,12 @@ class FingerprintCaching:
 
 
 def kernels_called(dispatcher) -> list:
-    """The numba functions ``dispatcher``'s code calls by name (the globals, closure cells and defaults it reads,
-    as its fingerprint reads them), each once; none for a plain function (``NUMBA_DISABLE_JIT=1``)."""
+    """The numba functions ``dispatcher``'s code calls by name (among what it reads, ``_values_read``, as its
+    fingerprint does), each once; none for a plain function (``NUMBA_DISABLE_JIT=1``)."""
     py_func = getattr(dispatcher, "py_func", None)
     if not isinstance(dispatcher, Dispatcher) or py_func is None:
         return []
-    values = [*_globals_read(py_func).values(), *(cell.cell_contents for cell in py_func.__closure__ or ()),
-              *(py_func.__defaults__ or ())]
+    values = [value for _label, value in _values_read(py_func)]
     called, seen = [], set()
     while values:
         value = values.pop(0)
