@@ -99,10 +99,11 @@ def job_kernels(job: str) -> list:
 
 
 def pending_jobs(jobs: tuple[str, ...]) -> list[str]:
-    """Those of ``jobs`` whose kernels are not all in the cache (an edit to one stage leaves most of them cached)."""
-    from imaging.kernel_cache import is_cached
+    """Those of ``jobs`` with something to compile (``kernel_cache.kernels_to_compile``: an edit to one stage leaves
+    most kernels cached)."""
+    from imaging.kernel_cache import kernels_to_compile
 
-    return [job for job in jobs if not all(is_cached(kernel) for kernel in job_kernels(job))]
+    return [job for job in jobs if kernels_to_compile(job_kernels(job))]
 
 
 def usable_cores() -> int:

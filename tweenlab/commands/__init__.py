@@ -23,9 +23,9 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
     from imaging import kernel_cache
 
     wanted = (tiles.raster_tile_list, *dispatchers)
-    if numba.config.DISABLE_JIT or all(kernel_cache.is_cached(d) for d in wanted):
+    pending = [] if numba.config.DISABLE_JIT else kernel_cache.kernels_to_compile(wanted)
+    if not pending:
         return False
-    pending = kernel_cache.kernels_to_compile(wanted)
     everything = {id(kernel) for kernel in kernel_cache.kernels_to_compile(wanted, cached=lambda kernel: False)}
     if len(pending) < len(everything):
         names = [_kernel_name(kernel) for kernel in reversed(pending)]
