@@ -19,6 +19,9 @@ import numpy as np
 #: experiment`` (per method) import it, and ``--max-frames N`` raises it on both.  5000 frames = 3.5
 #: minutes at 24 fps.
 MAX_FRAMES = 5000
+#: Frames of rounding allowed when a time falls on a frame (the last key of a whole number of frames, a key
+#: on a frame of an fps schedule).
+FRAME_ALLOWANCE = 1e-9
 
 
 def check_frame_limit(count: float, max_frames: int, asked: str, error: type[ValueError] | None = None) -> None:
@@ -84,8 +87,8 @@ def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: flo
         if not np.isfinite(fps) or fps <= 0:
             raise SequenceError(f"fps={fps!r} must be a positive number")
         span = (key_times[-1] - key_times[0]) * seconds_per_unit
-        # The small allowance keeps the last key when the span is a whole number of frames.
-        count = int(np.floor(span * fps + 1e-9)) + 1
+        # The allowance keeps the last key when the span is a whole number of frames.
+        count = int(np.floor(span * fps + FRAME_ALLOWANCE)) + 1
         times = key_times[0] + np.arange(count) / (fps * seconds_per_unit)
         is_key = _frames_on_keys(key_times, fps * seconds_per_unit, count)
     if len(times) > 1:
@@ -97,13 +100,13 @@ def schedule(key_times: Sequence[float], inbetweens: int | None = None, fps: flo
 
 
 def _frames_on_keys(key_times: np.ndarray, frames_per_unit: float, count: int) -> np.ndarray:
-    """Which of the ``count`` frames at ``t_0 + k / frames_per_unit`` fall on a key, within 1e-9 of a frame (the
-    allowance ``schedule`` gives the last key).  Each key's frame position, rounded: O(frames + keys), where
+    """Which of the ``count`` frames at ``t_0 + k / frames_per_unit`` fall on a key, within ``FRAME_ALLOWANCE``
+    of a frame (as ``schedule`` keeps the last key).  Each key's frame position, rounded: O(frames + keys), where
     comparing every frame with every key held frames x keys booleans, and a tolerance of 1e-9 / fps became
     infinite for a tiny fps."""
     positions = (key_times - key_times[0]) * frames_per_unit
     nearest = np.rint(positions)
-    on_a_frame = (np.abs(positions - nearest) <= 1e-9) & (nearest >= 0) & (nearest < count)
+    on_a_frame = (np.abs(positions - nearest) <= FRAME_ALLOWANCE) & (nearest >= 0) & (nearest < count)
     is_key = np.zeros(count, dtype=bool)
     is_key[nearest[on_a_frame].astype(np.int64)] = True
     return is_key
