@@ -245,6 +245,14 @@ def chunk_count_for(items: int) -> int:
     return 1 if items < PARALLEL_MIN else 4 * get_num_threads()
 
 
+def run_in_ranges(range_kernel, items: int, *arguments) -> None:
+    """``range_kernel(start, stop, *arguments)`` over ``0 .. items - 1`` in ``chunk_count_for(items)`` ranges of
+    (nearly) equal size, on ``run_chunks`` (a serial kernel over a range of vertices or triangles)."""
+    chunks = chunk_count_for(items)
+    run_chunks(lambda chunk, _: range_kernel(items * chunk // chunks, items * (chunk + 1) // chunks, *arguments),
+               chunks)
+
+
 def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
     """Per-tile primitive lists: ``(tile_start (tiles+1,), tile_prims)``; tile ``t``'s list is
     ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two passes in chunks (count, fill) and a prefix sum.

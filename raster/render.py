@@ -351,17 +351,13 @@ class Renderer:
         vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
         viewport = (width, height, float(guard_x), float(guard_y))
         projected = (scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
-        chunks = rasterize.chunk_count_for(vertex_count)
-        run_chunks(lambda chunk, _: clip_module.project_vertex_range(
-            vertex_count * chunk // chunks, vertex_count * (chunk + 1) // chunks, verts_world, world_to_clip,
-            viewport, projected), chunks)
+        rasterize.run_in_ranges(clip_module.project_vertex_range, vertex_count, verts_world, world_to_clip, viewport,
+                                projected)
         cull = bool(settings.cull_backfaces)
         screen, image = (scratch.vert_fixed, scratch.vert_code), (width, height, cull)
         classified = (scratch.status, scratch.bbox)
-        triangles, chunks = self.triangles, rasterize.chunk_count_for(triangle_count)
-        run_chunks(lambda chunk, _: rasterize.setup_triangle_range(
-            triangle_count * chunk // chunks, triangle_count * (chunk + 1) // chunks, triangles, screen, image,
-            classified), chunks)
+        rasterize.run_in_ranges(rasterize.setup_triangle_range, triangle_count, self.triangles, screen, image,
+                                classified)
         clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
         capacity = clip_list.size
         extra_fixed = np.zeros((max(1, capacity * (clip_module.MAX_FAN + 2)), 2), np.int64)
