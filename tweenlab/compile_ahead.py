@@ -79,8 +79,10 @@ HELPER_JOBS = {"visibility": compile_visibility, "front-end": compile_front_end,
 
 
 def job_kernels(job: str) -> list:
-    """The numba functions that the helper job ``job`` (or the tile kernel's shading pass, ``"shading"``)
-    compiles: when the cache holds all of them the job has nothing to do."""
+    """The numba functions that the helper job ``job`` (or the tile kernel's shading pass, ``"shading"``) calls
+    (the front end's: its entries, which call the rest): ``kernel_cache.kernels_to_compile`` of them is what
+    the job compiles."""
+    from imaging.compiled import InnerDispatcher
     from imaging.kernel_cache import FingerprintCaching
     from raster import clip, rasterize, tiles
 
@@ -90,7 +92,8 @@ def job_kernels(job: str) -> list:
         return [tiles.shading_pass]
     if job == "front-end":
         return [value for module in (clip, rasterize) for value in vars(module).values()
-                if isinstance(value, FingerprintCaching) and value.py_func.__module__ == module.__name__]
+                if isinstance(value, FingerprintCaching) and not isinstance(value, InnerDispatcher)
+                and value.py_func.__module__ == module.__name__]
     if job == "ssim":
         from imaging.metrics import _ssim_valid
 
