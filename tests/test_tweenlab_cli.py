@@ -170,3 +170,36 @@ def test_plot_without_matplotlib_says_how_to_install_it(tmp_path, capsys, monkey
     line = one_error_line(capsys, "plot")
     assert "pip install 'tweenlab[plots]'" in line
     assert not (tmp_path / "p").exists()
+
+
+PROGRAM_EXIT = """
+import atexit, gc, sys
+from tweenlab import cli
+atexit.register(lambda: print("frozen at exit:", gc.get_freeze_count() > 0))
+entry = cli.run_program if sys.argv[1] == "program" else cli.main
+sys.argv = ["tweenlab", *sys.argv[2:]]
+sys.exit(entry())
+"""
+
+
+@pytest.mark.parametrize("entry", ["program", "main"])
+def test_the_program_skips_the_collection_at_exit_and_keeps_its_output_and_status(tmp_path, entry):
+    """``run_program`` (the console script, ``python -m tweenlab``) freezes the garbage collector's objects
+    once the command is done, so the interpreter's last collection does not walk numba's objects;
+    ``main`` (what tests and other programs call) leaves the collector alone.  Output and exit status
+    are the command's either way."""
+    import subprocess
+    import sys
+
+    model = tmp_path / "triangle.obj"
+    model.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    for argv, status in ((["info", str(model)], 0), (["info", str(tmp_path / "missing.obj")], 2)):
+        done = subprocess.run([sys.executable, "-c", PROGRAM_EXIT, entry, *argv], capture_output=True, text=True,
+                              timeout=120)
+        assert done.returncode == status, done.stderr
+        lines = done.stdout.splitlines()
+        assert lines[-1] == f"frozen at exit: {entry == 'program'}"
+        if status == 0:
+            assert lines[0] == f"{model}: 3 vertices, 1 triangles, 1 parts, 0 materials"
+        else:
+            assert done.stderr.count("\n") == 1 and "missing.obj" in done.stderr

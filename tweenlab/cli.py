@@ -106,5 +106,28 @@ def _main(argv: list[str] | None) -> int:
         return 130
 
 
+def run_program() -> int:
+    """The ``tweenlab`` program (its console script and ``python -m tweenlab``): ``main`` on ``sys.argv``,
+    then ``skip_final_collection`` before the interpreter exits.  Tests call ``main``."""
+    status = main()
+    skip_final_collection()
+    return status
+
+
+def skip_final_collection() -> None:
+    """At the end of a process, once its work is done: flush stdout and stderr, then move every object to
+    the garbage collector's permanent generation (``gc.freeze``), so that the collection Python runs as it
+    exits does not walk them.  A process that compiled or loaded numba kernels holds millions of objects
+    (numba's types and IR, LLVM's handles); walking them took 0.2-0.7 s of every command's wall time on
+    the 2-core machine, 0.04-0.06 s frozen.  Objects are still freed as their last reference goes; only
+    reference cycles stay (the process's memory goes back to the system with it).  NB: only at the end of a
+    process: every output is closed by then (``imaging.atomic_output``)."""
+    import gc
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    gc.freeze()
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_program())

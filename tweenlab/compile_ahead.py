@@ -201,13 +201,16 @@ def _wait_for_line(helper: subprocess.Popen, wanted: str) -> None:
 
 
 def main(argv: list[str]) -> int:
-    """The helper: ``PARENT_PID JOB ...``; exits when its parent does."""
+    """The helper: ``PARENT_PID JOB ...``; exits when its parent does.  Its parent waits for it to end, so
+    it skips the garbage collection of the objects its compiles made (``cli.skip_final_collection``)."""
+    from .cli import skip_final_collection
     from .workers import exit_with_parent
 
     exit_with_parent(int(argv[0]))
     for job in argv[1:]:
         HELPER_JOBS[job]()
         print(job, flush=True)
+    skip_final_collection()
     return 0
 
 
