@@ -19,7 +19,8 @@ instead of a check and a raise compiled into every loop (the kernels never divid
 purpose; the Python side checks the input before calling them).  NB: the error model is part of
 the compiled code, so a function and the functions it calls agree on it.  The cache is keyed on
 each function's fingerprint (``imaging/kernel_cache.py``): its code, the globals and numba
-functions it reads, and this file, so an edit anywhere recompiles exactly what it changes.
+functions it reads, and this file, so an edit anywhere recompiles exactly what it changes.  They
+compile with Python's garbage collector off (``no_collections_while_compiling``).
 
 Loop tails: the ``*_masked`` decorators (``inner_masked``, ``entry_masked``...) are the same kinds,
 compiling with LLVM's loop vectoriser told to do the last, partial vector of a loop with masked
@@ -40,6 +41,7 @@ thread the OS has not run yet): the rasterizer's tiles and front end.  Cost of t
 """
 from __future__ import annotations
 
+import gc
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor, wait
@@ -80,8 +82,33 @@ def masked_loop_tails():
             llvm.set_option("tweenlab", SCALAR_TAILS)
 
 
+@contextmanager
+def no_collections_while_compiling():
+    """Python's cyclic garbage collector off for the compiles inside the block (re-entrant: the functions a
+    compile calls compile inside it, and the outermost block turns it back on, if it was on), under numba's
+    compiler lock.  A compile builds millions of short-lived objects (numba's IR and types, LLVM's text),
+    which set off hundreds of collections, each walking what the compile holds: 0.47-0.58 s of the jeep's cold
+    first frame (49 functions, ~7 %).  Off, the compile's garbage goes in the first collection after it: the
+    process's collections took 0.25-0.35 s less (cold first frame 0.76-0.90x the wall time, alternating
+    runs), and its peak memory was 32 MB higher (260 MB instead of 228)."""
+    with global_compiler_lock:
+        was_enabled = gc.isenabled()
+        gc.disable()
+        try:
+            yield
+        finally:
+            if was_enabled:
+                gc.enable()
+
+
 class CachedDispatcher(FingerprintCaching, CPUDispatcher):
-    """numba's dispatcher, with its machine code cached on disk under the function's fingerprint."""
+    """numba's dispatcher, with its machine code cached on disk under the function's fingerprint, compiling
+    without garbage collections (``no_collections_while_compiling``).  Loading from the cache is a compile
+    call too."""
+
+    def compile(self, sig):
+        with no_collections_while_compiling():
+            return super().compile(sig)
 
 
 class MaskedTailsDispatcher(CachedDispatcher):

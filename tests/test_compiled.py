@@ -147,6 +147,54 @@ def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain
 
 
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
+@pytest.mark.parametrize("enabled_before", [True, False])
+def test_a_compile_runs_without_garbage_collections_and_leaves_the_collector_as_it_was(monkeypatch, tmp_path,
+                                                                                        enabled_before):
+    """No collection starts while an entry and the inner function it calls compile (numba's compile events:
+    with the collector on there were dozens, checked by mutation), and afterwards the collector is on or off
+    as it was before.  (With it on, the compile's garbage goes in the first collection after.)"""
+    import gc
+
+    from numba.core import event
+
+    import imaging.compiled as compiled
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
+
+    def offset(values, k):
+        return values[k] * 3.0 + 0.5
+
+    total = compiled.entry(summing(compiled.inner(offset)))
+    compiling, started = [], []
+
+    class Compiling(event.Listener):
+        def on_start(self, event_):
+            compiling.append(event_.data["dispatcher"])
+
+        def on_end(self, event_):
+            compiling.pop()
+
+    def count(phase, info):
+        if phase == "start" and compiling:
+            started.append(info["generation"])
+
+    values = np.arange(4.0)
+    signature = (numba.typeof(values),)
+    was_enabled = gc.isenabled()
+    (gc.enable if enabled_before else gc.disable)()
+    gc.callbacks.append(count)
+    try:
+        with event.install_listener("numba:compile", Compiling()):
+            total.compile(signature)
+        assert started == []
+        assert gc.isenabled() == enabled_before
+    finally:
+        gc.callbacks.remove(count)
+        (gc.enable if was_enabled else gc.disable)()
+    assert total(values) == 3.0 * 6.0 + 4 * 0.5
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
 def test_a_driver_compiles_into_a_driver_library_and_gives_the_plain_numbers(monkeypatch, tmp_path):
     """``entry_driver_masked`` compiles through ``DriverCompiler`` into a ``CheapFinalModule`` library (LLVM's cheap module
     passes, not the full ones again over the code it links); the numbers are those of a plain njit function, also
