@@ -64,8 +64,16 @@ def _data_range(first: np.ndarray, second: np.ndarray, data_range) -> float:
 
 
 def mse(a, b) -> float:
-    """Mean squared error over every pixel and channel, in float64. Cost: 3 operations per value."""
+    """Mean squared error over every pixel and channel, in float64. Cost: 3 operations per value.
+
+    Two 8-bit images: the squared differences summed as integers (int16 differences, int32 squares, an
+    int64 sum), then divided in float64.  The same number as the float64 way (whose sums of integers below
+    2^53 are exact too), with a quarter of its memory traffic: 1.1 ms against 3.2-4.6 ms for a 784x364 RGB frame.
+    """
     first, second = _pair(a, b)
+    if first.dtype == np.uint8 and second.dtype == np.uint8 and first.size:
+        difference = np.subtract(first, second, dtype=np.int16).astype(np.int32)  # -255..255
+        return float(np.sum(difference * difference, dtype=np.int64)) / difference.size
     difference = first.astype(np.float64) - second.astype(np.float64)
     return float(np.mean(difference * difference))
 

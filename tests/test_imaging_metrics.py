@@ -34,6 +34,22 @@ def test_psnr_follows_its_definition():
         10 * np.log10(65535**2 / 16.0), abs=1e-12)
 
 
+@pytest.mark.parametrize("shape", [(1, 1), (5, 7), (364, 784, 3), (3, 4, 4)])
+def test_the_mse_of_8_bit_images_is_the_float64_definition_to_the_last_bit(shape):
+    """Integer sums for two uint8 images give exactly the float64 mean of the squared differences (both sum
+    integers below 2^53 exactly), down to the extreme differences 0 - 255 and 255 - 0."""
+    rng = np.random.default_rng(sum(shape))
+    first = rng.integers(0, 256, shape, dtype=np.uint8)
+    second = rng.integers(0, 256, shape, dtype=np.uint8)
+    first.flat[0], second.flat[0] = 0, 255
+    first.flat[-1], second.flat[-1] = 255, 0
+    for a, b in ((first, second), (second, first), (first, first)):
+        difference = a.astype(np.float64) - b.astype(np.float64)
+        assert imaging.mse(a, b) == float(np.mean(difference * difference))
+    everything = np.full((64, 64, 3), 255, np.uint8)
+    assert imaging.mse(everything, np.zeros_like(everything)) == 255.0 ** 2
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_mse_and_psnr_equal_scikit_image(seed):
     skimage_metrics = pytest.importorskip("skimage.metrics", reason="scikit-image is the oracle for the metrics")
