@@ -126,3 +126,32 @@ def test_player_fits_the_viewport(run, browser, width, tmp_path_factory):
     found = overflow(opened.page)
     assert found["document"] <= found["viewport"] and found["outside"] == [], found
     opened.page.close()
+
+
+def test_an_opened_page_names_a_missing_image_but_not_one_the_page_gave_up(browser, tmp_path):
+    """``open_page``'s errors name a request that failed (a missing file), not one the page itself gave up: an
+    image whose ``src`` changed before it had loaded, as the player's does at 30 fps (Chromium's
+    ``net::ERR_ABORTED``; the player test failed on one once).  Stepping is repeated until Chromium gave at
+    least one up."""
+    import numpy as np
+
+    from imaging import save_image
+    from tweenlab.html.browser import ABORTED_BY_THE_PAGE
+
+    for index in range(12):
+        save_image(np.random.default_rng(index).integers(0, 256, (400, 600, 3), dtype=np.uint8),
+                   tmp_path / f"f{index}.png")
+    (tmp_path / "page.html").write_text('<!doctype html><html><body><img id="screen" src="f0.png">'
+                                        '<img src="missing.png"></body></html>')
+    opened = open_page(browser, tmp_path / "page.html")
+    failures = []
+    opened.page.on("requestfailed", lambda request: failures.append(request.failure))
+    for _round in range(10):
+        for step in range(24):
+            opened.page.evaluate(f"document.getElementById('screen').src = 'f{(step * 5) % 12}.png'")
+        opened.page.wait_for_timeout(200)
+        if ABORTED_BY_THE_PAGE in failures:
+            break
+    assert [error for error in opened.errors if "request failed" in error] == [
+        f"request failed: {(tmp_path / 'missing.png').as_uri()} (net::ERR_FILE_NOT_FOUND)"]
+    assert ABORTED_BY_THE_PAGE in failures  # the case was there to leave out

@@ -75,6 +75,12 @@ def launch():
             browser.close()
 
 
+#: Chromium's failure for a request the page itself gave up: an image whose ``src`` changed before it had
+#: loaded (the player stepping at 30 fps).  Not an error of the page; a file that is not there fails with
+#: ``net::ERR_FILE_NOT_FOUND``, and an image left without its picture is ``broken_images``'.
+ABORTED_BY_THE_PAGE = "net::ERR_ABORTED"
+
+
 @dataclass
 class OpenedPage:
     """A page opened from the file system, with every console error and failed request it produced."""
@@ -90,7 +96,8 @@ def open_page(browser, path: Path, width: int = 1280, height: int = 900) -> Open
     page.on("console", lambda message: opened.errors.append(f"console {message.type}: {message.text}")
             if message.type == "error" else None)
     page.on("pageerror", lambda error: opened.errors.append(f"page error: {error}"))
-    page.on("requestfailed", lambda request: opened.errors.append(f"request failed: {request.url}"))
+    page.on("requestfailed", lambda request: None if request.failure == ABORTED_BY_THE_PAGE else
+            opened.errors.append(f"request failed: {request.url} ({request.failure})"))
     page.goto(Path(path).resolve().as_uri())
     page.wait_for_load_state("load")
     wait_for_images(page)
