@@ -146,9 +146,17 @@ def test_an_opened_page_names_a_missing_image_but_not_one_the_page_gave_up(brows
     opened = open_page(browser, tmp_path / "page.html")
     failures = []
     opened.page.on("requestfailed", lambda request: failures.append(request.failure))
+    stepping = """() => new Promise(done => {  // a new src every task, faster than the player: 24 steps
+        const screen = document.getElementById('screen');
+        let step = 0;
+        const next = () => {
+            screen.src = 'f' + ((step * 5) % 12) + '.png';
+            if (++step < 24) setTimeout(next, 0); else done();
+        };
+        next();
+    })"""
     for _round in range(10):
-        for step in range(24):
-            opened.page.evaluate(f"document.getElementById('screen').src = 'f{(step * 5) % 12}.png'")
+        opened.page.evaluate(stepping)
         opened.page.wait_for_timeout(200)
         if ABORTED_BY_THE_PAGE in failures:
             break
