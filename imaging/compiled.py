@@ -89,7 +89,7 @@ def no_collections_while_compiling():
     compiler lock.  A compile builds millions of short-lived objects (numba's IR and types, LLVM's text),
     which set off hundreds of collections, each walking what the compile holds: 0.47-0.58 s of the jeep's cold
     first frame (49 functions, ~7 %).  Off, the compile's garbage goes in the first collection after it: the
-    process's collections took 0.25-0.35 s less (cold first frame 0.76-0.90x the wall time, alternating
+    process's collections took 0.25-0.35 s less (cold first frame 0.77-0.89x the wall time, alternating
     runs), and its peak memory was 32 MB higher (260 MB instead of 228)."""
     with global_compiler_lock:
         was_enabled = gc.isenabled()
