@@ -164,6 +164,8 @@ COLD_SCRIPT = textwrap.dedent("""
     import json, sys, time
     started, cpu_started = time.perf_counter(), time.process_time()
     sys.path.insert(0, {repo!r})
+    if {ahead!r}:
+        import tweenlab.cli  # the command line's settings for numba, made before numba is imported
     from numba.core import event
     exclusive, stack = {{}}, []
 
@@ -203,8 +205,9 @@ COLD_SCRIPT = textwrap.dedent("""
 def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: str | None,
                ahead: bool = False) -> dict:
     """The first frame in a new process: with ``cache_dir`` numba's cache goes there (empty: compiles),
-    without it to the package's own __pycache__ (as a student's edits are).  ``ahead``: first
-    ``tweenlab.compile_ahead`` (the command line's way: two processes compile at once)."""
+    without it to the package's own __pycache__ (as a student's edits are).  ``ahead``: the command line's
+    way, its settings for numba (``tweenlab.cli``) and first ``tweenlab.compile_ahead`` (two processes compile
+    at once)."""
     import json
 
     env = dict(os.environ)

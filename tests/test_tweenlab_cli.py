@@ -203,3 +203,20 @@ def test_the_program_skips_the_collection_at_exit_and_keeps_its_output_and_statu
             assert lines[0] == f"{model}: 3 vertices, 1 triangles, 1 parts, 0 materials"
         else:
             assert done.stderr.count("\n") == 1 and "missing.obj" in done.stderr
+
+
+@pytest.mark.parametrize("setting", [None, ""])
+def test_the_command_line_asks_numba_for_plain_error_messages_unless_the_user_chose(setting):
+    """Importing ``tweenlab.cli`` before numba gives numba's plain error messages (no colorama set-up in every
+    rejected overload of a compile); a user's own ``NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING`` wins."""
+    import os
+    import subprocess
+    import sys
+
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"}
+    if setting is not None:
+        env["NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"] = setting
+    script = "import tweenlab.cli\nfrom numba.core import errors\nprint(type(errors.termcolor()).__name__)"
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == ("NOPColorScheme" if setting is None else "HighlightColorScheme")
