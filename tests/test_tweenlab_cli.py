@@ -207,8 +207,9 @@ def test_the_program_skips_the_collection_at_exit_and_keeps_its_output_and_statu
 
 @pytest.mark.parametrize("setting", [None, ""])
 def test_the_command_line_asks_numba_for_plain_error_messages_unless_the_user_chose(setting):
-    """Importing ``tweenlab.cli`` before numba gives numba's plain error messages (no colorama set-up in every
-    rejected overload of a compile); a user's own ``NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING`` wins."""
+    """Importing ``tweenlab.cli`` before numba sets ``NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING=1``, and numba then
+    uses its plain scheme (no colorama set-up in every rejected overload of a compile); a user's own setting
+    stays as it was.  (Without colorama numba's scheme is the plain one anyway.)"""
     import os
     import subprocess
     import sys
@@ -216,7 +217,12 @@ def test_the_command_line_asks_numba_for_plain_error_messages_unless_the_user_ch
     env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"}
     if setting is not None:
         env["NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"] = setting
-    script = "import tweenlab.cli\nfrom numba.core import errors\nprint(type(errors.termcolor()).__name__)"
+    script = ("import os\nimport tweenlab.cli\nfrom numba.core import errors\n"
+              "print(repr(os.environ['NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING']), type(errors.termcolor()).__name__)")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == ("NOPColorScheme" if setting is None else "HighlightColorScheme")
+    value, scheme = done.stdout.split()
+    if setting is None:
+        assert (value, scheme) == ("'1'", "NOPColorScheme")
+    else:
+        assert value == repr(setting)

@@ -28,8 +28,9 @@ EXIT_BAD_INPUT = 2
 # its process, so it asks for sleeping workers before numba starts them (a user's setting wins).
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 # numba formats an error message for every overload it tries and rejects while typing, thousands in a cold
-# compile, each inside colorama's terminal set-up (which asks the system whether stdout and stderr are
-# terminals), though numba's default scheme has no colours, only bold. Plain messages: the jeep's cold first
+# compile. Where colorama is installed (not a dependency of numba or ours; tqdm and pytest bring it on
+# Windows), each goes through colorama's terminal set-up, which asks the system whether stdout and stderr are
+# terminals, though numba's default scheme has no colours, only bold. Plain messages: the jeep's cold first
 # frame in 0.97x the CPU (medians 5.73 s against 5.93 s, four alternating pairs on a quiet machine; the pairs
 # 0.93-1.01x). numba reads the setting when it is imported.
 os.environ.setdefault("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING", "1")
