@@ -71,7 +71,7 @@ def mse(a, b) -> float:
     2^53 are exact too), with a quarter of its memory traffic: 1.1 ms against 3.2-4.6 ms for a 784x364 RGB frame.
     """
     first, second = _pair(a, b)
-    if first.dtype == np.uint8 and second.dtype == np.uint8 and first.size:
+    if first.dtype == np.uint8 and second.dtype == np.uint8:  # (never empty: _pair checks H, W >= 1)
         difference = np.subtract(first, second, dtype=np.int16).astype(np.int32)  # -255..255
         return float(np.sum(difference * difference, dtype=np.int64)) / difference.size
     difference = first.astype(np.float64) - second.astype(np.float64)
