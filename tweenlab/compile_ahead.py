@@ -27,7 +27,10 @@ started (``_interpreter``).  A helper that dies
 is a helper that said nothing more; one silent for ``HELPER_TIMEOUT_SECONDS`` is stopped, and
 this process compiles what is missing, so the helper never holds up the command for longer.
 Measured on the 2-core machine (15 Dec 2026): the README's first command with an empty cache
-took 9.5-9.7 s wall compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper.
+took 9.5-9.7 s wall compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper; later that
+day, quiet and with the garbage collector out of the compiles, 6.6-7.0 s with the helper.  One
+timeline of the jeep's first frame: this process compiles the shading pass (3.3 s), then the tile
+kernel (0.8 s); the helper the visibility pass and the front end, then waits its last 1.1 s.
 """
 from __future__ import annotations
 
