@@ -412,10 +412,10 @@ class Renderer:
 
     @_one_at_a_time
     def compile_tile_pass(self, name: str) -> None:
-        """Compile (or load from numba's cache) one pass of ``raster.tiles``, ``"visibility_pass"`` or
-        ``"shading_pass"``, with the argument types ``raster_tile_list`` gives it (from an empty frame's
-        bundles), so that compiling the tile kernel later finds it in the cache.  ``tweenlab.compile_ahead``
-        compiles the two passes in two processes at once."""
+        """Compile (or load from numba's cache) one function that ``raster.tiles.raster_tile_list`` calls, a pass
+        (``"visibility_pass"``, ``"shading_pass"``) or a tile's ``"clear_tile"`` or ``"store_depth"``, with the
+        argument types the tile kernel gives it (from an empty frame's bundles), so that compiling the tile kernel
+        later finds it in the cache.  ``tweenlab.compile_ahead`` compiles them in two processes at once."""
         from numba import typeof
 
         front = self._front_end(None, None, 1, 1)
@@ -427,9 +427,24 @@ class Renderer:
             arguments = (tile, bins, geometry, frame, scratch[0], tile_box)
         elif name == "shading_pass":
             arguments = ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch)
+        elif name == "clear_tile":
+            arguments = (frame, scratch[0], tile_box)
+        elif name == "store_depth":
+            arguments = (frame, scratch[0], tile_box, np.int64(front.tile_size))
         else:
-            raise ValueError(f"compile_tile_pass: {name!r} is not a pass of raster.tiles (visibility_pass, shading_pass)")
+            raise ValueError(f"compile_tile_pass: {name!r} is not called by raster.tiles.raster_tile_list "
+                             "(visibility_pass, shading_pass, clear_tile, store_depth)")
         getattr(tiles, name).compile(tuple(typeof(argument) for argument in arguments))
+
+    @_one_at_a_time
+    def compile_span_texture_stages(self) -> None:
+        """Compile (or load from numba's cache) the texture stages that the shading pass's runs of pixels call
+        (``tiles.compile_span_texture_stages``), for this Renderer's tables: ``tweenlab.compile_ahead``'s helper
+        compiles them while this process compiles the rest of the shading pass."""
+        front = self._front_end(None, None, 1, 1)
+        bundles, _color, _depth = self._tile_bundles(front, self.mesh.positions, None)
+        _bins, _geometry, _materials, sampler, _lighting, _frame = bundles
+        tiles.compile_span_texture_stages(sampler, tiles.tile_scratch(front.tile_size)[1])
 
 
 def render(mesh: Mesh, camera: Camera, settings: RenderSettings | None = None,

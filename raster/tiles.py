@@ -268,6 +268,29 @@ def shade_span(setup, texels, texel_levels, light, span, color, scratch):
         color[3 * pixel + 2] = clamp_byte(rgb[2, k] * intensity)
 
 
+def compile_span_texture_stages(sampler: tuple, span: tuple) -> None:
+    """Compile (or load from numba's cache) the texture stages that ``shade_span`` calls, ``bilinear_span`` and
+    ``fetch_texel`` (and what they call), with the argument types ``shade_span`` gives them: from the ``sampler``
+    bundle and a thread's ``span`` scratch (``tile_scratch``).  A process compiling the shading pass then finds
+    them in the cache: ``tweenlab.compile_ahead`` has its helper process compile them meanwhile.
+    NB: these are the types of ``shade_span``'s two calls (and of ``primitive_setup``'s ``sampling`` and
+    ``footprint``): change the calls and this together (``tests/test_compile_ahead.py`` checks they agree)."""
+    from numba import config, typeof, types
+
+    if config.DISABLE_JIT:
+        return
+    texels, texel_levels, _first_level, _level_count, _texture_filter, texture_wrap = sampler
+    _bary_clip, _inv_q, uv, rgb, span_texture = span
+    integer, number = types.int64, types.float64
+    level_arguments = (typeof(texel_levels), integer)
+    level_geometry.compile(level_arguments)
+    geometry = level_geometry.overloads[level_arguments].signature.return_type
+    bilinear_span.compile((typeof(texels), geometry, typeof(texture_wrap), typeof(uv), integer, typeof(span_texture),
+                           typeof(rgb)))
+    sampling, footprint = types.UniTuple(integer, 4), types.UniTuple(number, 6)
+    fetch_texel.compile((typeof(texels), typeof(texel_levels), sampling, number, number, footprint, number))
+
+
 @inner
 def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scratch):
     """Pass 2: shade each visible pixel of the tile once, a run of pixels of one primitive at a time

@@ -20,8 +20,12 @@ AFTER_WARM_UP = textwrap.dedent("""
     import numpy as np
     from numba.core import event
 
+    from tweenlab import compile_ahead as ahead
     from tweenlab.compile_ahead import compile_ahead
 
+    if sys.argv[1] == "spawn":
+        ahead._can_fork = lambda: False
+    assert ahead._can_fork() is (sys.argv[1] == "fork")
     warmed = compile_ahead(("front-end", "ssim"))
     compiled = []
 
@@ -47,13 +51,16 @@ AFTER_WARM_UP = textwrap.dedent("""
 """)
 
 
-def test_after_compile_ahead_a_frame_and_its_score_compile_nothing(tmp_path):
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the helper is forked on Linux only")
+@pytest.mark.parametrize("start", ["fork", "spawn"])
+def test_after_compile_ahead_a_frame_and_its_score_compile_nothing(tmp_path, start):
     """The tile kernel's empty-frame warm-up has the real frames' types, and the helper's front end and SSIM
-    land in the same cache: a cold process then renders (two shadings) and scores without compiling."""
+    land in the same cache: a cold process then renders (two shadings) and scores without compiling.  The same
+    whether the helper is forked or a new interpreter."""
     env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")
     env["PYTHONPATH"] = str(REPO)
-    result = subprocess.run([sys.executable, "-c", AFTER_WARM_UP], capture_output=True, text=True, env=env,
+    result = subprocess.run([sys.executable, "-c", AFTER_WARM_UP, start], capture_output=True, text=True, env=env,
                             cwd=tmp_path, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     outcome = json.loads(result.stdout.strip().splitlines()[-1])
@@ -128,9 +135,17 @@ def test_no_helper_when_none_can_be_started(monkeypatch):
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the checks before the helper only: nothing compiles
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
     monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
+    monkeypatch.setattr(compile_ahead, "_can_fork", lambda: False)
     for executable in ("", "/nonexistent/tweenlab-test/python"):
         monkeypatch.setattr(compile_ahead, "_interpreter", lambda: executable)
         assert compile_ahead.compile_ahead(("front-end",)) is False
+    monkeypatch.setattr(compile_ahead, "_can_fork", lambda: True)
+
+    def no_process_to_spare():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(compile_ahead.os, "fork", no_process_to_spare)
+    assert compile_ahead.compile_ahead(("front-end",)) is False
 
 
 def test_the_helper_is_started_with_the_interpreter_multiprocessing_starts(monkeypatch):
@@ -162,6 +177,7 @@ def test_ctrl_c_while_compiling_stops_the_helper_at_once(monkeypatch):
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
     monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
     monkeypatch.setattr(compile_ahead.subprocess, "Popen", recording_popen)
+    monkeypatch.setattr(compile_ahead, "_can_fork", lambda: False)  # (the forked way: test_forked_helper...)
     monkeypatch.setattr(compile_ahead, "_tiny_renderer", interrupted)
     began = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
@@ -184,7 +200,7 @@ def test_numba_num_threads_1_compiles_in_this_process_only(monkeypatch):
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the checks before the helper only: nothing compiles
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
     monkeypatch.setattr(compile_ahead.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
-    monkeypatch.setattr(compile_ahead.subprocess, "Popen", lambda *args, **kwargs: started_helpers.append(args))
+    monkeypatch.setattr(compile_ahead, "_start_helper", started_helpers.append)
     monkeypatch.setattr(compile_ahead, "_tiny_renderer", refused_renderer)
     monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 2)
     assert compile_ahead.usable_cores() == 2  # two cores and no limit: the helper would start
@@ -215,12 +231,18 @@ class _RecordingRenderer:
         self.record.append("tile kernel")
 
 
+#: What the helper's tile-kernel jobs compile, by name.
+VISIBILITY = {"visibility_pass", "clear_tile", "store_depth"}
+TEXTURE_STAGES = {"level_geometry", "bilinear_span", "fetch_texel"}
+
+
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 @pytest.mark.parametrize("cached, helper_jobs, here", [
-    ({"visibility_pass"}, ["front-end"], ["shading_pass", "tile kernel"]),  # an edit to a shading stage
-    ({"visibility_pass", "front-end"}, None, []),  # the same, front end cached too: no helper for nothing
-    ({"shading_pass", "front-end"}, None, []),  # an edit to the visibility pass: one process's work
-    (set(), ["visibility", "front-end"], ["shading_pass", "tile kernel"]),  # a cold cache
+    (VISIBILITY | TEXTURE_STAGES, ["front-end"], ["shading_pass", "tile kernel"]),  # an edit to a shading stage
+    (VISIBILITY | TEXTURE_STAGES | {"front-end"}, None, []),  # the same, front end cached too: no helper for nothing
+    ({"shading_pass", "front-end"} | TEXTURE_STAGES, None, []),  # an edit to the visibility pass: one process's work
+    (VISIBILITY | {"front-end"}, ["texture-stages"], ["shading_pass", "tile kernel"]),  # an edit to a texture stage
+    (set(), ["texture-stages", "visibility", "front-end"], ["shading_pass", "tile kernel"]),  # a cold cache
 ])
 def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs, here):
     import numba
@@ -237,16 +259,14 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
 
     started, record = [], []
 
-    class Helper:
-        stdout = None
-
-        def __init__(self, args, **kwargs):
-            started.append(args[4:])  # after: python -m tweenlab.compile_ahead PARENT_PID
+    def start_helper(jobs):
+        started.append(jobs)
+        return object()
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", is_cached)
     monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
-    monkeypatch.setattr(compile_ahead.subprocess, "Popen", Helper)
+    monkeypatch.setattr(compile_ahead, "_start_helper", start_helper)
     monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer(record))
     monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: record.append(f"wait {line}"))
     monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: record.append("finish"))
@@ -254,3 +274,119 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
     assert started == ([helper_jobs] if helper_jobs else [])
     waits = ["wait visibility"] if helper_jobs and "visibility" in helper_jobs else []
     assert record == (here[:1] + waits + here[1:] + ["finish"] if helper_jobs else [])
+
+
+FORKED_HELPER = textwrap.dedent("""
+    import atexit, json, subprocess, sys, time
+
+    from tweenlab import compile_ahead
+
+    def failing():
+        raise RuntimeError("a job that fails")
+
+    compile_ahead.HELPER_JOBS.update(quick=lambda: None, slow=lambda: time.sleep(60), failing=failing,
+                                     chatty=lambda: print("the child's own output", flush=True))
+    atexit.register(lambda: print("this process's exit handler"))
+    print("written before the fork, not flushed", end=" ")  # stdout is a pipe: block-buffered
+    outcome = {}
+    done = compile_ahead.ForkedHelper(["quick", "chatty", "quick"])
+    outcome["lines"] = [done.stdout.readline().decode() for _ in range(3)] + [done.stdout.readline().decode()]
+    outcome["done"] = done.wait()
+    slow = compile_ahead.ForkedHelper(["quick", "slow"])
+    outcome["first"] = slow.stdout.readline().decode()
+    began = time.monotonic()
+    try:
+        slow.wait(timeout=0.3)
+    except subprocess.TimeoutExpired:
+        outcome["timed out after"] = time.monotonic() - began
+    slow.kill()
+    outcome["killed"] = slow.wait()
+    slow.kill()  # already ended: nothing happens
+    failed = compile_ahead.ForkedHelper(["failing", "quick"])
+    outcome["failed"] = failed.wait()
+    outcome["after failure"] = failed.stdout.read().decode()
+    print(json.dumps(outcome))
+""")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the helper is forked on Linux only")
+def test_forked_helper_says_each_job_ends_with_its_status_and_leaves_this_process_alone():
+    """The forked helper's protocol is the spawned one's (a line per job done; ``wait`` with a timeout, ``kill``),
+    a failed job ends it with status 1 and no more lines, and it writes nothing of its own or of this process's:
+    its output goes to the null device, and this process's unflushed output and exit handlers run once, here."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    result = subprocess.run([sys.executable, "-c", FORKED_HELPER], capture_output=True, text=True, env=env,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    outcome_line, exit_line = result.stdout.splitlines()  # this process's output once, the children's none
+    assert outcome_line.startswith("written before the fork, not flushed {")
+    assert exit_line == "this process's exit handler"
+    assert "the child's own output" not in result.stderr
+    outcome = json.loads(outcome_line.removeprefix("written before the fork, not flushed "))
+    assert outcome["lines"] == ["quick\n", "chatty\n", "quick\n", ""] and outcome["done"] == 0
+    assert outcome["first"] == "quick\n" and 0.25 < outcome["timed out after"] < 10
+    assert outcome["killed"] == -9
+    assert outcome["failed"] == 1 and outcome["after failure"] == ""
+
+
+def test_the_helper_is_forked_only_from_a_process_of_one_thread(monkeypatch):
+    import threading
+
+    monkeypatch.setattr(compile_ahead.sys, "platform", "linux")
+    monkeypatch.setattr(threading, "active_count", lambda: 1)
+    assert compile_ahead._can_fork() is True
+    monkeypatch.setattr(threading, "active_count", lambda: 2)  # a fork would copy this thread only
+    assert compile_ahead._can_fork() is False
+    monkeypatch.setattr(threading, "active_count", lambda: 1)
+    monkeypatch.setattr(compile_ahead.sys, "platform", "darwin")
+    assert compile_ahead._can_fork() is False
+
+
+SPLIT_TYPES = textwrap.dedent("""
+    import json
+    from numba.core import event
+
+    from tweenlab.compile_ahead import HELPER_JOBS, _tiny_renderer
+
+    HELPER_JOBS["texture-stages"]()
+    HELPER_JOBS["visibility"]()
+    compiled = []
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            function = ev.data["dispatcher"].py_func
+            compiled.append(function.__module__ + "." + function.__name__)
+
+        def on_end(self, ev):
+            pass
+
+    event.register("numba:compile", Listener())
+    renderer = _tiny_renderer()
+    renderer.compile_tile_pass("shading_pass")
+    shading = list(compiled)
+    renderer.compile_tile_kernel()
+    print(json.dumps({"shading": shading, "tile kernel": compiled[len(shading):]}))
+""")
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
+def test_the_helpers_tile_kernel_jobs_compile_what_the_shading_pass_and_the_tile_kernel_call(tmp_path):
+    """The helper's texture stages and tile clear and store are compiled for the argument types the shading pass
+    and the tile kernel give them (``tiles.compile_span_texture_stages`` states them apart from the calls): after
+    those jobs, in one process with an empty cache, neither compiles any of them again."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), PYTHONPATH=str(REPO))
+    result = subprocess.run([sys.executable, "-c", SPLIT_TYPES], capture_output=True, text=True, env=env,
+                            timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    outcome = json.loads(result.stdout.strip().splitlines()[-1])
+    assert "raster.tiles.shade_span" in outcome["shading"]  # the shading pass did compile here
+    assert [name for name in outcome["shading"] if name.startswith("raster.texture.")
+            or name == "raster.stages.fetch_texel"] == []
+    assert "raster.tiles.raster_tile_list" in outcome["tile kernel"]
+    assert [name for name in outcome["tile kernel"] if name.startswith("raster.tiles.")] == [
+        "raster.tiles.raster_tile_list"]
+
+
+def test_compile_tile_pass_names_what_the_tile_kernel_calls():
+    with pytest.raises(ValueError, match="'shade_span' is not called by raster.tiles.raster_tile_list"):
+        compile_ahead._tiny_renderer().compile_tile_pass("shade_span")

@@ -7,14 +7,23 @@ after the other: the front end's kernels (projection, triangle setup, binning), 
 tile kernel (the most code: the stages of ``raster/stages.py`` and the samplers) and,
 for the experiment, SSIM.  ``compile_ahead`` splits that work between two processes:
 
-- a helper process (``python -m tweenlab.compile_ahead PARENT_PID JOB ...``) compiles
-  the tile kernel's visibility pass first, then the other jobs (``HELPER_JOBS``), into the
-  same cache, printing each job's name when it is done;
-- meanwhile this process compiles the shading pass (``Renderer.compile_tile_pass``: with the
-  argument types the tile kernel gives it, from an empty frame's bundles), waits for the
-  helper's "visibility", then compiles the tile kernel itself (``compile_tile_kernel``),
-  which finds both passes in the cache, and waits for the helper to finish its jobs (a kernel
-  the helper is still compiling when the work first calls it would be compiled twice).
+- a helper process compiles, into the same cache, what the shading pass's runs of pixels call for
+  the texture (``"texture-stages"``: ``bilinear_span``, ``fetch_texel`` and the samplers), then the
+  tile kernel's visibility pass with a tile's clear and store (``"visibility"``), then the other
+  jobs (``HELPER_JOBS``), saying each job's name when it is done;
+- meanwhile this process compiles the rest of the shading pass (``Renderer.compile_tile_pass``: with the
+  argument types the tile kernel gives it, from an empty frame's bundles), which by the time it comes
+  to the texture stages finds them in the cache, waits for the helper's "visibility", then compiles
+  the tile kernel itself (``compile_tile_kernel``), which finds both passes in the cache, and waits
+  for the helper to finish its jobs (a kernel the helper is still compiling when the work first
+  calls it would be compiled twice).
+
+The helper is a fork of this process where that is safe (``_can_fork``: Linux, one thread), made once
+numba has loaded its registries, so it starts compiling at once; else a new interpreter
+(``python -m tweenlab.compile_ahead PARENT_PID JOB ...``), which first spends 1.5-2 s of CPU importing
+and setting up numba.  The shading pass's chain of calls (its primitive setup, then the span stages,
+then itself, then the tile kernel that links it all) is the part that cannot be split: each needs
+what the one before it returns.
 
 Only the jobs with something to compile are given to the helper (``pending_jobs``: after an edit to
 one stage most kernels load from the cache), and no helper starts when one process has all the
@@ -36,6 +45,7 @@ from __future__ import annotations
 
 import os
 import select
+import signal
 import subprocess
 import sys
 import time
@@ -58,8 +68,17 @@ def _tiny_renderer():
 
 
 def compile_visibility() -> None:
-    """The tile kernel's visibility pass (coverage and depth test), for the shading pass's partner process."""
-    _tiny_renderer().compile_tile_pass("visibility_pass")
+    """The tile kernel's visibility pass (coverage and depth test) and a tile's clear and store, for the shading
+    pass's partner process."""
+    renderer = _tiny_renderer()
+    for name in ("visibility_pass", "clear_tile", "store_depth"):
+        renderer.compile_tile_pass(name)
+
+
+def compile_texture_stages() -> None:
+    """The texture stages that the shading pass's runs of pixels call (``Renderer.compile_span_texture_stages``),
+    for the process compiling the rest of the shading pass meanwhile."""
+    _tiny_renderer().compile_span_texture_stages()
 
 
 def compile_front_end() -> None:
@@ -78,7 +97,10 @@ def compile_ssim() -> None:
 
 
 #: What the helper process can compile, by name.
-HELPER_JOBS = {"visibility": compile_visibility, "front-end": compile_front_end, "ssim": compile_ssim}
+HELPER_JOBS = {"texture-stages": compile_texture_stages, "visibility": compile_visibility,
+               "front-end": compile_front_end, "ssim": compile_ssim}
+#: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel calls.
+TILE_KERNEL_JOBS = ("texture-stages", "visibility")
 
 
 def job_kernels(job: str) -> list:
@@ -87,10 +109,12 @@ def job_kernels(job: str) -> list:
     the job compiles."""
     from imaging.compiled import InnerDispatcher
     from imaging.kernel_cache import FingerprintCaching
-    from raster import clip, rasterize, tiles
+    from raster import clip, rasterize, stages, texture, tiles
 
     if job == "visibility":
-        return [tiles.visibility_pass]
+        return [tiles.visibility_pass, tiles.clear_tile, tiles.store_depth]
+    if job == "texture-stages":
+        return [texture.level_geometry, texture.bilinear_span, stages.fetch_texel]
     if job == "shading":
         return [tiles.shading_pass]
     if job == "front-end":
@@ -139,17 +163,11 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
     if numba.config.DISABLE_JIT or os.name != "posix" or is_cached(tiles.raster_tile_list) or usable_cores() < 2:
         return False
-    helper_jobs = pending_jobs(("visibility", *[job for job in jobs if job != "visibility"]))
-    if not helper_jobs or (helper_jobs == ["visibility"] and not pending_jobs(("shading",))):
+    helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *[job for job in jobs if job not in TILE_KERNEL_JOBS]))
+    if not helper_jobs or (set(helper_jobs) <= set(TILE_KERNEL_JOBS) and not pending_jobs(("shading",))):
         return False  # one process's work at most: numba compiles it here when the frame needs it
-    executable = _interpreter()
-    if not executable:
-        return False
-    try:
-        helper = subprocess.Popen(
-            [executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), *helper_jobs],
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
-    except OSError:  # no such interpreter, or no process to spare: numba compiles here, as without the helper
+    helper = _start_helper(helper_jobs)
+    if helper is None:
         return False
     try:
         renderer = _tiny_renderer()
@@ -162,6 +180,113 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         raise
     _finish(helper)  # all its jobs: a kernel it is still compiling would be compiled again here
     return True
+
+
+def _start_helper(jobs: list[str]):
+    """The helper process doing ``jobs``, None when none can be started: forked from this process where that
+    is safe (``_can_fork``: it then starts with numba imported and set up, ~1.5-2 s of a new interpreter's
+    CPU on the 2-core machine), else a new interpreter (``python -m tweenlab.compile_ahead PARENT_PID JOB ...``).
+    Either way it has ``stdout`` (its lines), ``wait(timeout)`` and ``kill()``, as a ``subprocess.Popen``."""
+    if _can_fork():
+        try:
+            return ForkedHelper(jobs)
+        except OSError:  # no process to spare now: a new interpreter would not start either
+            return None
+    executable = _interpreter()
+    if not executable:
+        return None
+    try:
+        return subprocess.Popen([executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), *jobs],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                bufsize=0)
+    except OSError:  # no such interpreter, or no process to spare: numba compiles here, as without the helper
+        return None
+
+
+def _can_fork() -> bool:
+    """Whether the helper may be a fork of this process: on Linux, with no thread but this one (a fork copies
+    only the calling thread, and a lock another thread held would stay locked in the child).  Elsewhere a
+    fork of a process that has loaded system frameworks is not safe (macOS), or there is none (Windows)."""
+    import threading
+
+    return sys.platform.startswith("linux") and hasattr(os, "fork") and threading.active_count() == 1
+
+
+class ForkedHelper:
+    """The helper as a child of this process, forked once numba has loaded its registries (``_set_up_numba``), so
+    that neither process does that twice.  The child runs the jobs and writes each job's name on a pipe when it
+    is done, as the spawned helper prints it; it ends with ``os._exit``, running none of this process's exit
+    handlers, and its standard streams are the null device (this process's unwritten output stays here)."""
+
+    def __init__(self, jobs: list[str]):
+        _set_up_numba()
+        read_end, write_end = os.pipe()
+        parent = os.getpid()
+        try:
+            pid = os.fork()
+        except OSError:
+            os.close(read_end)
+            os.close(write_end)
+            raise
+        if pid == 0:  # the child
+            os.close(read_end)
+            _run_forked_helper(parent, jobs, write_end)
+        os.close(write_end)
+        self.pid, self.returncode = pid, None
+        self.stdout = os.fdopen(read_end, "rb", buffering=0)
+
+    def wait(self, timeout: float | None = None) -> int:
+        """The child's exit status, once it has ended; ``subprocess.TimeoutExpired`` after ``timeout`` seconds."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.returncode is None:
+            pid, status = os.waitpid(self.pid, 0 if deadline is None else os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+            elif time.monotonic() >= deadline:
+                raise subprocess.TimeoutExpired(f"compile_ahead helper {self.pid}", timeout)
+            else:
+                time.sleep(0.01)
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.returncode is None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+def _set_up_numba() -> None:
+    """Load numba's typing and lowering registries, which its first compile in a process would (0.4-0.6 s on the
+    2-core machine), so that a forked helper starts with them."""
+    try:
+        from numba.core.registry import cpu_target
+
+        cpu_target.typing_context.refresh()
+        cpu_target.target_context.refresh()
+    except (ImportError, AttributeError):  # another numba's internals: its first compile loads them
+        pass
+
+
+def _run_forked_helper(parent_pid: int, jobs: list[str], write_end: int):
+    """The forked child: the jobs, a line on ``write_end`` after each, then ``os._exit`` (never returns)."""
+    status = 1
+    try:
+        null = os.open(os.devnull, os.O_RDWR)
+        for stream in (0, 1, 2):
+            os.dup2(null, stream)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C reaches this process group: the parent stops us
+        from .workers import exit_with_parent
+
+        exit_with_parent(parent_pid)
+        for job in jobs:
+            HELPER_JOBS[job]()
+            os.write(write_end, f"{job}\n".encode())
+        status = 0
+    except BaseException:  # the parent compiles what is missing
+        pass
+    finally:
+        os._exit(status)
 
 
 def _interpreter() -> str:
