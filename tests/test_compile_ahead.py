@@ -232,17 +232,19 @@ class _RecordingRenderer:
 
 
 #: What the helper's tile-kernel jobs compile, by name.
-VISIBILITY = {"visibility_pass", "clear_tile", "store_depth"}
+VISIBILITY = {"visibility_pass"}
 TEXTURE_STAGES = {"level_geometry", "bilinear_span", "fetch_texel"}
+#: What this process compiles before it waits for the helper's visibility pass.
+HERE = ["clear_tile", "store_depth", "shading_pass"]
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 @pytest.mark.parametrize("cached, helper_jobs, here", [
-    (VISIBILITY | TEXTURE_STAGES, ["front-end"], ["shading_pass", "tile kernel"]),  # an edit to a shading stage
+    (VISIBILITY | TEXTURE_STAGES, ["front-end"], [*HERE, "tile kernel"]),  # an edit to a shading stage
     (VISIBILITY | TEXTURE_STAGES | {"front-end"}, None, []),  # the same, front end cached too: no helper for nothing
     ({"shading_pass", "front-end"} | TEXTURE_STAGES, None, []),  # an edit to the visibility pass: one process's work
-    (VISIBILITY | {"front-end"}, ["texture-stages"], ["shading_pass", "tile kernel"]),  # an edit to a texture stage
-    (set(), ["texture-stages", "visibility", "front-end"], ["shading_pass", "tile kernel"]),  # a cold cache
+    (VISIBILITY | {"front-end"}, ["texture-stages"], [*HERE, "tile kernel"]),  # an edit to a texture stage
+    (set(), ["texture-stages", "visibility", "front-end"], [*HERE, "tile kernel"]),  # a cold cache
 ])
 def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs, here):
     import numba
@@ -273,7 +275,7 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
     assert compile_ahead.compile_ahead(("front-end",)) is (helper_jobs is not None)
     assert started == ([helper_jobs] if helper_jobs else [])
     waits = ["wait visibility"] if helper_jobs and "visibility" in helper_jobs else []
-    assert record == (here[:1] + waits + here[1:] + ["finish"] if helper_jobs else [])
+    assert record == (here[:-1] + waits + here[-1:] + ["finish"] if helper_jobs else [])
 
 
 FORKED_HELPER = textwrap.dedent("""
@@ -346,7 +348,7 @@ SPLIT_TYPES = textwrap.dedent("""
     import json
     from numba.core import event
 
-    from tweenlab.compile_ahead import HELPER_JOBS, _tiny_renderer
+    from tweenlab.compile_ahead import HELPER_JOBS, HERE_FIRST, _tiny_renderer
 
     HELPER_JOBS["texture-stages"]()
     HELPER_JOBS["visibility"]()
@@ -362,7 +364,8 @@ SPLIT_TYPES = textwrap.dedent("""
 
     event.register("numba:compile", Listener())
     renderer = _tiny_renderer()
-    renderer.compile_tile_pass("shading_pass")
+    for name in HERE_FIRST:
+        renderer.compile_tile_pass(name)
     shading = list(compiled)
     renderer.compile_tile_kernel()
     print(json.dumps({"shading": shading, "tile kernel": compiled[len(shading):]}))
@@ -370,10 +373,12 @@ SPLIT_TYPES = textwrap.dedent("""
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
-def test_the_helpers_tile_kernel_jobs_compile_what_the_shading_pass_and_the_tile_kernel_call(tmp_path):
-    """The helper's texture stages and tile clear and store are compiled for the argument types the shading pass
-    and the tile kernel give them (``tiles.compile_span_texture_stages`` states them apart from the calls): after
-    those jobs, in one process with an empty cache, neither compiles any of them again."""
+def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_give(tmp_path):
+    """The helper's texture stages are compiled for the argument types the shading pass gives them
+    (``tiles.compile_span_texture_stages`` states them apart from the calls), and this process's tile clear and
+    store and the helper's visibility pass for those the tile kernel gives them: after both processes' parts, in
+    one process with an empty cache, the shading pass compiles no texture stage and the tile kernel nothing
+    of raster.tiles but itself."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), PYTHONPATH=str(REPO))
     result = subprocess.run([sys.executable, "-c", SPLIT_TYPES], capture_output=True, text=True, env=env,
                             timeout=600)

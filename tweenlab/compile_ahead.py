@@ -68,11 +68,8 @@ def _tiny_renderer():
 
 
 def compile_visibility() -> None:
-    """The tile kernel's visibility pass (coverage and depth test) and a tile's clear and store, for the shading
-    pass's partner process."""
-    renderer = _tiny_renderer()
-    for name in ("visibility_pass", "clear_tile", "store_depth"):
-        renderer.compile_tile_pass(name)
+    """The tile kernel's visibility pass (coverage and depth test), for the shading pass's partner process."""
+    _tiny_renderer().compile_tile_pass("visibility_pass")
 
 
 def compile_texture_stages() -> None:
@@ -101,6 +98,9 @@ HELPER_JOBS = {"texture-stages": compile_texture_stages, "visibility": compile_v
                "front-end": compile_front_end, "ssim": compile_ssim}
 #: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel calls.
 TILE_KERNEL_JOBS = ("texture-stages", "visibility")
+#: What this process compiles meanwhile (``Renderer.compile_tile_pass``), in this order, before the tile kernel:
+#: a tile's clear and store first, which gives the helper time to finish the texture stages.
+HERE_FIRST = ("clear_tile", "store_depth", "shading_pass")
 
 
 def job_kernels(job: str) -> list:
@@ -112,7 +112,7 @@ def job_kernels(job: str) -> list:
     from raster import clip, rasterize, stages, texture, tiles
 
     if job == "visibility":
-        return [tiles.visibility_pass, tiles.clear_tile, tiles.store_depth]
+        return [tiles.visibility_pass]
     if job == "texture-stages":
         return [texture.level_geometry, texture.bilinear_span, stages.fetch_texel]
     if job == "shading":
@@ -171,7 +171,8 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         return False
     try:
         renderer = _tiny_renderer()
-        renderer.compile_tile_pass("shading_pass")
+        for name in HERE_FIRST:
+            renderer.compile_tile_pass(name)
         if "visibility" in helper_jobs:
             _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
         renderer.compile_tile_kernel()
