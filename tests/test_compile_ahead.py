@@ -200,7 +200,7 @@ def test_numba_num_threads_1_compiles_in_this_process_only(monkeypatch):
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the checks before the helper only: nothing compiles
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)  # as on a cold cache
     monkeypatch.setattr(compile_ahead.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
-    monkeypatch.setattr(compile_ahead, "_start_helper", started_helpers.append)
+    monkeypatch.setattr(compile_ahead, "_start_helper", lambda jobs, claims: started_helpers.append(jobs))
     monkeypatch.setattr(compile_ahead, "_tiny_renderer", refused_renderer)
     monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 2)
     assert compile_ahead.usable_cores() == 2  # two cores and no limit: the helper would start
@@ -261,8 +261,10 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
 
     started, record = [], []
 
-    def start_helper(jobs):
+    def start_helper(jobs, claims):
         started.append(jobs)
+        for job in jobs:  # it has begun them all: this process takes none
+            assert compile_ahead.claim(claims, job)
         return object()
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
@@ -279,7 +281,7 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
 
 
 FORKED_HELPER = textwrap.dedent("""
-    import atexit, json, subprocess, sys, time
+    import atexit, json, os, subprocess, sys, time
 
     from tweenlab import compile_ahead
 
@@ -291,10 +293,17 @@ FORKED_HELPER = textwrap.dedent("""
     atexit.register(lambda: print("this process's exit handler"))
     print("written before the fork, not flushed", end=" ")  # stdout is a pipe: block-buffered
     outcome = {}
-    done = compile_ahead.ForkedHelper(["quick", "chatty", "quick"])
-    outcome["lines"] = [done.stdout.readline().decode() for _ in range(3)] + [done.stdout.readline().decode()]
+    claims = sys.argv[1]
+    os.mkdir(claims + "/a")
+    done = compile_ahead.ForkedHelper(["quick", "chatty", "quick"], claims + "/a")  # the second quick: taken
+    outcome["lines"] = [done.stdout.readline().decode() for _ in range(2)] + [done.stdout.readline().decode()]
     outcome["done"] = done.wait()
-    slow = compile_ahead.ForkedHelper(["quick", "slow"])
+    os.mkdir(claims + "/b")
+    compile_ahead.claim(claims + "/b", "failing")  # taken by this process: the helper skips it
+    skipping = compile_ahead.ForkedHelper(["failing", "quick"], claims + "/b")
+    outcome["skipping"] = [skipping.stdout.read().decode(), skipping.wait()]
+    os.mkdir(claims + "/c")
+    slow = compile_ahead.ForkedHelper(["quick", "slow"], claims + "/c")
     outcome["first"] = slow.stdout.readline().decode()
     began = time.monotonic()
     try:
@@ -304,7 +313,8 @@ FORKED_HELPER = textwrap.dedent("""
     slow.kill()
     outcome["killed"] = slow.wait()
     slow.kill()  # already ended: nothing happens
-    failed = compile_ahead.ForkedHelper(["failing", "quick"])
+    os.mkdir(claims + "/d")
+    failed = compile_ahead.ForkedHelper(["failing", "quick"], claims + "/d")
     outcome["failed"] = failed.wait()
     outcome["after failure"] = failed.stdout.read().decode()
     print(json.dumps(outcome))
@@ -312,20 +322,21 @@ FORKED_HELPER = textwrap.dedent("""
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the helper is forked on Linux only")
-def test_forked_helper_says_each_job_ends_with_its_status_and_leaves_this_process_alone():
+def test_forked_helper_says_each_job_ends_with_its_status_and_leaves_this_process_alone(tmp_path):
     """The forked helper's protocol is the spawned one's (a line per job done; ``wait`` with a timeout, ``kill``),
     a failed job ends it with status 1 and no more lines, and it writes nothing of its own or of this process's:
     its output goes to the null device, and this process's unflushed output and exit handlers run once, here."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    result = subprocess.run([sys.executable, "-c", FORKED_HELPER], capture_output=True, text=True, env=env,
-                            timeout=120)
+    result = subprocess.run([sys.executable, "-c", FORKED_HELPER, str(tmp_path)], capture_output=True, text=True,
+                            env=env, timeout=120)
     assert result.returncode == 0, result.stderr[-2000:]
     outcome_line, exit_line = result.stdout.splitlines()  # this process's output once, the children's none
     assert outcome_line.startswith("written before the fork, not flushed {")
     assert exit_line == "this process's exit handler"
     assert "the child's own output" not in result.stderr
     outcome = json.loads(outcome_line.removeprefix("written before the fork, not flushed "))
-    assert outcome["lines"] == ["quick\n", "chatty\n", "quick\n", ""] and outcome["done"] == 0
+    assert outcome["lines"] == ["quick\n", "chatty\n", ""] and outcome["done"] == 0
+    assert outcome["skipping"] == ["quick\n", 0]
     assert outcome["first"] == "quick\n" and 0.25 < outcome["timed out after"] < 10
     assert outcome["killed"] == -9
     assert outcome["failed"] == 1 and outcome["after failure"] == ""
@@ -395,3 +406,41 @@ def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_g
 def test_compile_tile_pass_names_what_the_tile_kernel_calls():
     with pytest.raises(ValueError, match="'shade_span' is not called by raster.tiles.raster_tile_list"):
         compile_ahead._tiny_renderer().compile_tile_pass("shade_span")
+
+
+def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path, monkeypatch):
+    """Done with the tile kernel, this process takes the helper's jobs from the last while the helper has not
+    claimed them (it claims each as it begins, in order); never a tile-kernel job, which it has waited for."""
+    jobs = ["texture-stages", "visibility", "front-end", "ssim"]
+    for name, begun, taken in [("on the front end", jobs[:3], ["ssim"]),
+                               ("on the visibility pass", jobs[:2], ["ssim", "front-end"]),
+                               ("done", jobs, []),
+                               ("not started", [], ["ssim", "front-end"])]:
+        claims = tmp_path / name
+        claims.mkdir()
+        for job in begun:
+            assert compile_ahead.claim(str(claims), job)
+        assert list(compile_ahead.jobs_left_to_take(jobs, str(claims))) == taken, name
+        assert not any(compile_ahead.claim(str(claims), job) for job in taken)  # the helper then skips them
+
+    import numba
+
+    import imaging.kernel_cache
+
+    done_here = []
+
+    def start_helper(helper_jobs, claims):  # a helper still on its visibility pass when this process is done
+        assert compile_ahead.claim(claims, "texture-stages") and compile_ahead.claim(claims, "visibility")
+        return object()
+
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
+    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
+    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
+    monkeypatch.setattr(compile_ahead, "_start_helper", start_helper)
+    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer(done_here))
+    monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: done_here.append(f"wait {line}"))
+    monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: done_here.append("finish"))
+    for job in ("front-end", "ssim"):
+        monkeypatch.setitem(compile_ahead.HELPER_JOBS, job, lambda job=job: done_here.append(job))
+    assert compile_ahead.compile_ahead(("front-end", "ssim")) is True
+    assert done_here == [*HERE, "wait visibility", "tile kernel", "ssim", "front-end", "finish"]

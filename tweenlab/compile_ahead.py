@@ -45,9 +45,11 @@ from __future__ import annotations
 
 import os
 import select
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 #: Seconds to wait for the helper before going on without it (it normally needs a few).
@@ -166,38 +168,65 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *[job for job in jobs if job not in TILE_KERNEL_JOBS]))
     if not helper_jobs or (set(helper_jobs) <= set(TILE_KERNEL_JOBS) and not pending_jobs(("shading",))):
         return False  # one process's work at most: numba compiles it here when the frame needs it
-    helper = _start_helper(helper_jobs)
-    if helper is None:
-        return False
+    claims = tempfile.mkdtemp(prefix="tweenlab-compile-")
     try:
-        renderer = _tiny_renderer()
-        for name in HERE_FIRST:
-            renderer.compile_tile_pass(name)
-        if "visibility" in helper_jobs:
-            _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
-        renderer.compile_tile_kernel()
-    except BaseException:  # Ctrl-C, or a failure here: stop the helper at once
-        _finish(helper, timeout=0.0)
-        raise
-    _finish(helper)  # all its jobs: a kernel it is still compiling would be compiled again here
+        helper = _start_helper(helper_jobs, claims)
+        if helper is None:
+            return False
+        try:
+            renderer = _tiny_renderer()
+            for name in HERE_FIRST:
+                renderer.compile_tile_pass(name)
+            if "visibility" in helper_jobs:
+                _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
+            renderer.compile_tile_kernel()
+            for job in jobs_left_to_take(helper_jobs, claims):
+                HELPER_JOBS[job]()
+        except BaseException:  # Ctrl-C, or a failure here: stop the helper at once
+            _finish(helper, timeout=0.0)
+            raise
+        _finish(helper)  # all its jobs: a kernel it is still compiling would be compiled again here
+    finally:
+        shutil.rmtree(claims, ignore_errors=True)
     return True
 
 
-def _start_helper(jobs: list[str]):
-    """The helper process doing ``jobs``, None when none can be started: forked from this process where that
-    is safe (``_can_fork``: it then starts with numba imported and set up, ~1.5-2 s of a new interpreter's
-    CPU on the 2-core machine), else a new interpreter (``python -m tweenlab.compile_ahead PARENT_PID JOB ...``).
-    Either way it has ``stdout`` (its lines), ``wait(timeout)`` and ``kill()``, as a ``subprocess.Popen``."""
+def claim(claims: str, job: str) -> bool:
+    """Take ``job`` (True), unless the other process has (False): each job is done by the process that first
+    creates its file in the folder ``claims`` (``O_EXCL``: one of two at once succeeds)."""
+    try:
+        os.close(os.open(os.path.join(claims, job), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return False
+    return True
+
+
+def jobs_left_to_take(helper_jobs: list[str], claims: str):
+    """The helper's jobs, last first, that this process takes once its own part is done, while the helper has
+    not begun them (it claims each as it begins, in order: so this stops at the first it has claimed).  The jobs
+    after the tile kernel's only: the experiment's SSIM, say, when the helper is still on the front end."""
+    for job in reversed(helper_jobs):
+        if job in TILE_KERNEL_JOBS or not claim(claims, job):
+            return
+        yield job
+
+
+def _start_helper(jobs: list[str], claims: str):
+    """The helper process doing ``jobs`` (those it can ``claim`` in the folder ``claims``), None when none can be
+    started: forked from this process where that is safe (``_can_fork``: it then starts with numba imported and
+    set up, ~1.5-2 s of a new interpreter's CPU on the 2-core machine), else a new interpreter
+    (``python -m tweenlab.compile_ahead PARENT_PID CLAIMS JOB ...``).  Either way it has ``stdout`` (its lines),
+    ``wait(timeout)`` and ``kill()``, as a ``subprocess.Popen``."""
     if _can_fork():
         try:
-            return ForkedHelper(jobs)
+            return ForkedHelper(jobs, claims)
         except OSError:  # no process to spare now: a new interpreter would not start either
             return None
     executable = _interpreter()
     if not executable:
         return None
     try:
-        return subprocess.Popen([executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), *jobs],
+        return subprocess.Popen([executable, "-m", "tweenlab.compile_ahead", str(os.getpid()), claims, *jobs],
                                 stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                 bufsize=0)
     except OSError:  # no such interpreter, or no process to spare: numba compiles here, as without the helper
@@ -219,7 +248,7 @@ class ForkedHelper:
     is done, as the spawned helper prints it; it ends with ``os._exit``, running none of this process's exit
     handlers, and its standard streams are the null device (this process's unwritten output stays here)."""
 
-    def __init__(self, jobs: list[str]):
+    def __init__(self, jobs: list[str], claims: str):
         _set_up_numba()
         read_end, write_end = os.pipe()
         parent = os.getpid()
@@ -231,7 +260,7 @@ class ForkedHelper:
             raise
         if pid == 0:  # the child
             os.close(read_end)
-            _run_forked_helper(parent, jobs, write_end)
+            _run_forked_helper(parent, jobs, claims, write_end)
         os.close(write_end)
         self.pid, self.returncode = pid, None
         self.stdout = os.fdopen(read_end, "rb", buffering=0)
@@ -269,8 +298,9 @@ def _set_up_numba() -> None:
         pass
 
 
-def _run_forked_helper(parent_pid: int, jobs: list[str], write_end: int):
-    """The forked child: the jobs, a line on ``write_end`` after each, then ``os._exit`` (never returns)."""
+def _run_forked_helper(parent_pid: int, jobs: list[str], claims: str, write_end: int):
+    """The forked child: the jobs it can claim, a line on ``write_end`` after each, then ``os._exit`` (never
+    returns)."""
     status = 1
     try:
         null = os.open(os.devnull, os.O_RDWR)
@@ -281,8 +311,9 @@ def _run_forked_helper(parent_pid: int, jobs: list[str], write_end: int):
 
         exit_with_parent(parent_pid)
         for job in jobs:
-            HELPER_JOBS[job]()
-            os.write(write_end, f"{job}\n".encode())
+            if claim(claims, job):
+                HELPER_JOBS[job]()
+                os.write(write_end, f"{job}\n".encode())
         status = 0
     except BaseException:  # the parent compiles what is missing
         pass
@@ -330,15 +361,17 @@ def _wait_for_line(helper: subprocess.Popen, wanted: str) -> None:
 
 
 def main(argv: list[str]) -> int:
-    """The helper: ``PARENT_PID JOB ...``; exits when its parent does.  Its parent waits for it to end, so
-    it skips the garbage collection of the objects its compiles made (``cli.skip_final_collection``)."""
+    """The helper: ``PARENT_PID CLAIMS JOB ...``, the jobs it can ``claim``; exits when its parent does.  Its parent
+    waits for it to end, so it skips the garbage collection of the objects its compiles made
+    (``cli.skip_final_collection``)."""
     from .cli import skip_final_collection
     from .workers import exit_with_parent
 
     exit_with_parent(int(argv[0]))
-    for job in argv[1:]:
-        HELPER_JOBS[job]()
-        print(job, flush=True)
+    for job in argv[2:]:
+        if claim(argv[1], job):
+            HELPER_JOBS[job]()
+            print(job, flush=True)
     skip_final_collection()
     return 0
 
