@@ -221,6 +221,16 @@ def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: 
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
+def cpu_note() -> str:
+    """The CPU numba compiles for, and whether the rasterizer's loops get masked tails there (``imaging.compiled``)."""
+    import llvmlite.binding as llvm
+
+    from imaging.compiled import masked_tails_here
+
+    tails = "masked" if masked_tails_here() else "scalar (masked stores are slow here)"
+    return f"{llvm.get_host_cpu_name()}; the rasterizer's loop tails {tails}"
+
+
 def load_note() -> str:
     one, five, _ = os.getloadavg()
     return f"load average {one:.1f} (1 min), {five:.1f} (5 min) on {os.cpu_count()} cores"
@@ -416,6 +426,7 @@ def main(argv=None) -> int:
 
     print(f"# {jeep_name}: {jeep.triangle_count} triangles; texture filter {args.filter}, depth test, no lighting")
     print(f"# numba {numba.__version__}; llvmpipe through moderngl EGL, LP_NUM_THREADS = NUMBA_NUM_THREADS per table")
+    print(f"# CPU {cpu_note()}")
     print(f"# {load_note()} at the start")
     if "compile" not in args.skip:
         compile_section(model_path, args.filter)

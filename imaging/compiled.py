@@ -26,10 +26,12 @@ Loop tails: the ``*_masked`` decorators (``inner_masked``, ``entry_masked``...) 
 compiling with LLVM's loop vectoriser told to do the last, partial vector of a loop with masked
 vector instructions instead of a scalar remainder loop, where it can
 (``-prefer-predicate-over-epilogue``, switched on only while such a function compiles, under numba's
-compiler lock).  The rasterizer's loops are short (a run of 8 pixels of one triangle, a row of a
+compiler lock), on the CPUs where masked stores are fast (``masked_tails_pay_off``: not AMD's before
+Zen 4).  The rasterizer's loops are short (a run of 8 pixels of one triangle, a row of a
 small triangle), so without it most of their pixels went through the scalar remainder: ``raster``
 uses them (``raster/compiled.py``): its 784x364 jeep frame 9-18 % faster, 1920x1080 7-8 %, the
-same numbers.  Imaging's loops run over whole image rows, where the masks cost more than the tail
+same numbers, on the machine of the third session; on a Zen 3 the same frames took 1.2-2x the time
+with them.  Imaging's loops run over whole image rows, where the masks cost more than the tail
 saves (SSIM 25 % slower with them): it keeps the plain ones.
 
 Parallelism: ``run_parts(kernel, arguments)`` calls ``kernel(*arguments, part, parts)``
@@ -67,14 +69,47 @@ MASKED_TAILS, SCALAR_TAILS = ("-prefer-predicate-over-epilogue=predicate-else-sc
                               "-prefer-predicate-over-epilogue=scalar-epilogue")
 
 
+#: LLVM's names of AMD's x86 cores without AVX-512 (``llvm.get_host_cpu_name()``): their masked AVX stores
+#: (``vmaskmovps``...) are slow, microcoded (see ``masked_tails_pay_off``).
+AMD_CORES_WITHOUT_AVX512 = ("znver1", "znver2", "znver3", "bdver", "btver", "amdfam10", "barcelona", "k8",
+                            "athlon", "opteron")
+
+
+def masked_tails_pay_off(cpu_name: str, has_avx512: bool) -> bool:
+    """Whether masked loop tails make the rasterizer faster on the CPU that numba compiles for: yes with AVX-512
+    (its masks are registers) and on the other x86 cores of the last decade, whose masked AVX loads and stores
+    run as fast as plain ones; no on AMD's cores before Zen 4 (``AMD_CORES_WITHOUT_AVX512``), whose masked
+    stores are microcoded.  Measured: the jeep's frames 0.89-0.93x the time with masked tails on the machine of
+    the third session; on a Zen 3 (``znver3``), 1.2-2x, alternating trees (docs/raster-speed.md)."""
+    return has_avx512 or not cpu_name.startswith(AMD_CORES_WITHOUT_AVX512)
+
+
+@lru_cache(maxsize=1)
+def masked_tails_here() -> bool:
+    """``masked_tails_pay_off`` for numba's target: the CPU it names (``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``) or
+    this machine's.  (numba's cache index records the CPU a function was compiled for, so a cache shared by
+    machines of both kinds keeps each one's machine code.)"""
+    import llvmlite.binding as llvm
+
+    name = config.CPU_NAME or llvm.get_host_cpu_name()
+    if config.CPU_FEATURES:
+        has_avx512 = "+avx512f" in config.CPU_FEATURES.split(",")
+    else:
+        has_avx512 = bool(llvm.get_host_cpu_features().get("avx512f")) if not config.CPU_NAME else False
+    return masked_tails_pay_off(name, has_avx512)
+
+
 @contextmanager
 def masked_loop_tails():
-    """``MASKED_TAILS`` in LLVM for the compiles inside the block, under numba's compiler lock (which is
-    re-entrant: the functions a compile calls compile inside it), so no other thread's compile sees it.
-    An LLVM without the option ignores it."""
+    """``MASKED_TAILS`` in LLVM for the compiles inside the block, where they pay off (``masked_tails_here``),
+    under numba's compiler lock (which is re-entrant: the functions a compile calls compile inside it), so no
+    other thread's compile sees it.  An LLVM without the option ignores it."""
     import llvmlite.binding as llvm
 
     with global_compiler_lock:
+        if not masked_tails_here():
+            yield
+            return
         llvm.set_option("tweenlab", MASKED_TAILS)
         try:
             yield

@@ -5,7 +5,8 @@ The rasterizer's loops are short: a run of 8 pixels of one triangle, a row of a 
 LLVM vectorises a loop 4 or 8 values at a time and does what is left over one value at a
 time, so in such loops most pixels went through that scalar remainder.  With masked tails the
 last, partial vector is done with masked vector instructions instead (see "Loop tails" in
-``imaging/compiled.py``): the same numbers, the jeep's 784x364 frame 9-18 % faster.  Every kernel
+``imaging/compiled.py``): the same numbers, the jeep's 784x364 frame 9-18 % faster, where masked stores
+are fast (on AMD's cores before Zen 4 they are microcoded, and the tails stay scalar).  Every kernel
 module of raster takes its decorators from here, except ``gltf_pose`` (loops over all vertices,
 where a tail is nothing), which takes imaging's.
 """

@@ -109,14 +109,41 @@ def test_raster_kernels_compile_with_masked_loop_tails_and_imaging_kernels_witho
     assert not any(isinstance(kernel, MaskedTailsDispatcher) for kernels in imaging_kernels.values() for kernel in kernels)
 
 
+@pytest.mark.parametrize("cpu_name, has_avx512, masked", [
+    ("znver3", False, False), ("znver2", False, False), ("znver1", False, False), ("bdver4", False, False),
+    ("btver2", False, False), ("znver4", True, True), ("znver5", True, True),
+    ("skylake", False, True), ("haswell", False, True), ("alderlake", False, True), ("skylake-avx512", True, True),
+    ("generic", False, True),
+])
+def test_masked_tails_are_used_where_masked_stores_are_fast(cpu_name, has_avx512, masked):
+    from imaging.compiled import masked_tails_pay_off
+
+    assert masked_tails_pay_off(cpu_name, has_avx512) is masked
+
+
+def test_the_tails_follow_the_cpu_numba_compiles_for(monkeypatch):
+    import imaging.compiled as compiled
+
+    for name, features, masked in [("znver3", "+avx2,+fma", False), ("skylake", "+avx2", True),
+                                   ("znver4", "+avx2,+avx512f", True), ("znver3", "", False)]:
+        monkeypatch.setattr(numba.config, "CPU_NAME", name)
+        monkeypatch.setattr(numba.config, "CPU_FEATURES", features)
+        compiled.masked_tails_here.cache_clear()
+        assert compiled.masked_tails_here() is masked, (name, features)
+    compiled.masked_tails_here.cache_clear()
+
+
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
-def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain_numbers(monkeypatch):
-    """The compile runs inside ``masked_loop_tails`` (the LLVM setting on, then back to the default), and a
-    short loop compiled so gives the same values as the plain decorator's."""
+@pytest.mark.parametrize("masked_here", [True, False])
+def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain_numbers(monkeypatch, masked_here):
+    """The compile runs inside ``masked_loop_tails`` (the LLVM setting on where masked tails pay off, then back
+    to the default), and a short loop compiled so gives the same values as the plain decorator's, whether the
+    CPU takes masked tails or not."""
     import contextlib
 
     import imaging.compiled as compiled
 
+    monkeypatch.setattr(compiled, "masked_tails_here", lambda: masked_here)
     calls = []
     real = compiled.masked_loop_tails
 
@@ -134,7 +161,7 @@ def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain
         for k in range(count):
             out[k] = values[k] * 0.5 + 1.0
             total += out[k]
-        return total
+        return total + 0.0 * masked_here  # (reads the case's value: each case has a fingerprint of its own)
 
     masked = compiled.entry_masked(scaled_sum)
     plain = numba.njit(error_model="numpy")(scaled_sum)
