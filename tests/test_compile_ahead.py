@@ -422,6 +422,13 @@ def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path
             assert compile_ahead.claim(str(claims), job)
         assert list(compile_ahead.jobs_left_to_take(jobs, str(claims))) == taken, name
         assert not any(compile_ahead.claim(str(claims), job) for job in taken)  # the helper then skips them
+    for begun, taken in [([], ["ssim"]), (jobs[:3], ["ssim"]), (jobs, [])]:  # before the tile kernel: one left to it
+        claims = tmp_path / f"leaving one after {len(begun)}"
+        claims.mkdir()
+        for job in begun:
+            assert compile_ahead.claim(str(claims), job)
+        assert list(compile_ahead.jobs_left_to_take(jobs, str(claims), leave=1)) == taken
+    assert list(compile_ahead.jobs_left_to_take(jobs[:3], str(tmp_path / "not started"), leave=1)) == []
 
     import numba
 
@@ -443,4 +450,4 @@ def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path
     for job in ("front-end", "ssim"):
         monkeypatch.setitem(compile_ahead.HELPER_JOBS, job, lambda job=job: done_here.append(job))
     assert compile_ahead.compile_ahead(("front-end", "ssim")) is True
-    assert done_here == [*HERE, "wait visibility", "tile kernel", "ssim", "front-end", "finish"]
+    assert done_here == [*HERE, "ssim", "wait visibility", "tile kernel", "front-end", "finish"]

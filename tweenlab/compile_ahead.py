@@ -177,10 +177,14 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
             renderer = _tiny_renderer()
             for name in HERE_FIRST:
                 renderer.compile_tile_pass(name)
+            taken = []
+            for job in jobs_left_to_take(helper_jobs, claims, leave=1):  # the helper has one after its passes
+                HELPER_JOBS[job]()
+                taken.append(job)
             if "visibility" in helper_jobs:
                 _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
             renderer.compile_tile_kernel()
-            for job in jobs_left_to_take(helper_jobs, claims):
+            for job in jobs_left_to_take([job for job in helper_jobs if job not in taken], claims):
                 HELPER_JOBS[job]()
         except BaseException:  # Ctrl-C, or a failure here: stop the helper at once
             _finish(helper, timeout=0.0)
@@ -201,12 +205,15 @@ def claim(claims: str, job: str) -> bool:
     return True
 
 
-def jobs_left_to_take(helper_jobs: list[str], claims: str):
-    """The helper's jobs, last first, that this process takes once its own part is done, while the helper has
-    not begun them (it claims each as it begins, in order: so this stops at the first it has claimed).  The jobs
-    after the tile kernel's only: the experiment's SSIM, say, when the helper is still on the front end."""
-    for job in reversed(helper_jobs):
-        if job in TILE_KERNEL_JOBS or not claim(claims, job):
+def jobs_left_to_take(helper_jobs: list[str], claims: str, leave: int = 0):
+    """The helper's jobs, last first, that this process takes, while the helper has not begun them (it claims each
+    as it begins, in order: so this stops at the first it has claimed): of those after the tile kernel's, all but
+    the first ``leave``.  Before the tile kernel this process leaves the helper one, for it to do while this
+    process compiles the tile kernel; after it, it takes any: the experiment's front end, say, when the helper is
+    still on SSIM."""
+    later = [job for job in helper_jobs if job not in TILE_KERNEL_JOBS]
+    for job in reversed(later[leave:]):
+        if not claim(claims, job):
             return
         yield job
 

@@ -104,7 +104,7 @@ def run(args) -> int:
 
     from . import compile_notice
 
-    compile_notice(_ssim_valid, ahead=("front-end", "ssim"))
+    compile_notice(_ssim_valid, ahead=("ssim", "front-end"))  # SSIM first: this process can take the front end
     # Claim the folder (a lock, a manifest) before the work: a second run on it is refused at once,
     # and --force removes what the previous run wrote.  A failed run leaves no folder it created.
     with claimed_output_dir(out_dir, "experiment", settings.as_json(), force=args.force,
