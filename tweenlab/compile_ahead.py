@@ -20,10 +20,16 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
 
 The helper is a fork of this process where that is safe (``_can_fork``: Linux, one thread), made once
 numba has loaded its registries, so it starts compiling at once; else a new interpreter
-(``python -m tweenlab.compile_ahead PARENT_PID JOB ...``), which first spends 1.5-2 s of CPU importing
-and setting up numba.  The shading pass's chain of calls (its primitive setup, then the span stages,
-then itself, then the tile kernel that links it all) is the part that cannot be split: each needs
-what the one before it returns.
+(``python -m tweenlab.compile_ahead PARENT_PID CLAIMS JOB ...``), which first spends 1.5-2 s of CPU
+importing and setting up numba.  The shading pass's chain of calls (its primitive setup, then the span
+stages, then itself, then the tile kernel that links it all) is the part that cannot be split: each
+needs what the one before it returns.
+
+Each job is done by one process: the one that first creates its file in a folder of claims (``claim``).
+The helper claims its jobs in order as it begins them; this process, once its part before the tile kernel
+is done, takes back those the helper has not begun, from the last (``jobs_left_to_take``): all but one
+before it compiles the tile kernel (the helper does that one meanwhile), any after.  So the experiment's
+front end, say, is compiled here while the helper is on SSIM.
 
 Only the jobs with something to compile are given to the helper (``pending_jobs``: after an edit to
 one stage most kernels load from the cache), and no helper starts when one process has all the
@@ -37,9 +43,12 @@ is a helper that said nothing more; one silent for ``HELPER_TIMEOUT_SECONDS`` is
 this process compiles what is missing, so the helper never holds up the command for longer.
 Measured on the 2-core machine (15 Dec 2026): the README's first command with an empty cache
 took 9.5-9.7 s wall compiling in one process, 7.8-7.9 s wall (11.2 s CPU) with the helper; later that
-day, quiet and with the garbage collector out of the compiles, 6.6-7.0 s with the helper.  One
-timeline of the jeep's first frame: this process compiles the shading pass (3.3 s), then the tile
-kernel (0.8 s); the helper the visibility pass and the front end, then waits its last 1.1 s.
+day, quiet and with the garbage collector out of the compiles, 6.6-7.0 s with the helper.  On a slower
+machine (21 Dec 2026, about 2.2x the time for the same work), the jeep's first frame the command line's way
+took 0.73-0.85x the time once the helper was forked and compiled the texture stages (six alternating pairs):
+this process compiles a tile's clear and store (0.3 s), the rest of the shading pass (2.0-3.4 s) and the tile
+kernel (0.8-1.3 s); the helper the texture stages (1.3-2.1 s), the visibility pass (1.1-1.8 s) and the front
+end (1.3-2.3 s), and the two end within 0.1-0.6 s of each other.
 """
 from __future__ import annotations
 
