@@ -170,9 +170,10 @@ def depth_test_span(edges, inv_area, depth_abc, pixels, prim, depth, visible):
     depth_row = depth[first_pixel:first_pixel + count]
     visible_row = visible[first_pixel:first_pixel + count]
     for k in range(count):
-        e_a = edge_a + k * step_a
-        e_b = edge_b + k * step_b
-        e_c = edge_c + k * step_c
+        at = np.float64(np.int32(k))  # (k < count <= a tile's side; see bary_clip_span for why int32)
+        e_a = edge_a + at * step_a
+        e_b = edge_b + at * step_b
+        e_c = edge_c + at * step_c
         covered = (e_a >= least_a) & (e_b >= least_b) & (e_c >= least_c)
         depth_window = np.float32((e_a * inv_area) * depth_a + (e_b * inv_area) * depth_b + (e_c * inv_area) * depth_c)
         stored = depth_row[k]
@@ -208,9 +209,15 @@ def bary_clip_span(edge, step, inv_area, inv_w, count, bary_clip, inv_q):
     """``bary_screen_to_clip`` at ``count`` pixels along a row (``edge, step`` from
     ``bary_screen_span``), into ``bary_clip`` (3, n) and ``inv_q`` (n): one loop of
     arithmetic only, which LLVM vectorises."""
+    # The integers edge + k step as float64 sums, exactly (the bound in depth_test_span's comment), and k as an
+    # int32 converted: AVX2 has vector int64 multiplies and int64 -> float64 conversions only as several
+    # instructions a lane, int32 -> float64 as one.
+    edge_a, edge_b, edge_c = np.float64(edge[0]), np.float64(edge[1]), np.float64(edge[2])
+    step_a, step_b, step_c = np.float64(step[0]), np.float64(step[1]), np.float64(step[2])
     for k in range(count):
-        bary_screen = ((edge[0] + k * step[0]) * inv_area, (edge[1] + k * step[1]) * inv_area,
-                       (edge[2] + k * step[2]) * inv_area)
+        at = np.float64(np.int32(k))
+        bary_screen = ((edge_a + at * step_a) * inv_area, (edge_b + at * step_b) * inv_area,
+                       (edge_c + at * step_c) * inv_area)
         (bary_clip_a, bary_clip_b, bary_clip_c), inv_q_k = bary_screen_to_clip(bary_screen, inv_w)
         bary_clip[0, k] = bary_clip_a
         bary_clip[1, k] = bary_clip_b
