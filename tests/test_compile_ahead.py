@@ -15,6 +15,21 @@ from tweenlab import compile_ahead
 
 REPO = Path(__file__).resolve().parents[1]
 
+#: The part of the subprocess scripts below that records the numba functions compiled from there on, in ``compiled``.
+RECORD_COMPILES = textwrap.dedent("""
+    compiled = []
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            function = ev.data["dispatcher"].py_func
+            compiled.append(function.__module__ + "." + function.__name__)
+
+        def on_end(self, ev):
+            pass
+
+    event.register("numba:compile", Listener())
+""")
+
 AFTER_WARM_UP = textwrap.dedent("""
     import json, sys
     import numpy as np
@@ -27,17 +42,7 @@ AFTER_WARM_UP = textwrap.dedent("""
         ahead._can_fork = lambda: False
     assert ahead._can_fork() is (sys.argv[1] == "fork")
     warmed = compile_ahead(("front-end", "ssim"))
-    compiled = []
-
-    class Listener(event.Listener):
-        def on_start(self, ev):
-            function = ev.data["dispatcher"].py_func
-            compiled.append(function.__module__ + "." + function.__name__)
-
-        def on_end(self, ev):
-            pass
-
-    event.register("numba:compile", Listener())
+""") + RECORD_COMPILES + textwrap.dedent("""
     from imaging import ssim
     from raster.camera import default_camera
     from raster.jeep import load_default_jeep
@@ -363,17 +368,7 @@ SPLIT_TYPES = textwrap.dedent("""
 
     HELPER_JOBS["texture-stages"]()
     HELPER_JOBS["visibility"]()
-    compiled = []
-
-    class Listener(event.Listener):
-        def on_start(self, ev):
-            function = ev.data["dispatcher"].py_func
-            compiled.append(function.__module__ + "." + function.__name__)
-
-        def on_end(self, ev):
-            pass
-
-    event.register("numba:compile", Listener())
+""") + RECORD_COMPILES + textwrap.dedent("""
     renderer = _tiny_renderer()
     for name in HERE_FIRST:
         renderer.compile_tile_pass(name)
