@@ -78,7 +78,7 @@ AMD_CORES_WITHOUT_AVX512 = ("znver1", "znver2", "znver3", "bdver", "btver", "amd
 def masked_tails_pay_off(cpu_name: str, has_avx512: bool) -> bool:
     """Whether masked loop tails make the rasterizer faster on the CPU that numba compiles for: yes with AVX-512
     (its masks are registers) and on the other x86 cores of the last decade, whose masked AVX loads and stores
-    run as fast as plain ones; no on AMD's cores before Zen 4 (``AMD_CORES_WITHOUT_AVX512``), whose masked
+    run about as fast as plain ones (Intel's since Haswell); no on AMD's cores before Zen 4 (``AMD_CORES_WITHOUT_AVX512``), whose masked
     stores are microcoded.  Measured: the jeep's frames 0.89-0.93x the time with masked tails on the machine of
     the third session; on a Zen 3 (``znver3``), 1.2-2x, alternating trees (docs/raster-speed.md)."""
     return has_avx512 or not cpu_name.startswith(AMD_CORES_WITHOUT_AVX512)

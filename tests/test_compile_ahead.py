@@ -132,7 +132,8 @@ def test_at_exit_the_helper_is_waited_for_at_most_the_timeout_and_a_ctrl_c_stops
 
 
 def test_no_helper_when_none_can_be_started(monkeypatch):
-    """An embedded interpreter naming no Python, or one that cannot start: compile here, as without the helper."""
+    """An embedded interpreter naming no Python, one that cannot start, no process to fork or no folder to claim the
+    jobs in: compile here, as without the helper."""
     import numba
 
     import imaging.kernel_cache
@@ -150,6 +151,12 @@ def test_no_helper_when_none_can_be_started(monkeypatch):
         raise BlockingIOError(11, "Resource temporarily unavailable")
 
     monkeypatch.setattr(compile_ahead.os, "fork", no_process_to_spare)
+    assert compile_ahead.compile_ahead(("front-end",)) is False
+
+    def no_temporary_folder(prefix):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(compile_ahead.tempfile, "mkdtemp", no_temporary_folder)  # (where the jobs are claimed)
     assert compile_ahead.compile_ahead(("front-end",)) is False
 
 

@@ -9,11 +9,12 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
 
 - a helper process compiles, into the same cache, what the shading pass's runs of pixels call for
   the texture (``"texture-stages"``: ``bilinear_span``, ``fetch_texel`` and the samplers), then the
-  tile kernel's visibility pass with a tile's clear and store (``"visibility"``), then the other
-  jobs (``HELPER_JOBS``), saying each job's name when it is done;
-- meanwhile this process compiles the rest of the shading pass (``Renderer.compile_tile_pass``: with the
-  argument types the tile kernel gives it, from an empty frame's bundles), which by the time it comes
-  to the texture stages finds them in the cache, waits for the helper's "visibility", then compiles
+  tile kernel's visibility pass (``"visibility"``), then the other jobs (``HELPER_JOBS``), saying
+  each job's name when it is done;
+- meanwhile this process compiles a tile's clear and store and the rest of the shading pass
+  (``HERE_FIRST``, ``Renderer.compile_tile_pass``: with the argument types the tile kernel gives them,
+  from an empty frame's bundles), which by the time it comes to the texture stages finds them in the
+  cache, waits for the helper's "visibility", then compiles
   the tile kernel itself (``compile_tile_kernel``), which finds both passes in the cache, and waits
   for the helper to finish its jobs (a kernel the helper is still compiling when the work first
   calls it would be compiled twice).
@@ -177,7 +178,10 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *[job for job in jobs if job not in TILE_KERNEL_JOBS]))
     if not helper_jobs or (set(helper_jobs) <= set(TILE_KERNEL_JOBS) and not pending_jobs(("shading",))):
         return False  # one process's work at most: numba compiles it here when the frame needs it
-    claims = tempfile.mkdtemp(prefix="tweenlab-compile-")
+    try:
+        claims = tempfile.mkdtemp(prefix="tweenlab-compile-")
+    except OSError:  # no temporary folder to be had: numba compiles here, as without the helper
+        return False
     try:
         helper = _start_helper(helper_jobs, claims)
         if helper is None:
