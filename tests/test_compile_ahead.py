@@ -300,15 +300,25 @@ FORKED_HELPER = textwrap.dedent("""
     def failing():
         raise RuntimeError("a job that fails")
 
+    parents_file = open(sys.argv[1] + "/the parent's file", "w")  # (an output folder's lock, say)
+
+    def parents_file_closed():
+        try:
+            os.fstat(parents_file.fileno())
+        except OSError:
+            return
+        raise RuntimeError("the child has the parent's file open")
+
     compile_ahead.HELPER_JOBS.update(quick=lambda: None, slow=lambda: time.sleep(60), failing=failing,
-                                     chatty=lambda: print("the child's own output", flush=True))
+                                     chatty=lambda: print("the child's own output", flush=True),
+                                     closed=parents_file_closed)
     atexit.register(lambda: print("this process's exit handler"))
     print("written before the fork, not flushed", end=" ")  # stdout is a pipe: block-buffered
     outcome = {}
     claims = sys.argv[1]
     os.mkdir(claims + "/a")
-    done = compile_ahead.ForkedHelper(["quick", "chatty", "quick"], claims + "/a")  # the second quick: taken
-    outcome["lines"] = [done.stdout.readline().decode() for _ in range(2)] + [done.stdout.readline().decode()]
+    done = compile_ahead.ForkedHelper(["quick", "chatty", "closed", "quick"], claims + "/a")  # 2nd quick: taken
+    outcome["lines"] = [done.stdout.readline().decode() for _ in range(4)]
     outcome["done"] = done.wait()
     os.mkdir(claims + "/b")
     compile_ahead.claim(claims + "/b", "failing")  # taken by this process: the helper skips it
@@ -337,7 +347,8 @@ FORKED_HELPER = textwrap.dedent("""
 def test_forked_helper_says_each_job_ends_with_its_status_and_leaves_this_process_alone(tmp_path):
     """The forked helper's protocol is the spawned one's (a line per job done; ``wait`` with a timeout, ``kill``),
     a failed job ends it with status 1 and no more lines, and it writes nothing of its own or of this process's:
-    its output goes to the null device, and this process's unflushed output and exit handlers run once, here."""
+    its output goes to the null device, this process's unflushed output and exit handlers run once, here, and it
+    has none of this process's files open."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
     result = subprocess.run([sys.executable, "-c", FORKED_HELPER, str(tmp_path)], capture_output=True, text=True,
                             env=env, timeout=120)
@@ -347,7 +358,7 @@ def test_forked_helper_says_each_job_ends_with_its_status_and_leaves_this_proces
     assert exit_line == "this process's exit handler"
     assert "the child's own output" not in result.stderr
     outcome = json.loads(outcome_line.removeprefix("written before the fork, not flushed "))
-    assert outcome["lines"] == ["quick\n", "chatty\n", ""] and outcome["done"] == 0
+    assert outcome["lines"] == ["quick\n", "chatty\n", "closed\n", ""] and outcome["done"] == 0
     assert outcome["skipping"] == ["quick\n", 0]
     assert outcome["first"] == "quick\n" and 0.25 < outcome["timed out after"] < 10
     assert outcome["killed"] == -9

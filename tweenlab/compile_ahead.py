@@ -266,7 +266,8 @@ class ForkedHelper:
     """The helper as a child of this process, forked once numba has loaded its registries (``_set_up_numba``), so
     that neither process does that twice.  The child runs the jobs and writes each job's name on a pipe when it
     is done, as the spawned helper prints it; it ends with ``os._exit``, running none of this process's exit
-    handlers, and its standard streams are the null device (this process's unwritten output stays here)."""
+    handlers, its standard streams are the null device (this process's unwritten output stays here), and it
+    closes the other files it was born with."""
 
     def __init__(self, jobs: list[str], claims: str):
         _set_up_numba()
@@ -326,6 +327,10 @@ def _run_forked_helper(parent_pid: int, jobs: list[str], claims: str, write_end:
         null = os.open(os.devnull, os.O_RDWR)
         for stream in (0, 1, 2):
             os.dup2(null, stream)
+        # None of the parent's other files (as a new interpreter would have none): an output folder's lock
+        # (flock), say, is then the parent's alone, and goes with it.
+        os.closerange(3, write_end)
+        os.closerange(write_end + 1, os.sysconf("SC_OPEN_MAX"))
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C reaches this process group: the parent stops us
         from .workers import exit_with_parent
 
