@@ -209,9 +209,9 @@ def bary_clip_span(edge, step, inv_area, inv_w, count, bary_clip, inv_q):
     """``bary_screen_to_clip`` at ``count`` pixels along a row (``edge, step`` from
     ``bary_screen_span``), into ``bary_clip`` (3, n) and ``inv_q`` (n): one loop of
     arithmetic only, which LLVM vectorises."""
-    # The integers edge + k step as float64 sums, exactly (the bound in depth_test_span's comment), and k as an
-    # int32 converted: AVX2 has vector int64 multiplies and int64 -> float64 conversions only as several
-    # instructions a lane, int32 -> float64 as one.
+    # The integers edge + k step as float64 sums, exactly (the bound in depth_test_span's comment), with k converted
+    # from an int32: AVX2 does a vector int64 multiply, or an int64 -> float64 conversion, in several
+    # instructions a lane, an int32 -> float64 conversion in one.
     edge_a, edge_b, edge_c = np.float64(edge[0]), np.float64(edge[1]), np.float64(edge[2])
     step_a, step_b, step_c = np.float64(step[0]), np.float64(step[1]), np.float64(step[2])
     for k in range(count):

@@ -124,13 +124,15 @@ def test_masked_tails_are_used_where_masked_stores_are_fast(cpu_name, has_avx512
 def test_the_tails_follow_the_cpu_numba_compiles_for(monkeypatch):
     import imaging.compiled as compiled
 
-    for name, features, masked in [("znver3", "+avx2,+fma", False), ("skylake", "+avx2", True),
-                                   ("znver4", "+avx2,+avx512f", True), ("znver3", "", False)]:
-        monkeypatch.setattr(numba.config, "CPU_NAME", name)
-        monkeypatch.setattr(numba.config, "CPU_FEATURES", features)
-        compiled.masked_tails_here.cache_clear()
-        assert compiled.masked_tails_here() is masked, (name, features)
-    compiled.masked_tails_here.cache_clear()
+    try:
+        for name, features, masked in [("znver3", "+avx2,+fma", False), ("skylake", "+avx2", True),
+                                       ("znver4", "+avx2,+avx512f", True), ("znver3", "", False)]:
+            monkeypatch.setattr(numba.config, "CPU_NAME", name)
+            monkeypatch.setattr(numba.config, "CPU_FEATURES", features)
+            compiled.masked_tails_here.cache_clear()
+            assert compiled.masked_tails_here() is masked, (name, features)
+    finally:
+        compiled.masked_tails_here.cache_clear()  # (the next compile asks about this machine again)
 
 
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
