@@ -418,11 +418,9 @@ class Renderer:
         later finds it in the cache.  ``tweenlab.compile_ahead`` compiles them in two processes at once."""
         from numba import typeof
 
-        front = self._front_end(None, None, 1, 1)
-        bundles, _color, _depth = self._tile_bundles(front, self.mesh.positions, None)
+        front, bundles, scratch = self._empty_frame()
         bins, geometry, materials, sampler, lighting, frame = bundles
         tile, tile_box = np.int64(0), (0, 0, 0, 0)
-        scratch = tiles.tile_scratch(front.tile_size)
         if name == "visibility_pass":
             arguments = (tile, bins, geometry, frame, scratch[0], tile_box)
         elif name == "shading_pass":
@@ -441,10 +439,16 @@ class Renderer:
         """Compile (or load from numba's cache) the texture stages that the shading pass's runs of pixels call
         (``tiles.compile_span_texture_stages``), for this Renderer's tables: ``tweenlab.compile_ahead``'s helper
         compiles them while this process compiles the rest of the shading pass."""
+        _front, bundles, scratch = self._empty_frame()
+        _bins, _geometry, _materials, sampler, _lighting, _frame = bundles
+        tiles.compile_span_texture_stages(sampler, scratch[1])
+
+    def _empty_frame(self) -> tuple:
+        """``(front, bundles, scratch)`` of a frame with no primitive and no tile: the types the tile kernel's
+        calls have in any frame of this Renderer's tables, for compiling them without rendering."""
         front = self._front_end(None, None, 1, 1)
         bundles, _color, _depth = self._tile_bundles(front, self.mesh.positions, None)
-        _bins, _geometry, _materials, sampler, _lighting, _frame = bundles
-        tiles.compile_span_texture_stages(sampler, tiles.tile_scratch(front.tile_size)[1])
+        return front, bundles, tiles.tile_scratch(front.tile_size)
 
 
 def render(mesh: Mesh, camera: Camera, settings: RenderSettings | None = None,

@@ -162,9 +162,11 @@ def usable_cores() -> int:
 
 
 def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
-    """Compile the tile kernel here while a helper process compiles ``jobs`` (names of ``HELPER_JOBS``) and the
-    tile kernel's visibility pass; True when it did (two cores were usable and both processes had something to
-    compile: after an edit to one stage most kernels load from the cache, and a helper would only cost its start)."""
+    """Compile the shading pass and the tile kernel here while a helper process compiles the shading pass's texture
+    stages, the tile kernel's visibility pass and ``jobs`` (names of ``HELPER_JOBS``), of which this process takes
+    back those the helper has not begun when it is done (see the module docstring); True when it did (two cores
+    were usable and both processes had something to compile: after an edit to one stage most kernels load from
+    the cache, and a helper would only cost its start)."""
     import numba
 
     from raster import tiles
@@ -216,6 +218,15 @@ def claim(claims: str, job: str) -> bool:
     except FileExistsError:
         return False
     return True
+
+
+def run_helper_jobs(jobs: list[str], claims: str, say) -> None:
+    """The helper's part, forked or a new interpreter: in order, each job it can ``claim`` (the others this process
+    has taken back), then ``say(job)`` (its line to this process)."""
+    for job in jobs:
+        if claim(claims, job):
+            HELPER_JOBS[job]()
+            say(job)
 
 
 def jobs_left_to_take(helper_jobs: list[str], claims: str, leave: int = 0):
@@ -335,10 +346,7 @@ def _run_forked_helper(parent_pid: int, jobs: list[str], claims: str, write_end:
         from .workers import exit_with_parent
 
         exit_with_parent(parent_pid)
-        for job in jobs:
-            if claim(claims, job):
-                HELPER_JOBS[job]()
-                os.write(write_end, f"{job}\n".encode())
+        run_helper_jobs(jobs, claims, lambda job: os.write(write_end, f"{job}\n".encode()))
         status = 0
     except BaseException:  # the parent compiles what is missing
         pass
@@ -393,10 +401,7 @@ def main(argv: list[str]) -> int:
     from .workers import exit_with_parent
 
     exit_with_parent(int(argv[0]))
-    for job in argv[2:]:
-        if claim(argv[1], job):
-            HELPER_JOBS[job]()
-            print(job, flush=True)
+    run_helper_jobs(argv[2:], argv[1], lambda job: print(job, flush=True))
     skip_final_collection()
     return 0
 
