@@ -9,7 +9,9 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
   and make their own, so numba's was never run).  No numba runtime (``_nrt=False``): inner functions
   allocate nothing, so arrays passed in are not reference-counted.  ``callable_from_python`` wraps one
   for a test.  ``@inner_inlined``: the same, always inlined by LLVM (for a stage called per
-  pixel in a loop that should vectorise).
+  pixel in a loop that should vectorise).  ``@inner_pass``: the same, but with machine code of its
+  own, which its caller calls through its address (``imaging/pass_calls.py``) instead of linking
+  it: an edit to a pass recompiles the pass alone (the rasterizer's two passes over a tile).
 - ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops, those of
   ``raster.gltf_pose``).  It releases the GIL, so ``run_parts`` and ``run_chunks`` can run several
   at once on threads.
@@ -187,6 +189,13 @@ def inner_inlined(function):
     return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {"forceinline": True}, pipeline_class=InlinedCompiler)
 
 
+def inner_pass(function):
+    """Decorator: an ``@inner`` function with machine code of its own, called through its address
+    (``pass_calls.pass_address``, ``pass_calls.call_pass``), so that its callers do not link its code: an edit to
+    it recompiles it alone, and a caller's compile does not make its machine code again."""
+    return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {})
+
+
 def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_class=Compiler):
     """``function`` as a cached numba dispatcher of class ``kind`` (the function itself with the JIT off), compiled
     by ``pipeline_class`` (numba's own by default)."""
@@ -217,6 +226,11 @@ def inner_inlined_masked(function):
     """Decorator: ``inner_inlined`` with masked loop tails."""
     return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {"forceinline": True},
                        pipeline_class=InlinedCompiler)
+
+
+def inner_pass_masked(function):
+    """Decorator: ``inner_pass`` with masked loop tails."""
+    return _dispatcher(function, MaskedTailsInnerDispatcher, INNER_OPTIONS, {})
 
 
 def entry_masked(function):

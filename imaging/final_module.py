@@ -6,11 +6,13 @@ is optimised again in every caller, then turned into machine code again.  Two ki
 do not need that, and compile faster without it:
 
 - a *driver* (``DriverCompiler``), whose work is calls to other numba functions, such as
-  ``raster.tiles.raster_tile_list`` (a loop over tiles calling the visibility pass and the shading
-  pass, which hold the per-pixel work).  Its module gets LLVM's *cheap* module pipeline (the one
-  numba runs first on every module: inlining, simplification), not the full one: the callees' code
-  stays as their own compile optimised it.  The full pass over it was the largest single cost of
-  recompiling after an edit to a stage (0.84 s of LLVM's module passes on the 2-core machine).
+  ``raster.tiles.raster_tile_list`` (a loop over tiles calling a tile's clear and store, and the
+  visibility pass and the shading pass, which hold the per-pixel work).  Its module gets LLVM's
+  *cheap* module pipeline (the one numba runs first on every module: inlining, simplification), not
+  the full one: the callees' code stays as their own compile optimised it.  While the tile kernel
+  linked the passes, the full pass over it was the largest single cost of recompiling after an edit to
+  a stage (0.84 s of LLVM's module passes on the 2-core machine); it now calls them through their
+  addresses (``imaging/pass_calls.py``), and links only the clear and the store.
 - an *inlined* function (``InlinedCompiler``, for ``@inner_inlined``): LLVM always inlines it where
   it is called and optimises it there, in the caller's full pipeline, so its own module gets no module
   passes (numba's per-function passes have run).  ``tiles.shade_span`` is the biggest: an edit to a

@@ -12,7 +12,8 @@ Here each function's cache is keyed on its **fingerprint** instead: a SHA-256 of
 - its code (bytecode, constants, names; not comments, docstring or line numbers),
 - the value of each global it reads (a number, a tuple, an array's bytes, and for a numba
   function that it calls, *that* function's fingerprint, so an edit to a stage reaches every
-  function that calls it, in any file, and nothing else),
+  function that calls it, in any file, and nothing else; for a numba intrinsic, such as
+  ``pass_calls.call_pass``, the source of the module that makes its code),
 - how it is compiled (the dispatcher's class and options, its compiler pipeline, and the source of the
   modules that define them: ``imaging/compiled.py``, where the loop-tail setting lives,
   ``imaging/final_module.py`` and this file).
@@ -40,6 +41,7 @@ from functools import lru_cache
 import numpy as np
 from numba.core.caching import FunctionCache, IndexDataCacheFile
 from numba.core.dispatcher import Dispatcher
+from numba.core.extending import _Intrinsic
 
 #: Bump when the fingerprint's recipe changes (every kernel then compiles once more).
 FINGERPRINT_FORMAT = "tweenlab-kernel-cache-1"
@@ -133,6 +135,8 @@ def _describe(value, in_progress: set) -> bytes:
         return f"array {value.dtype.str} {value.shape}".encode() + hashlib.sha256(np.ascontiguousarray(value)).digest()
     if isinstance(value, types.ModuleType):
         return f"module {value.__name__}".encode()
+    if isinstance(value, _Intrinsic):  # code made by Python code at compile time: that Python code's module
+        return f"intrinsic {value._name} ".encode() + _module_source(value._defn.__module__)
     if isinstance(value, type):
         return f"type {_qualified_name(value)} {getattr(value, '_fields', '')}".encode()
     if callable(value):

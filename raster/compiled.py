@@ -1,5 +1,5 @@
 """How raster's numba functions are compiled: ``imaging.compiled``'s kinds of function (``inner``,
-``inner_inlined``, ``entry``, ``entry_driver``), with masked loop tails.
+``inner_inlined``, ``inner_pass``, ``entry``, ``entry_driver``), with masked loop tails.
 
 The rasterizer's loops are short: a run of 8 pixels of one triangle, a row of a small triangle.
 LLVM vectorises a loop 4 or 8 values at a time and does what is left over one value at a
@@ -12,10 +12,12 @@ where a tail is nothing), which takes imaging's.
 """
 from __future__ import annotations
 
-from imaging.compiled import entry_driver_masked, entry_masked, inner_inlined_masked, inner_masked
+from imaging.compiled import entry_driver_masked, entry_masked, inner_inlined_masked, inner_masked, inner_pass_masked
 
 inner = inner_masked
 inner_inlined = inner_inlined_masked
+#: A pass over a tile, called through its address (``imaging/pass_calls.py``): an edit to it recompiles it alone.
+inner_pass = inner_pass_masked
 entry = entry_masked
 #: An ``entry`` whose work is calls to the passes (the tile kernel): LLVM does not optimise their code again.
 entry_driver = entry_driver_masked

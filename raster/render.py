@@ -171,8 +171,9 @@ def _one_at_a_time(method):
     return exclusive
 
 
-def run_tiles(tile_count: int, bundles: tuple) -> None:
-    """``tiles.raster_tile_list`` over all tiles: on the calling thread when numba's thread count is 1,
+def run_tiles(tile_count: int, passes: tuple, bundles: tuple) -> None:
+    """``tiles.raster_tile_list`` over all tiles, calling the passes at ``passes`` (``tiles.pass_addresses``): on the
+    calling thread when numba's thread count is 1,
     else in lists of whole rows of tiles (up to ``4 x threads`` lists, row ``r`` in list ``r mod lists``,
     so a model in the middle is shared), the lists with the most binned primitives first, taken one by
     one, as each comes free, by the calling thread and ``threads - 1`` pool threads (``run_chunks``: a
@@ -185,7 +186,7 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     tile_size, tiles_x = bundles[0][3], bundles[0][2]
     tile_rows = tile_count // tiles_x
     if workers == 1 or tile_rows < 2:
-        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), *bundles, tiles.tile_scratch(tile_size))
+        tiles.raster_tile_list(np.arange(tile_count, dtype=np.int64), passes, *bundles, tiles.tile_scratch(tile_size))
         return
     list_count = min(tile_rows, 4 * workers)
     every_tile = np.arange(tile_count, dtype=np.int64).reshape(tile_rows, tiles_x)
@@ -196,7 +197,7 @@ def run_tiles(tile_count: int, bundles: tuple) -> None:
     work = [int(row_work[start::list_count].sum()) for start in range(list_count)]
     order = sorted(range(list_count), key=lambda start: -work[start])
     lists = [every_tile[start::list_count].ravel() for start in order]
-    run_chunks(lambda item, scratch: tiles.raster_tile_list(lists[item], *bundles, scratch), list_count,
+    run_chunks(lambda item, scratch: tiles.raster_tile_list(lists[item], passes, *bundles, scratch), list_count,
                per_thread=lambda: tiles.tile_scratch(tile_size), workers=workers)
 
 
@@ -242,6 +243,7 @@ class Renderer:
         self._background = np.asarray(self.settings.background, dtype=np.uint8)
         self._camera_key = None
         self._camera_matrix = None
+        self._passes = None  # the tile kernel's two passes, by address (tiles.pass_addresses), from the first frame
         self._busy = threading.Lock()  # see _one_at_a_time
 
     # -- one frame -------------------------------------------------------------------------
@@ -383,7 +385,9 @@ class Renderer:
         """Tile lists to pixels: ``run_tiles`` over the bundles of ``raster.tiles``; returns ``(color, depth)``
         (depth None unless ``want_depth``)."""
         bundles, color, depth = self._tile_bundles(front, verts_world, part_normal_matrices, want_depth)
-        run_tiles(front.tile_count, bundles)
+        if self._passes is None:  # (1.5 ms of typing the bundles: once, as their types are the same in every frame)
+            self._passes = tiles.pass_addresses(bundles, tiles.tile_scratch(front.tile_size))
+        run_tiles(front.tile_count, self._passes, bundles)
         return color, depth
 
     def _tile_bundles(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices,
@@ -418,21 +422,12 @@ class Renderer:
         later finds it in the cache.  ``tweenlab.compile_ahead`` compiles them in two processes at once."""
         from numba import typeof
 
-        front, bundles, scratch = self._empty_frame()
-        bins, geometry, materials, sampler, lighting, frame = bundles
-        tile, tile_box = np.int64(0), (0, 0, 0, 0)
-        if name == "visibility_pass":
-            arguments = (tile, bins, geometry, frame, scratch[0], tile_box)
-        elif name == "shading_pass":
-            arguments = ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch)
-        elif name == "clear_tile":
-            arguments = (frame, scratch[0], tile_box)
-        elif name == "store_depth":
-            arguments = (frame, scratch[0], tile_box, np.int64(front.tile_size))
-        else:
+        _front, bundles, scratch = self._empty_frame()
+        arguments = tiles.tile_kernel_arguments(bundles, scratch)
+        if name not in arguments:
             raise ValueError(f"compile_tile_pass: {name!r} is not called by raster.tiles.raster_tile_list "
-                             "(visibility_pass, shading_pass, clear_tile, store_depth)")
-        getattr(tiles, name).compile(tuple(typeof(argument) for argument in arguments))
+                             f"({', '.join(arguments)})")
+        getattr(tiles, name).compile(tuple(typeof(argument) for argument in arguments[name]))
 
     @_one_at_a_time
     def compile_span_texture_stages(self) -> None:

@@ -45,9 +45,13 @@ NB: what runs once per run or per row is ``@inner_inlined`` (``shade_span`` and 
 ``primitive_setup``, ``bary_screen_span``, ``span_coverage``): a run is ~8 pixels on the jeep, and a call
 hands over every array as seven to nine machine words (data, shape, strides...), which cost more than
 the run's arithmetic.  Inlined, the same numbers: frames 0.77x (784x364), 0.88x (1920x1080), 0.80x (20k
-triangles) the time, measured in one process against the calls.  The tile kernel, ``raster_tile_list``, is an
-``@entry_driver``: its work is the calls to the two passes, so LLVM does not optimise their code over again
-inside it (``imaging/final_module.py``: the largest single cost of recompiling after an edit to a stage).
+triangles) the time, measured in one process against the calls.  The two passes are ``@inner_pass``: each has
+machine code of its own, which the tile kernel, ``raster_tile_list``, calls through its address
+(``imaging/pass_calls.py``; ``pass_addresses`` gets them) instead of linking the passes' code into its own.  So an
+edit to a stage recompiles the pass that calls it, and the tile kernel loads: linked, the tile kernel's compile made
+the machine code of both passes again, the largest part of recompiling after an edit (the next frame after an edit
+to ``stages.interpolate``, in a new process: 2.8 s against 5.3 s).  The tile kernel is an ``@entry_driver``
+(``imaging/final_module.py``): LLVM does not optimise the code of a tile's clear and store over again inside it.
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
 """
@@ -55,7 +59,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .compiled import entry_driver, inner, inner_inlined
+from imaging.pass_calls import call_pass, pass_address
+
+from .compiled import entry_driver, inner, inner_inlined, inner_pass
 from .rasterize import pixel_bbox
 from .stages import (FILTER_BILINEAR, NO_MATERIAL_GREY, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG, bary_clip_span,
                      bary_screen_span, clamp_byte, corner_triple, depth_test_span, fetch_texel, interpolate_span,
@@ -137,7 +143,7 @@ def store_depth(frame, buffers, tile_box, tile_size):
             image_row[k] = tile_row[k]
 
 
-@inner
+@inner_pass
 def visibility_pass(tile, bins, geometry, frame, buffers, tile_box):
     """Pass 1: every primitive of the tile's list, in submission order, depth-tested into the tile's
     ``buffers = (depth, visible)`` (tile_size x tile_size, row by row from the tile's first pixel)."""
@@ -291,7 +297,7 @@ def compile_span_texture_stages(sampler: tuple, span: tuple) -> None:
     fetch_texel.compile((typeof(texels), typeof(texel_levels), sampling, number, number, footprint, number))
 
 
-@inner
+@inner_pass
 def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scratch):
     """Pass 2: shade each visible pixel of the tile once, a run of pixels of one primitive at a time
     (``shade_span``), sharing the primitive's setup across its runs until another primitive
@@ -327,10 +333,13 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
 
 
 @entry_driver
-def raster_tile_list(tile_list, bins, geometry, materials, sampler, lighting, frame, scratch):
+def raster_tile_list(tile_list, passes, bins, geometry, materials, sampler, lighting, frame, scratch):
     """Clear, make visible and shade the tiles in ``tile_list`` (int64), one after another.  Releases
     the GIL: ``raster.render`` runs one list at a time per worker thread, each thread with its own
-    ``scratch`` (``tile_scratch``)."""
+    ``scratch`` (``tile_scratch``).  ``passes = pass_addresses(...)``: the two passes are called through the
+    addresses of their machine code (``imaging/pass_calls.py``), so an edit to a stage recompiles its pass
+    alone, not this function too."""
+    visibility, shading = passes
     _tile_start, _tile_prims, tiles_x, tile_size = bins
     width, height = frame[3], frame[4]
     for item in range(tile_list.shape[0]):
@@ -340,6 +349,31 @@ def raster_tile_list(tile_list, bins, geometry, materials, sampler, lighting, fr
         tile_box = (tile_x0, tile_y0, min(tile_x0 + tile_size, width) - 1, min(tile_y0 + tile_size, height) - 1)
         buffers = scratch[0]
         clear_tile(frame, buffers, tile_box)
-        visibility_pass(tile, bins, geometry, frame, buffers, tile_box)
+        call_pass(visibility, (tile, bins, geometry, frame, buffers, tile_box))  # visibility_pass
         store_depth(frame, buffers, tile_box, tile_size)
-        shading_pass((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch)
+        call_pass(shading, ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch))  # shading_pass
+
+
+def tile_kernel_arguments(bundles: tuple, scratch: tuple) -> dict:
+    """Arguments of the types ``raster_tile_list`` gives each function it calls, by name, for a frame's ``bundles``
+    (``(bins, geometry, materials, sampler, lighting, frame)``) and one thread's ``scratch``: a tile and its box
+    are int64 there, as ``tile_list`` is."""
+    bins, geometry, materials, sampler, lighting, frame = bundles
+    tile, tile_box, tile_size = np.int64(0), (0, 0, 0, 0), np.int64(bins[3])
+    return {"visibility_pass": (tile, bins, geometry, frame, scratch[0], tile_box),
+            "shading_pass": ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch),
+            "clear_tile": (frame, scratch[0], tile_box),
+            "store_depth": (frame, scratch[0], tile_box, tile_size)}
+
+
+def pass_addresses(bundles: tuple, scratch: tuple) -> tuple:
+    """``(visibility, shading)``, the addresses of the two passes' machine code for these bundles' types, for
+    ``raster_tile_list`` (compiling them, or loading them from the cache, the first time)."""
+    arguments = tile_kernel_arguments(bundles, scratch)
+    return (pass_address(visibility_pass, arguments["visibility_pass"]),
+            pass_address(shading_pass, arguments["shading_pass"]))
+
+
+#: The numba functions the tile kernel is made of: the driver and the passes it calls by address (which its own
+#: code does not link, so ``kernel_cache.kernels_called`` of the driver does not reach them).
+TILE_KERNEL = (raster_tile_list, visibility_pass, shading_pass)

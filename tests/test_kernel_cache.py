@@ -93,6 +93,17 @@ def test_comments_docstrings_and_moved_lines_leave_the_fingerprints_alone(tmp_pa
 
 
 @needs_jit
+def test_an_intrinsic_is_fingerprinted_by_the_source_that_makes_its_code():
+    """The tile kernel reads ``pass_calls.call_pass``, whose code is made by Python code at compile time: an edit to
+    that module must reach the tile kernel's fingerprint, as an edit to a numba function it calls does."""
+    from imaging import pass_calls
+
+    described = kernel_cache._describe(pass_calls.call_pass, set())
+    assert described.startswith(b"intrinsic _call_pass_numba ")
+    assert described.endswith(Path(pass_calls.__file__).read_bytes())
+
+
+@needs_jit
 def test_every_numba_function_of_raster_and_imaging_is_cached_under_its_fingerprint():
     for package in ("raster", "imaging"):
         kernels = [kernel for found in kernels_by_module(package).values() for kernel in found]
@@ -205,7 +216,7 @@ def test_an_edit_to_one_stage_of_the_rasterizer_reaches_its_callers_only():
                 kernel._tweenlab_fingerprint = memos[name]
     assert {name for name in kernels if before[name] != after[name]} == {
         "raster.stages.interpolate", "raster.stages.interpolate_span", "raster.stages.shade_intensity",
-        "raster.tiles.shade_span", "raster.tiles.shading_pass", "raster.tiles.raster_tile_list"}
+        "raster.tiles.shade_span", "raster.tiles.shading_pass"}  # (the tile kernel calls the passes by address)
 
 
 FINGERPRINTS = textwrap.dedent("""

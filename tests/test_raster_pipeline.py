@@ -289,11 +289,11 @@ def test_the_cold_cache_notice_prints_once_a_line_and_never_without_the_jit(monk
     from raster import tiles
 
     if isinstance(tiles.raster_tile_list, Dispatcher):  # after an edit to shade_span: it and its callers, by name
-        edited = {id(tiles.shade_span), id(tiles.shading_pass), id(tiles.raster_tile_list)}
+        edited = {id(tiles.shade_span), id(tiles.shading_pass)}  # (the tile kernel calls the passes by address)
         monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: id(dispatcher) not in edited)
         assert commands.compile_notice() is True
-        assert capsys.readouterr().err == ("compiling the 3 numba functions not in the cache (new or changed): "
-                                           "tiles.shade_span, tiles.shading_pass, tiles.raster_tile_list\n")
+        assert capsys.readouterr().err == ("compiling the 2 numba functions not in the cache (new or changed): "
+                                           "tiles.shade_span, tiles.shading_pass\n")
         in_tiles = vars(tiles).values()  # every numba function tiles.py names: more than the line names
         edited = {id(kernel) for kernel in in_tiles if isinstance(kernel, Dispatcher)}
         monkeypatch.setattr(numba_cache, "is_cached", lambda dispatcher: id(dispatcher) not in edited)
@@ -321,7 +321,7 @@ def test_is_cached_sees_the_tile_kernel_after_a_render():
 
     mesh = load_default_jeep()
     Renderer(mesh, RenderSettings(width=32, height=16)).render(mesh.positions, default_camera(mesh.positions, 2.0))
-    assert numba_cache.is_cached(tiles.raster_tile_list)
+    assert all(numba_cache.is_cached(kernel) for kernel in tiles.TILE_KERNEL)
 
 
 def test_render_model_without_the_jit_does_not_claim_compilation(tmp_path):

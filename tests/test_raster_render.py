@@ -396,7 +396,7 @@ def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
     tile_start = np.zeros(4 * 2 + 1, np.int64)  # 2 x 4 tiles, nothing binned
     bins = (tile_start, np.zeros(0, np.int64), 2, 64)
     with pytest.raises(ValueError, match="the caller's list failed"):
-        render_module.run_tiles(8, (bins, None, None, None, None, None))
+        render_module.run_tiles(8, (0, 0), (bins, None, None, None, None, None))
     assert ended  # the pool thread's list was finished before the error reached us
 
 

@@ -15,7 +15,8 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
   (``HERE_FIRST``, ``Renderer.compile_tile_pass``: with the argument types the tile kernel gives them,
   from an empty frame's bundles), which by the time it comes to the texture stages finds them in the
   cache, waits for the helper's "visibility", then compiles
-  the tile kernel itself (``compile_tile_kernel``), which finds both passes in the cache, and waits
+  the tile kernel itself (``compile_tile_kernel``), which finds both passes in the cache (it calls them
+  through their addresses: ``imaging/pass_calls.py``), and waits
   for the helper to finish its jobs (a kernel the helper is still compiling when the work first
   calls it would be compiled twice).
 
@@ -23,8 +24,7 @@ The helper is a fork of this process where that is safe (``_can_fork``: Linux, o
 numba has loaded its registries, so it starts compiling at once; else a new interpreter
 (``python -m tweenlab.compile_ahead PARENT_PID CLAIMS JOB ...``), which first spends 1.5-2 s of CPU
 importing and setting up numba.  The shading pass's chain of calls (its primitive setup, then the span
-stages, then itself, then the tile kernel that links it all) is the part that cannot be split: each
-needs what the one before it returns.
+stages, then itself) is the part that cannot be split: each needs what the one before it returns.
 
 Each job is done by one process: the one that first creates its file in a folder of claims (``claim``).
 The helper claims its jobs in order as it begins them; this process, once its part before the tile kernel
@@ -175,7 +175,7 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     unknown = [job for job in jobs if job not in HELPER_JOBS]
     if unknown:
         raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
-    if numba.config.DISABLE_JIT or os.name != "posix" or is_cached(tiles.raster_tile_list) or usable_cores() < 2:
+    if numba.config.DISABLE_JIT or os.name != "posix" or all(map(is_cached, tiles.TILE_KERNEL)) or usable_cores() < 2:
         return False
     helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *[job for job in jobs if job not in TILE_KERNEL_JOBS]))
     if not helper_jobs or (set(helper_jobs) <= set(TILE_KERNEL_JOBS) and not pending_jobs(("shading",))):

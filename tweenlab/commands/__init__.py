@@ -22,7 +22,7 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
     from raster import tiles
     from imaging import kernel_cache
 
-    wanted = (tiles.raster_tile_list, *dispatchers)
+    wanted = (*tiles.TILE_KERNEL, *dispatchers)
     pending = [] if numba.config.DISABLE_JIT else kernel_cache.kernels_to_compile(wanted)
     if not pending:
         return False
