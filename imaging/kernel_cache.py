@@ -21,8 +21,9 @@ Here each function's cache is keyed on its **fingerprint** instead: a SHA-256 of
 The fingerprint is part of the cache file's name, so the last ``KEEP_VERSIONS`` versions of a
 function stay in the cache side by side: try an edit, undo it, and the undone version loads
 instead of compiling.  The cache folder is numba's (``__pycache__`` beside the source, or
-``NUMBA_CACHE_DIR``).  An edit to ``raster/stages.py:interpolate`` recompiles it, the functions
-that call it and the tile kernel, and loads the other stages of the file (tested in
+``NUMBA_CACHE_DIR``).  An edit to ``raster/stages.py:interpolate`` recompiles it and the functions
+that call it, up to the shading pass (the tile kernel calls the passes by address: ``pass_calls``),
+and loads the other stages of the file (tested in
 ``tests/test_kernel_cache.py``; docs/raster.md, "Changing a stage").
 
 NB: what numba reads besides globals and closures (an ``@overload`` elsewhere, numba's own
