@@ -226,3 +226,36 @@ def test_the_command_line_asks_numba_for_plain_error_messages_unless_the_user_ch
         assert (value, scheme) == ("'1'", "NOPColorScheme")
     else:
         assert value == repr(setting)
+
+
+BLAS_PROBE = """
+import json, sys
+if sys.argv[1] == "command line":
+    import tweenlab.cli
+import numba
+numba.njit(lambda x: x + 1)(1)  # numba loads its implementations: numba.np.arraymath probes for BLAS
+import numba.np.arraymath as arraymath
+imported = "scipy.linalg" in sys.modules
+hooked = any(type(hook).__name__ == "NoBlasProbe" for hook in sys.meta_path)
+import scipy.linalg  # any other import of it is untouched
+print(json.dumps([imported, arraymath._HAVE_BLAS, hooked, scipy.linalg.__name__]))
+"""
+
+
+def test_the_command_line_keeps_scipy_linalg_out_of_numbas_blas_probe():
+    """numba's start imports ``scipy.linalg`` (0.2 s) to see whether BLAS is there; after ``import tweenlab.cli`` it
+    does not, the hook is gone once it has done that, and ``scipy.linalg`` imports as usual afterwards."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("scipy.linalg")
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
+    outcome = {}
+    for way in ("numba alone", "command line"):
+        done = subprocess.run([sys.executable, "-c", BLAS_PROBE, way], capture_output=True, text=True, env=env,
+                              timeout=120)
+        assert done.returncode == 0, done.stderr
+        outcome[way] = json.loads(done.stdout.splitlines()[-1])
+    assert outcome["numba alone"] == [True, True, False, "scipy.linalg"]
+    assert outcome["command line"] == [False, False, False, "scipy.linalg"]

@@ -36,6 +36,33 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 os.environ.setdefault("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING", "1")
 
 
+class NoBlasProbe:
+    """An import hook that keeps ``scipy.linalg`` out of numba's BLAS probe.
+
+    When numba first loads its implementations (the first compile, or the first kernel loaded from the cache), its
+    ``numba.np.arraymath`` imports ``scipy.linalg`` where scipy is installed (our ``[test]`` extra brings it), to
+    see whether BLAS is there: 0.19-0.25 s of every command's start on the 2-core machine, a fifth of a warm
+    start.  The probe only chooses how numba code computes ``np.correlate``'s and ``np.convolve``'s inner
+    products, which tweenlab's kernels do not use (``np.dot`` in numba code still imports scipy when it is
+    compiled).  So this hook fails that one import, in that function, once, and then removes itself: any other
+    import of ``scipy.linalg`` is untouched.  The command line owns its process, so it installs the hook."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "scipy.linalg":
+            return None
+        frame = sys._getframe(1)
+        while frame is not None:
+            if frame.f_code.co_name == "_check_blas" and frame.f_globals.get("__name__") == "numba.np.arraymath":
+                sys.meta_path.remove(self)
+                raise ImportError("scipy.linalg left out of numba's BLAS probe (tweenlab.cli.NoBlasProbe)")
+            frame = frame.f_back
+        return None
+
+
+if "numba.np.arraymath" not in sys.modules and not any(isinstance(hook, NoBlasProbe) for hook in sys.meta_path):
+    sys.meta_path.insert(0, NoBlasProbe())
+
+
 def one_line(text: str) -> str:
     """``text`` with every non-printable character (newline, tab, escape...) escaped as ``repr`` shows it."""
     return "".join(character if character.isprintable() else repr(character)[1:-1] for character in str(text))
