@@ -438,6 +438,14 @@ class Renderer:
         _bins, _geometry, _materials, sampler, _lighting, _frame = bundles
         tiles.compile_span_texture_stages(sampler, scratch[1])
 
+    @_one_at_a_time
+    def compile_visibility_stages(self) -> None:
+        """Compile (or load from numba's cache) the stages that the visibility pass calls
+        (``tiles.compile_visibility_stages``), for this Renderer's tables: ``tweenlab.compile_ahead``'s helper
+        compiles them while this process compiles the shading pass, then the visibility pass itself."""
+        _front, bundles, scratch = self._empty_frame()
+        tiles.compile_visibility_stages(bundles[1], scratch[0])
+
     def _empty_frame(self) -> tuple:
         """``(front, bundles, scratch)`` of a frame with no primitive and no tile: the types the tile kernel's
         calls have in any frame of this Renderer's tables, for compiling them without rendering."""

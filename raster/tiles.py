@@ -297,6 +297,32 @@ def compile_span_texture_stages(sampler: tuple, span: tuple) -> None:
     fetch_texel.compile((typeof(texels), typeof(texel_levels), sampling, number, number, footprint, number))
 
 
+def compile_visibility_stages(geometry: tuple, buffers: tuple) -> None:
+    """Compile (or load from numba's cache) the stages that ``visibility_pass`` calls, ``primitive_corners``,
+    ``pixel_bbox``, ``triangle_setup``, ``span_coverage`` and ``depth_test_span`` (and what they call), with the
+    argument types the pass gives them: from the ``geometry`` bundle and a thread's tile ``buffers``.  A process
+    compiling the pass itself then finds them in the cache: ``tweenlab.compile_ahead`` has its helper process
+    compile them while this process compiles the shading pass.  NB: these are the types of the pass's calls:
+    change the calls and this together (``tests/test_compile_ahead.py`` checks they agree)."""
+    from numba import config, typeof, types
+
+    if config.DISABLE_JIT:
+        return
+    depth, visible = buffers
+    integer, number = types.int64, types.float64
+    corners_arguments = (integer, typeof(geometry))
+    primitive_corners.compile(corners_arguments)
+    corners_fixed = primitive_corners.overloads[corners_arguments].signature.return_type[4]
+    pixel_bbox.compile((*corners_fixed, integer, integer))
+    setup_arguments = (corners_fixed, integer, integer)
+    triangle_setup.compile(setup_arguments)
+    edge_row, step_x, _step_y, bias, inv_step_x = triangle_setup.overloads[setup_arguments].signature.return_type
+    span_coverage.compile((edge_row, step_x, inv_step_x, bias, integer))
+    edges = types.Tuple((edge_row, step_x, bias))  # edge_first: edge_row's type (its sums stay int64)
+    depth_test_span.compile((edges, number, types.UniTuple(number, 3), types.UniTuple(integer, 2), types.int32,
+                             typeof(depth), typeof(visible)))
+
+
 @inner_pass
 def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scratch):
     """Pass 2: shade each visible pixel of the tile once, a run of pixels of one primitive at a time

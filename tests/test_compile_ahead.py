@@ -244,19 +244,20 @@ class _RecordingRenderer:
 
 
 #: What the helper's tile-kernel jobs compile, by name.
-VISIBILITY = {"visibility_pass"}
+VISIBILITY_STAGES = {"primitive_corners", "pixel_bbox", "triangle_setup", "span_coverage", "depth_test_span"}
 TEXTURE_STAGES = {"level_geometry", "bilinear_span", "fetch_texel"}
-#: What this process compiles before it waits for the helper's visibility pass.
+#: What this process compiles before it waits for the helper's visibility stages, and after.
 HERE = ["clear_tile", "store_depth", "shading_pass"]
+AFTER = ["visibility_pass", "tile kernel"]
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 @pytest.mark.parametrize("cached, helper_jobs, here", [
-    (VISIBILITY | TEXTURE_STAGES, ["front-end"], [*HERE, "tile kernel"]),  # an edit to a shading stage
-    (VISIBILITY | TEXTURE_STAGES | {"front-end"}, None, []),  # the same, front end cached too: no helper for nothing
-    ({"shading_pass", "front-end"} | TEXTURE_STAGES, None, []),  # an edit to the visibility pass: one process's work
-    (VISIBILITY | {"front-end"}, ["texture-stages"], [*HERE, "tile kernel"]),  # an edit to a texture stage
-    (set(), ["texture-stages", "visibility", "front-end"], [*HERE, "tile kernel"]),  # a cold cache
+    (VISIBILITY_STAGES | TEXTURE_STAGES, ["front-end"], [*HERE, *AFTER]),  # an edit to a shading stage
+    (VISIBILITY_STAGES | TEXTURE_STAGES | {"front-end"}, None, []),  # the same, front end cached: no helper for nothing
+    ({"shading_pass", "front-end"} | TEXTURE_STAGES, None, []),  # an edit to a visibility stage: one process's work
+    (VISIBILITY_STAGES | {"front-end"}, ["texture-stages"], [*HERE, *AFTER]),  # an edit to a texture stage
+    (set(), ["texture-stages", "visibility-stages", "front-end"], [*HERE, *AFTER]),  # a cold cache
 ])
 def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs, here):
     import numba
@@ -288,8 +289,8 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
     monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: record.append("finish"))
     assert compile_ahead.compile_ahead(("front-end",)) is (helper_jobs is not None)
     assert started == ([helper_jobs] if helper_jobs else [])
-    waits = ["wait visibility"] if helper_jobs and "visibility" in helper_jobs else []
-    assert record == (here[:-1] + waits + here[-1:] + ["finish"] if helper_jobs else [])
+    waits = ["wait visibility-stages"] if helper_jobs and "visibility-stages" in helper_jobs else []
+    assert record == (here[:-2] + waits + here[-2:] + ["finish"] if helper_jobs else [])
 
 
 FORKED_HELPER = textwrap.dedent("""
@@ -385,24 +386,28 @@ SPLIT_TYPES = textwrap.dedent("""
     from tweenlab.compile_ahead import HELPER_JOBS, HERE_FIRST, _tiny_renderer
 
     HELPER_JOBS["texture-stages"]()
-    HELPER_JOBS["visibility"]()
+    HELPER_JOBS["visibility-stages"]()
 """) + RECORD_COMPILES + textwrap.dedent("""
     renderer = _tiny_renderer()
     for name in HERE_FIRST:
         renderer.compile_tile_pass(name)
     shading = list(compiled)
+    renderer.compile_tile_pass("visibility_pass")
+    visibility = compiled[len(shading):]
     renderer.compile_tile_kernel()
-    print(json.dumps({"shading": shading, "tile kernel": compiled[len(shading):]}))
+    print(json.dumps({"shading": shading, "visibility": visibility,
+                      "tile kernel": compiled[len(shading) + len(visibility):]}))
 """)
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
 def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_give(tmp_path):
     """The helper's texture stages are compiled for the argument types the shading pass gives them
-    (``tiles.compile_span_texture_stages`` states them apart from the calls), and this process's tile clear and
-    store and the helper's visibility pass for those the tile kernel gives them: after both processes' parts, in
-    one process with an empty cache, the shading pass compiles no texture stage and the tile kernel nothing
-    of raster.tiles but itself."""
+    (``tiles.compile_span_texture_stages`` states them apart from the calls), its visibility stages for those the
+    visibility pass gives them (``tiles.compile_visibility_stages``), and this process's tile clear and store for
+    those the tile kernel gives them: after both processes' parts, in one process with an empty cache, the shading
+    pass compiles no texture stage, the visibility pass none of raster's functions but itself, and the tile kernel
+    nothing of raster.tiles but itself."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), PYTHONPATH=str(REPO))
     result = subprocess.run([sys.executable, "-c", SPLIT_TYPES], capture_output=True, text=True, env=env,
                             timeout=600)
@@ -411,6 +416,7 @@ def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_g
     assert "raster.tiles.shade_span" in outcome["shading"]  # the shading pass did compile here
     assert [name for name in outcome["shading"] if name.startswith("raster.texture.")
             or name == "raster.stages.fetch_texel"] == []
+    assert [name for name in outcome["visibility"] if name.startswith("raster.")] == ["raster.tiles.visibility_pass"]
     assert "raster.tiles.raster_tile_list" in outcome["tile kernel"]
     assert [name for name in outcome["tile kernel"] if name.startswith("raster.tiles.")] == [
         "raster.tiles.raster_tile_list"]
@@ -424,7 +430,7 @@ def test_compile_tile_pass_names_what_the_tile_kernel_calls():
 def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path, monkeypatch):
     """Done with the tile kernel, this process takes the helper's jobs from the last while the helper has not
     claimed them (it claims each as it begins, in order); never a tile-kernel job, which it has waited for."""
-    jobs = ["texture-stages", "visibility", "front-end", "ssim"]
+    jobs = ["texture-stages", "visibility-stages", "front-end", "ssim"]
     for name, begun, taken in [("on the front end", jobs[:3], ["ssim"]),
                                ("on the visibility pass", jobs[:2], ["ssim", "front-end"]),
                                ("done", jobs, []),
@@ -449,8 +455,8 @@ def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path
 
     done_here = []
 
-    def start_helper(helper_jobs, claims):  # a helper still on its visibility pass when this process is done
-        assert compile_ahead.claim(claims, "texture-stages") and compile_ahead.claim(claims, "visibility")
+    def start_helper(helper_jobs, claims):  # a helper still on its visibility stages when this process is done
+        assert compile_ahead.claim(claims, "texture-stages") and compile_ahead.claim(claims, "visibility-stages")
         return object()
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
@@ -463,4 +469,4 @@ def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path
     for job in ("front-end", "ssim"):
         monkeypatch.setitem(compile_ahead.HELPER_JOBS, job, lambda job=job: done_here.append(job))
     assert compile_ahead.compile_ahead(("front-end", "ssim")) is True
-    assert done_here == [*HERE, "ssim", "wait visibility", "tile kernel", "front-end", "finish"]
+    assert done_here == [*HERE, "ssim", "wait visibility-stages", *AFTER, "front-end", "finish"]

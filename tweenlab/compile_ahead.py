@@ -9,13 +9,13 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
 
 - a helper process compiles, into the same cache, what the shading pass's runs of pixels call for
   the texture (``"texture-stages"``: ``bilinear_span``, ``fetch_texel`` and the samplers), then the
-  tile kernel's visibility pass (``"visibility"``), then the other jobs (``HELPER_JOBS``), saying
-  each job's name when it is done;
+  stages the visibility pass calls (``"visibility-stages"``: the triangle setup, the span coverage and the
+  depth test), then the other jobs (``HELPER_JOBS``), saying each job's name when it is done;
 - meanwhile this process compiles a tile's clear and store and the rest of the shading pass
   (``HERE_FIRST``, ``Renderer.compile_tile_pass``: with the argument types the tile kernel gives them,
   from an empty frame's bundles), which by the time it comes to the texture stages finds them in the
-  cache, waits for the helper's "visibility", then compiles
-  the tile kernel itself (``compile_tile_kernel``), which finds both passes in the cache (it calls them
+  cache, waits for the helper's "visibility-stages", then compiles the visibility pass itself, then
+  the tile kernel (``compile_tile_kernel``), which finds both passes in the cache (it calls them
   through their addresses: ``imaging/pass_calls.py``), and waits
   for the helper to finish its jobs (a kernel the helper is still compiling when the work first
   calls it would be compiled twice).
@@ -49,7 +49,10 @@ machine (21 Dec 2026, about 2.2x the time for the same work), the jeep's first f
 took 0.73-0.85x the time once the helper was forked and compiled the texture stages (six alternating pairs):
 this process compiles a tile's clear and store (0.3 s), the rest of the shading pass (2.0-3.4 s) and the tile
 kernel (0.8-1.3 s); the helper the texture stages (1.3-2.1 s), the visibility pass (1.1-1.8 s) and the front
-end (1.3-2.3 s), and the two end within 0.1-0.6 s of each other.
+end (1.3-2.3 s), and the two end within 0.1-0.6 s of each other.  Once the tile kernel called the passes by
+address, the visibility pass's machine code was made in the helper, which then ended 0.8-0.9 s after this
+process; with the pass itself compiled here (its stages in the helper), the jeep's first frame took 0.87-0.97x
+the time (four alternating pairs, medians 5.76 / 6.08 s).
 """
 from __future__ import annotations
 
@@ -79,9 +82,10 @@ def _tiny_renderer():
     return Renderer(mesh, RenderSettings(width=8, height=8))
 
 
-def compile_visibility() -> None:
-    """The tile kernel's visibility pass (coverage and depth test), for the shading pass's partner process."""
-    _tiny_renderer().compile_tile_pass("visibility_pass")
+def compile_visibility_stages() -> None:
+    """The stages that the tile kernel's visibility pass calls (coverage and depth test:
+    ``Renderer.compile_visibility_stages``), for the process compiling the shading pass, then the pass itself."""
+    _tiny_renderer().compile_visibility_stages()
 
 
 def compile_texture_stages() -> None:
@@ -106,10 +110,10 @@ def compile_ssim() -> None:
 
 
 #: What the helper process can compile, by name.
-HELPER_JOBS = {"texture-stages": compile_texture_stages, "visibility": compile_visibility,
+HELPER_JOBS = {"texture-stages": compile_texture_stages, "visibility-stages": compile_visibility_stages,
                "front-end": compile_front_end, "ssim": compile_ssim}
 #: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel calls.
-TILE_KERNEL_JOBS = ("texture-stages", "visibility")
+TILE_KERNEL_JOBS = ("texture-stages", "visibility-stages")
 #: What this process compiles meanwhile (``Renderer.compile_tile_pass``), in this order, before the tile kernel:
 #: a tile's clear and store first, which gives the helper time to finish the texture stages.
 HERE_FIRST = ("clear_tile", "store_depth", "shading_pass")
@@ -123,8 +127,9 @@ def job_kernels(job: str) -> list:
     from imaging.kernel_cache import FingerprintCaching
     from raster import clip, rasterize, stages, texture, tiles
 
-    if job == "visibility":
-        return [tiles.visibility_pass]
+    if job == "visibility-stages":
+        return [tiles.primitive_corners, rasterize.pixel_bbox, stages.triangle_setup, stages.span_coverage,
+                stages.depth_test_span]
     if job == "texture-stages":
         return [texture.level_geometry, texture.bilinear_span, stages.fetch_texel]
     if job == "shading":
@@ -162,8 +167,8 @@ def usable_cores() -> int:
 
 
 def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
-    """Compile the shading pass and the tile kernel here while a helper process compiles the shading pass's texture
-    stages, the tile kernel's visibility pass and ``jobs`` (names of ``HELPER_JOBS``), of which this process takes
+    """Compile the two passes and the tile kernel here while a helper process compiles the shading pass's texture
+    stages, the visibility pass's stages and ``jobs`` (names of ``HELPER_JOBS``), of which this process takes
     back those the helper has not begun when it is done (see the module docstring); True when it did (two cores
     were usable and both processes had something to compile: after an edit to one stage most kernels load from
     the cache, and a helper would only cost its start)."""
@@ -196,8 +201,9 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
             for job in jobs_left_to_take(helper_jobs, claims, leave=1):  # the helper has one after its passes
                 HELPER_JOBS[job]()
                 taken.append(job)
-            if "visibility" in helper_jobs:
-                _wait_for_line(helper, "visibility")  # else the tile kernel would compile the pass again here
+            if "visibility-stages" in helper_jobs:
+                _wait_for_line(helper, "visibility-stages")  # else the pass would compile its stages again here
+            renderer.compile_tile_pass("visibility_pass")
             renderer.compile_tile_kernel()
             for job in jobs_left_to_take([job for job in helper_jobs if job not in taken], claims):
                 HELPER_JOBS[job]()
