@@ -3,9 +3,10 @@
 When a numba function calls another by name, numba links the callee's LLVM code into the caller's
 module and turns the whole into machine code again: an edit to the callee recompiles the caller
 too, and the callee's machine code is made once more inside every caller.  The rasterizer's tile
-kernel (``raster.tiles.raster_tile_list``) calls two passes, each a few thousand lines of LLVM code;
-linked, an edit to one stage of the shading pass remade the machine code of both passes in the
-tile kernel, the largest part of recompiling after an edit.
+kernel (``raster.tiles.raster_tile_list``) calls two passes, which hold the per-pixel work; linked,
+an edit to one stage of the shading pass recompiled the tile kernel too, the largest compile after
+such an edit (1.44 s of 3.7 s on the 2-core Zen 3 machine, 0.54 s of it the machine code of both
+passes made again).
 
 A pass is instead compiled with machine code of its own (``imaging.compiled.inner_pass``), and its
 caller gets the address of that code as a number (``pass_address``, on the Python side) and calls it

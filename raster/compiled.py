@@ -19,5 +19,6 @@ inner_inlined = inner_inlined_masked
 #: A pass over a tile, called through its address (``imaging/pass_calls.py``): an edit to it recompiles it alone.
 inner_pass = inner_pass_masked
 entry = entry_masked
-#: An ``entry`` whose work is calls to the passes (the tile kernel): LLVM does not optimise their code again.
+#: An ``entry`` whose work is calls (the tile kernel): LLVM does not optimise the code it links (a tile's clear and
+#: store) again.
 entry_driver = entry_driver_masked

@@ -50,7 +50,7 @@ machine code of its own, which the tile kernel, ``raster_tile_list``, calls thro
 (``imaging/pass_calls.py``; ``pass_addresses`` gets them) instead of linking the passes' code into its own.  So an
 edit to a stage recompiles the pass that calls it, and the tile kernel loads: linked, the tile kernel's compile made
 the machine code of both passes again, the largest part of recompiling after an edit (the next frame after an edit
-to ``stages.interpolate``, in a new process: 2.8 s against 5.3 s).  The tile kernel is an ``@entry_driver``
+to ``stages.interpolate``, in a new process: 2.8-3.9 s against 4.0-5.0 s, five alternating pairs).  The tile kernel is an ``@entry_driver``
 (``imaging/final_module.py``): LLVM does not optimise the code of a tile's clear and store over again inside it.
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
@@ -377,7 +377,8 @@ def raster_tile_list(tile_list, passes, bins, geometry, materials, sampler, ligh
         clear_tile(frame, buffers, tile_box)
         call_pass(visibility, (tile, bins, geometry, frame, buffers, tile_box))  # visibility_pass
         store_depth(frame, buffers, tile_box, tile_size)
-        call_pass(shading, ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame, scratch))  # shading_pass
+        call_pass(shading, ((tile, tile_box), bins, geometry, materials, sampler, lighting, frame,  # shading_pass
+                            scratch))
 
 
 def tile_kernel_arguments(bundles: tuple, scratch: tuple) -> dict:
