@@ -432,7 +432,7 @@ def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path
     claimed them (it claims each as it begins, in order); never a tile-kernel job, which it has waited for."""
     jobs = ["texture-stages", "visibility-stages", "front-end", "ssim"]
     for name, begun, taken in [("on the front end", jobs[:3], ["ssim"]),
-                               ("on the visibility pass", jobs[:2], ["ssim", "front-end"]),
+                               ("on the visibility stages", jobs[:2], ["ssim", "front-end"]),
                                ("done", jobs, []),
                                ("not started", [], ["ssim", "front-end"])]:
         claims = tmp_path / name
