@@ -34,10 +34,8 @@ def pass_address(dispatcher, arguments: tuple):
     if config.DISABLE_JIT:
         return dispatcher
     signature = tuple(typeof(argument) for argument in arguments)
-    compiled = dispatcher.overloads.get(signature)
-    if compiled is None:
-        dispatcher.compile(signature)
-        compiled = dispatcher.overloads[signature]
+    dispatcher.compile(signature)  # (returns at once when it is compiled already)
+    compiled = dispatcher.overloads[signature]
     if compiled.signature.return_type != types.none:
         raise TypeError(f"{dispatcher.py_func.__qualname__} returns {compiled.signature.return_type}: "
                         "call_pass calls passes that return nothing")

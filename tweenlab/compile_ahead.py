@@ -29,7 +29,7 @@ stages, then itself) is the part that cannot be split: each needs what the one b
 Each job is done by one process: the one that first creates its file in a folder of claims (``claim``).
 The helper claims its jobs in order as it begins them; this process, once its part before the tile kernel
 is done, takes back those the helper has not begun, from the last (``jobs_left_to_take``): all but one
-before it compiles the tile kernel (the helper does that one meanwhile), any after.  So the experiment's
+before it compiles the visibility pass and the tile kernel (the helper does that one meanwhile), any after.  So the experiment's
 front end, say, is compiled here while the helper is on SSIM.
 
 Only the jobs with something to compile are given to the helper (``pending_jobs``: after an edit to
@@ -112,7 +112,8 @@ def compile_ssim() -> None:
 #: What the helper process can compile, by name.
 HELPER_JOBS = {"texture-stages": compile_texture_stages, "visibility-stages": compile_visibility_stages,
                "front-end": compile_front_end, "ssim": compile_ssim}
-#: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel calls.
+#: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel's passes
+#: call.
 TILE_KERNEL_JOBS = ("texture-stages", "visibility-stages")
 #: What this process compiles meanwhile (``Renderer.compile_tile_pass``), in this order, before the tile kernel:
 #: a tile's clear and store first, which gives the helper time to finish the texture stages.
@@ -198,7 +199,7 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
             for name in HERE_FIRST:
                 renderer.compile_tile_pass(name)
             taken = []
-            for job in jobs_left_to_take(helper_jobs, claims, leave=1):  # the helper has one after its passes
+            for job in jobs_left_to_take(helper_jobs, claims, leave=1):  # the helper has one after its stages
                 HELPER_JOBS[job]()
                 taken.append(job)
             if "visibility-stages" in helper_jobs:
@@ -239,7 +240,7 @@ def jobs_left_to_take(helper_jobs: list[str], claims: str, leave: int = 0):
     """The helper's jobs, last first, that this process takes, while the helper has not begun them (it claims each
     as it begins, in order: so this stops at the first it has claimed): of those after the tile kernel's, all but
     the first ``leave``.  Before the tile kernel this process leaves the helper one, for it to do while this
-    process compiles the tile kernel; after it, it takes any: the experiment's front end, say, when the helper is
+    process compiles the visibility pass and the tile kernel; after it, it takes any: the experiment's front end, say, when the helper is
     still on SSIM."""
     later = [job for job in helper_jobs if job not in TILE_KERNEL_JOBS]
     for job in reversed(later[leave:]):
