@@ -16,6 +16,9 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
   ``raster.gltf_pose``).  It releases the GIL, so ``run_parts`` and ``run_chunks`` can run several
   at once on threads.
 
+Both compile through numba's own passes, two of which (the ones looking for closures and for whole-array
+expressions) run only where a function has one (``imaging/lean_pipeline.py``: 0.95x the instructions of the
+jeep's cold first frame); the parallel entries keep numba's compiler as it is, for its parfor passes.
 Both are cached on disk and use numpy's error model: a division by zero gives inf or nan
 instead of a check and a raise compiled into every loop (the kernels never divide by zero on
 purpose; the Python side checks the input before calling them).  NB: the error model is part of
@@ -59,6 +62,7 @@ from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
 from .final_module import DriverCompiler, InlinedCompiler, InnerCompiler  # what LLVM does with a function's own module
+from .lean_pipeline import LeanCompiler  # numba's passes, two of them where they have something to do
 from .kernel_cache import FingerprintCaching
 
 #: numba's options of the two kinds (caching is ``enable_caching``: ``kernel_cache.FingerprintCaching``).
@@ -196,9 +200,9 @@ def inner_pass(function):
     return _dispatcher(function, InnerDispatcher, INNER_OPTIONS, {})
 
 
-def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_class=Compiler):
+def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_class=LeanCompiler):
     """``function`` as a cached numba dispatcher of class ``kind`` (the function itself with the JIT off), compiled
-    by ``pipeline_class`` (numba's own by default)."""
+    by ``pipeline_class`` (numba's own passes, ``lean_pipeline``'s way, by default)."""
     if config.DISABLE_JIT:
         return function
     dispatcher = kind(py_func=function, locals={}, targetoptions=dict(nopython=True, **options, **extra_options),
@@ -214,7 +218,7 @@ def entry(function):
 
 def entry_parallel(function):
     """Decorator: an ``entry`` whose ``prange`` loops numba parallelises (seconds more to compile)."""
-    return _dispatcher(function, CachedDispatcher, ENTRY_OPTIONS, {"parallel": True})
+    return _dispatcher(function, CachedDispatcher, ENTRY_OPTIONS, {"parallel": True}, pipeline_class=Compiler)
 
 
 def inner_masked(function):

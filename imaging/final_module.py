@@ -37,9 +37,10 @@ from __future__ import annotations
 import llvmlite.binding as llvm
 from llvmlite import ir
 from numba.core.codegen import JITCodeLibrary
-from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.typed_passes import AnnotateTypes
+
+from .lean_pipeline import LeanCompiler, lean_nopython_pipeline
 
 
 class CheapFinalModule(JITCodeLibrary):
@@ -133,13 +134,13 @@ class UseUnoptimisedFinalModule(_UseLibrary):
     library_class = UnoptimisedFinalModule
 
 
-class _FinalModuleCompiler(CompilerBase):
-    """numba's nopython pipeline, compiling into the library that ``library_pass`` gives."""
+class _FinalModuleCompiler(LeanCompiler):
+    """numba's nopython pipeline (``lean_pipeline``'s), compiling into the library that ``library_pass`` gives."""
 
     library_pass = None
 
     def define_pipelines(self):
-        pipeline = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pipeline = lean_nopython_pipeline(self.state)
         pipeline.add_pass_after(self.library_pass, AnnotateTypes)
         pipeline.finalize()
         return [pipeline]
