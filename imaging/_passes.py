@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .compiled import entry, inner, run_parts
+from .scalar import larger, smaller
 
 
 @entry
@@ -44,7 +45,7 @@ def _resample_rows_part(source, first, weights, target, rounding, part, parts):
     blocks = (rows + block - 1) // block
     for b in range(part, blocks, parts):
         first_row = b * block
-        count = min(rows, first_row + block) - first_row
+        count = smaller(rows, first_row + block) - first_row
         lanes = count * channels
         lines = np.empty((width_in, lanes), dtype=weights.dtype)
         for r in range(count):
@@ -82,7 +83,7 @@ def _write_rows(sums, target, first_row, count, half, low, high):
             total = sums[i]
             if high > 0:
                 for c in range(channels):
-                    pixel[c] = min(max(np.floor(total[r * channels + c] + half), low), high)
+                    pixel[c] = smaller(larger(np.floor(total[r * channels + c] + half), low), high)
             else:
                 for c in range(channels):
                     pixel[c] = total[r * channels + c]
@@ -122,7 +123,7 @@ def _write_line(values, out, half, low, high):
     """out[n] = values[n], rounded half up and clipped to [low, high] when high > 0 (an integer target)."""
     if high > 0:
         for n in range(values.shape[0]):
-            out[n] = min(max(np.floor(values[n] + half), low), high)
+            out[n] = smaller(larger(np.floor(values[n] + half), low), high)
     else:
         for n in range(values.shape[0]):
             out[n] = values[n]
@@ -188,7 +189,7 @@ def _spline_rows_part(source, indices, poles, gains, cval, first, weights, targe
     blocks = (rows + block - 1) // block
     for b in range(part, blocks, parts):
         first_row = b * block
-        count = min(rows, first_row + block) - first_row
+        count = smaller(rows, first_row + block) - first_row
         lanes = count * channels
         lines = np.empty((length, lanes), dtype=weights.dtype)
         for x in range(length):
@@ -237,7 +238,7 @@ def _spline_columns_part(source, indices, poles, gains, cval, first, weights, ta
     blocks = (values + block - 1) // block
     for b in range(part, blocks, parts):
         lo = b * block
-        width = min(values, lo + block) - lo
+        width = smaller(values, lo + block) - lo
         lines = np.empty((length, width), dtype=weights.dtype)
         for k in range(length):
             index = indices[k]

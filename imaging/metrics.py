@@ -31,6 +31,7 @@ import numba
 import numpy as np
 
 from .compiled import entry, inner, run_parts
+from .scalar import smaller
 from .errors import ImageError
 from .resample import INTEGER_MAX, check_array
 
@@ -167,7 +168,7 @@ def _ssim_valid(first, second, taps, c1, c2, target, part, parts):
     band = (rows_out + parts - 1) // parts
     if part < parts:
         lo = part * band
-        hi = min(rows_out, lo + band)
+        hi = smaller(rows_out, lo + band)
         ring = np.empty((size, 5, width_out))
         signal = np.empty((5, width))
         sums = np.empty((5, width_out))

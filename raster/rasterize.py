@@ -29,6 +29,7 @@ import numpy as np
 from numba import get_num_threads
 
 from imaging.compiled import run_chunks
+from imaging.scalar import larger, smaller
 
 from .clip import (HALF, MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
                    SUBPIXEL_ONE, clip_polygon, to_screen)
@@ -50,19 +51,19 @@ STATUS_CULLED, STATUS_DRAW, STATUS_CLIP = 0, 1, 2
 def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
     """Pixels whose centres ``(i + 1/2) * 256`` lie in the triangle's fixed-point bounding box,
     clamped to the image: ``(i0, j0, i1, j1)`` inclusive (empty when ``i0 > i1`` or ``j0 > j1``)."""
-    min_x = min(ax, min(bx, cx))
-    max_x = max(ax, max(bx, cx))
-    min_y = min(ay, min(by, cy))
-    max_y = max(ay, max(by, cy))
+    min_x = smaller(ax, smaller(bx, cx))
+    max_x = larger(ax, larger(bx, cx))
+    min_y = smaller(ay, smaller(by, cy))
+    max_y = larger(ay, larger(by, cy))
     # smallest i with i*256 + 128 >= min_x, largest with <= max_x (>> floors, also for negatives)
     i0 = (min_x - HALF + SUBPIXEL_ONE - 1) >> SUBPIXEL_BITS
     i1 = (max_x - HALF) >> SUBPIXEL_BITS
     j0 = (min_y - HALF + SUBPIXEL_ONE - 1) >> SUBPIXEL_BITS
     j1 = (max_y - HALF) >> SUBPIXEL_BITS
-    i0 = max(i0, 0)
-    j0 = max(j0, 0)
-    i1 = min(i1, width - 1)
-    j1 = min(j1, height - 1)
+    i0 = larger(i0, 0)
+    j0 = larger(j0, 0)
+    i1 = smaller(i1, width - 1)
+    j1 = smaller(j1, height - 1)
     return i0, j0, i1, j1
 
 

@@ -45,6 +45,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from imaging.scalar import larger, smaller
+
 from .clip import HALF, SUBPIXEL_BITS
 from .compiled import inner, inner_inlined
 from .texture import (FILTER_BILINEAR, FILTER_NEAREST, level_of_detail, sample_bilinear, sample_nearest,
@@ -120,10 +122,10 @@ def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     comes back with ``first_k > last_k``.  Cost: O(1) per row.
     """
     if step > 0:  # covered from the bound onwards
-        estimate = min(max(-edge_at_first * inv_step - BOUND_MARGIN, np.float64(first_k)), np.float64(last_k + 1))
+        estimate = smaller(larger(-edge_at_first * inv_step - BOUND_MARGIN, np.float64(first_k)), np.float64(last_k + 1))
         first_k = np.int64(np.ceil(estimate))
     elif step < 0:  # covered up to the bound
-        estimate = min(max(-edge_at_first * inv_step + BOUND_MARGIN, np.float64(first_k - 1)), np.float64(last_k))
+        estimate = smaller(larger(-edge_at_first * inv_step + BOUND_MARGIN, np.float64(first_k - 1)), np.float64(last_k))
         last_k = np.int64(np.floor(estimate))
     elif edge_at_first < 0:
         last_k = first_k - 1
@@ -139,7 +141,7 @@ def span_coverage(edge_row, step_x, inv_step_x, bias, last_k):
     first_ab, last_ab = edge_span(edge_row[0] + bias[0], step_x[0], inv_step_x[0], np.int64(0), last_k)
     first_bc, last_bc = edge_span(edge_row[1] + bias[1], step_x[1], inv_step_x[1], np.int64(0), last_k)
     first_ca, last_ca = edge_span(edge_row[2] + bias[2], step_x[2], inv_step_x[2], np.int64(0), last_k)
-    return max(first_ab, first_bc, first_ca), min(last_ab, last_bc, last_ca)
+    return larger(larger(first_ab, first_bc), first_ca), smaller(smaller(last_ab, last_bc), last_ca)
 
 
 # -- 3. depth test -------------------------------------------------------------------------------
@@ -329,7 +331,7 @@ def shade_intensity(shading, light, bary_clip, flat_intensity, corner_shade):
         lambert = 0.0
         if length > 0.0:
             lambert = (normal_x * light_x + normal_y * light_y + normal_z * light_z) / length
-        return ambient + (1.0 - ambient) * max(lambert, 0.0)
+        return ambient + (1.0 - ambient) * larger(lambert, 0.0)
     return 1.0
 
 

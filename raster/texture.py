@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from imaging.scalar import larger
+
 from .compiled import inner, inner_inlined
 from .option_names import FILTERS, WRAPS  # noqa: F401  (defined there, numba-free; raster.render imports them from here)
 
@@ -353,9 +355,10 @@ def sample_trilinear(texels, levels, first_level, level_count, u, v, lod, wrap):
 @inner
 def level_of_detail(du_dx, dv_dx, du_dy, dv_dy, width, height):
     """``log2(max(|(du/dx W, dv/dx H)|, |(du/dy W, dv/dy H)|))``, the OpenGL footprint rule."""
-    along_x = (du_dx * width) ** 2 + (dv_dx * height) ** 2
-    along_y = (du_dy * width) ** 2 + (dv_dy * height) ** 2
-    rho_squared = max(along_x, along_y)
+    du_x, dv_x, du_y, dv_y = du_dx * width, dv_dx * height, du_dy * width, dv_dy * height
+    along_x = du_x * du_x + dv_x * dv_x
+    along_y = du_y * du_y + dv_y * dv_y
+    rho_squared = larger(along_x, along_y)
     if not (rho_squared > 0.0):
         return 0.0
     return 0.5 * np.log2(rho_squared)

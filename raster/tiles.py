@@ -60,6 +60,7 @@ from __future__ import annotations
 import numpy as np
 
 from imaging.pass_calls import call_pass, pass_address
+from imaging.scalar import larger, smaller
 
 from .compiled import entry_driver, inner, inner_inlined, inner_pass
 from .rasterize import pixel_bbox
@@ -159,10 +160,10 @@ def visibility_pass(tile, bins, geometry, frame, buffers, tile_box):
             continue
         ax, ay, bx, by, cx, cy = corners_fixed
         i0, j0, i1, j1 = pixel_bbox(ax, ay, bx, by, cx, cy, width, height)
-        i0 = max(i0, tile_x0)
-        j0 = max(j0, tile_y0)
-        i1 = min(i1, tile_x1)
-        j1 = min(j1, tile_y1)
+        i0 = larger(i0, tile_x0)
+        j0 = larger(j0, tile_y0)
+        i1 = smaller(i1, tile_x1)
+        j1 = smaller(j1, tile_y1)
         if i0 > i1 or j0 > j1:
             continue
         edge_row, step_x, step_y, bias, inv_step_x = triangle_setup(corners_fixed, i0, j0)
@@ -372,7 +373,7 @@ def raster_tile_list(tile_list, passes, bins, geometry, materials, sampler, ligh
         tile = tile_list[item]
         tile_x0 = (tile % tiles_x) * tile_size
         tile_y0 = (tile // tiles_x) * tile_size
-        tile_box = (tile_x0, tile_y0, min(tile_x0 + tile_size, width) - 1, min(tile_y0 + tile_size, height) - 1)
+        tile_box = (tile_x0, tile_y0, smaller(tile_x0 + tile_size, width) - 1, smaller(tile_y0 + tile_size, height) - 1)
         buffers = scratch[0]
         clear_tile(frame, buffers, tile_box)
         call_pass(visibility, (tile, bins, geometry, frame, buffers, tile_box))  # visibility_pass

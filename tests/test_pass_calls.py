@@ -91,8 +91,8 @@ def test_the_tile_kernel_gives_each_function_it_calls_the_types_tile_kernel_argu
         for expression in block.find_exprs("call"):
             called = typed.type_annotation.typemap[expression.func.name]
             arguments = typed.type_annotation.calltypes[expression].args
-            if isinstance(called, types.Dispatcher):
-                calls.append((called.dispatcher.py_func.__name__, arguments))
+            if isinstance(called, types.Dispatcher) and called.dispatcher.py_func.__module__ != "imaging.scalar":
+                calls.append((called.dispatcher.py_func.__name__, arguments))  # (not a tile box's min)
             elif len(arguments) == 2 and isinstance(arguments[1], types.BaseTuple) and "call_pass" in str(called):
                 calls.append(("call_pass", tuple(arguments[1].types)))
     assert [name for name, _ in calls] == ["clear_tile", "call_pass", "store_depth", "call_pass"]
