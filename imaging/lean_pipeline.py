@@ -19,7 +19,7 @@ walk over the statements, without the lifetimes.  If another library registers a
 after typing, every function goes through the pass (``KNOWN_REWRITES``).
 
 Counted with valgrind (instructions, the same in a busy minute as in a quiet one), the jeep's cold first
-frame in one process: 31.02 -> 29.03 billion (0.94x), the same images.
+frame in one process: 31.02 -> 29.47 billion (0.95x), the same images.
 """
 from __future__ import annotations
 
