@@ -68,6 +68,9 @@ from .kernel_cache import FingerprintCaching
 #: numba's options of the two kinds (caching is ``enable_caching``: ``kernel_cache.FingerprintCaching``).
 INNER_OPTIONS = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
 ENTRY_OPTIONS = dict(no_cfunc_wrapper=True, error_model="numpy", nogil=True)
+#: An entry that allocates nothing (it writes into the arrays it is given): without numba's runtime, as an inner
+#: function, so its wrapper does not reference-count the arrays passed in (``entry_in_place_masked``).
+IN_PLACE_ENTRY_OPTIONS = dict(ENTRY_OPTIONS, _nrt=False)
 
 
 #: LLVM's setting for loop tails while a ``*_masked`` function compiles, and its default (see "Loop tails").
@@ -242,12 +245,21 @@ def entry_masked(function):
     return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {})
 
 
+def entry_in_place_masked(function):
+    """Decorator: ``entry_masked`` for a function that allocates nothing (it writes into the arrays it is given):
+    compiled without numba's runtime (``IN_PLACE_ENTRY_OPTIONS``), which is less code for LLVM (the rasterizer's
+    front end and tile kernel: 0.97x the instructions of the jeep's cold first frame).  NB: an ``np.empty`` or
+    ``np.zeros`` in such a function fails to compile, with numba's "No implementation of function zeros"; an
+    entry that allocates is an ``entry_masked``."""
+    return _dispatcher(function, MaskedTailsDispatcher, IN_PLACE_ENTRY_OPTIONS, {})
+
+
 def entry_driver_masked(function):
     """Decorator: ``entry_masked`` for a driver, a function whose work is calls to other numba functions (a loop
     over tiles calling the passes): LLVM optimises it with its cheap module passes only, and the code it calls
     stays as those functions' own compile optimised it, instead of being optimised again
-    (``imaging/final_module.py``)."""
-    return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {}, pipeline_class=DriverCompiler)
+    (``imaging/final_module.py``).  It allocates nothing: no numba runtime (``IN_PLACE_ENTRY_OPTIONS``)."""
+    return _dispatcher(function, MaskedTailsDispatcher, IN_PLACE_ENTRY_OPTIONS, {}, pipeline_class=DriverCompiler)
 
 
 def callable_from_python(function):

@@ -33,7 +33,7 @@ from imaging.scalar import larger, smaller
 
 from .clip import (HALF, MAX_FAN, NEEDS_CLIP, OUT_NONFINITE, OUTSIDE_PLANES, POLYGON_ROWS, SUBPIXEL_BITS,
                    SUBPIXEL_ONE, clip_polygon, to_screen)
-from .compiled import entry, inner
+from .compiled import entry, entry_allocating, inner
 
 TILE_SIZE = 64
 
@@ -112,7 +112,7 @@ def setup_triangle_range(start, stop, triangles, screen, image, classified):
         status[tri] = result
 
 
-@entry
+@entry_allocating  # (its polygons' scratch arrays: the others allocate nothing)
 def clip_triangles(clip_list, triangles, verts_clip, viewport, cull_backfaces, first_vertex, extras):
     """Clip the triangles listed in ``clip_list`` (Sutherland-Hodgman, see ``clip.clip_polygon``) and
     fan-triangulate what is left into extra primitives.

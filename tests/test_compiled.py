@@ -109,6 +109,34 @@ def test_raster_kernels_compile_with_masked_loop_tails_and_imaging_kernels_witho
     assert not any(isinstance(kernel, MaskedTailsDispatcher) for kernels in imaging_kernels.values() for kernel in kernels)
 
 
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 the decorators return the plain Python functions")
+def test_raster_entries_but_the_allocating_one_compile_without_numbas_runtime(monkeypatch, tmp_path):
+    """raster's entries write into the arrays they are given and compile without numba's runtime
+    (``entry_in_place_masked``), the polygon clipper, which allocates its scratch, with it; an in-place entry that
+    allocates does not compile, and the same function as an allocating entry does."""
+    import imaging.compiled as compiled
+    from kernel_modules import kernels_by_module
+
+    entries = [kernel for kernels in kernels_by_module("raster").values() for kernel in kernels
+               if not isinstance(kernel, InnerDispatcher) and kernel.py_func.__module__ != "raster.gltf_pose"]
+    runtime = {kernel.py_func.__name__: kernel.targetoptions.get("_nrt", True) for kernel in entries}
+    assert runtime.pop("clip_triangles") is True
+    assert {"project_vertex_range", "setup_triangle_range", "bin_chunk", "raster_tile_list"} <= set(runtime)
+    assert set(runtime.values()) == {False}, runtime
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
+
+    def squares(count):
+        values = np.zeros(count)
+        for k in range(count):
+            values[k] = k * k
+        return values.sum()
+
+    with pytest.raises(numba.core.errors.TypingError, match="zeros"):
+        compiled.entry_in_place_masked(squares)(4)
+    assert compiled.entry_masked(squares)(4) == 14.0
+
+
 @pytest.mark.parametrize("cpu_name, has_avx512, masked", [
     ("znver3", False, False), ("znver2", False, False), ("znver1", False, False), ("bdver4", False, False),
     ("btver2", False, False), ("znver4", True, True), ("znver5", True, True),
