@@ -14,7 +14,8 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
   it: an edit to a pass recompiles the pass alone (the rasterizer's two passes over a tile).
 - ``@entry``: called from Python (``entry_parallel`` for the few ``prange`` loops, those of
   ``raster.gltf_pose``).  It releases the GIL, so ``run_parts`` and ``run_chunks`` can run several
-  at once on threads.
+  at once on threads.  ``entry_in_place_masked``: one that allocates nothing (it writes into the arrays it is
+  given), compiled without numba's runtime, as the inner functions are (the rasterizer's entries).
 
 Both compile through numba's own passes, two of which (the ones looking for closures and for whole-array
 expressions) run only where a function has one (``imaging/lean_pipeline.py``: 0.95x the instructions of the
