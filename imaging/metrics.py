@@ -31,9 +31,9 @@ import numba
 import numpy as np
 
 from .compiled import entry, inner, run_parts
-from .scalar import smaller
 from .errors import ImageError
 from .resample import INTEGER_MAX, check_array
+from .scalar import smaller
 
 SSIM_SIGMA = 1.5
 SSIM_TRUNCATE = 3.5

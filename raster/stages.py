@@ -122,10 +122,12 @@ def edge_span(edge_at_first, step, inv_step, first_k, last_k):
     comes back with ``first_k > last_k``.  Cost: O(1) per row.
     """
     if step > 0:  # covered from the bound onwards
-        estimate = smaller(larger(-edge_at_first * inv_step - BOUND_MARGIN, np.float64(first_k)), np.float64(last_k + 1))
+        estimate = smaller(larger(-edge_at_first * inv_step - BOUND_MARGIN, np.float64(first_k)),
+                           np.float64(last_k + 1))
         first_k = np.int64(np.ceil(estimate))
     elif step < 0:  # covered up to the bound
-        estimate = smaller(larger(-edge_at_first * inv_step + BOUND_MARGIN, np.float64(first_k - 1)), np.float64(last_k))
+        estimate = smaller(larger(-edge_at_first * inv_step + BOUND_MARGIN, np.float64(first_k - 1)),
+                           np.float64(last_k))
         last_k = np.int64(np.floor(estimate))
     elif edge_at_first < 0:
         last_k = first_k - 1

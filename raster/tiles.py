@@ -373,7 +373,8 @@ def raster_tile_list(tile_list, passes, bins, geometry, materials, sampler, ligh
         tile = tile_list[item]
         tile_x0 = (tile % tiles_x) * tile_size
         tile_y0 = (tile // tiles_x) * tile_size
-        tile_box = (tile_x0, tile_y0, smaller(tile_x0 + tile_size, width) - 1, smaller(tile_y0 + tile_size, height) - 1)
+        tile_box = (tile_x0, tile_y0, smaller(tile_x0 + tile_size, width) - 1,
+                    smaller(tile_y0 + tile_size, height) - 1)
         buffers = scratch[0]
         clear_tile(frame, buffers, tile_box)
         call_pass(visibility, (tile, bins, geometry, frame, buffers, tile_box))  # visibility_pass
