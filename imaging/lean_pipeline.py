@@ -1,4 +1,5 @@
-"""numba's nopython pipeline, with two passes run only where they have something to do.
+"""numba's nopython pipeline, with two passes run only where they have something to do, and type inference
+remembering what the operators resolved to (``imaging/remembered_typing.py``).
 
 numba compiles a function through a pipeline of about thirty passes over its IR.  Two of them look for
 constructs a kernel of ours does not have, and pay for looking even when there are none: each
@@ -19,7 +20,8 @@ walk over the statements, without the lifetimes.  If another library registers a
 after typing, every function goes through the pass (``KNOWN_REWRITES``).
 
 Counted with valgrind (instructions, the same in a busy minute as in a quiet one), the jeep's cold first
-frame in one process: 31.02 -> 29.47 billion (0.95x), the same images.
+frame in one process: 31.02 -> 29.47 billion (0.95x), the same images.  Type inference is
+``remembered_typing.NopythonTypeInferenceRemembering`` (see there).
 """
 from __future__ import annotations
 
@@ -29,8 +31,10 @@ from numba.core import ir, types
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import register_pass
 from numba.core.rewrites import rewrite_registry
-from numba.core.typed_passes import NopythonRewrites
+from numba.core.typed_passes import NopythonRewrites, NopythonTypeInference
 from numba.core.untyped_passes import InlineClosureLikes
+
+from .remembered_typing import NopythonTypeInferenceRemembering
 
 #: The IR expressions ``InlineClosureLikes`` acts on: a closure or lambda made in the function, a list built
 #: (which a comprehension turned into an array starts with).
@@ -106,15 +110,18 @@ class NopythonRewritesWhereAny(NopythonRewrites):
         return has_array_rewrites(state) and super().run_pass(state)
 
 
-#: numba's passes, and what runs in their place.
+#: numba's passes that look first, and what runs in their place.
 LOOK_FIRST = {InlineClosureLikes: InlineClosureLikesWhereAny, NopythonRewrites: NopythonRewritesWhereAny}
+#: numba's passes, and what runs in their place in the lean pipeline.
+IN_PLACE_OF = {**LOOK_FIRST, NopythonTypeInference: NopythonTypeInferenceRemembering}
 
 
 def lean_nopython_pipeline(state):
-    """numba's nopython pipeline (``DefaultPassBuilder.define_nopython_pipeline``), the passes of ``LOOK_FIRST``
-    replaced by the ones that look first; not finalized (a caller may add passes)."""
+    """numba's nopython pipeline (``DefaultPassBuilder.define_nopython_pipeline``), the passes of ``IN_PLACE_OF``
+    replaced: by the ones that look first, and type inference by the one that remembers; not finalized (a caller
+    may add passes)."""
     pipeline = DefaultPassBuilder.define_nopython_pipeline(state)
-    pipeline.passes = [(LOOK_FIRST.get(pass_class, pass_class), description)
+    pipeline.passes = [(IN_PLACE_OF.get(pass_class, pass_class), description)
                        for pass_class, description in pipeline.passes]
     return pipeline
 

@@ -1,0 +1,148 @@
+"""numba's type inference, remembering what the operators and number casts resolved to.
+
+To type ``a * b`` numba asks its typing context for the signature of ``operator.mul`` with the
+argument types, and the context tries each template registered for ``mul`` in turn (about twenty
+cases of numbers, numpy's rules for arrays, a dozen ``@overload`` templates for lists, strings,
+sets, dates...) until one answers.  It asks afresh for every operation of every function: the jeep's
+first frame asks about 1,600 times, for some 240 distinct questions (float times float, int64 plus
+int64, an array's item...).
+
+``NopythonTypeInferenceRemembering`` is numba's type inference pass with the typing context wrapped
+(``RememberingTyping``) for the duration of the pass: a question it asked before, for a function
+compiled with the same flags, gets the signature it got then, without the search.  What it remembers:
+
+- only calls to registered functions and number classes (``operator.mul``, ``bool``, ``range``,
+  ``np.int64(x)``...), and array stores (``a[i] = x``).  A call to another numba function (a
+  ``Dispatcher``: numba keeps its own table of compiled signatures) and methods are asked each time;
+- only answers whose implementation numba looks up by the function itself, from a template found the
+  same way every time.  An ``@overload``'s answer compiles the overload, for the flags of the function
+  being compiled, and points numba's lowering at that compile; an intrinsic's likewise.  Those are asked
+  each time, as numba asks them;
+- by the function's *type*: numba makes a new one when a library registers more templates for it
+  (``types.Function.augment``), so a question asked again then finds nothing remembered;
+- by the compile's flags (a table for each set of flags: three for our kernels).  A failure is never
+  remembered (it raises again, the same way).
+
+The memory lives on the typing context (``Resolutions``, ``resolutions_of``), as long as it does.
+Counted with valgrind (instructions), the jeep's cold first frame in one process: 26.33 -> 24.76 billion
+(0.94x); timed, its compile CPU 0.87x (five alternating pairs, medians 5.16 / 5.97 s).  The LLVM code is
+numba's own, instruction for instruction (``tests/test_remembered_typing.py``).
+"""
+from __future__ import annotations
+
+import operator
+from dataclasses import dataclass, field
+
+from numba.core import types
+from numba.core.compiler_machinery import register_pass
+from numba.core.typed_passes import NopythonTypeInference
+
+#: Where ``resolutions_of`` keeps a typing context's memory (an attribute of the context).
+ATTRIBUTE = "tweenlab_resolutions"
+
+
+@dataclass
+class Resolutions:
+    """What one typing context resolved, by the flags of the compiles that asked: ``tables`` is a list of
+    ``(flags, {(function type, argument types, keyword items): signature})``; ``asked`` and ``remembered`` count
+    the questions that could be remembered, and those answered from memory."""
+
+    tables: list = field(default_factory=list)
+    asked: int = 0
+    remembered: int = 0
+
+    def table_for(self, flags) -> dict:
+        """The table of the compiles whose flags equal ``flags`` (numba's ``Flags`` compare their options)."""
+        for known, table in self.tables:
+            if known == flags:
+                return table
+        table = {}
+        self.tables.append((flags.copy(), table))
+        return table
+
+
+def resolutions_of(context) -> Resolutions:
+    """The ``Resolutions`` of numba typing context ``context`` (made the first time)."""
+    resolutions = getattr(context, ATTRIBUTE, None)
+    if resolutions is None:
+        resolutions = Resolutions()
+        setattr(context, ATTRIBUTE, resolutions)
+    return resolutions
+
+
+def _rememberable_type(context, function):
+    """The numba type under which a call to ``function`` may be remembered, or None: a registered function's
+    ``types.Function`` (from the Python object, e.g. ``operator.mul``, or the type itself) or a number class."""
+    if isinstance(function, (types.Function, types.NumberClass)):
+        return function
+    if isinstance(function, types.Type):
+        return None  # a dispatcher, a method, a first-class function...: asked each time
+    try:
+        function_type = context._lookup_global(function)
+    except TypeError:  # an unhashable object
+        return None
+    return function_type if isinstance(function_type, types.Function) else None
+
+
+def _plain_answer(function_type, signature) -> bool:
+    """Whether numba finds ``signature``'s implementation by the function itself (a number class, or a template
+    whose implementation key is the function's key): the same whichever compile asked, so it may be remembered."""
+    if isinstance(function_type, types.NumberClass):
+        return True
+    return function_type._impl_keys.get(signature.args, None) == function_type.typing_key
+
+
+class RememberingTyping:
+    """numba's typing context ``context``, for one function's type inference, with ``resolve_function_type`` and
+    ``resolve_setitem`` answering from ``table`` what they resolved before; everything else is the context's."""
+
+    def __init__(self, context, resolutions: Resolutions, table: dict):
+        self._context = context
+        self._resolutions = resolutions
+        self._table = table
+
+    def __getattr__(self, name):
+        return getattr(self._context, name)
+
+    def _remembered(self, function_type, arguments: tuple, keywords: tuple, resolve):
+        if function_type is None:
+            return resolve()
+        key = (function_type, arguments, keywords)
+        try:
+            signature = self._table.get(key)
+        except TypeError:  # an unhashable argument type
+            return resolve()
+        self._resolutions.asked += 1
+        if signature is not None:
+            self._resolutions.remembered += 1
+            return signature
+        signature = resolve()
+        if signature is not None and _plain_answer(function_type, signature):
+            self._table[key] = signature
+        return signature
+
+    def resolve_function_type(self, func, args, kws):
+        context = self._context
+        return self._remembered(_rememberable_type(context, func), tuple(args), tuple(kws.items()) if kws else (),
+                                lambda: context.resolve_function_type(func, args, kws))
+
+    def resolve_setitem(self, target, index, value):
+        context = self._context
+        return self._remembered(_rememberable_type(context, operator.setitem), (target, index, value), (),
+                                lambda: context.resolve_setitem(target, index, value))
+
+
+@register_pass(mutates_CFG=True, analysis_only=False)
+class NopythonTypeInferenceRemembering(NopythonTypeInference):
+    """numba's ``NopythonTypeInference``, asking a ``RememberingTyping`` of the compile's typing context."""
+
+    _name = "tweenlab_nopython_type_inference_remembering"
+
+    def run_pass(self, state):
+        context = state.typingctx
+        resolutions = resolutions_of(context)
+        state.typingctx = RememberingTyping(context, resolutions, resolutions.table_for(state.flags))
+        try:
+            return super().run_pass(state)
+        finally:
+            state.typingctx = context
