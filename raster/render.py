@@ -244,6 +244,7 @@ class Renderer:
         self._camera_key = None
         self._camera_matrix = None
         self._passes = None  # the tile kernel's two passes, by address (tiles.pass_addresses), from the first frame
+        self._filtered_texels = None  # the sampler bundle's last item (tiles.filtered_texels_address), likewise
         self._busy = threading.Lock()  # see _one_at_a_time
 
     # -- one frame -------------------------------------------------------------------------
@@ -409,6 +410,9 @@ class Renderer:
         materials = (self.corner_uvs, self.tri_material, self.material_texture, self.material_colour)
         sampler = (atlas.packed, atlas.packed_levels, atlas.first_level, atlas.level_count,
                    FILTERS.index(settings.texture_filter), WRAPS.index(settings.texture_wrap))
+        if self._filtered_texels is None:  # (compiled, or loaded, once: its types are the same in every frame)
+            self._filtered_texels = tiles.filtered_texels_address(geometry, sampler, tiles.tile_scratch(tile_size)[1])
+        sampler = (*sampler, self._filtered_texels)
         lighting = (shading, tri_intensity, corner_shade, light, float(settings.ambient))
         frame = (color.reshape(-1), depth.reshape(-1) if want_depth else np.zeros(0, np.float32),
                  np.tile(self._background, tile_size), width, height)

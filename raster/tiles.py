@@ -8,7 +8,8 @@ so no function takes more than a handful of parameters)::
     bins      = (tile_start, tile_prims, tiles_x, tile_size)          raster.rasterize.bin_primitives
     geometry  = (triangles, extra_tris, extra_src, extra_bary, vert_fixed, vert_zw)
     materials = (corner_uvs, tri_material, material_texture, material_colour)
-    sampler   = (packed, packed_levels, first_level, level_count, texture_filter, texture_wrap)
+    sampler   = (packed, packed_levels, first_level, level_count, texture_filter, texture_wrap, filtered)
+                (filtered: the address of ``filtered_texels``, 0 when the filter is bilinear)
     lighting  = (shading, tri_intensity, corner_shade, light_direction, ambient)
     frame     = (color (H*W*3,) uint8, depth (H*W,) float32 (or (0,): no depth image wanted),
                  background_row (3 * tile_size,) uint8, width, height)
@@ -34,7 +35,7 @@ Per tile, two passes:
    fragments never get textured), a run of pixels of one primitive along a row at a time
    (``shade_span``), stage after stage over the whole run: ``bary_screen_span`` and
    ``bary_clip_span``, ``interpolate_span``, the texel fetch (bilinear: ``texture.bilinear_span``;
-   nearest and trilinear: ``fetch_texel`` per pixel), then ``shade_intensity`` and
+   nearest and trilinear: ``filtered_texels``, ``fetch_texel`` per pixel), then ``shade_intensity`` and
    ``clamp_byte`` per pixel.  Each stage is a loop of the same formula over the run, which
    LLVM can turn into vector instructions (in the machine code it does for ``bary_clip_span``,
    ``interpolate_span`` and the bilinear taps and blends; the texel reads stay scalar loads):
@@ -47,7 +48,10 @@ hands over every array as seven to nine machine words (data, shape, strides...),
 the run's arithmetic.  Inlined, the same numbers: frames 0.77x (784x364), 0.88x (1920x1080), 0.80x (20k
 triangles) the time, measured in one process against the calls.  The two passes are ``@inner_pass``: each has
 machine code of its own, which the tile kernel, ``raster_tile_list``, calls through its address
-(``imaging/pass_calls.py``; ``pass_addresses`` gets them) instead of linking the passes' code into its own.  So an
+(``imaging/pass_calls.py``; ``pass_addresses`` gets them) instead of linking the passes' code into its own.
+The texel fetch of the nearest and trilinear filters is a pass too (``filtered_texels``), which ``shade_span``
+calls through the address in the sampler bundle: a frame that samples bilinear, the default, does not compile
+it (nor ``fetch_texel``, its samplers and trilinear's footprint: 0.5-0.6 s of the first frame's compile CPU).  So an
 edit to a stage recompiles the pass that calls it, and the tile kernel loads: linked, the tile kernel's compile made
 the machine code of both passes again, the largest part of recompiling after an edit (the next frame after an edit
 to ``stages.interpolate``, in a new process: 2.8-3.9 s against 4.0-5.0 s, five alternating pairs).  The tile kernel is an ``@entry_driver``
@@ -182,11 +186,11 @@ def visibility_pass(tile, bins, geometry, frame, buffers, tile_box):
 
 @inner_inlined
 def primitive_setup(prim, geometry, materials, sampler, lighting):
-    """What every pixel of one primitive shares: corners, 1/w, texture coordinates, material, the
-    lighting inputs at its corners and (trilinear) the footprint's derivatives.
+    """What every pixel of one primitive shares: corners, 1/w, texture coordinates, material and the
+    lighting inputs at its corners.
 
     Returns ``(corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb,
-    flat_intensity, corner_shade, footprint)``; ``sampling = (level0, level_count, filter, wrap)``
+    flat_intensity, corner_shade)``; ``sampling = (level0, level_count, filter, wrap)``
     of the texture (see ``stages.fetch_texel``); ``corner_shade`` is 3 channels x 3 corners
     (gouraud uses channel 0).
     """
@@ -215,15 +219,11 @@ def primitive_setup(prim, geometry, materials, sampler, lighting):
         shade_1 = corner_triple(corner_normals_or_shade, source, np.int64(1), extra_bary, extra, corner_b_c)
         shade_2 = corner_triple(corner_normals_or_shade, source, np.int64(2), extra_bary, extra, corner_b_c)
     corner_shade = (shade_0, shade_1, shade_2)
-    _texels, _texel_levels, first_level, level_count, texture_filter, texture_wrap = sampler
-    footprint = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    _texels, _texel_levels, first_level, level_count, texture_filter, texture_wrap, _filtered = sampler
     sampling = (np.int64(0), np.int64(1), texture_filter, texture_wrap)
     if texture >= 0:
         sampling = (first_level[texture], level_count[texture], texture_filter, texture_wrap)
-        if texture_filter > FILTER_BILINEAR:
-            footprint = uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v)
-    return (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity, corner_shade,
-            footprint)
+    return corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity, corner_shade
 
 
 def tile_scratch(tile_size: int) -> tuple:
@@ -240,14 +240,31 @@ def tile_scratch(tile_size: int) -> tuple:
     return buffers, span
 
 
+@inner_pass
+def filtered_texels(texels, texel_levels, sampling, corners, uv, inv_q, count, rgb):
+    """The texels of a run of ``count`` pixels with the nearest or the trilinear filter, into ``rgb``:
+    ``fetch_texel`` per pixel (trilinear reads its level of detail from the primitive's footprint, worked
+    out here once per run from ``corners = (corners_fixed, inv_area, inv_w, uv_u, uv_v)``).  A pass of its
+    own, which ``shade_span`` calls through its address (the sampler bundle's ``filtered``): a frame
+    sampled bilinear compiles none of it."""
+    footprint = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if sampling[2] > FILTER_BILINEAR:
+        corners_fixed, inv_area, inv_w, uv_u, uv_v = corners
+        footprint = uv_footprint(corners_fixed, inv_area, inv_w, uv_u, uv_v)
+    for k in range(count):
+        rgb[0, k], rgb[1, k], rgb[2, k] = fetch_texel(texels, texel_levels, sampling, uv[0, k], uv[1, k], footprint,
+                                                      inv_q[k])
+
+
 @inner_inlined
-def shade_span(setup, texels, texel_levels, light, span, color, scratch):
+def shade_span(setup, textures, light, span, color, scratch):
     """Shade ``count`` pixels of one primitive along a row, one stage at a time over all of them (each
     stage a loop LLVM can vectorise): bary_screen (exact edges) -> bary_clip -> u, v -> texels ->
-    light -> bytes.  ``setup`` from ``primitive_setup`` (numbers only), ``light = (shading, (l_x, l_y,
-    l_z, ambient))``, ``span = (i, j, count, first_pixel)``, ``scratch`` the ``span`` part of ``tile_scratch``."""
-    (corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity,
-     corner_shade, footprint) = setup
+    light -> bytes.  ``setup`` from ``primitive_setup`` (numbers only), ``textures = (texels, texel_levels,
+    filtered)`` from the sampler bundle, ``light = (shading, (l_x, l_y, l_z, ambient))``, ``span = (i, j, count,
+    first_pixel)``, ``scratch`` the ``span`` part of ``tile_scratch``."""
+    corners_fixed, inv_area, inv_w, uv_u, uv_v, texture, sampling, base_rgb, flat_intensity, corner_shade = setup
+    texels, texel_levels, filtered = textures
     shading, light_ambient = light
     i, j, count, first_pixel = span
     bary_clip, inv_q, uv, rgb, span_texture = scratch
@@ -259,10 +276,9 @@ def shade_span(setup, texels, texel_levels, light, span, color, scratch):
         level0, _level_count, texture_filter, texture_wrap = sampling
         if texture_filter == FILTER_BILINEAR:  # the default: taps, texel reads and blends as vector loops
             bilinear_span(texels, level_geometry(texel_levels, level0), texture_wrap, uv, count, span_texture, rgb)
-        else:
-            for k in range(count):
-                rgb[0, k], rgb[1, k], rgb[2, k] = fetch_texel(texels, texel_levels, sampling, uv[0, k], uv[1, k],
-                                                              footprint, inv_q[k])
+        else:  # nearest, trilinear: filtered_texels, compiled for the first frame that samples so
+            call_pass(filtered, (texels, texel_levels, sampling, (corners_fixed, inv_area, inv_w, uv_u, uv_v), uv,
+                                 inv_q, count, rgb))
     else:
         for k in range(count):
             rgb[0, k], rgb[1, k], rgb[2, k] = base_rgb
@@ -276,26 +292,47 @@ def shade_span(setup, texels, texel_levels, light, span, color, scratch):
 
 
 def compile_span_texture_stages(sampler: tuple, span: tuple) -> None:
-    """Compile (or load from numba's cache) the texture stages that ``shade_span`` calls, ``bilinear_span`` and
-    ``fetch_texel`` (and what they call), with the argument types ``shade_span`` gives them: from the ``sampler``
+    """Compile (or load from numba's cache) the texture stage that ``shade_span`` calls for bilinear sampling,
+    ``bilinear_span`` (and what it calls), with the argument types ``shade_span`` gives it: from the ``sampler``
     bundle and a thread's ``span`` scratch (``tile_scratch``).  A process compiling the shading pass then finds
-    them in the cache: ``tweenlab.compile_ahead`` has its helper process compile them meanwhile.
-    NB: these are the types of ``shade_span``'s two calls (and of ``primitive_setup``'s ``sampling`` and
-    ``footprint``): change the calls and this together (``tests/test_compile_ahead.py`` checks they agree)."""
+    it in the cache: ``tweenlab.compile_ahead`` has its helper process compile it meanwhile.
+    NB: these are the types of ``shade_span``'s call: change the call and this together
+    (``tests/test_compile_ahead.py`` checks they agree)."""
     from numba import config, typeof, types
 
     if config.DISABLE_JIT:
         return
-    texels, texel_levels, _first_level, _level_count, _texture_filter, texture_wrap = sampler
+    texels, texel_levels, _first_level, _level_count, _texture_filter, texture_wrap = sampler[:6]
     _bary_clip, _inv_q, uv, rgb, span_texture = span
-    integer, number = types.int64, types.float64
+    integer = types.int64
     level_arguments = (typeof(texel_levels), integer)
     level_geometry.compile(level_arguments)
     geometry = level_geometry.overloads[level_arguments].signature.return_type
     bilinear_span.compile((typeof(texels), geometry, typeof(texture_wrap), typeof(uv), integer, typeof(span_texture),
                            typeof(rgb)))
-    sampling, footprint = types.UniTuple(integer, 4), types.UniTuple(number, 6)
-    fetch_texel.compile((typeof(texels), typeof(texel_levels), sampling, number, number, footprint, number))
+
+
+def filtered_texels_arguments(geometry: tuple, sampler: tuple, span: tuple) -> tuple:
+    """Arguments of the types ``shade_span`` gives ``filtered_texels``, for a frame's ``geometry`` bundle, the first
+    six items of its ``sampler`` bundle and a thread's ``span`` scratch (``tile_scratch``): the texture's
+    ``sampling`` integers, the primitive's corners (``vert_fixed``'s integers), area and 1/w (``vert_zw``'s numbers)
+    and corner coordinates.  NB: change ``shade_span``'s call and this together (``tests/test_pass_calls.py``
+    checks they agree)."""
+    texels, texel_levels = sampler[:2]
+    _bary_clip, inv_q, uv, rgb, _span_texture = span
+    fixed, number = geometry[4].dtype.type(0), geometry[5].dtype.type(0)
+    sampling = (np.int64(0),) * 4
+    corners = ((fixed,) * 6, 0.0, (number,) * 3, (0.0,) * 3, (0.0,) * 3)
+    return texels, texel_levels, sampling, corners, uv, inv_q, np.int64(0), rgb
+
+
+def filtered_texels_address(geometry: tuple, sampler: tuple, span: tuple):
+    """The sampler bundle's ``filtered``: 0 when the filter (``sampler[4]``) is bilinear, as ``shade_span`` then
+    never calls ``filtered_texels``; else the address of its machine code for ``filtered_texels_arguments``
+    (compiling it, or loading it from the cache, the first time)."""
+    if sampler[4] == FILTER_BILINEAR:
+        return 0
+    return pass_address(filtered_texels, filtered_texels_arguments(geometry, sampler, span))
 
 
 def compile_visibility_stages(geometry: tuple, buffers: tuple) -> None:
@@ -334,7 +371,8 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
     tile_start, tile_prims, _tiles_x, tile_size = bins
     color, _depth_image, _background_row, width, _height = frame
     (_depth, visible), span_scratch = scratch
-    texels, texel_levels, _first_level, _level_count, _texture_filter, _texture_wrap = sampler
+    texels, texel_levels, _first_level, _level_count, _texture_filter, _texture_wrap, filtered = sampler
+    textures = (texels, texel_levels, filtered)
     shading, _tri_intensity, _corner_shade, light_direction, ambient = lighting
     light = (shading, (light_direction[0], light_direction[1], light_direction[2], ambient))
     tile_x0, tile_y0, tile_x1, tile_y1 = tile_box
@@ -355,7 +393,7 @@ def shading_pass(where, bins, geometry, materials, sampler, lighting, frame, scr
                 if prim != current:
                     current = prim
                     setup = primitive_setup(prim, geometry, materials, sampler, lighting)
-                shade_span(setup, texels, texel_levels, light, (i, j, end - i, row_first + i), color, span_scratch)
+                shade_span(setup, textures, light, (i, j, end - i, row_first + i), color, span_scratch)
             i = end
 
 

@@ -245,7 +245,7 @@ class _RecordingRenderer:
 
 #: What the helper's tile-kernel jobs compile, by name.
 VISIBILITY_STAGES = {"primitive_corners", "pixel_bbox", "triangle_setup", "span_coverage", "depth_test_span"}
-TEXTURE_STAGES = {"level_geometry", "bilinear_span", "fetch_texel"}
+TEXTURE_STAGES = {"level_geometry", "bilinear_span"}
 #: What this process compiles before it waits for the helper's visibility stages, and after.
 HERE = ["clear_tile", "store_depth", "shading_pass"]
 AFTER = ["visibility_pass", "tile kernel"]

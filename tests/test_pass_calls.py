@@ -99,3 +99,57 @@ def test_the_tile_kernel_gives_each_function_it_calls_the_types_tile_kernel_argu
     assert calls[0][1] == expected["clear_tile"] and calls[2][1] == expected["store_depth"]
     assert calls[1][1] == expected["visibility_pass"]
     assert calls[3][1] == expected["shading_pass"]
+
+
+def _tiny_bundles(texture_filter: str):
+    from raster.mesh import flat_mesh
+    from raster.render import Renderer, RenderSettings
+
+    texture = np.zeros((4, 4, 3), np.uint8)
+    mesh = flat_mesh([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], [[0, 1, 2]],
+                     uvs=[(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)], texture=texture)
+    _front, bundles, scratch = Renderer(mesh, RenderSettings(width=8, height=8,
+                                                             texture_filter=texture_filter))._empty_frame()
+    return bundles, scratch
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing is typed")
+def test_shade_span_calls_filtered_texels_with_the_types_its_address_is_compiled_for():
+    """``tiles.filtered_texels_arguments`` states the types of ``shade_span``'s call of the nearest and trilinear
+    texel pass apart from its code.  The shading pass is typed afresh for the tile kernel's arguments, which gives
+    the types of its ``shade_span`` call; ``shade_span`` typed afresh for those gives its ``call_pass``'s: they
+    must be the stated ones, or the pass would be called with arguments it was not compiled for."""
+    from raster import tiles
+
+    bundles, scratch = _tiny_bundles("trilinear")
+    shading_arguments = tiles.tile_kernel_arguments(bundles, scratch)["shading_pass"]
+    shading = numba.njit(tiles.shading_pass.py_func)
+    signature = tuple(typeof(value) for value in shading_arguments)
+    shading.compile(signature)
+    typed = shading.overloads[signature].type_annotation
+    span_calls = [typed.calltypes[expression].args for block in typed.blocks.values()
+                  for expression in block.find_exprs("call")
+                  if isinstance(typed.typemap[expression.func.name], types.Dispatcher)
+                  and typed.typemap[expression.func.name].dispatcher is tiles.shade_span]
+    assert len(span_calls) == 1
+    span = numba.njit(tiles.shade_span.py_func)
+    span.compile(span_calls[0])
+    typed_span = span.overloads[span_calls[0]].type_annotation
+    pass_calls = [tuple(typed_span.calltypes[expression].args[1].types) for block in typed_span.blocks.values()
+                  for expression in block.find_exprs("call") if "call_pass" in str(typed_span.typemap[expression.func.name])]
+    _bins, geometry, _materials, sampler, _lighting, _frame = bundles
+    expected = tuple(typeof(value) for value in tiles.filtered_texels_arguments(geometry, sampler, scratch[1]))
+    assert pass_calls == [expected]
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 there are no addresses")
+def test_the_sampler_bundle_holds_the_filtered_texel_pass_only_for_the_filters_that_call_it():
+    from raster import tiles
+
+    for texture_filter in ("nearest", "trilinear"):
+        bundles, scratch = _tiny_bundles(texture_filter)
+        _bins, geometry, _materials, sampler, _lighting, _frame = bundles
+        assert sampler[-1] == pass_address(tiles.filtered_texels, tiles.filtered_texels_arguments(geometry, sampler,
+                                                                                                 scratch[1])) != 0
+    bundles, _scratch = _tiny_bundles("bilinear")
+    assert bundles[3][-1] == 0  # shade_span does not call it: nothing compiled for it

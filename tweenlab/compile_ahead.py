@@ -8,7 +8,7 @@ tile kernel (the most code: the stages of ``raster/stages.py`` and the samplers)
 for the experiment, SSIM.  ``compile_ahead`` splits that work between two processes:
 
 - a helper process compiles, into the same cache, what the shading pass's runs of pixels call for
-  the texture (``"texture-stages"``: ``bilinear_span``, ``fetch_texel`` and the samplers), then the
+  bilinear texturing (``"texture-stages"``: ``bilinear_span`` and its samplers), then the
   stages the visibility pass calls (``"visibility-stages"``: the triangle setup, the span coverage and the
   depth test), then the other jobs (``HELPER_JOBS``), saying each job's name when it is done;
 - meanwhile this process compiles a tile's clear and store and the rest of the shading pass
@@ -132,7 +132,7 @@ def job_kernels(job: str) -> list:
         return [tiles.primitive_corners, rasterize.pixel_bbox, stages.triangle_setup, stages.span_coverage,
                 stages.depth_test_span]
     if job == "texture-stages":
-        return [texture.level_geometry, texture.bilinear_span, stages.fetch_texel]
+        return [texture.level_geometry, texture.bilinear_span]
     if job == "shading":
         return [tiles.shading_pass]
     if job == "front-end":
