@@ -293,6 +293,38 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
     assert record == (here[:-2] + waits + here[-2:] + ["finish"] if helper_jobs else [])
 
 
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
+@pytest.mark.parametrize("frozen_before", [False, True])
+def test_the_objects_frozen_for_the_compiles_go_back_to_the_collector_after(monkeypatch, frozen_before):
+    """Setting numba up for the helper freezes this process's objects (``gc.freeze``: the compiles' collections do
+    not walk them); when ``compile_ahead`` is done they are the collector's again, unless they were frozen before."""
+    import gc
+
+    import imaging.kernel_cache
+
+    def start_helper(jobs, claims):
+        compile_ahead._set_up_numba()  # as the forked helper is started
+        assert gc.get_freeze_count() > 0
+        for job in jobs:
+            assert compile_ahead.claim(claims, job)
+        return object()
+
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
+    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
+    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
+    monkeypatch.setattr(compile_ahead, "_start_helper", start_helper)
+    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer([]))
+    monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: None)
+    monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: None)
+    if frozen_before:
+        gc.freeze()
+    try:
+        assert compile_ahead.compile_ahead(("front-end",))
+        assert (gc.get_freeze_count() > 0) is frozen_before
+    finally:
+        gc.unfreeze()
+
+
 FORKED_HELPER = textwrap.dedent("""
     import atexit, json, os, subprocess, sys, time
 

@@ -56,6 +56,7 @@ the time (four alternating pairs, medians 5.76 / 6.08 s).
 """
 from __future__ import annotations
 
+import gc
 import os
 import select
 import shutil
@@ -190,6 +191,7 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         claims = tempfile.mkdtemp(prefix="tweenlab-compile-")
     except OSError:  # no temporary folder to be had: numba compiles here, as without the helper
         return False
+    frozen_before = gc.get_freeze_count()
     try:
         helper = _start_helper(helper_jobs, claims)
         if helper is None:
@@ -214,6 +216,8 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         _finish(helper)  # all its jobs: a kernel it is still compiling would be compiled again here
     finally:
         shutil.rmtree(claims, ignore_errors=True)
+        if not frozen_before:
+            gc.unfreeze()  # (frozen by _set_up_numba, for the compiles)
     return True
 
 
@@ -327,7 +331,12 @@ class ForkedHelper:
 
 def _set_up_numba() -> None:
     """Load numba's typing and lowering registries, which its first compile in a process would (0.4-0.6 s on the
-    2-core machine), so that a forked helper starts with them."""
+    2-core machine), so that a forked helper starts with them; then move every object made so far (the modules,
+    numba's registries) out of the garbage collector's reach (``gc.freeze``): they live as long as the process,
+    and the collections the compiles set off no longer walk them (the jeep's first frame the command line's way:
+    0.09 s of collections in this process instead of 0.16-0.21 s, one full collection instead of two).
+    ``compile_ahead`` gives them back to the collector when it is done (``gc.unfreeze``), unless they were frozen
+    before it began; the helper keeps them frozen to its end."""
     try:
         from numba.core.registry import cpu_target
 
@@ -335,6 +344,7 @@ def _set_up_numba() -> None:
         cpu_target.target_context.refresh()
     except (ImportError, AttributeError):  # another numba's internals: its first compile loads them
         pass
+    gc.freeze()
 
 
 def _run_forked_helper(parent_pid: int, jobs: list[str], claims: str, write_end: int):
