@@ -28,11 +28,18 @@ its own (``LinkOnly``): numba would, but nothing ever runs that code, since ever
 LLVM code and turns it into machine code with its own.  The cache keeps the LLVM code callers link.  Counted
 with valgrind (instructions, the same in a busy minute as in a quiet one): the cold first frame 0.92x, the
 edit loop 0.88x the instructions; numba's LLVM timings: 0.91 -> 0.04 s of the inner functions' machine code.
+The machine code of a ``LinkOnly`` function's environment (what numba's loading of a cached library adds to its
+engine) is saved to the cache as it was made when the function finalized, not made a second time: the cold
+first frame 0.99x the instructions (21.87 -> 21.66 billion).
 
 NB: ``CheapFinalModule`` calls numba's own (private) pass-manager method, as numba's method does; on a
-numba without it, it falls back to numba's full optimisation.
+numba without it, it falls back to numba's full optimisation.  ``LinkOnly`` names itself on its environment's
+module by numba's private attribute, for numba's engine hook; on a numba whose hook reads another, it makes the
+machine code again for the cache.
 """
 from __future__ import annotations
+
+import weakref
 
 import llvmlite.binding as llvm
 from llvmlite import ir
@@ -68,7 +75,11 @@ class LinkOnly(JITCodeLibrary):
     def _finalize_final_module(self):
         self._finalize_dynamic_globals()  # (what the cache checks: a function with dynamic globals is not cached)
         self._verify_declare_only_symbols()
-        self._codegen._engine.add_module(self._environment_module())
+        environment = self._environment_module()
+        # numba's hook on the engine hands a module's machine code to the library named on the module (its
+        # private, name-mangled attribute): the cache then saves that code, not the same made a second time
+        setattr(environment, "_CPUCodeLibrary__library", weakref.proxy(self))
+        self._codegen._engine.add_module(environment)
         self._codegen._engine.finalize_object()
         self._finalized = True
 
@@ -89,8 +100,10 @@ class LinkOnly(JITCodeLibrary):
 
     def serialize_using_object_code(self):
         self._ensure_finalized()
-        return (self.name, "object", (self._codegen._tm.emit_object(self._environment_module()),
-                                      self._get_module_for_linking().as_bitcode()))
+        environment_code = self._compiled_object  # (see _finalize_final_module)
+        if environment_code is None:  # another numba's hook: made again
+            environment_code = self._codegen._tm.emit_object(self._environment_module())
+        return self.name, "object", (environment_code, self._get_module_for_linking().as_bitcode())
 
 
 class UnoptimisedFinalModule(LinkOnly):

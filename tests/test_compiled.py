@@ -395,9 +395,10 @@ print(json.dumps([result, sum(module.double.stats.cache_hits.values()), sum(modu
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
 def test_an_inner_function_has_no_machine_code_of_its_own_and_links_into_its_callers(monkeypatch, tmp_path):
     """An ``@inner`` function compiles into a ``LinkOnly`` library: its LLVM code for the callers to link, and no
-    machine code for its functions (numba's own library makes it, and nothing runs it).  Its callers give the
-    plain numbers: one compiled beside it, and, in new processes, one loaded from the cache and one compiled
-    after an edit to it, linking the inner function loaded from the cache."""
+    machine code for its functions (numba's own library makes it, and nothing runs it); the cache keeps the machine
+    code of its environment made as it finalized.  Its callers give the plain numbers: one compiled beside it,
+    and, in new processes, one loaded from the cache and one compiled after an edit to it, linking the inner
+    function loaded from the cache."""
     import imaging.compiled as compiled
     from imaging.final_module import LinkOnly
 
@@ -414,6 +415,8 @@ def test_an_inner_function_has_no_machine_code_of_its_own_and_links_into_its_cal
     engine = result.library._codegen._engine
     defined = [function.name for function in result.library.get_defined_functions()]
     assert defined and not any(engine.is_symbol_defined(name) for name in defined)
+    environment_code = result.library._compiled_object  # its environment's machine code, made when it finalized
+    assert environment_code and result.library.serialize_using_object_code()[2][0] is environment_code  # saved
 
     repo = Path(__file__).resolve().parents[1]
     path = tmp_path / "linked.py"
