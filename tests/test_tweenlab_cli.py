@@ -259,3 +259,37 @@ def test_the_command_line_keeps_scipy_linalg_out_of_numbas_blas_probe():
         outcome[way] = json.loads(done.stdout.splitlines()[-1])
     assert outcome["numba alone"] == [True, True, False, "scipy.linalg"]
     assert outcome["command line"] == [False, False, False, "scipy.linalg"]
+
+
+CFFI_PROBE = """
+import json, sys
+if sys.argv[1] == "command line":
+    import tweenlab.cli
+import numba
+numba.njit(lambda x: x + 1)(1)  # numba loads its typing registries: numba.core.typing.cffi_utils imports cffi
+from numba.core.typing import cffi_utils
+imported = "cffi" in sys.modules
+hooked = any(type(hook).__name__ == "NoCffiProbe" for hook in sys.meta_path)
+import cffi  # any other import of it is untouched
+print(json.dumps([imported, cffi_utils.SUPPORTED, hooked, cffi.__name__]))
+"""
+
+
+def test_the_command_line_keeps_cffi_out_of_numbas_cffi_support():
+    """numba's typing registries import ``cffi`` and its C parser where it is installed; after ``import
+    tweenlab.cli`` they do not (numba's cffi support is off), the hook is gone once it has done that, and ``cffi``
+    imports as usual afterwards."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("cffi")
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
+    outcome = {}
+    for way in ("numba alone", "command line"):
+        done = subprocess.run([sys.executable, "-c", CFFI_PROBE, way], capture_output=True, text=True, env=env,
+                              timeout=120)
+        assert done.returncode == 0, done.stderr
+        outcome[way] = json.loads(done.stdout.splitlines()[-1])
+    assert outcome["numba alone"] == [True, True, False, "cffi"]
+    assert outcome["command line"] == [False, False, False, "cffi"]

@@ -36,31 +36,55 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 os.environ.setdefault("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING", "1")
 
 
-class NoBlasProbe:
-    """An import hook that keeps ``scipy.linalg`` out of numba's BLAS probe.
+class ProbeLeftOut:
+    """An import hook that keeps one optional package out of one of numba's probes for it: the import of ``name``
+    made by ``function`` of numba's module ``module`` fails, once, and then the hook removes itself; any other
+    import of ``name`` is untouched.  The command line owns its process, so it installs one for each probe of
+    ``PROBES_LEFT_OUT`` (numba makes them when it is imported or first loads its implementations)."""
 
-    When numba first loads its implementations (the first compile, or the first kernel loaded from the cache), its
-    ``numba.np.arraymath`` imports ``scipy.linalg`` where scipy is installed (our ``[test]`` extra brings it), to
-    see whether BLAS is there: 0.19-0.25 s of every command's start on the 2-core machine, a fifth of a warm
-    start.  The probe only chooses how numba code computes ``np.correlate``'s and ``np.convolve``'s inner
-    products, which tweenlab's kernels do not use (``np.dot`` in numba code still imports scipy when it is
-    compiled).  So this hook fails that one import, in that function, once, and then removes itself: any other
-    import of ``scipy.linalg`` is untouched.  The command line owns its process, so it installs the hook."""
+    name = module = function = ""
 
     def find_spec(self, name, path=None, target=None):
-        if name != "scipy.linalg":
+        if name != self.name:
             return None
         frame = sys._getframe(1)
         while frame is not None:
-            if frame.f_code.co_name == "_check_blas" and frame.f_globals.get("__name__") == "numba.np.arraymath":
+            if frame.f_code.co_name == self.function and frame.f_globals.get("__name__") == self.module:
                 sys.meta_path.remove(self)
-                raise ImportError("scipy.linalg left out of numba's BLAS probe (tweenlab.cli.NoBlasProbe)")
+                raise ImportError(f"{self.name} left out of numba's probe in {self.module} "
+                                  f"(tweenlab.cli.{type(self).__name__})")
             frame = frame.f_back
         return None
 
 
-if "numba.np.arraymath" not in sys.modules and not any(isinstance(hook, NoBlasProbe) for hook in sys.meta_path):
-    sys.meta_path.insert(0, NoBlasProbe())
+class NoBlasProbe(ProbeLeftOut):
+    """``scipy.linalg`` kept out of numba's BLAS probe.  When numba first loads its implementations (the first
+    compile, or the first kernel loaded from the cache), its ``numba.np.arraymath`` imports ``scipy.linalg`` where
+    scipy is installed (our ``[test]`` extra brings it), to see whether BLAS is there: 0.19-0.25 s of every
+    command's start on the 2-core machine, a fifth of a warm start.  The probe only chooses how numba code
+    computes ``np.correlate``'s and ``np.convolve``'s inner products, which tweenlab's kernels do not use
+    (``np.dot`` in numba code still imports scipy when it is compiled)."""
+
+    name, module, function = "scipy.linalg", "numba.np.arraymath", "_check_blas"
+
+
+class NoCffiProbe(ProbeLeftOut):
+    """``cffi`` kept out of numba's cffi support.  When numba loads its typing registries, its
+    ``numba.core.typing.cffi_utils`` imports ``cffi`` where it is installed (``cryptography`` brings it) and makes
+    an ``FFI``, which imports cffi's C parser: 0.02-0.03 s of every command's start on the 2-core machine, before
+    the compile helper is forked.  Then every value numba types without a rule of its own is asked whether it is a
+    cffi function.  tweenlab's kernels call no cffi function (numba code calling one would fail to compile in
+    this process)."""
+
+    name, module, function = "cffi", "numba.core.typing.cffi_utils", "<module>"
+
+
+#: The probes the command line leaves out: a hook for each, unless numba has made the probe already.
+PROBES_LEFT_OUT = (NoBlasProbe, NoCffiProbe)
+
+for _probe in PROBES_LEFT_OUT:
+    if _probe.module not in sys.modules and not any(isinstance(hook, _probe) for hook in sys.meta_path):
+        sys.meta_path.insert(0, _probe())
 
 
 def one_line(text: str) -> str:
