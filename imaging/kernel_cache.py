@@ -15,8 +15,9 @@ Here each function's cache is keyed on its **fingerprint** instead: a SHA-256 of
   function that calls it, in any file, and nothing else; for a numba intrinsic, such as
   ``pass_calls.call_pass``, the source of the module that makes its code),
 - how it is compiled (the dispatcher's class and options, its compiler pipeline, and the source of the
-  modules that define them: ``imaging/compiled.py``, where the loop-tail setting lives,
-  ``imaging/final_module.py`` and this file).
+  modules that define them and the pipeline's own passes: ``imaging/compiled.py``, where the loop-tail setting
+  lives, ``imaging/final_module.py``, ``imaging/lean_pipeline.py``, ``imaging/remembered_typing.py`` and this
+  file).
 
 The fingerprint is part of the cache file's name, so the last ``KEEP_VERSIONS`` versions of a
 function stay in the cache side by side: try an edit, undo it, and the undone version loads
@@ -161,9 +162,10 @@ def _qualified_name(value) -> str:
 
 def _compile_setting_sources(kind: type, pipeline: type | None) -> list[bytes]:
     """The source of each module that defines ``kind``, the compile's ``pipeline`` class or a class either derives
-    from, numba's own (a version numba's index records) and compiled ones excepted."""
+    from, or a pass the pipeline runs in place of numba's (its ``pass_modules``), numba's own (a version numba's
+    index records) and compiled ones excepted."""
     classes = kind.__mro__ + (pipeline.__mro__ if isinstance(pipeline, type) else ())
-    modules = {cls.__module__ for cls in classes} - {"builtins"}
+    modules = ({cls.__module__ for cls in classes} | set(getattr(pipeline, "pass_modules", ()))) - {"builtins"}
     return [_module_source(name) for name in sorted(modules)
             if name.split(".")[0] not in ("numba", "_dispatcher") and name in sys.modules]
 

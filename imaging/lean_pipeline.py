@@ -129,6 +129,10 @@ def lean_nopython_pipeline(state):
 class LeanCompiler(CompilerBase):
     """numba's compiler (``numba.core.compiler.Compiler``, nopython mode) with ``lean_nopython_pipeline``."""
 
+    #: The modules of the passes it runs in place of numba's, besides this one: their source is part of every
+    #: function's fingerprint (``kernel_cache``), so an edit to one recompiles what they compiled.
+    pass_modules = tuple(sorted({pass_class.__module__ for pass_class in IN_PLACE_OF.values()} - {__name__}))
+
     def define_pipelines(self):
         pipeline = lean_nopython_pipeline(self.state)
         pipeline.finalize()

@@ -104,6 +104,19 @@ def test_an_intrinsic_is_fingerprinted_by_the_source_that_makes_its_code():
 
 
 @needs_jit
+def test_the_passes_run_in_place_of_numbas_are_part_of_how_a_kernel_is_compiled():
+    """The lean pipeline's type inference (``imaging/remembered_typing.py``) types every kernel: an edit to it must
+    reach every fingerprint, as an edit to ``imaging/compiled.py`` or to the pipeline's own module does."""
+    from imaging import compiled, lean_pipeline, remembered_typing
+    from raster import stages, tiles
+
+    for dispatcher in (tiles.shading_pass, tiles.raster_tile_list, stages.interpolate):
+        sources = kernel_cache._compile_setting_sources(type(dispatcher), dispatcher._compiler.pipeline_class)
+        for module in (remembered_typing, lean_pipeline, compiled):
+            assert Path(module.__file__).read_bytes() in sources, (dispatcher, module.__name__)
+
+
+@needs_jit
 def test_every_numba_function_of_raster_and_imaging_is_cached_under_its_fingerprint():
     for package in ("raster", "imaging"):
         kernels = [kernel for found in kernels_by_module(package).values() for kernel in found]
