@@ -434,13 +434,13 @@ class Renderer:
         getattr(tiles, name).compile(tuple(typeof(argument) for argument in arguments[name]))
 
     @_one_at_a_time
-    def compile_span_texture_stages(self) -> None:
-        """Compile (or load from numba's cache) the texture stages that the shading pass's runs of pixels call
-        (``tiles.compile_span_texture_stages``), for this Renderer's tables: ``tweenlab.compile_ahead``'s helper
-        compiles them while this process compiles the rest of the shading pass."""
+    def compile_shading_stages(self) -> None:
+        """Compile (or load from numba's cache) what the shading pass's chain of calls needs first, the primitive's
+        corners and the bilinear texel fetch (``tiles.compile_shading_stages``), for this Renderer's tables:
+        ``tweenlab.compile_ahead``'s helper compiles them while this process compiles the rest of the shading pass."""
         _front, bundles, scratch = self._empty_frame()
-        _bins, _geometry, _materials, sampler, _lighting, _frame = bundles
-        tiles.compile_span_texture_stages(sampler, scratch[1])
+        _bins, geometry, _materials, sampler, _lighting, _frame = bundles
+        tiles.compile_shading_stages(geometry, sampler, scratch[1])
 
     @_one_at_a_time
     def compile_visibility_stages(self) -> None:

@@ -291,6 +291,28 @@ def shade_span(setup, textures, light, span, color, scratch):
         color[3 * pixel + 2] = clamp_byte(rgb[2, k] * intensity)
 
 
+def compile_shading_stages(geometry: tuple, sampler: tuple, span: tuple) -> None:
+    """Compile (or load from numba's cache) what the shading pass's chain of calls needs first: the primitive's
+    corners (``primitive_corners``, ``primitive_setup``'s first call; the visibility pass calls it too) and the
+    bilinear texel fetch (``compile_span_texture_stages``), for the ``geometry`` and ``sampler`` bundles and a
+    thread's ``span`` scratch.  ``tweenlab.compile_ahead``'s helper compiles them while this process compiles the
+    rest of the shading pass, which then finds them in the cache."""
+    compile_primitive_corners(geometry)
+    compile_span_texture_stages(sampler, span)
+
+
+def compile_primitive_corners(geometry: tuple):
+    """Compile (or load from numba's cache) ``primitive_corners`` for a primitive (int64) of the ``geometry`` bundle,
+    as both passes call it; its return type (None with the JIT off)."""
+    from numba import config, typeof, types
+
+    if config.DISABLE_JIT:
+        return None
+    arguments = (types.int64, typeof(geometry))
+    primitive_corners.compile(arguments)
+    return primitive_corners.overloads[arguments].signature.return_type
+
+
 def compile_span_texture_stages(sampler: tuple, span: tuple) -> None:
     """Compile (or load from numba's cache) the texture stage that ``shade_span`` calls for bilinear sampling,
     ``bilinear_span`` (and what it calls), with the argument types ``shade_span`` gives it: from the ``sampler``
@@ -348,9 +370,7 @@ def compile_visibility_stages(geometry: tuple, buffers: tuple) -> None:
         return
     depth, visible = buffers
     integer, number = types.int64, types.float64
-    corners_arguments = (integer, typeof(geometry))
-    primitive_corners.compile(corners_arguments)
-    corners_fixed = primitive_corners.overloads[corners_arguments].signature.return_type[4]
+    corners_fixed = compile_primitive_corners(geometry)[4]
     pixel_bbox.compile((*corners_fixed, integer, integer))
     setup_arguments = (corners_fixed, integer, integer)
     triangle_setup.compile(setup_arguments)

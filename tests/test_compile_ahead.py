@@ -245,7 +245,7 @@ class _RecordingRenderer:
 
 #: What the helper's tile-kernel jobs compile, by name.
 VISIBILITY_STAGES = {"primitive_corners", "pixel_bbox", "triangle_setup", "span_coverage", "depth_test_span"}
-TEXTURE_STAGES = {"level_geometry", "bilinear_span"}
+SHADING_STAGES = {"primitive_corners", "level_geometry", "bilinear_span"}
 #: What this process compiles before it waits for the helper's visibility stages, and after.
 HERE = ["clear_tile", "store_depth", "shading_pass"]
 AFTER = ["visibility_pass", "tile kernel"]
@@ -253,11 +253,11 @@ AFTER = ["visibility_pass", "tile kernel"]
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 @pytest.mark.parametrize("cached, helper_jobs, here", [
-    (VISIBILITY_STAGES | TEXTURE_STAGES, ["front-end"], [*HERE, *AFTER]),  # an edit to a shading stage
-    (VISIBILITY_STAGES | TEXTURE_STAGES | {"front-end"}, None, []),  # the same, front end cached: no helper for nothing
-    ({"shading_pass", "front-end"} | TEXTURE_STAGES, None, []),  # an edit to a visibility stage: one process's work
-    (VISIBILITY_STAGES | {"front-end"}, ["texture-stages"], [*HERE, *AFTER]),  # an edit to a texture stage
-    (set(), ["texture-stages", "visibility-stages", "front-end"], [*HERE, *AFTER]),  # a cold cache
+    (VISIBILITY_STAGES | SHADING_STAGES, ["front-end"], [*HERE, *AFTER]),  # an edit to a shading stage
+    (VISIBILITY_STAGES | SHADING_STAGES | {"front-end"}, None, []),  # the same, front end cached: no helper for nothing
+    ({"shading_pass", "front-end"} | SHADING_STAGES, None, []),  # an edit to a visibility stage: one process's work
+    (VISIBILITY_STAGES | {"front-end"}, ["shading-stages"], [*HERE, *AFTER]),  # an edit to a texture stage
+    (set(), ["shading-stages", "visibility-stages", "front-end"], [*HERE, *AFTER]),  # a cold cache
 ])
 def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs, here):
     import numba
@@ -417,7 +417,7 @@ SPLIT_TYPES = textwrap.dedent("""
 
     from tweenlab.compile_ahead import HELPER_JOBS, HERE_FIRST, _tiny_renderer
 
-    HELPER_JOBS["texture-stages"]()
+    HELPER_JOBS["shading-stages"]()
     HELPER_JOBS["visibility-stages"]()
 """) + RECORD_COMPILES + textwrap.dedent("""
     renderer = _tiny_renderer()
@@ -434,11 +434,12 @@ SPLIT_TYPES = textwrap.dedent("""
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
 def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_give(tmp_path):
-    """The helper's texture stages are compiled for the argument types the shading pass gives them
-    (``tiles.compile_span_texture_stages`` states them apart from the calls), its visibility stages for those the
+    """The helper's shading stages are compiled for the argument types the shading pass gives them
+    (``tiles.compile_shading_stages`` states them apart from the calls), its visibility stages for those the
     visibility pass gives them (``tiles.compile_visibility_stages``), and this process's tile clear and store for
     those the tile kernel gives them: after both processes' parts, in one process with an empty cache, the shading
-    pass compiles no texture stage, the visibility pass none of raster's functions but itself, and the tile kernel
+    pass compiles no texture stage nor the primitive's corners, the visibility pass none of raster's functions but
+    itself, and the tile kernel
     nothing of raster.tiles but itself."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), PYTHONPATH=str(REPO))
     result = subprocess.run([sys.executable, "-c", SPLIT_TYPES], capture_output=True, text=True, env=env,
@@ -447,7 +448,7 @@ def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_g
     outcome = json.loads(result.stdout.strip().splitlines()[-1])
     assert "raster.tiles.shade_span" in outcome["shading"]  # the shading pass did compile here
     assert [name for name in outcome["shading"] if name.startswith("raster.texture.")
-            or name == "raster.stages.fetch_texel"] == []
+            or name in ("raster.stages.fetch_texel", "raster.tiles.primitive_corners")] == []
     assert [name for name in outcome["visibility"] if name.startswith("raster.")] == ["raster.tiles.visibility_pass"]
     assert "raster.tiles.raster_tile_list" in outcome["tile kernel"]
     assert [name for name in outcome["tile kernel"] if name.startswith("raster.tiles.")] == [
@@ -462,7 +463,7 @@ def test_compile_tile_pass_names_what_the_tile_kernel_calls():
 def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path, monkeypatch):
     """Done with the tile kernel, this process takes the helper's jobs from the last while the helper has not
     claimed them (it claims each as it begins, in order); never a tile-kernel job, which it has waited for."""
-    jobs = ["texture-stages", "visibility-stages", "front-end", "ssim"]
+    jobs = ["shading-stages", "visibility-stages", "front-end", "ssim"]
     for name, begun, taken in [("on the front end", jobs[:3], ["ssim"]),
                                ("on the visibility stages", jobs[:2], ["ssim", "front-end"]),
                                ("done", jobs, []),
@@ -488,7 +489,7 @@ def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path
     done_here = []
 
     def start_helper(helper_jobs, claims):  # a helper still on its visibility stages when this process is done
-        assert compile_ahead.claim(claims, "texture-stages") and compile_ahead.claim(claims, "visibility-stages")
+        assert compile_ahead.claim(claims, "shading-stages") and compile_ahead.claim(claims, "visibility-stages")
         return object()
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles

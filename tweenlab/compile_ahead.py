@@ -7,13 +7,13 @@ after the other: the front end's kernels (projection, triangle setup, binning), 
 tile kernel (the most code: the stages of ``raster/stages.py`` and the samplers) and,
 for the experiment, SSIM.  ``compile_ahead`` splits that work between two processes:
 
-- a helper process compiles, into the same cache, what the shading pass's runs of pixels call for
-  bilinear texturing (``"texture-stages"``: ``bilinear_span`` and its samplers), then the
+- a helper process compiles, into the same cache, what the shading pass's chain of calls needs first
+  (``"shading-stages"``: the primitive's corners, and ``bilinear_span`` and its samplers), then the
   stages the visibility pass calls (``"visibility-stages"``: the triangle setup, the span coverage and the
   depth test), then the other jobs (``HELPER_JOBS``), saying each job's name when it is done;
 - meanwhile this process compiles a tile's clear and store and the rest of the shading pass
   (``HERE_FIRST``, ``Renderer.compile_tile_pass``: with the argument types the tile kernel gives them,
-  from an empty frame's bundles), which by the time it comes to the texture stages finds them in the
+  from an empty frame's bundles), which by the time it comes to those stages finds them in the
   cache, waits for the helper's "visibility-stages", then compiles the visibility pass itself, then
   the tile kernel (``compile_tile_kernel``), which finds both passes in the cache (it calls them
   through their addresses: ``imaging/pass_calls.py``), and waits
@@ -89,10 +89,13 @@ def compile_visibility_stages() -> None:
     _tiny_renderer().compile_visibility_stages()
 
 
-def compile_texture_stages() -> None:
-    """The texture stages that the shading pass's runs of pixels call (``Renderer.compile_span_texture_stages``),
-    for the process compiling the rest of the shading pass meanwhile."""
-    _tiny_renderer().compile_span_texture_stages()
+def compile_shading_stages() -> None:
+    """What the shading pass's chain of calls needs first, the primitive's corners and the bilinear texel fetch
+    (``Renderer.compile_shading_stages``), for the process compiling the rest of the shading pass meanwhile.
+    Compiling the corners here too moved 0.14 s from that process, which ended 0.1-0.5 s after the helper: the
+    jeep's cold first frame the command line's way 3.10-3.41 s against 3.12-3.88 s (five alternating pairs,
+    medians 3.33 / 3.53 s)."""
+    _tiny_renderer().compile_shading_stages()
 
 
 def compile_front_end() -> None:
@@ -111,13 +114,13 @@ def compile_ssim() -> None:
 
 
 #: What the helper process can compile, by name.
-HELPER_JOBS = {"texture-stages": compile_texture_stages, "visibility-stages": compile_visibility_stages,
+HELPER_JOBS = {"shading-stages": compile_shading_stages, "visibility-stages": compile_visibility_stages,
                "front-end": compile_front_end, "ssim": compile_ssim}
 #: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel's passes
 #: call.
-TILE_KERNEL_JOBS = ("texture-stages", "visibility-stages")
+TILE_KERNEL_JOBS = ("shading-stages", "visibility-stages")
 #: What this process compiles meanwhile (``Renderer.compile_tile_pass``), in this order, before the tile kernel:
-#: a tile's clear and store first, which gives the helper time to finish the texture stages.
+#: a tile's clear and store first, which gives the helper time to finish the shading stages.
 HERE_FIRST = ("clear_tile", "store_depth", "shading_pass")
 
 
@@ -132,8 +135,8 @@ def job_kernels(job: str) -> list:
     if job == "visibility-stages":
         return [tiles.primitive_corners, rasterize.pixel_bbox, stages.triangle_setup, stages.span_coverage,
                 stages.depth_test_span]
-    if job == "texture-stages":
-        return [texture.level_geometry, texture.bilinear_span]
+    if job == "shading-stages":
+        return [tiles.primitive_corners, texture.level_geometry, texture.bilinear_span]
     if job == "shading":
         return [tiles.shading_pass]
     if job == "front-end":
