@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import operator
 import re
+import types as types_module
 
 import numba
 import numpy as np
@@ -160,16 +161,8 @@ def arithmetic(values, out):
     return total + np.float64(count)
 
 
-def arithmetic_again(values, out):
-    total = 0.0
-    count = np.int64(0)
-    for k in range(values.shape[0]):
-        value = values[k]
-        if value > 0.5 and k % 3 != 1:
-            total += value * value - 1.0 / (value + 2.0)
-            count += (k << 1) - (k >> 1)
-        out[k] = np.float32(total) if count else np.float32(-value)
-    return total + np.float64(count)
+#: The same code as another function: a second dispatcher, whose type inference asks what the first one's asked.
+arithmetic_again = types_module.FunctionType(arithmetic.__code__, arithmetic.__globals__, "arithmetic_again")
 
 
 def _llvm_without_unique_ids(dispatcher) -> str:

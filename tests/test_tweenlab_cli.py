@@ -228,68 +228,40 @@ def test_the_command_line_asks_numba_for_plain_error_messages_unless_the_user_ch
         assert value == repr(setting)
 
 
-BLAS_PROBE = """
+PROBE = """
 import json, sys
 if sys.argv[1] == "command line":
     import tweenlab.cli
 import numba
-numba.njit(lambda x: x + 1)(1)  # numba loads its implementations: numba.np.arraymath probes for BLAS
-import numba.np.arraymath as arraymath
-imported = "scipy.linalg" in sys.modules
-hooked = any(type(hook).__name__ == "NoBlasProbe" for hook in sys.meta_path)
-import scipy.linalg  # any other import of it is untouched
-print(json.dumps([imported, arraymath._HAVE_BLAS, hooked, scipy.linalg.__name__]))
+numba.njit(lambda x: x + 1)(1)  # numba loads its typing registries and its implementations, and makes its probes
+import {module} as probing
+imported = {package!r} in sys.modules
+hooked = any(type(hook).__name__ == {hook!r} for hook in sys.meta_path)
+import {package}  # any other import of it is untouched
+print(json.dumps([imported, bool(probing.{found}), hooked, {package}.__name__]))
 """
 
 
-def test_the_command_line_keeps_scipy_linalg_out_of_numbas_blas_probe():
-    """numba's start imports ``scipy.linalg`` (0.2 s) to see whether BLAS is there; after ``import tweenlab.cli`` it
-    does not, the hook is gone once it has done that, and ``scipy.linalg`` imports as usual afterwards."""
+@pytest.mark.parametrize("package, module, found, hook", [
+    ("scipy.linalg", "numba.np.arraymath", "_HAVE_BLAS", "NoBlasProbe"),  # 0.2 s: is BLAS there?
+    ("cffi", "numba.core.typing.cffi_utils", "SUPPORTED", "NoCffiProbe"),  # cffi and its C parser, 0.02-0.03 s
+])
+def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, module, found, hook):
+    """numba's start imports ``scipy.linalg`` to see whether BLAS is there, and ``cffi`` for its cffi support, where
+    they are installed; after ``import tweenlab.cli`` it imports neither (numba finds no BLAS and no cffi), each hook
+    is gone once it has done that, and the package imports as usual afterwards."""
     import os
     import subprocess
     import sys
 
-    pytest.importorskip("scipy.linalg")
+    pytest.importorskip(package)
     env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
+    script = PROBE.format(package=package, module=module, found=found, hook=hook)
     outcome = {}
     for way in ("numba alone", "command line"):
-        done = subprocess.run([sys.executable, "-c", BLAS_PROBE, way], capture_output=True, text=True, env=env,
+        done = subprocess.run([sys.executable, "-c", script, way], capture_output=True, text=True, env=env,
                               timeout=120)
         assert done.returncode == 0, done.stderr
         outcome[way] = json.loads(done.stdout.splitlines()[-1])
-    assert outcome["numba alone"] == [True, True, False, "scipy.linalg"]
-    assert outcome["command line"] == [False, False, False, "scipy.linalg"]
-
-
-CFFI_PROBE = """
-import json, sys
-if sys.argv[1] == "command line":
-    import tweenlab.cli
-import numba
-numba.njit(lambda x: x + 1)(1)  # numba loads its typing registries: numba.core.typing.cffi_utils imports cffi
-from numba.core.typing import cffi_utils
-imported = "cffi" in sys.modules
-hooked = any(type(hook).__name__ == "NoCffiProbe" for hook in sys.meta_path)
-import cffi  # any other import of it is untouched
-print(json.dumps([imported, cffi_utils.SUPPORTED, hooked, cffi.__name__]))
-"""
-
-
-def test_the_command_line_keeps_cffi_out_of_numbas_cffi_support():
-    """numba's typing registries import ``cffi`` and its C parser where it is installed; after ``import
-    tweenlab.cli`` they do not (numba's cffi support is off), the hook is gone once it has done that, and ``cffi``
-    imports as usual afterwards."""
-    import os
-    import subprocess
-    import sys
-
-    pytest.importorskip("cffi")
-    env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
-    outcome = {}
-    for way in ("numba alone", "command line"):
-        done = subprocess.run([sys.executable, "-c", CFFI_PROBE, way], capture_output=True, text=True, env=env,
-                              timeout=120)
-        assert done.returncode == 0, done.stderr
-        outcome[way] = json.loads(done.stdout.splitlines()[-1])
-    assert outcome["numba alone"] == [True, True, False, "cffi"]
-    assert outcome["command line"] == [False, False, False, "cffi"]
+    assert outcome["numba alone"] == [True, True, False, package]
+    assert outcome["command line"] == [False, False, False, package]
