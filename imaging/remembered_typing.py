@@ -1,11 +1,11 @@
 """numba's type inference, remembering what the operators and number casts resolved to.
 
 To type ``a * b`` numba asks its typing context for the signature of ``operator.mul`` with the
-argument types, and the context tries each template registered for ``mul`` in turn (about twenty
-cases of numbers, numpy's rules for arrays, a dozen ``@overload`` templates for lists, strings,
-sets, dates...) until one answers.  It asks afresh for every operation of every function: the jeep's
-first frame asks about 1,600 times, for some 240 distinct questions (float times float, int64 plus
-int64, an array's item...).
+argument types, and the context tries the templates registered for ``mul`` in turn (numba's cases
+for numbers, numpy's rules for arrays, the ``@overload`` templates for lists, strings, dates...) until
+one answers.  It asks afresh for every operation of every function: in the jeep's first frame about
+1,900 questions this module can answer, of which some 1,700 were asked before (float times float,
+int64 plus int64, an array's item...).
 
 ``NopythonTypeInferenceRemembering`` is numba's type inference pass with the typing context wrapped
 (``RememberingTyping``) for the duration of the pass: a question it asked before, for a function
@@ -24,9 +24,9 @@ compiled with the same flags, gets the signature it got then, without the search
   remembered (it raises again, the same way).
 
 The memory lives on the typing context (``Resolutions``, ``resolutions_of``), as long as it does.
-Counted with valgrind (instructions), the jeep's cold first frame in one process: 26.33 -> 24.76 billion
-(0.94x); timed, its compile CPU 0.87x (five alternating pairs, medians 5.16 / 5.97 s).  The LLVM code is
-numba's own, instruction for instruction (``tests/test_remembered_typing.py``).
+Counted with valgrind (instructions), the jeep's cold first frame in one process: 26.77 -> 25.04 billion
+(0.94x); the same frame the command line's way 0.91x the time (four alternating pairs, medians 3.45 / 3.78
+s).  The LLVM code is numba's own, instruction for instruction (``tests/test_remembered_typing.py``).
 """
 from __future__ import annotations
 

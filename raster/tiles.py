@@ -48,14 +48,14 @@ hands over every array as seven to nine machine words (data, shape, strides...),
 the run's arithmetic.  Inlined, the same numbers: frames 0.77x (784x364), 0.88x (1920x1080), 0.80x (20k
 triangles) the time, measured in one process against the calls.  The two passes are ``@inner_pass``: each has
 machine code of its own, which the tile kernel, ``raster_tile_list``, calls through its address
-(``imaging/pass_calls.py``; ``pass_addresses`` gets them) instead of linking the passes' code into its own.
-The texel fetch of the nearest and trilinear filters is a pass too (``filtered_texels``), which ``shade_span``
-calls through the address in the sampler bundle: a frame that samples bilinear, the default, does not compile
-it (nor ``fetch_texel``, its samplers and trilinear's footprint: 0.5-0.6 s of the first frame's compile CPU).  So an
+(``imaging/pass_calls.py``; ``pass_addresses`` gets them) instead of linking the passes' code into its own.  So an
 edit to a stage recompiles the pass that calls it, and the tile kernel loads: linked, the tile kernel's compile made
 the machine code of both passes again, the largest part of recompiling after an edit (the next frame after an edit
 to ``stages.interpolate``, in a new process: 2.8-3.9 s against 4.0-5.0 s, five alternating pairs).  The tile kernel is an ``@entry_driver``
 (``imaging/final_module.py``): LLVM does not optimise the code of a tile's clear and store over again inside it.
+The texel fetch of the nearest and trilinear filters is a pass too (``filtered_texels``), which ``shade_span``
+calls through the address in the sampler bundle: a frame that samples bilinear, the default, does not compile
+it (nor ``fetch_texel``, its samplers and trilinear's footprint: 0.5-0.6 s of the first frame's compile CPU).
 
 Cost: O(rows of bounding boxes + covered pixels) + O(visible pixels x filter taps).
 """

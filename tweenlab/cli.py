@@ -79,12 +79,18 @@ class NoCffiProbe(ProbeLeftOut):
     name, module, function = "cffi", "numba.core.typing.cffi_utils", "<module>"
 
 
-#: The probes the command line leaves out: a hook for each, unless numba has made the probe already.
+#: The probes the command line leaves out.
 PROBES_LEFT_OUT = (NoBlasProbe, NoCffiProbe)
 
-for _probe in PROBES_LEFT_OUT:
-    if _probe.module not in sys.modules and not any(isinstance(hook, _probe) for hook in sys.meta_path):
-        sys.meta_path.insert(0, _probe())
+
+def _leave_out_probes() -> None:
+    """A hook for each of ``PROBES_LEFT_OUT``, unless numba has made the probe already or the hook is there."""
+    for probe in PROBES_LEFT_OUT:
+        if probe.module not in sys.modules and not any(isinstance(hook, probe) for hook in sys.meta_path):
+            sys.meta_path.insert(0, probe())
+
+
+_leave_out_probes()
 
 
 def one_line(text: str) -> str:
