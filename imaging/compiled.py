@@ -64,7 +64,8 @@ from numba.core.compiler import Compiler
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
-from .final_module import DriverCompiler, InlinedCompiler, InnerCompiler  # what LLVM does with a function's own module
+# what LLVM does with a function's own module:
+from .final_module import DriverCompiler, EntryCompiler, InlinedCompiler, InnerCompiler
 from .lean_pipeline import LeanCompiler  # numba's passes, two of them where they have something to do
 from .kernel_cache import FingerprintCaching
 
@@ -219,7 +220,7 @@ def _dispatcher(function, kind, options: dict, extra_options: dict, pipeline_cla
 
 def entry(function):
     """Decorator: a numba function called from Python; releases the GIL."""
-    return _dispatcher(function, CachedDispatcher, ENTRY_OPTIONS, {})
+    return _dispatcher(function, CachedDispatcher, ENTRY_OPTIONS, {}, pipeline_class=EntryCompiler)
 
 
 def entry_parallel(function):
@@ -245,7 +246,7 @@ def inner_pass_masked(function):
 
 def entry_masked(function):
     """Decorator: ``entry`` with masked loop tails."""
-    return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {})
+    return _dispatcher(function, MaskedTailsDispatcher, ENTRY_OPTIONS, {}, pipeline_class=EntryCompiler)
 
 
 def entry_in_place_masked(function):
@@ -254,7 +255,8 @@ def entry_in_place_masked(function):
     front end and tile kernel: 0.97x the instructions of the jeep's cold first frame).  NB: an ``np.empty`` or
     ``np.zeros`` in such a function fails to compile, with numba's "No implementation of function zeros"; an
     entry that allocates is an ``entry_masked``."""
-    return _dispatcher(function, MaskedTailsDispatcher, IN_PLACE_ENTRY_OPTIONS, {})
+    return _dispatcher(function, MaskedTailsDispatcher, IN_PLACE_ENTRY_OPTIONS, {},
+                       pipeline_class=EntryCompiler)
 
 
 def entry_driver_masked(function):

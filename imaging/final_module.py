@@ -50,8 +50,31 @@ from numba.core.typed_passes import AnnotateTypes
 from .lean_pipeline import LeanCompiler, lean_nopython_pipeline
 
 
-class CheapFinalModule(JITCodeLibrary):
-    """numba's code library, whose final module gets LLVM's cheap module passes only."""
+class _WrapperAsIs:
+    """For a code library of a function called from Python: the wrapper numba writes for the calls (its module
+    named ``"wrapper"``: it unboxes the Python arguments, calls the function and boxes its result) is not
+    optimised by LLVM (``optnone``, with the ``noinline`` LLVM asks of it), and gets LLVM's quick instruction
+    selection.  It runs once per call, and unboxing a tuple of arrays is a long straight run of checks: the tile
+    kernel's wrapper, which unboxes the bundles' ~45 arrays, was three quarters of its LLVM code, and optimising
+    it most of the tile kernel's 0.25 s of LLVM time.  A call costs ~0.5 us more (the tile kernel's, with no
+    tile: 4.0-4.1 us against 3.0-3.9 us), a handful of calls a frame."""
+
+    def add_ir_module(self, ir_module):
+        if ir_module.name == "wrapper":
+            for function in ir_module.functions:
+                if not function.is_declaration:
+                    function.attributes.add("optnone")
+                    function.attributes.add("noinline")
+        super().add_ir_module(ir_module)
+
+
+class EntryLibrary(_WrapperAsIs, JITCodeLibrary):
+    """numba's code library for a function called from Python, its wrapper not optimised (``_WrapperAsIs``)."""
+
+
+class CheapFinalModule(_WrapperAsIs, JITCodeLibrary):
+    """numba's code library, whose final module gets LLVM's cheap module passes only (and its wrapper none:
+    ``_WrapperAsIs``)."""
 
     def _optimize_final_module(self):
         codegen = self._codegen
@@ -136,6 +159,12 @@ class UseCheapFinalModule(_UseLibrary):
 
 
 @register_pass(mutates_CFG=False, analysis_only=False)
+class UseEntryLibrary(_UseLibrary):
+    _name = "tweenlab_entry_library"
+    library_class = EntryLibrary
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
 class UseLinkOnly(_UseLibrary):
     _name = "tweenlab_link_only"
     library_class = LinkOnly
@@ -157,6 +186,12 @@ class _FinalModuleCompiler(LeanCompiler):
         pipeline.add_pass_after(self.library_pass, AnnotateTypes)
         pipeline.finalize()
         return [pipeline]
+
+
+class EntryCompiler(_FinalModuleCompiler):
+    """For a function called from Python: numba's optimisation, its wrapper's left out (``EntryLibrary``)."""
+
+    library_pass = UseEntryLibrary
 
 
 class DriverCompiler(_FinalModuleCompiler):

@@ -486,3 +486,40 @@ def test_run_chunks_raises_a_helpers_error_and_starts_no_chunk_after_it():
     with pytest.raises(ValueError, match=r"chunk \d+ failed"):
         run_chunks(work, 50, workers=2)
     assert len(started) < 50  # the failure stopped the chunks
+
+
+@pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
+def test_an_entrys_python_wrapper_is_left_unoptimised_and_its_function_is_not(monkeypatch, tmp_path):
+    """An entry's (and the tile kernel's) wrapper for calls from Python gets no LLVM optimisation
+    (``final_module._WrapperAsIs``: ``optnone``), the function it calls gets numba's, and a call gives the numbers."""
+    import re
+
+    import imaging.compiled as compiled
+    from imaging.final_module import CheapFinalModule, EntryLibrary
+    from raster import tiles
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
+
+    def total_of_squares(values):
+        total = 0.0
+        for k in range(values.shape[0]):
+            total += values[k] * values[k]
+        return total
+
+    summing_entry = compiled.entry(total_of_squares)
+    assert summing_entry(np.arange(4.0)) == 14.0
+    (result,) = summing_entry.overloads.values()
+    assert isinstance(result.library, EntryLibrary)
+    code = summing_entry.inspect_llvm(summing_entry.signatures[0])
+    groups = dict(re.findall(r"^attributes (#\d+) = \{ ([^}]*) \}", code, re.MULTILINE))
+
+    def attributes_of(prefix: str) -> set:
+        line = next(line for line in code.splitlines() if line.startswith("define") and f"@{prefix}" in line)
+        return {word for group in re.findall(r"#\d+", line) for word in groups[group].split()}
+
+    assert {"optnone", "noinline"} <= attributes_of("_ZN7cpython")  # the wrapper
+    functions = [line for line in code.splitlines() if line.startswith("define") and "total_of_squares" in line
+                 and "@_ZN7cpython" not in line]
+    assert functions and not any("optnone" in " ".join(groups.get(group, "") for group in re.findall(r"#\d+", line))
+                                 for line in functions)  # the function itself: optimised
+    assert issubclass(tiles.raster_tile_list._compiler.pipeline_class.library_pass.library_class, CheapFinalModule)
