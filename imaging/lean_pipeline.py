@@ -110,10 +110,10 @@ class NopythonRewritesWhereAny(NopythonRewrites):
         return has_array_rewrites(state) and super().run_pass(state)
 
 
-#: numba's passes that look first, and what runs in their place.
-LOOK_FIRST = {InlineClosureLikes: InlineClosureLikesWhereAny, NopythonRewrites: NopythonRewritesWhereAny}
-#: numba's passes, and what runs in their place in the lean pipeline.
-IN_PLACE_OF = {**LOOK_FIRST, NopythonTypeInference: NopythonTypeInferenceRemembering}
+#: numba's passes, and what runs in their place in the lean pipeline: the two that look first, and the type
+#: inference that remembers.
+IN_PLACE_OF = {InlineClosureLikes: InlineClosureLikesWhereAny, NopythonRewrites: NopythonRewritesWhereAny,
+               NopythonTypeInference: NopythonTypeInferenceRemembering}
 
 
 def lean_nopython_pipeline(state):

@@ -34,18 +34,12 @@ def _context():
     return context
 
 
-def _numbas_answer(context, function, arguments):
-    """numba's own signature for the call, or the exception's type if it raises."""
-    try:
-        return context.resolve_function_type(function, arguments, {})
-    except Exception as error:  # noqa: BLE001 (the answer compared is the kind of failure)
-        return type(error)
-
-
-def _remembering_answer(typing, function, arguments):
+def _answer(typing, function, arguments):
+    """The signature ``typing`` (numba's context, or a ``RememberingTyping``) gives the call, or the exception's type
+    if it raises."""
     try:
         return typing.resolve_function_type(function, arguments, {})
-    except Exception as error:  # noqa: BLE001
+    except Exception as error:  # noqa: BLE001 (the answer compared is the kind of failure)
         return type(error)
 
 
@@ -55,9 +49,9 @@ def test_an_operator_resolves_as_numba_resolves_it_the_first_time_and_when_remem
     context = _context()
     resolutions = Resolutions()
     typing = RememberingTyping(context, resolutions, {})
-    expected = _numbas_answer(context, function, (left, right))
-    first = _remembering_answer(typing, function, (left, right))
-    again = _remembering_answer(typing, function, (left, right))
+    expected = _answer(context, function, (left, right))
+    first = _answer(typing, function, (left, right))
+    again = _answer(typing, function, (left, right))
     assert first == expected and again == expected
     if not isinstance(expected, type):  # a signature: the second answer came from memory
         assert resolutions.remembered == 1
