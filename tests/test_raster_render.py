@@ -329,7 +329,8 @@ def random_textured_triangles(seed: int, count: int):
 def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     """Tiles are independent and keep submission order: 8-pixel tiles on one thread give the 64-pixel,
     all-threads image bit for bit (clipped and textured triangles included).  The image has two rows of
-    64-pixel tiles, so that with more than one thread ``run_tiles`` really hands out several row lists."""
+    64-pixel tiles, so that with more than one thread ``run_tiles`` really hands out several lists (a row's, or
+    the halves of a row)."""
     import numba
 
     from raster import rasterize, tiles
@@ -346,7 +347,7 @@ def test_image_does_not_depend_on_tile_size_or_thread_count(monkeypatch):
     monkeypatch.setattr(tiles, "raster_tile_list", counted)
     wide = Renderer(mesh, render_settings).render(mesh.positions, camera, want_depth=True)
     threads = numba.get_num_threads()
-    assert sum(lists_rendered) == 3 * 2 and (threads == 1 or len(lists_rendered) == 2)  # one list per tile row
+    assert sum(lists_rendered) == 3 * 2 and (threads == 1 or len(lists_rendered) >= 2)  # a list per row, or half
     monkeypatch.setattr(rasterize, "tile_size_for", lambda width, height: 8)
     numba.set_num_threads(1)
     try:
@@ -372,6 +373,74 @@ def test_trilinear_with_infinite_uvs_matches_the_reference():
         slow = reference_render(mesh, mesh.positions, camera, settings)
     assert np.any(fast.depth < 1)
     assert np.abs(fast.color.astype(int) - slow.color).max() <= 1
+
+
+def _lists_handed_out(monkeypatch, counts, tile_rows, tiles_x):
+    """The tile lists ``run_tiles`` hands out with two threads, in order, for ``counts`` binned primitives per tile."""
+    import raster.render as render_module
+
+    tile_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    bins = (tile_start, np.zeros(int(tile_start[-1]), np.int64), tiles_x, 64)
+    handed_out = []
+    monkeypatch.setattr(render_module.tiles, "raster_tile_list", lambda tile_list, *rest: handed_out.append(tile_list))
+    monkeypatch.setattr(render_module, "get_num_threads", lambda: 2)
+
+    def in_order(work, chunk_count, per_thread=None, workers=None):  # one thread, in the order given
+        for chunk in range(chunk_count):
+            work(chunk, per_thread())
+
+    monkeypatch.setattr(render_module, "run_chunks", in_order)
+    render_module.run_tiles(tile_rows * tiles_x, (0, 0), (bins, None, None, None, None, None))
+    return handed_out
+
+
+@pytest.mark.parametrize("tile_rows, tiles_x", [(6, 13), (17, 30), (2, 1), (3, 2), (9, 15)])
+@pytest.mark.parametrize("spread", ["even", "middle rows"])
+def test_tile_lists_are_runs_of_a_row_each_tile_once_the_most_work_first(monkeypatch, tile_rows, tiles_x, spread):
+    """With two threads ``run_tiles`` hands out every tile exactly once, in lists whose tiles lie side by side: in each
+    row a list touches, the same run of columns (a list never holds two tiles that are not neighbours in a row, or
+    their copies in the rows below); the lists with the most binned primitives come first.  Row lists are cut in
+    halves when whole ones would leave a thread more than ``UNBALANCED`` over an even share, and only then."""
+    import raster.render as render_module
+
+    rng = np.random.default_rng(tile_rows * 100 + tiles_x)
+    counts = rng.integers(40, 50, (tile_rows, tiles_x))
+    if spread == "middle rows":  # most of the work in the middle three rows, as a model in the middle of the frame:
+        counts[abs(np.arange(tile_rows) - tile_rows // 2) > 1] //= 20  # whole rows cannot share it out evenly
+    counts = counts.ravel()
+    handed_out = _lists_handed_out(monkeypatch, counts, tile_rows, tiles_x)
+    assert sorted(np.concatenate(handed_out).tolist()) == list(range(tile_rows * tiles_x))
+    for tile_list in handed_out:
+        rows, columns = np.divmod(tile_list, tiles_x)
+        runs = {row: sorted(columns[rows == row].tolist()) for row in set(rows.tolist())}
+        first = next(iter(runs.values()))
+        assert first == list(range(first[0], first[-1] + 1))  # neighbours in a row
+        assert all(run == first for run in runs.values())  # the same columns in every row of the list
+    work = [int(counts[tile_list].sum()) for tile_list in handed_out]
+    assert work == sorted(work, reverse=True)
+    row_lists = min(tile_rows, 8)
+    whole = [int(counts.reshape(tile_rows, tiles_x)[start::row_lists].sum()) for start in range(row_lists)]
+    cut = tiles_x > 1 and render_module.list_makespan(whole, 2) > (1 + render_module.UNBALANCED) * sum(whole) / 2
+    assert len(handed_out) == row_lists * (2 if cut else 1)
+    if spread == "middle rows" and tile_rows == 6:
+        assert cut  # three heavy rows and three light ones: whole rows leave one thread two of the heavy ones
+    if spread == "even" and tile_rows == 6:
+        assert not cut  # six rows of about the same work: three each
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.integers(0, 10_000), max_size=30), st.integers(1, 4))
+def test_list_makespan_is_within_grahams_bound(work, workers):
+    """The busiest thread of the greedy hand-out has at least an even share and the largest list, and at most an
+    even share plus the largest list (Graham's bound for lists taken as threads come free); its work is one of the
+    sums the lists can make."""
+    from raster.render import list_makespan
+
+    makespan = list_makespan(work, workers)
+    largest = max(work, default=0)
+    assert max(largest, sum(work) / workers) <= makespan <= sum(work) / workers + largest
+    if workers == 1:
+        assert makespan == sum(work)
 
 
 def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
