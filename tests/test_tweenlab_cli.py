@@ -236,27 +236,29 @@ import numba
 numba.njit(lambda x: x + 1)(1)  # numba loads its typing registries and its implementations, and makes its probes
 import {module} as probing
 imported = {package!r} in sys.modules
-hooked = any(type(hook).__name__ == {hook!r} for hook in sys.meta_path)
+hooked = any(type(hook).__name__ in {hooks!r} for hook in sys.meta_path)
 import {package}  # any other import of it is untouched
 print(json.dumps([imported, bool(probing.{found}), hooked, {package}.__name__]))
 """
 
 
-@pytest.mark.parametrize("package, module, found, hook", [
-    ("scipy.linalg", "numba.np.arraymath", "_HAVE_BLAS", "NoBlasProbe"),  # 0.2 s: is BLAS there?
-    ("cffi", "numba.core.typing.cffi_utils", "SUPPORTED", "NoCffiProbe"),  # cffi and its C parser, 0.02-0.03 s
+@pytest.mark.parametrize("package, module, found, hooks", [
+    # 0.2 s: is BLAS there? and 0.01 s: is scipy older than 1.0?
+    ("scipy", "numba.np.arraymath", "_HAVE_BLAS", ("NoBlasProbe", "NoScipyVersionCheck")),
+    ("cffi", "numba.core.typing.cffi_utils", "SUPPORTED", ("NoCffiProbe",)),  # cffi and its C parser, 0.02-0.03 s
 ])
-def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, module, found, hook):
-    """numba's start imports ``scipy.linalg`` to see whether BLAS is there, and ``cffi`` for its cffi support, where
-    they are installed; after ``import tweenlab.cli`` it imports neither (numba finds no BLAS and no cffi), each hook
-    is gone once it has done that, and the package imports as usual afterwards."""
+def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, module, found, hooks):
+    """numba's start imports ``scipy`` to check its version and ``scipy.linalg`` to see whether BLAS is there, and
+    ``cffi`` for its cffi support, where they are installed; after ``import tweenlab.cli`` it imports none of them
+    (numba finds no BLAS and no cffi), each hook is gone once it has done that, and the package imports as usual
+    afterwards."""
     import os
     import subprocess
     import sys
 
     pytest.importorskip(package)
     env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
-    script = PROBE.format(package=package, module=module, found=found, hook=hook)
+    script = PROBE.format(package=package, module=module, found=found, hooks=hooks)
     outcome = {}
     for way in ("numba alone", "command line"):
         done = subprocess.run([sys.executable, "-c", script, way], capture_output=True, text=True, env=env,

@@ -58,14 +58,24 @@ class ProbeLeftOut:
 
 
 class NoBlasProbe(ProbeLeftOut):
-    """``scipy.linalg`` kept out of numba's BLAS probe.  When numba first loads its implementations (the first
+    """``scipy`` kept out of numba's BLAS probe.  When numba first loads its implementations (the first
     compile, or the first kernel loaded from the cache), its ``numba.np.arraymath`` imports ``scipy.linalg`` where
     scipy is installed (our ``[test]`` extra brings it), to see whether BLAS is there: 0.19-0.25 s of every
     command's start on the 2-core machine, a fifth of a warm start.  The probe only chooses how numba code
     computes ``np.correlate``'s and ``np.convolve``'s inner products, which tweenlab's kernels do not use
-    (``np.dot`` in numba code still imports scipy when it is compiled)."""
+    (``np.dot`` in numba code still imports scipy when it is compiled).  The hook refuses ``scipy`` itself, which
+    Python imports first, so that with ``NoScipyVersionCheck`` numba's start imports no part of scipy."""
 
-    name, module, function = "scipy.linalg", "numba.np.arraymath", "_check_blas"
+    name, module, function = "scipy", "numba.np.arraymath", "_check_blas"
+
+
+class NoScipyVersionCheck(ProbeLeftOut):
+    """``scipy`` kept out of numba's check of the versions it needs.  ``import numba`` imports ``scipy``, where it is
+    installed, only to refuse a scipy older than 1.0 (our extras that bring it ask for 1.11): 0.011-0.015 s of every
+    command's start on the 2-core machine, before the compile helper is forked.  tweenlab imports scipy where it
+    uses it (``imaging.compare``'s scipy upscalers)."""
+
+    name, module, function = "scipy", "numba", "_ensure_critical_deps"
 
 
 class NoCffiProbe(ProbeLeftOut):
@@ -80,7 +90,7 @@ class NoCffiProbe(ProbeLeftOut):
 
 
 #: The probes the command line leaves out.
-PROBES_LEFT_OUT = (NoBlasProbe, NoCffiProbe)
+PROBES_LEFT_OUT = (NoBlasProbe, NoScipyVersionCheck, NoCffiProbe)
 
 
 def _leave_out_probes() -> None:
