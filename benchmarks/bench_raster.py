@@ -7,7 +7,9 @@ Sections, each in fresh processes so that one does not warm the next:
 1. cold compile per stage: the first frame in a new process with an empty
    ``NUMBA_CACHE_DIR``, with numba's compile events summed per kernel module
    (exclusive times: a function's own compile, not its callees'), CPU seconds
-   beside wall seconds (on a shared machine the wall clock also counts others' work);
+   beside wall seconds (on a shared machine the wall clock also counts others' work), then the command line's
+   way (``compile_ahead``), the median of ``COLD_RUNS`` runs, each with an empty cache; Python's bytecode of
+   the packages is written first (``byte_compile``), so that the runs time numba's compile, not Python's;
 2. the edit loop: in a copy of the package with a warm cache, one line of
    ``raster/stages.py`` changed, then changed back: the next frame in a new
    process each time (the fingerprinted cache recompiles what depends on the edit);
@@ -236,12 +238,34 @@ def load_note() -> str:
     return f"load average {one:.1f} (1 min), {five:.1f} (5 min) on {os.cpu_count()} cores"
 
 
+#: The packages a first frame imports, whose Python bytecode ``byte_compile`` writes before the cold runs.
+PACKAGES = ("raster", "imaging", "interp", "tweenlab")
+#: Cold first frames the command line's way, each with an empty cache: the table gives their median.
+COLD_RUNS = 3
+
+
+def byte_compile(repo: Path) -> None:
+    """Write the Python bytecode of ``repo``'s packages (``__pycache__``, as pip does when it installs a package and
+    as Python does on a first import), so that a cold first frame measures numba's compile, not Python's: where
+    ``PYTHONDONTWRITEBYTECODE`` is set, as on the machine these figures were taken on, Python never writes it
+    itself, and every new process would compile the source of the modules it imports (0.07-0.10 s of the jeep's
+    first frame there)."""
+    import compileall
+
+    for package in PACKAGES:
+        compileall.compile_dir(str(repo / package), quiet=1)
+
+
 def compile_section(model_path, filter_name) -> None:
+    byte_compile(REPO)
     with tempfile.TemporaryDirectory() as cache_dir:
         cold = cold_frame(REPO, model_path, filter_name, cache_dir)
         warm = cold_frame(REPO, model_path, filter_name, cache_dir)
-    with tempfile.TemporaryDirectory() as cache_dir:
-        ahead = cold_frame(REPO, model_path, filter_name, cache_dir, ahead=True)
+    aheads = []
+    for _run in range(COLD_RUNS):
+        with tempfile.TemporaryDirectory() as cache_dir:
+            aheads.append(cold_frame(REPO, model_path, filter_name, cache_dir, ahead=True))
+    ahead = sorted(aheads, key=lambda run: run["total_s"])[len(aheads) // 2]
     print(f"\n## 1. cold compile per stage ({load_note()})\n")
     print("| kernel module | compile CPU s (exclusive) |")
     print("|---|---:|")
@@ -253,8 +277,11 @@ def compile_section(model_path, filter_name) -> None:
     print("|---|---:|---:|---:|")
     print(f"| empty numba cache (compiles) | {cold['frame_s']:.2f} | {cold['frame_cpu_s']:.2f} | {cold['total_s']:.2f} |")
     print(f"| warm numba cache (loads) | {warm['frame_s']:.2f} | {warm['frame_cpu_s']:.2f} | {warm['total_s']:.2f} |")
-    print(f"| empty cache, the command line's way (compile_ahead: two processes) | {ahead['frame_s']:.2f} | "
-          f"{ahead['frame_cpu_s']:.2f} | {ahead['total_s']:.2f} |")
+    print(f"| empty cache, the command line's way (compile_ahead: two processes), the median of {COLD_RUNS} runs | "
+          f"{ahead['frame_s']:.2f} | {ahead['frame_cpu_s']:.2f} | {ahead['total_s']:.2f} |")
+    each_run = " / ".join(f"{run['total_s']:.2f}" for run in aheads)
+    print(f"\nThe command line's way, process start to frame, each run: {each_run} s (Python's bytecode written "
+          "first: ``byte_compile``)")
 
 
 def edit_loop_section(model_path, filter_name) -> None:
@@ -263,8 +290,9 @@ def edit_loop_section(model_path, filter_name) -> None:
 
     with tempfile.TemporaryDirectory() as folder:
         copy = Path(folder)
-        for package in ("raster", "imaging", "interp", "tweenlab"):
+        for package in PACKAGES:
             shutil.copytree(REPO / package, copy / package, ignore=shutil.ignore_patterns("__pycache__"))
+        byte_compile(copy)
         cold_frame(copy, model_path, filter_name, None)  # compiles into copy/raster/__pycache__
         stage_file = copy / "raster" / "stages.py"
         original = stage_file.read_text()
