@@ -1,5 +1,5 @@
-"""numba's nopython pipeline, with two passes run only where they have something to do, and type inference
-remembering what the operators resolved to (``imaging/remembered_typing.py``).
+"""numba's nopython pipeline, with two passes run only where they have something to do, and type inference and
+lowering remembering what the operators resolved to (``imaging/remembered_typing.py``).
 
 numba compiles a function through a pipeline of about thirty passes over its IR.  Two of them look for
 constructs a kernel of ours does not have, and pay for looking even when there are none: each
@@ -21,7 +21,8 @@ after typing, every function goes through the pass (``KNOWN_REWRITES``).
 
 Counted with valgrind (instructions, the same in a busy minute as in a quiet one), the jeep's cold first
 frame in one process: 31.02 -> 29.47 billion (0.95x), the same images.  Type inference is
-``remembered_typing.NopythonTypeInferenceRemembering`` (see there).
+``remembered_typing.NopythonTypeInferenceRemembering``, lowering ``remembered_typing.NativeLoweringRemembering``
+(see there).
 """
 from __future__ import annotations
 
@@ -31,10 +32,10 @@ from numba.core import ir, types
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import register_pass
 from numba.core.rewrites import rewrite_registry
-from numba.core.typed_passes import NopythonRewrites, NopythonTypeInference
+from numba.core.typed_passes import NativeLowering, NopythonRewrites, NopythonTypeInference
 from numba.core.untyped_passes import InlineClosureLikes
 
-from .remembered_typing import NopythonTypeInferenceRemembering
+from .remembered_typing import NativeLoweringRemembering, NopythonTypeInferenceRemembering
 
 #: The IR expressions ``InlineClosureLikes`` acts on: a closure or lambda made in the function, a list built
 #: (which a comprehension turned into an array starts with).
@@ -111,9 +112,9 @@ class NopythonRewritesWhereAny(NopythonRewrites):
 
 
 #: numba's passes, and what runs in their place in the lean pipeline: the two that look first, and the type
-#: inference that remembers.
+#: inference and the lowering that remember.
 IN_PLACE_OF = {InlineClosureLikes: InlineClosureLikesWhereAny, NopythonRewrites: NopythonRewritesWhereAny,
-               NopythonTypeInference: NopythonTypeInferenceRemembering}
+               NopythonTypeInference: NopythonTypeInferenceRemembering, NativeLowering: NativeLoweringRemembering}
 
 
 def lean_nopython_pipeline(state):

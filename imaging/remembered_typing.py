@@ -1,4 +1,4 @@
-"""numba's type inference, remembering what the operators and number casts resolved to.
+"""numba's type inference and lowering, remembering what the operators and number casts resolved to.
 
 To type ``a * b`` numba asks its typing context for the signature of ``operator.mul`` with the
 argument types, and the context tries the templates registered for ``mul`` in turn (numba's cases
@@ -23,6 +23,10 @@ compiled with the same flags, gets the signature it got then, without the search
 - by the compile's flags (a table for each set of flags: three for our kernels).  A failure is never
   remembered (it raises again, the same way).
 
+numba's lowering then asks an operator's type for the same signature once more, for each ``a * b``, ``a[i]`` and
+``a[i] = x`` it lowers: ``NativeLoweringRemembering`` lowers with a ``RememberingLower``, where those answer from
+memory too (596 questions in the jeep's first frame, 501 from memory: 20.59 -> 20.26 billion instructions, 0.98x).
+
 The memory lives on the typing context (``Resolutions``, ``resolutions_of``), as long as it does.
 Counted with valgrind (instructions), the jeep's cold first frame in one process: 26.77 -> 25.04 billion
 (0.94x); the same frame the command line's way 0.91x the time (four alternating pairs, medians 3.45 / 3.78
@@ -31,11 +35,13 @@ s).  The LLVM code is numba's own, instruction for instruction (``tests/test_rem
 from __future__ import annotations
 
 import operator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
-from numba.core import types
+from numba.core import targetconfig, types
 from numba.core.compiler_machinery import register_pass
-from numba.core.typed_passes import NopythonTypeInference
+from numba.core.lowering import Lower
+from numba.core.typed_passes import NativeLowering, NopythonTypeInference
 
 #: Where ``resolutions_of`` keeps a typing context's memory (an attribute of the context).
 ATTRIBUTE = "tweenlab_resolutions"
@@ -50,14 +56,21 @@ class Resolutions:
     tables: list = field(default_factory=list)
     asked: int = 0
     remembered: int = 0
+    #: The same for the lowering's questions (``RememberingLower``): a list of ``(flags, {(function type, argument
+    #: types, keyword items): signature})``, and the counts.
+    call_type_tables: list = field(default_factory=list)
+    call_types_asked: int = 0
+    call_types_remembered: int = 0
 
-    def table_for(self, flags) -> dict:
-        """The table of the compiles whose flags equal ``flags`` (numba's ``Flags`` compare their options)."""
-        for known, table in self.tables:
+    def table_for(self, flags, tables: list | None = None) -> dict:
+        """The table of ``tables`` (``self.tables`` by default) for the compiles whose flags equal ``flags`` (numba's
+        ``Flags`` compare their options)."""
+        tables = self.tables if tables is None else tables
+        for known, table in tables:
             if known == flags:
                 return table
         table = {}
-        self.tables.append((flags.copy(), table))
+        tables.append((flags.copy(), table))
         return table
 
 
@@ -146,3 +159,73 @@ class NopythonTypeInferenceRemembering(NopythonTypeInference):
             return super().run_pass(state)
         finally:
             state.typingctx = context
+
+
+class RememberingLower(Lower):
+    """numba's lowering, where an operator's signature is asked again from memory.  To lower ``a * b``, ``a[i]`` or
+    ``a[i] = x``, numba's ``Lower`` asks the operator's function type for its signature once more
+    (``get_call_type``, the search over its templates that type inference made), though type inference found it:
+    in the jeep's first frame 596 questions, 55 of them distinct.  Here each of those three lowers with the
+    operator's ``get_call_type`` answering from a table of the compile's flags (``Resolutions.call_type_tables``)
+    what it answered before, for plain answers only (``_plain_answer``), as type inference remembers; a failure is
+    asked again.  The answer is the function type's own: it is only not searched for twice."""
+
+    def lower_binop(self, resty, expr, op):
+        with self._call_types_remembered(op):
+            return super().lower_binop(resty, expr, op)
+
+    def lower_getitem(self, resty, expr, value, index, signature):
+        with self._call_types_remembered(operator.getitem):
+            return super().lower_getitem(resty, expr, value, index, signature)
+
+    def lower_setitem(self, target_var, index_var, value_var, signature):
+        with self._call_types_remembered(operator.setitem):
+            return super().lower_setitem(target_var, index_var, value_var, signature)
+
+    @contextmanager
+    def _call_types_remembered(self, function):
+        """For the block: ``get_call_type`` of ``function``'s numba type (a ``types.Function``) answering from memory.
+        NB: an attribute of that one type object, which numba shares between compiles, removed after the block; the
+        compile lock keeps other compiles out meanwhile, and a compile nested in the block (an implementation may
+        compile a helper) finds the attribute there and leaves it."""
+        context = self.context.typing_context
+        function_type = context.resolve_value_type(function)
+        flags = targetconfig.ConfigStack.top_or_none()
+        if not isinstance(function_type, types.Function) or flags is None or "get_call_type" in vars(function_type):
+            yield
+            return
+        resolutions = resolutions_of(context)
+        table = resolutions.table_for(flags, resolutions.call_type_tables)
+        ask = function_type.get_call_type  # the search over its templates (the class's method)
+
+        def get_call_type(typing_context, args, kws):
+            key = (function_type, tuple(args), tuple(kws.items()) if kws else ())
+            try:
+                signature = table.get(key)
+            except TypeError:  # an unhashable argument type
+                return ask(typing_context, args, kws)
+            resolutions.call_types_asked += 1
+            if signature is not None:
+                resolutions.call_types_remembered += 1
+                return signature
+            signature = ask(typing_context, args, kws)
+            if signature is not None and _plain_answer(function_type, signature):
+                table[key] = signature
+            return signature
+
+        function_type.get_call_type = get_call_type
+        try:
+            yield
+        finally:
+            del function_type.get_call_type
+
+
+@register_pass(mutates_CFG=True, analysis_only=False)
+class NativeLoweringRemembering(NativeLowering):
+    """numba's ``NativeLowering``, lowering with a ``RememberingLower``."""
+
+    _name = "tweenlab_native_lowering_remembering"
+
+    @property
+    def lowering_class(self):
+        return RememberingLower

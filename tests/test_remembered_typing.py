@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from numba.core import compiler, types
+from numba.core import compiler, targetconfig, types
 from numba.core.registry import cpu_target
 from numba.extending import models, overload, register_model
 
 from imaging.lean_pipeline import LeanCompiler
-from imaging.remembered_typing import RememberingTyping, Resolutions, resolutions_of
+from imaging.remembered_typing import RememberingLower, RememberingTyping, Resolutions, _plain_answer, resolutions_of
 
 JIT = not numba.config.DISABLE_JIT
 pytestmark = pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing is compiled")
@@ -171,11 +171,67 @@ def test_a_function_typed_from_memory_compiles_to_the_llvm_code_numbas_own_compi
     resolutions = resolutions_of(_context())
     lean_first = numba.njit(pipeline_class=LeanCompiler)(arithmetic)
     lean_first(values, np.zeros(40, np.float32))
-    remembered_before = resolutions.remembered
+    remembered_before, lowered_before = resolutions.remembered, resolutions.call_types_remembered
     lean = numba.njit(pipeline_class=LeanCompiler)(arithmetic_again)
     numbas = numba.njit(pipeline_class=compiler.Compiler)(arithmetic_again)
     out_lean, out_numbas = np.zeros(40, np.float32), np.zeros(40, np.float32)
     assert lean(values, out_lean) == numbas(values, out_numbas) == arithmetic_again(values, np.zeros(40, np.float32))
     assert np.array_equal(out_lean, out_numbas)
     assert resolutions.remembered - remembered_before >= 20
+    assert resolutions.call_types_remembered - lowered_before >= 10  # its lowering asked from memory too
     assert _llvm_without_unique_ids(lean) == _llvm_without_unique_ids(numbas)
+
+
+def _lowering_in(context):
+    """What ``RememberingLower._call_types_remembered`` reads of the lowering: its target context's typing context."""
+    return types_module.SimpleNamespace(context=types_module.SimpleNamespace(typing_context=context))
+
+
+def _call_type(function_type, context, arguments):
+    """``function_type.get_call_type``'s answer, or the exception's type if it raises."""
+    try:
+        return function_type.get_call_type(context, arguments, {})
+    except Exception as error:  # noqa: BLE001 (the answer compared is the kind of failure)
+        return type(error)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(OPERATORS + [operator.getitem]), st.sampled_from(NUMBERS + [types.float64[:]]),
+       st.sampled_from(NUMBERS))
+def test_the_lowering_asks_an_operators_signature_again_from_memory_and_gets_numbas_answer(function, left, right):
+    """In the lowering's block, an operator's ``get_call_type`` answers the first time and the second as its templates
+    do; a signature's second answer comes from memory, a failure is asked again; after the block the function type is
+    as it was."""
+    context = _context()
+    function_type = context.resolve_value_type(function)
+    expected = _call_type(function_type, context, (left, right))
+    resolutions = resolutions_of(context)
+    with targetconfig.ConfigStack().enter(compiler.Flags()):
+        with RememberingLower._call_types_remembered(_lowering_in(context), function):
+            assert "get_call_type" in vars(function_type)
+            first = _call_type(function_type, context, (left, right))
+            remembered_before = resolutions.call_types_remembered
+            again = _call_type(function_type, context, (left, right))
+    assert first == expected and again == expected
+    plain = not isinstance(expected, type) and _plain_answer(function_type, expected)
+    assert resolutions.call_types_remembered - remembered_before == (1 if plain else 0)
+    assert "get_call_type" not in vars(function_type)
+
+
+def test_the_lowerings_memory_is_taken_off_the_function_type_when_the_block_fails_and_is_one_per_flags():
+    context = _context()
+    function_type = context.resolve_value_type(operator.mul)
+    resolutions = resolutions_of(context)
+    checked = compiler.Flags()
+    checked.boundscheck = True
+    with pytest.raises(ZeroDivisionError):
+        with targetconfig.ConfigStack().enter(checked):
+            with RememberingLower._call_types_remembered(_lowering_in(context), operator.mul):
+                function_type.get_call_type(context, (types.int64, types.int64), {})
+                raise ZeroDivisionError
+    assert "get_call_type" not in vars(function_type)
+    table = resolutions.table_for(checked, resolutions.call_type_tables)
+    assert (function_type, (types.int64, types.int64), ()) in table
+    assert table is not resolutions.table_for(compiler.Flags(), resolutions.call_type_tables)
+    with RememberingLower._call_types_remembered(_lowering_in(context), operator.mul):  # outside a compile: no memory
+        assert "get_call_type" not in vars(function_type)
