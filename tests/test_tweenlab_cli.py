@@ -3,10 +3,14 @@ from __future__ import annotations
 
 import builtins
 import json
+import os
 
 import pytest
 
 from tweenlab.cli import main
+
+#: The repository's root, for scripts run in another folder.
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 SMALL = ["--width", "64", "--height", "32", "--quiet"]
 
@@ -246,8 +250,9 @@ print(json.dumps([imported, bool(probing.{found}), hooked, {package}.__name__]))
     # 0.2 s: is BLAS there? and 0.01 s: is scipy older than 1.0?
     ("scipy", "numba.np.arraymath", "_HAVE_BLAS", ("NoBlasProbe", "NoScipyVersionCheck")),
     ("cffi", "numba.core.typing.cffi_utils", "SUPPORTED", ("NoCffiProbe",)),  # cffi and its C parser, 0.02-0.03 s
+    ("yaml", "numba.core.config", "_HAVE_YAML", ("NoYamlWithoutConfigFile",)),  # 0.025 s, for a file not there
 ])
-def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, module, found, hooks):
+def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, module, found, hooks, tmp_path):
     """numba's start imports ``scipy`` to check its version and ``scipy.linalg`` to see whether BLAS is there, and
     ``cffi`` for its cffi support, where they are installed; after ``import tweenlab.cli`` it imports none of them
     (numba finds no BLAS and no cffi), each hook is gone once it has done that, and the package imports as usual
@@ -258,12 +263,33 @@ def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, 
 
     pytest.importorskip(package)
     env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
+    env["PYTHONPATH"] = REPO  # (the scripts run in another folder)
     script = PROBE.format(package=package, module=module, found=found, hooks=hooks)
     outcome = {}
     for way in ("numba alone", "command line"):
         done = subprocess.run([sys.executable, "-c", script, way], capture_output=True, text=True, env=env,
-                              timeout=120)
+                              timeout=120, cwd=tmp_path)  # (a folder without a numba configuration file)
         assert done.returncode == 0, done.stderr
         outcome[way] = json.loads(done.stdout.splitlines()[-1])
     assert outcome["numba alone"] == [True, True, False, package]
     assert outcome["command line"] == [False, False, False, package]
+
+
+def test_numbas_configuration_file_is_read_from_the_command_line_where_it_is_there(tmp_path):
+    """Where the folder has a ``.numba_config.yaml``, ``import tweenlab.cli`` leaves ``yaml`` to numba, which reads
+    the file's settings (one that the environment does not set here)."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("yaml")
+    (tmp_path / ".numba_config.yaml").write_text("disable_performance_warnings: 1\n")
+    env = {key: value for key, value in os.environ.items()
+           if key not in ("NUMBA_DISABLE_JIT", "NUMBA_DISABLE_PERFORMANCE_WARNINGS")}
+    env["PYTHONPATH"] = REPO
+    script = ("import json, sys\nimport tweenlab.cli\nimport numba\n"
+              "print(json.dumps(['yaml' in sys.modules, numba.config.DISABLE_PERFORMANCE_WARNINGS]))")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120,
+                          cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.splitlines()[-1]) == [True, 1]

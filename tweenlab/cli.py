@@ -89,8 +89,25 @@ class NoCffiProbe(ProbeLeftOut):
     name, module, function = "cffi", "numba.core.typing.cffi_utils", "<module>"
 
 
+class NoYamlWithoutConfigFile(ProbeLeftOut):
+    """``yaml`` kept out of numba's start where there is no numba configuration file.  ``import numba`` imports
+    ``yaml`` (PyYAML, installed here as a dependency of dask) only to read a ``.numba_config.yaml`` in the current
+    folder, numba's file of settings: 0.025 s of every command's start on the 2-core machine, before the compile
+    helper is forked.  Where that file is there, ``yaml`` is imported as before and numba reads the file."""
+
+    name, module, function = "yaml", "numba.core.config", "<module>"
+    #: numba's configuration file, in the current folder (numba's documentation, "Environment variables").
+    CONFIG_FILE = ".numba_config.yaml"
+
+    def find_spec(self, name, path=None, target=None):
+        if name == self.name and os.path.isfile(self.CONFIG_FILE):
+            sys.meta_path.remove(self)  # numba reads the file: yaml as usual
+            return None
+        return super().find_spec(name, path, target)
+
+
 #: The probes the command line leaves out.
-PROBES_LEFT_OUT = (NoBlasProbe, NoScipyVersionCheck, NoCffiProbe)
+PROBES_LEFT_OUT = (NoBlasProbe, NoScipyVersionCheck, NoCffiProbe, NoYamlWithoutConfigFile)
 
 
 def _leave_out_probes() -> None:
