@@ -355,6 +355,19 @@ class Renderer:
         self._back_end(self._front_end(None, None, 1, 1), self.mesh.positions, None, False)
 
     @_one_at_a_time
+    def compile_tile_driver(self) -> None:
+        """Compile (or load from numba's cache) the tile kernel alone, ``tiles.raster_tile_list`` with the argument
+        types ``run_tiles`` gives it, without the two passes it calls by address (``compile_tile_kernel`` compiles
+        those too): for a process that has not compiled the passes, while another does.  It links a tile's clear
+        and store, which it compiles unless they are in the cache."""
+        from numba import typeof
+
+        _front, bundles, scratch = self._empty_frame()
+        passes = (0, 0)  # addresses, as tiles.pass_addresses gives them (Python ints)
+        arguments = (np.zeros(0, np.int64), passes, *bundles, scratch)
+        tiles.raster_tile_list.compile(tuple(typeof(argument) for argument in arguments))
+
+    @_one_at_a_time
     def compile_front_end(self) -> None:
         """Compile (or load from numba's cache) the front end's kernels: the front end of this Renderer's mesh
         at 8x8 pixels, seen by ``camera.default_camera`` (no tile is drawn)."""

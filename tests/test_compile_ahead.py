@@ -251,13 +251,19 @@ HERE = ["clear_tile", "store_depth", "shading_pass"]
 AFTER = ["visibility_pass", "tile kernel"]
 
 
+#: The tile kernel and what it links, cached after an edit to a stage (it calls the passes by address).
+TILE_DRIVER = {"raster_tile_list", "clear_tile", "store_depth"}
+
+
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 @pytest.mark.parametrize("cached, helper_jobs, here", [
-    (VISIBILITY_STAGES | SHADING_STAGES, ["front-end"], [*HERE, *AFTER]),  # an edit to a shading stage
-    (VISIBILITY_STAGES | SHADING_STAGES | {"front-end"}, None, []),  # the same, front end cached: no helper for nothing
-    ({"shading_pass", "front-end"} | SHADING_STAGES, None, []),  # an edit to a visibility stage: one process's work
-    (VISIBILITY_STAGES | {"front-end"}, ["shading-stages"], [*HERE, *AFTER]),  # an edit to a texture stage
-    (set(), ["shading-stages", "visibility-stages", "front-end"], [*HERE, *AFTER]),  # a cold cache
+    (VISIBILITY_STAGES | SHADING_STAGES | TILE_DRIVER, ["front-end"], [*HERE, *AFTER]),  # an edit to a shading stage
+    (VISIBILITY_STAGES | SHADING_STAGES | TILE_DRIVER | {"front-end"}, None, []),  # the same, front end cached: no
+    # helper for nothing
+    ({"shading_pass", "front-end"} | SHADING_STAGES | TILE_DRIVER, None, []),  # an edit to a visibility stage: one
+    # process's work
+    (VISIBILITY_STAGES | TILE_DRIVER | {"front-end"}, ["shading-stages"], [*HERE, *AFTER]),  # an edit to a texture stage
+    (set(), ["shading-stages", "visibility-stages", "front-end", "tile-kernel"], [*HERE, *AFTER]),  # a cold cache
 ])
 def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs, here):
     import numba
@@ -276,8 +282,9 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
 
     def start_helper(jobs, claims):
         started.append(jobs)
-        for job in jobs:  # it has begun them all: this process takes none
-            assert compile_ahead.claim(claims, job)
+        for job in jobs:  # it has begun them all: this process takes none, and comes first to the tile kernel
+            if job != compile_ahead.EITHER_PROCESS:
+                assert compile_ahead.claim(claims, job)
         return object()
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
@@ -291,6 +298,57 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
     assert started == ([helper_jobs] if helper_jobs else [])
     waits = ["wait visibility-stages"] if helper_jobs and "visibility-stages" in helper_jobs else []
     assert record == (here[:-2] + waits + here[-2:] + ["finish"] if helper_jobs else [])
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
+def test_the_tile_kernel_is_compiled_by_the_process_that_comes_to_it_first(monkeypatch, tmp_path):
+    """The helper, done with its other jobs before this process is done with the visibility pass, takes the tile
+    kernel, once the clear and the store it links are in the cache (this process compiles them first), and this
+    process then leaves it to the helper; else this process takes it."""
+    import numba
+
+    import imaging.kernel_cache
+
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
+    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
+    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
+    record = []
+    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer(record))
+    monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: record.append(f"wait {line}"))
+    monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: record.append("finish"))
+
+    def helper_done_first(jobs, claims):  # it has done every job, the tile kernel too
+        assert jobs[-1] == compile_ahead.EITHER_PROCESS
+        for job in jobs:
+            assert compile_ahead.claim(claims, job)
+        return object()
+
+    monkeypatch.setattr(compile_ahead, "_start_helper", helper_done_first)
+    assert compile_ahead.compile_ahead(("front-end",)) is True
+    assert record == [*HERE, "wait visibility-stages", "visibility_pass", "finish"]  # no tile kernel here
+
+    # the helper's side: it skips the tile kernel while the clear and the store are not in the cache
+    for ready, done in ((False, ["front-end"]), (True, ["front-end", "tile-kernel"])):
+        claims = tmp_path / f"ready {ready}"
+        claims.mkdir()
+        said, compiled = [], []
+        monkeypatch.setattr(compile_ahead, "_tile_driver_ready", lambda ready=ready: ready)
+        for job in ("front-end", "tile-kernel"):
+            monkeypatch.setitem(compile_ahead.HELPER_JOBS, job, lambda job=job: compiled.append(job))
+        compile_ahead.run_helper_jobs(["front-end", "tile-kernel"], str(claims), said.append)
+        assert said == compiled == done
+        assert compile_ahead.claim(str(claims), "tile-kernel") is not ready  # this process may take it if skipped
+
+
+def test_the_helper_is_ready_for_the_tile_kernel_once_the_clear_and_the_store_are_cached(monkeypatch):
+    import imaging.kernel_cache
+    from raster import tiles
+
+    if numba.config.DISABLE_JIT:
+        pytest.skip("with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
+    for cached, ready in (({tiles.clear_tile, tiles.store_depth}, True), ({tiles.clear_tile}, False), (set(), False)):
+        monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher, cached=cached: dispatcher in cached)
+        assert compile_ahead._tile_driver_ready() is ready
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
@@ -426,9 +484,11 @@ SPLIT_TYPES = textwrap.dedent("""
     shading = list(compiled)
     renderer.compile_tile_pass("visibility_pass")
     visibility = compiled[len(shading):]
+    renderer.compile_tile_driver()
+    driver = compiled[len(shading) + len(visibility):]
     renderer.compile_tile_kernel()
-    print(json.dumps({"shading": shading, "visibility": visibility,
-                      "tile kernel": compiled[len(shading) + len(visibility):]}))
+    print(json.dumps({"shading": shading, "visibility": visibility, "tile kernel": driver,
+                      "then": compiled[len(shading) + len(visibility) + len(driver):]}))
 """)
 
 
@@ -439,8 +499,8 @@ def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_g
     visibility pass gives them (``tiles.compile_visibility_stages``), and this process's tile clear and store for
     those the tile kernel gives them: after both processes' parts, in one process with an empty cache, the shading
     pass compiles no texture stage nor the primitive's corners, the visibility pass none of raster's functions but
-    itself, and the tile kernel
-    nothing of raster.tiles but itself."""
+    itself, and the tile kernel alone (``compile_tile_driver``) nothing of raster.tiles but itself, for the types the
+    back end then gives it (which compiles nothing more)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), PYTHONPATH=str(REPO))
     result = subprocess.run([sys.executable, "-c", SPLIT_TYPES], capture_output=True, text=True, env=env,
                             timeout=600)
@@ -453,6 +513,7 @@ def test_the_split_compiles_for_the_types_the_shading_pass_and_the_tile_kernel_g
     assert "raster.tiles.raster_tile_list" in outcome["tile kernel"]
     assert [name for name in outcome["tile kernel"] if name.startswith("raster.tiles.")] == [
         "raster.tiles.raster_tile_list"]
+    assert outcome["then"] == []  # the tile kernel alone was compiled for the types the back end gives it
 
 
 def test_compile_tile_pass_names_what_the_tile_kernel_calls():
@@ -503,3 +564,6 @@ def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path
         monkeypatch.setitem(compile_ahead.HELPER_JOBS, job, lambda job=job: done_here.append(job))
     assert compile_ahead.compile_ahead(("front-end", "ssim")) is True
     assert done_here == [*HERE, "ssim", "wait visibility-stages", *AFTER, "front-end", "finish"]
+    fresh = tmp_path / "with the tile kernel"
+    fresh.mkdir()
+    assert list(compile_ahead.jobs_left_to_take([*jobs, "tile-kernel"], str(fresh))) == ["ssim", "front-end"]

@@ -16,7 +16,8 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
   from an empty frame's bundles), which by the time it comes to those stages finds them in the
   cache, waits for the helper's "visibility-stages", then compiles the visibility pass itself, then
   the tile kernel (``compile_tile_kernel``), which finds both passes in the cache (it calls them
-  through their addresses: ``imaging/pass_calls.py``), and waits
+  through their addresses: ``imaging/pass_calls.py``), unless the helper, done with its other jobs
+  first, has taken it (``EITHER_PROCESS``: ``compile_tile_driver``, the tile kernel alone), and waits
   for the helper to finish its jobs (a kernel the helper is still compiling when the work first
   calls it would be compiled twice).
 
@@ -98,6 +99,12 @@ def compile_shading_stages() -> None:
     _tiny_renderer().compile_shading_stages()
 
 
+def compile_tile_driver() -> None:
+    """The tile kernel alone (``Renderer.compile_tile_driver``), for whichever process comes to it first: this one
+    once it has compiled the visibility pass, or the helper once its jobs are done (``EITHER_PROCESS``)."""
+    _tiny_renderer().compile_tile_driver()
+
+
 def compile_front_end() -> None:
     """The front end's kernels (projection, triangle setup, binning) for a small mesh."""
     _tiny_renderer().compile_front_end()
@@ -115,10 +122,15 @@ def compile_ssim() -> None:
 
 #: What the helper process can compile, by name.
 HELPER_JOBS = {"shading-stages": compile_shading_stages, "visibility-stages": compile_visibility_stages,
-               "front-end": compile_front_end, "ssim": compile_ssim}
+               "front-end": compile_front_end, "ssim": compile_ssim, "tile-kernel": compile_tile_driver}
 #: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel's passes
 #: call.
 TILE_KERNEL_JOBS = ("shading-stages", "visibility-stages")
+#: The job done by whichever process comes to it first: this one, after the visibility pass, or the helper, after its
+#: other jobs (once this process's tile clear and store, which it links, are in the cache: ``_tile_driver_ready``).
+#: In the jeep's cold first frame the helper ended 0.26 and 0.67 s before this process, which then compiled the
+#: tile kernel (0.3-0.45 s).
+EITHER_PROCESS = "tile-kernel"
 #: What this process compiles meanwhile (``Renderer.compile_tile_pass``), in this order, before the tile kernel:
 #: a tile's clear and store first, which gives the helper time to finish the shading stages.
 HERE_FIRST = ("clear_tile", "store_depth", "shading_pass")
@@ -147,6 +159,8 @@ def job_kernels(job: str) -> list:
         from imaging.metrics import _ssim_valid
 
         return [_ssim_valid]
+    if job == EITHER_PROCESS:
+        return [tiles.raster_tile_list]
     raise ValueError(f"compile_ahead: unknown job {job!r}; known: {', '.join(HELPER_JOBS)}")
 
 
@@ -190,6 +204,7 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
     helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *[job for job in jobs if job not in TILE_KERNEL_JOBS]))
     if not helper_jobs or (set(helper_jobs) <= set(TILE_KERNEL_JOBS) and not pending_jobs(("shading",))):
         return False  # one process's work at most: numba compiles it here when the frame needs it
+    helper_jobs += pending_jobs((EITHER_PROCESS,))
     try:
         claims = tempfile.mkdtemp(prefix="tweenlab-compile-")
     except OSError:  # no temporary folder to be had: numba compiles here, as without the helper
@@ -210,7 +225,8 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
             if "visibility-stages" in helper_jobs:
                 _wait_for_line(helper, "visibility-stages")  # else the pass would compile its stages again here
             renderer.compile_tile_pass("visibility_pass")
-            renderer.compile_tile_kernel()
+            if claim(claims, EITHER_PROCESS):  # else the helper, done before us, has begun it
+                renderer.compile_tile_kernel()
             for job in jobs_left_to_take([job for job in helper_jobs if job not in taken], claims):
                 HELPER_JOBS[job]()
         except BaseException:  # Ctrl-C, or a failure here: stop the helper at once
@@ -236,11 +252,23 @@ def claim(claims: str, job: str) -> bool:
 
 def run_helper_jobs(jobs: list[str], claims: str, say) -> None:
     """The helper's part, forked or a new interpreter: in order, each job it can ``claim`` (the others this process
-    has taken back), then ``say(job)`` (its line to this process)."""
+    has taken back), then ``say(job)`` (its line to this process); ``EITHER_PROCESS`` only once what it links is in
+    the cache (``_tile_driver_ready``: else this process, which compiles that, takes it)."""
     for job in jobs:
+        if job == EITHER_PROCESS and not _tile_driver_ready():
+            continue
         if claim(claims, job):
             HELPER_JOBS[job]()
             say(job)
+
+
+def _tile_driver_ready() -> bool:
+    """Whether a tile's clear and store, which the tile kernel links and this process compiles first
+    (``HERE_FIRST``), are in the cache: the helper would compile them again otherwise."""
+    from imaging.kernel_cache import kernels_to_compile
+    from raster import tiles
+
+    return not kernels_to_compile([tiles.clear_tile, tiles.store_depth])
 
 
 def jobs_left_to_take(helper_jobs: list[str], claims: str, leave: int = 0):
@@ -249,7 +277,7 @@ def jobs_left_to_take(helper_jobs: list[str], claims: str, leave: int = 0):
     the first ``leave``.  Before the tile kernel this process leaves the helper one, for it to do while this
     process compiles the visibility pass and the tile kernel; after it, it takes any: the experiment's front end, say, when the helper is
     still on SSIM."""
-    later = [job for job in helper_jobs if job not in TILE_KERNEL_JOBS]
+    later = [job for job in helper_jobs if job not in TILE_KERNEL_JOBS and job != EITHER_PROCESS]
     for job in reversed(later[leave:]):
         if not claim(claims, job):
             return
