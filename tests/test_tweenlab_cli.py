@@ -275,6 +275,49 @@ def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, 
     assert outcome["command line"] == [False, False, False, package]
 
 
+EXTENSIONS = """
+import json, sys
+if sys.argv[1] == "command line":
+    import tweenlab.cli
+import numba.core.entrypoints as entrypoints
+skipped = entrypoints._already_initialized  # before numba has loaded its implementations
+import numba
+numba.njit(lambda x: x + 1)(1)  # numba loads its implementations, and its extensions
+import os
+print(json.dumps([skipped, os.environ.get("TWEENLAB_TEST_EXTENSION") == "loaded"]))
+"""
+
+
+@pytest.mark.parametrize("installed", [False, True])
+def test_numbas_extensions_are_searched_for_only_where_a_package_declares_one(tmp_path, installed):
+    """numba runs the ``numba_extensions`` entry points of the installed packages when it loads its implementations,
+    after a search of every package's entry points; after ``import tweenlab.cli`` it is spared the search where no
+    package in ``sys.path`` declares one (it would load nothing), and loads an extension where one does."""
+    import os
+    import subprocess
+    import sys
+
+    folders = [REPO]
+    if installed:  # a package declaring a numba extension, whose init marks the environment
+        (tmp_path / "fake_numba_extension.py").write_text(
+            "import os\n\ndef init():\n    os.environ['TWEENLAB_TEST_EXTENSION'] = 'loaded'\n")
+        declared = tmp_path / "fake_numba_extension-1.0.dist-info"
+        declared.mkdir()
+        (declared / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-numba-extension\nVersion: 1.0\n")
+        (declared / "entry_points.txt").write_text("[numba_extensions]\ninit = fake_numba_extension:init\n")
+        folders.append(str(tmp_path))
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_DISABLE_JIT"}
+    env["PYTHONPATH"] = os.pathsep.join(folders)
+    outcome = {}
+    for way in ("numba alone", "command line"):
+        done = subprocess.run([sys.executable, "-c", EXTENSIONS, way], capture_output=True, text=True, env=env,
+                              timeout=120, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        outcome[way] = json.loads(done.stdout.splitlines()[-1])
+    assert outcome["numba alone"] == [False, installed]
+    assert outcome["command line"] == [not installed, installed]
+
+
 def test_numbas_configuration_file_is_read_from_the_command_line_where_it_is_there(tmp_path):
     """Where the folder has a ``.numba_config.yaml``, ``import tweenlab.cli`` leaves ``yaml`` to numba, which reads
     the file's settings (one that the environment does not set here)."""

@@ -110,11 +110,70 @@ class NoYamlWithoutConfigFile(ProbeLeftOut):
 PROBES_LEFT_OUT = (NoBlasProbe, NoScipyVersionCheck, NoCffiProbe, NoYamlWithoutConfigFile)
 
 
+class NoExtensionSearchWithoutExtensions:
+    """numba's search for its extensions skipped where no installed package declares one.  When numba first loads
+    its implementations, ``numba.core.entrypoints.init_all`` asks ``importlib.metadata`` for the entry points of
+    every installed package, to run those of the group ``numba_extensions``: 0.03-0.04 s on the 2-core machine
+    (about 200 packages), before the compile helper is forked.  This import hook lets numba import that module,
+    then looks for the group itself, in the ``entry_points.txt`` of the packages in ``sys.path``'s folders
+    (0.004 s), and where none names it marks numba's extensions as loaded: numba would have found nothing to
+    load.  Where one does, or where ``sys.path`` holds a zip file (whose packages it does not read), numba
+    searches as usual."""
+
+    module = "numba.core.entrypoints"
+    group = "numba_extensions"
+
+    def find_spec(self, name, path=None, target=None):
+        if name != self.module:
+            return None
+        sys.meta_path.remove(self)  # once, and numba's own finders find the module
+        from importlib.util import find_spec
+
+        spec = find_spec(name)
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+            return spec
+        run_module = spec.loader.exec_module
+
+        def exec_module(module):
+            run_module(module)
+            if not self.extensions_may_be_installed():
+                module._already_initialized = True  # (numba's flag: init_all then returns at once)
+
+        spec.loader.exec_module = exec_module
+        return spec
+
+    @classmethod
+    def extensions_may_be_installed(cls) -> bool:
+        """Whether a package in ``sys.path``'s folders declares an entry point of numba's group, or ``sys.path`` has
+        a zip file, whose packages this does not read."""
+        for folder in sys.path:
+            if os.path.isfile(folder):
+                return True
+            try:
+                names = os.listdir(folder or ".")
+            except OSError:
+                continue
+            for name in names:
+                if name.endswith((".dist-info", ".egg-info")):
+                    try:
+                        with open(os.path.join(folder or ".", name, "entry_points.txt"), encoding="utf-8",
+                                  errors="replace") as declared:
+                            if cls.group in declared.read():
+                                return True
+                    except OSError:
+                        continue
+        return False
+
+
 def _leave_out_probes() -> None:
-    """A hook for each of ``PROBES_LEFT_OUT``, unless numba has made the probe already or the hook is there."""
+    """A hook for each of ``PROBES_LEFT_OUT``, unless numba has made the probe already or the hook is there; and
+    ``NoExtensionSearchWithoutExtensions``, unless numba's module is imported or the hook is there."""
     for probe in PROBES_LEFT_OUT:
         if probe.module not in sys.modules and not any(isinstance(hook, probe) for hook in sys.meta_path):
             sys.meta_path.insert(0, probe())
+    search = NoExtensionSearchWithoutExtensions
+    if search.module not in sys.modules and not any(isinstance(hook, search) for hook in sys.meta_path):
+        sys.meta_path.insert(0, search())
 
 
 _leave_out_probes()
