@@ -92,8 +92,9 @@ class NoCffiProbe(ProbeLeftOut):
 class NoYamlWithoutConfigFile(ProbeLeftOut):
     """``yaml`` kept out of numba's start where there is no numba configuration file.  ``import numba`` imports
     ``yaml`` (PyYAML, installed here as a dependency of dask) only to read a ``.numba_config.yaml`` in the current
-    folder, numba's file of settings: 0.025 s of every command's start on the 2-core machine, before the compile
-    helper is forked.  Where that file is there, ``yaml`` is imported as before and numba reads the file."""
+    folder, numba's file of settings: 0.025 s on the 2-core machine timed alone, before the compile helper is forked
+    (``import numba`` took 0.391 s of CPU without it against 0.404 s, medians of 20 alternating in a slow spell).
+    Where that file is there, ``yaml`` is imported as before and numba reads the file."""
 
     name, module, function = "yaml", "numba.core.config", "<module>"
     #: numba's configuration file, in the current folder (numba's documentation, "Environment variables").
@@ -114,7 +115,8 @@ class NoExtensionSearchWithoutExtensions:
     """numba's search for its extensions skipped where no installed package declares one.  When numba first loads
     its implementations, ``numba.core.entrypoints.init_all`` asks ``importlib.metadata`` for the entry points of
     every installed package, to run those of the group ``numba_extensions``: 0.03-0.04 s on the 2-core machine
-    (about 200 packages), before the compile helper is forked.  This import hook lets numba import that module,
+    (about 200 packages) timed alone, and numba's set-up before the compile helper is forked took 0.186 s of CPU
+    without it against 0.195 s (medians of 12 alternating).  This import hook lets numba import that module,
     then looks for the group itself, in the ``entry_points.txt`` of the packages in ``sys.path``'s folders
     (0.004 s), and where none names it marks numba's extensions as loaded: numba would have found nothing to
     load.  Where one does, or where ``sys.path`` holds a zip file (whose packages it does not read), numba

@@ -201,7 +201,8 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
     if numba.config.DISABLE_JIT or os.name != "posix" or all(map(is_cached, tiles.TILE_KERNEL)) or usable_cores() < 2:
         return False
-    helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *[job for job in jobs if job not in TILE_KERNEL_JOBS]))
+    asked = [job for job in jobs if job not in TILE_KERNEL_JOBS and job != EITHER_PROCESS]  # (those given always)
+    helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *asked))
     if not helper_jobs or (set(helper_jobs) <= set(TILE_KERNEL_JOBS) and not pending_jobs(("shading",))):
         return False  # one process's work at most: numba compiles it here when the frame needs it
     helper_jobs += pending_jobs((EITHER_PROCESS,))
