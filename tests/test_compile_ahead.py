@@ -340,12 +340,11 @@ def test_the_tile_kernel_is_compiled_by_the_process_that_comes_to_it_first(monke
         assert compile_ahead.claim(str(claims), "tile-kernel") is not ready  # this process may take it if skipped
 
 
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 def test_the_helper_is_ready_for_the_tile_kernel_once_the_clear_and_the_store_are_cached(monkeypatch):
     import imaging.kernel_cache
     from raster import tiles
 
-    if numba.config.DISABLE_JIT:
-        pytest.skip("with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
     for cached, ready in (({tiles.clear_tile, tiles.store_depth}, True), ({tiles.clear_tile}, False), (set(), False)):
         monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher, cached=cached: dispatcher in cached)
         assert compile_ahead._tile_driver_ready() is ready
@@ -521,6 +520,7 @@ def test_compile_tile_pass_names_what_the_tile_kernel_calls():
         compile_ahead._tiny_renderer().compile_tile_pass("shade_span")
 
 
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path, monkeypatch):
     """Done with the tile kernel, this process takes the helper's jobs from the last while the helper has not
     claimed them (it claims each as it begins, in order); never a tile-kernel job, which it has waited for."""

@@ -253,11 +253,10 @@ print(json.dumps([imported, bool(probing.{found}), hooked, {package}.__name__]))
     ("yaml", "numba.core.config", "_HAVE_YAML", ("NoYamlWithoutConfigFile",)),  # 0.025 s, for a file not there
 ])
 def test_the_command_line_keeps_optional_packages_out_of_numbas_probes(package, module, found, hooks, tmp_path):
-    """numba's start imports ``scipy`` to check its version and ``scipy.linalg`` to see whether BLAS is there, and
-    ``cffi`` for its cffi support, where they are installed; after ``import tweenlab.cli`` it imports none of them
-    (numba finds no BLAS and no cffi), each hook is gone once it has done that, and the package imports as usual
-    afterwards."""
-    import os
+    """numba's start imports ``scipy`` to check its version and ``scipy.linalg`` to see whether BLAS is there,
+    ``cffi`` for its cffi support, and ``yaml`` to read a configuration file, where they are installed; after
+    ``import tweenlab.cli``, in a folder without that file, it imports none of them (numba finds no BLAS, no cffi and
+    no yaml), each hook is gone once it has done that, and the package imports as usual afterwards."""
     import subprocess
     import sys
 
@@ -293,7 +292,6 @@ def test_numbas_extensions_are_searched_for_only_where_a_package_declares_one(tm
     """numba runs the ``numba_extensions`` entry points of the installed packages when it loads its implementations,
     after a search of every package's entry points; after ``import tweenlab.cli`` it is spared the search where no
     package in ``sys.path`` declares one (it would load nothing), and loads an extension where one does."""
-    import os
     import subprocess
     import sys
 
@@ -321,7 +319,6 @@ def test_numbas_extensions_are_searched_for_only_where_a_package_declares_one(tm
 def test_numbas_configuration_file_is_read_from_the_command_line_where_it_is_there(tmp_path):
     """Where the folder has a ``.numba_config.yaml``, ``import tweenlab.cli`` leaves ``yaml`` to numba, which reads
     the file's settings (one that the environment does not set here)."""
-    import os
     import subprocess
     import sys
 
