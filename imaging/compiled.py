@@ -19,9 +19,9 @@ Two kinds of numba function, defined here once and used by ``imaging`` and ``ras
 
 Both compile through numba's own passes, two of which (the ones looking for closures and for whole-array
 expressions) run only where a function has one (``imaging/lean_pipeline.py``: 0.95x the instructions of the
-jeep's cold first frame), and whose type inference remembers what the operators resolved to
-(``imaging/remembered_typing.py``: 0.94x); the parallel entries keep numba's compiler as it is, for its
-parfor passes.
+jeep's cold first frame), and whose type inference and lowering remember what the operators resolved to
+(``imaging/remembered_typing.py``: 0.94x, then 0.98x); the parallel entries keep numba's compiler as it is,
+for its parfor passes.
 Both are cached on disk and use numpy's error model: a division by zero gives inf or nan
 instead of a check and a raise compiled into every loop (the kernels never divide by zero on
 purpose; the Python side checks the input before calling them).  NB: the error model is part of

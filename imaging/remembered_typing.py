@@ -105,6 +105,22 @@ def _plain_answer(function_type, signature) -> bool:
     return function_type._impl_keys.get(signature.args, None) == function_type.typing_key
 
 
+def _answer_remembered(table: dict, key: tuple, function_type, resolve) -> tuple:
+    """``(signature, from_memory)``: ``table[key]`` where the question was asked before (``from_memory`` True), else
+    ``resolve()``, kept in ``table`` when it is a plain answer (``_plain_answer``; a failure raises, and is not
+    kept).  ``from_memory`` is None when ``key`` cannot be remembered (an unhashable argument type)."""
+    try:
+        signature = table.get(key)
+    except TypeError:
+        return resolve(), None
+    if signature is not None:
+        return signature, True
+    signature = resolve()
+    if signature is not None and _plain_answer(function_type, signature):
+        table[key] = signature
+    return signature, False
+
+
 class RememberingTyping:
     """numba's typing context ``context``, for one function's type inference, with ``resolve_function_type`` and
     ``resolve_setitem`` answering from ``table`` what they resolved before; everything else is the context's."""
@@ -120,18 +136,11 @@ class RememberingTyping:
     def _remembered(self, function_type, arguments: tuple, keywords: tuple, resolve):
         if function_type is None:
             return resolve()
-        key = (function_type, arguments, keywords)
-        try:
-            signature = self._table.get(key)
-        except TypeError:  # an unhashable argument type
-            return resolve()
-        self._resolutions.asked += 1
-        if signature is not None:
-            self._resolutions.remembered += 1
-            return signature
-        signature = resolve()
-        if signature is not None and _plain_answer(function_type, signature):
-            self._table[key] = signature
+        signature, from_memory = _answer_remembered(self._table, (function_type, arguments, keywords), function_type,
+                                                    resolve)
+        if from_memory is not None:
+            self._resolutions.asked += 1
+            self._resolutions.remembered += from_memory
         return signature
 
     def resolve_function_type(self, func, args, kws):
@@ -200,17 +209,11 @@ class RememberingLower(Lower):
 
         def get_call_type(typing_context, args, kws):
             key = (function_type, tuple(args), tuple(kws.items()) if kws else ())
-            try:
-                signature = table.get(key)
-            except TypeError:  # an unhashable argument type
-                return ask(typing_context, args, kws)
-            resolutions.call_types_asked += 1
-            if signature is not None:
-                resolutions.call_types_remembered += 1
-                return signature
-            signature = ask(typing_context, args, kws)
-            if signature is not None and _plain_answer(function_type, signature):
-                table[key] = signature
+            signature, from_memory = _answer_remembered(table, key, function_type,
+                                                        lambda: ask(typing_context, args, kws))
+            if from_memory is not None:
+                resolutions.call_types_asked += 1
+                resolutions.call_types_remembered += from_memory
             return signature
 
         function_type.get_call_type = get_call_type

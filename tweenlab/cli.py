@@ -167,15 +167,16 @@ class NoExtensionSearchWithoutExtensions:
         return False
 
 
+#: The import hooks the command line installs for numba's start: the probes it leaves out, and the search spared.
+START_UP_HOOKS = (*PROBES_LEFT_OUT, NoExtensionSearchWithoutExtensions)
+
+
 def _leave_out_probes() -> None:
-    """A hook for each of ``PROBES_LEFT_OUT``, unless numba has made the probe already or the hook is there; and
-    ``NoExtensionSearchWithoutExtensions``, unless numba's module is imported or the hook is there."""
-    for probe in PROBES_LEFT_OUT:
-        if probe.module not in sys.modules and not any(isinstance(hook, probe) for hook in sys.meta_path):
-            sys.meta_path.insert(0, probe())
-    search = NoExtensionSearchWithoutExtensions
-    if search.module not in sys.modules and not any(isinstance(hook, search) for hook in sys.meta_path):
-        sys.meta_path.insert(0, search())
+    """Each of ``START_UP_HOOKS``, unless numba has imported its module already (made the probe, or the search's
+    module) or the hook is there."""
+    for kind in START_UP_HOOKS:
+        if kind.module not in sys.modules and not any(isinstance(hook, kind) for hook in sys.meta_path):
+            sys.meta_path.insert(0, kind())
 
 
 _leave_out_probes()
