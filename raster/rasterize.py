@@ -254,6 +254,16 @@ def run_in_ranges(range_kernel, items: int, *arguments) -> None:
                chunks)
 
 
+def bin_chunk_arguments(status, bbox, extra_bbox, extra_count, tile_size, tiles_x, chunk_count, tile_count):
+    """The counting pass's call of ``bin_chunk`` for chunk 0, ``(0, prims, grid, counts, 0, counts, counts[0])``
+    with zero counts (``chunk_count x tile_count``): what ``bin_primitives`` calls it with, and the types a compile
+    without binning needs (the filling pass's offsets and tile lists have the types of the counts and their row)."""
+    counts = np.zeros((chunk_count, tile_count), np.int64)
+    prims = (status, bbox, extra_bbox, int(extra_count))
+    grid = (int(tile_size).bit_length() - 1, int(tiles_x))  # (tile_shift, tiles_x)
+    return 0, prims, grid, counts, 0, counts, counts[0]
+
+
 def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_size=TILE_SIZE):
     """Per-tile primitive lists: ``(tile_start (tiles+1,), tile_prims)``; tile ``t``'s list is
     ``tile_prims[tile_start[t]:tile_start[t+1]]``.  Two passes in chunks (count, fill) and a prefix sum.
@@ -264,9 +274,8 @@ def bin_primitives(status, bbox, extra_bbox, extra_count, width, height, tile_si
     tiles_y = (height + tile_size - 1) // tile_size
     tile_count = tiles_x * tiles_y
     chunk_count = chunk_count_for(status.shape[0] + extra_count)
-    counts = np.zeros((chunk_count, tile_count), np.int64)
-    prims = (status, bbox, extra_bbox, int(extra_count))
-    grid = (int(tile_size).bit_length() - 1, int(tiles_x))  # (tile_shift, tiles_x)
+    _chunk, prims, grid, counts, _pass, _offsets, _row = bin_chunk_arguments(status, bbox, extra_bbox, extra_count,
+                                                                            tile_size, tiles_x, chunk_count, tile_count)
     run_chunks(lambda chunk, _: bin_chunk(chunk, prims, grid, counts, 0, counts, counts[0]), chunk_count)
     order = counts.T.ravel()  # tile-major, chunk-minor: chunk 0's primitives first within each tile
     starts = np.zeros(order.size + 1, np.int64)

@@ -226,6 +226,10 @@ def list_makespan(work: list[int], workers: int) -> int:
     return max(threads)
 
 
+#: The front end's kernels, which ``Renderer.compile_front_end_kernel`` compiles one by one.
+FRONT_END_KERNELS = ("project_vertex_range", "setup_triangle_range", "bin_chunk")
+
+
 class Renderer:
     """Renders one mesh many times: textures, mipmaps and per-triangle tables are prepared once.
 
@@ -367,14 +371,6 @@ class Renderer:
         arguments = (np.zeros(0, np.int64), passes, *bundles, scratch)
         tiles.raster_tile_list.compile(tuple(typeof(argument) for argument in arguments))
 
-    @_one_at_a_time
-    def compile_front_end(self) -> None:
-        """Compile (or load from numba's cache) the front end's kernels: the front end of this Renderer's mesh
-        at 8x8 pixels, seen by ``camera.default_camera`` (no tile is drawn)."""
-        from .camera import default_camera
-
-        self._front_end(self.mesh.positions, default_camera(self.mesh.positions, 1.0), 8, 8)
-
     def _front_end(self, verts_world, camera, width: int, height: int) -> _FrontEnd:
         """Vertices to tile lists: projection (``verts_world -> verts_clip``, fixed point), triangle setup
         (culled / drawn / clipped), near-plane clipping, binning into tiles.  ``verts_world=None``: the
@@ -387,18 +383,11 @@ class Renderer:
         tile_size = rasterize.tile_size_for(width, height)
         if verts_world is None:
             return _FrontEnd(width, height, tile_size, np.zeros(1, np.int64), nothing, 1, 0, *extras, vert_fixed, vert_zw)
-        world_to_clip = self._world_to_clip(camera, width, height)
-        guard_x, guard_y = clip_module.guard_factors(width, height)
         vertex_count, triangle_count = self.mesh.vertex_count, self.triangles.shape[0]
-        viewport = (width, height, float(guard_x), float(guard_y))
-        projected = (scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
-        rasterize.run_in_ranges(clip_module.project_vertex_range, vertex_count, verts_world, world_to_clip, viewport,
-                                projected)
-        cull = bool(settings.cull_backfaces)
-        screen, image = (scratch.vert_fixed, scratch.vert_code), (width, height, cull)
-        classified = (scratch.status, scratch.bbox)
-        rasterize.run_in_ranges(rasterize.setup_triangle_range, triangle_count, self.triangles, screen, image,
-                                classified)
+        projection = self._projection_arguments(verts_world, self._world_to_clip(camera, width, height), width, height)
+        rasterize.run_in_ranges(clip_module.project_vertex_range, vertex_count, *projection)
+        rasterize.run_in_ranges(rasterize.setup_triangle_range, triangle_count, *self._setup_arguments(width, height))
+        viewport, cull = projection[2], bool(settings.cull_backfaces)
         clip_list = np.flatnonzero(scratch.status == rasterize.STATUS_CLIP)
         capacity = clip_list.size
         extra_fixed = np.zeros((max(1, capacity * (clip_module.MAX_FAN + 2)), 2), np.int64)
@@ -419,6 +408,45 @@ class Renderer:
             scratch.status, scratch.bbox, extra_bbox, extra_count, width, height, tile_size)
         return _FrontEnd(width, height, tile_size, tile_start, tile_prims, tiles_x, tiles_x * tiles_y, extra_tris,
                          extra_src, extra_bary, vert_fixed, vert_zw)
+
+    def _projection_arguments(self, verts_world, world_to_clip, width: int, height: int) -> tuple:
+        """``clip.project_vertex_range``'s arguments after ``start, stop``: ``(verts_world, world_to_clip, viewport,
+        projected)``, the last into this Renderer's scratch arrays."""
+        scratch = self._scratch_arrays()
+        guard_x, guard_y = clip_module.guard_factors(width, height)
+        viewport = (width, height, float(guard_x), float(guard_y))
+        projected = (scratch.verts_clip, scratch.vert_fixed, scratch.vert_zw, scratch.vert_code)
+        return verts_world, world_to_clip, viewport, projected
+
+    def _setup_arguments(self, width: int, height: int) -> tuple:
+        """``rasterize.setup_triangle_range``'s arguments after ``start, stop``: ``(triangles, screen, image,
+        classified)``, the screen positions from this Renderer's scratch arrays and the classes into them."""
+        scratch = self._scratch_arrays()
+        image = (width, height, bool(self.settings.cull_backfaces))
+        return self.triangles, (scratch.vert_fixed, scratch.vert_code), image, (scratch.status, scratch.bbox)
+
+    @_one_at_a_time
+    def compile_front_end_kernel(self, name: str) -> None:
+        """Compile (or load from numba's cache) one of the front end's kernels (``FRONT_END_KERNELS``) with the
+        argument types a frame of this Renderer's tables gives it, without running it: ``tweenlab.compile_ahead``
+        compiles the three in whichever of its two processes is free first."""
+        from numba import config, typeof
+
+        if name not in FRONT_END_KERNELS:
+            raise ValueError(f"compile_front_end_kernel: {name!r} is not one of {', '.join(FRONT_END_KERNELS)}")
+        if config.DISABLE_JIT:
+            return
+        if name == "bin_chunk":
+            scratch = self._scratch_arrays()
+            kernel, arguments = rasterize.bin_chunk, rasterize.bin_chunk_arguments(
+                scratch.status, scratch.bbox, np.zeros((1, 4), np.int32), 0, rasterize.TILE_SIZE, 1, 1, 1)
+        elif name == "project_vertex_range":
+            positions = np.ascontiguousarray(self.mesh.positions, dtype=np.float64)  # as render() hands them over
+            kernel, arguments = clip_module.project_vertex_range, (
+                0, 0, *self._projection_arguments(positions, np.ascontiguousarray(np.eye(4)), 8, 8))
+        else:
+            kernel, arguments = rasterize.setup_triangle_range, (0, 0, *self._setup_arguments(8, 8))
+        kernel.compile(tuple(typeof(argument) for argument in arguments))
 
     def _back_end(self, front: _FrontEnd, verts_world: np.ndarray, part_normal_matrices, want_depth: bool) -> tuple:
         """Tile lists to pixels: ``run_tiles`` over the bundles of ``raster.tiles``; returns ``(color, depth)``

@@ -239,53 +239,36 @@ class _RecordingRenderer:
     def compile_tile_pass(self, name):
         self.record.append(name)
 
-    def compile_tile_kernel(self):
+    def compile_tile_driver(self):
         self.record.append("tile kernel")
+
+    def compile_front_end_kernel(self, name):
+        self.record.append(name)
 
 
 #: What the helper's tile-kernel jobs compile, by name.
 VISIBILITY_STAGES = {"primitive_corners", "pixel_bbox", "triangle_setup", "span_coverage", "depth_test_span"}
 SHADING_STAGES = {"primitive_corners", "level_geometry", "bilinear_span"}
-#: What this process compiles before it waits for the helper's visibility stages, and after.
+#: What this process compiles first, before it takes the shared jobs.
 HERE = ["clear_tile", "store_depth", "shading_pass"]
-AFTER = ["visibility_pass", "tile kernel"]
-
-
+#: The shared jobs of a cold cache, in the order both processes go through them.
+SHARED = ["binning", "projection", "tile-kernel", "visibility-pass", "triangle-setup"]
+#: What this process compiles for each shared job, by the job's name.
+COMPILED_FOR = {"binning": "bin_chunk", "projection": "project_vertex_range", "triangle-setup": "setup_triangle_range",
+                "tile-kernel": "tile kernel", "visibility-pass": "visibility_pass"}
 #: The tile kernel and what it links, cached after an edit to a stage (it calls the passes by address).
 TILE_DRIVER = {"raster_tile_list", "clear_tile", "store_depth"}
 
 
-@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
-@pytest.mark.parametrize("cached, helper_jobs, here", [
-    (VISIBILITY_STAGES | SHADING_STAGES | TILE_DRIVER, ["front-end"], [*HERE, *AFTER]),  # an edit to a shading stage
-    (VISIBILITY_STAGES | SHADING_STAGES | TILE_DRIVER | {"front-end"}, None, []),  # the same, front end cached: no
-    # helper for nothing
-    ({"shading_pass", "front-end"} | SHADING_STAGES | TILE_DRIVER, None, []),  # an edit to a visibility stage: one
-    # process's work
-    (VISIBILITY_STAGES | TILE_DRIVER | {"front-end"}, ["shading-stages"], [*HERE, *AFTER]),  # an edit to a texture stage
-    (set(), ["shading-stages", "visibility-stages", "front-end", "tile-kernel"], [*HERE, *AFTER]),  # a cold cache
-])
-def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs, here):
-    import numba
-
+def _plan_compile_ahead(monkeypatch, cached, record, start_helper, jobs=("front-end",)):
+    """``compile_ahead(jobs)`` with the kernels named in ``cached`` in the cache (``"front-end"``: the front end's
+    three), nothing compiled (``record`` gets what would be), the helper ``start_helper(jobs, claims)``."""
     import imaging.kernel_cache
-    from raster import clip, rasterize
 
     front_end = set(compile_ahead.job_kernels("front-end"))
-    assert {clip.project_vertex_range, rasterize.setup_triangle_range, rasterize.bin_chunk} <= front_end
 
     def is_cached(dispatcher):
-        name = dispatcher.py_func.__name__
-        return name in cached or ("front-end" in cached and dispatcher in front_end)
-
-    started, record = [], []
-
-    def start_helper(jobs, claims):
-        started.append(jobs)
-        for job in jobs:  # it has begun them all: this process takes none, and comes first to the tile kernel
-            if job != compile_ahead.EITHER_PROCESS:
-                assert compile_ahead.claim(claims, job)
-        return object()
+        return dispatcher.py_func.__name__ in cached or ("front-end" in cached and dispatcher in front_end)
 
     monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", is_cached)
@@ -294,50 +277,104 @@ def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, ca
     monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer(record))
     monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: record.append(f"wait {line}"))
     monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: record.append("finish"))
-    assert compile_ahead.compile_ahead(("front-end",)) is (helper_jobs is not None)
-    assert started == ([helper_jobs] if helper_jobs else [])
-    waits = ["wait visibility-stages"] if helper_jobs and "visibility-stages" in helper_jobs else []
-    assert record == (here[:-2] + waits + here[-2:] + ["finish"] if helper_jobs else [])
+    monkeypatch.setitem(compile_ahead.HELPER_JOBS, "ssim", lambda: record.append("ssim"))
+    return compile_ahead.compile_ahead(jobs)
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
-def test_the_tile_kernel_is_compiled_by_the_process_that_comes_to_it_first(monkeypatch, tmp_path):
-    """The helper, done with its other jobs before this process is done with the visibility pass, takes the tile
-    kernel, once the clear and the store it links are in the cache (this process compiles them first), and this
-    process then leaves it to the helper; else this process takes it."""
-    import numba
+@pytest.mark.parametrize("cached, helper_jobs", [
+    # an edit to a shading stage: the front end for the helper while this process compiles the shading pass
+    (VISIBILITY_STAGES | SHADING_STAGES | TILE_DRIVER | {"visibility_pass"}, ["binning", "projection", "triangle-setup"]),
+    (VISIBILITY_STAGES | SHADING_STAGES | TILE_DRIVER | {"visibility_pass", "front-end"}, None),  # the same, the
+    # front end cached: no helper for nothing
+    (VISIBILITY_STAGES | SHADING_STAGES | TILE_DRIVER | {"front-end"}, ["visibility-pass"]),  # both passes to compile
+    ({"shading_pass", "front-end"} | SHADING_STAGES | TILE_DRIVER, None),  # an edit to a visibility stage: its pass
+    # waits for it, one process's work
+    (VISIBILITY_STAGES | TILE_DRIVER | {"front-end", "visibility_pass"}, ["shading-stages"]),  # a texture stage
+    (set(), ["shading-stages", "visibility-stages", *SHARED]),  # a cold cache
+])
+def test_the_helper_gets_only_the_jobs_with_something_to_compile(monkeypatch, cached, helper_jobs):
+    """Only jobs with something to compile, the helper's first then the shared ones in their order, and no helper
+    where one process has all the work (a chain of jobs each waiting for the one before)."""
+    from raster import clip, rasterize
 
-    import imaging.kernel_cache
+    assert {clip.project_vertex_range, rasterize.setup_triangle_range, rasterize.bin_chunk} == set(
+        compile_ahead.job_kernels("front-end"))
+    started, record = [], []
 
-    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
-    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
-    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
-    record = []
-    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer(record))
-    monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: record.append(f"wait {line}"))
-    monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: record.append("finish"))
-
-    def helper_done_first(jobs, claims):  # it has done every job, the tile kernel too
-        assert jobs[-1] == compile_ahead.EITHER_PROCESS
-        for job in jobs:
+    def start_helper(jobs, claims):
+        started.append(jobs)
+        for job in jobs:  # it has begun them all: this process takes none
             assert compile_ahead.claim(claims, job)
         return object()
 
-    monkeypatch.setattr(compile_ahead, "_start_helper", helper_done_first)
-    assert compile_ahead.compile_ahead(("front-end",)) is True
-    assert record == [*HERE, "wait visibility-stages", "visibility_pass", "finish"]  # no tile kernel here
+    assert _plan_compile_ahead(monkeypatch, cached, record, start_helper) is (helper_jobs is not None)
+    assert started == ([helper_jobs] if helper_jobs else [])
+    waits = ["wait visibility-stages"] if helper_jobs and "visibility-stages" in helper_jobs else []
+    assert record == ([*HERE, *waits, "finish"] if helper_jobs else [])
 
-    # the helper's side: it skips the tile kernel while the clear and the store are not in the cache
-    for ready, done in ((False, ["front-end"]), (True, ["front-end", "tile-kernel"])):
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
+@pytest.mark.parametrize("begun", range(len(SHARED) + 1))
+def test_each_shared_job_is_compiled_by_the_process_that_comes_to_it_first(monkeypatch, begun):
+    """The helper, done with its first jobs, has begun the first ``begun`` shared jobs when this process is done
+    with the shading pass: this process takes the rest, in the same order (the visibility pass once the helper has
+    said its stages are done), and leaves the helper's to it."""
+    record = []
+
+    def start_helper(jobs, claims):
+        assert jobs == ["shading-stages", "visibility-stages", *SHARED]
+        for job in jobs[:2 + begun]:
+            assert compile_ahead.claim(claims, job)
+        return object()
+
+    assert _plan_compile_ahead(monkeypatch, set(), record, start_helper) is True
+    ours = []
+    for job in SHARED[begun:]:
+        ours += (["wait visibility-stages"] if job == "visibility-pass" else []) + [COMPILED_FOR[job]]
+    if "visibility-pass" in SHARED[:begun]:
+        ours = ["wait visibility-stages", *ours]  # (it waits before it looks whether the pass is taken)
+    assert record == [*HERE, *ours, "finish"]
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
+def test_the_experiments_ssim_is_shared_first_and_the_helper_skips_what_this_process_took(monkeypatch, tmp_path):
+    """SSIM, the longest job, is the first shared one: a helper still on its stages when this process is done with the
+    shading pass leaves it and the rest to this process; the helper then skips what was taken, and the tile kernel
+    while what it links is not in the cache."""
+    record = []
+
+    def start_helper(jobs, claims):
+        assert jobs == ["shading-stages", "visibility-stages", "ssim", *SHARED]
+        assert compile_ahead.claim(claims, "shading-stages") and compile_ahead.claim(claims, "visibility-stages")
+        return object()
+
+    assert _plan_compile_ahead(monkeypatch, set(), record, start_helper, jobs=("ssim", "front-end")) is True
+    assert record == [*HERE, "ssim", "bin_chunk", "project_vertex_range", "tile kernel", "wait visibility-stages",
+                      "visibility_pass", "setup_triangle_range", "finish"]
+
+    for ready, done in ((False, ["binning", "projection"]), (True, ["binning", "tile-kernel", "projection"])):
         claims = tmp_path / f"ready {ready}"
         claims.mkdir()
+        assert compile_ahead.claim(str(claims), "ssim")  # taken by this process
         said, compiled = [], []
         monkeypatch.setattr(compile_ahead, "_tile_driver_ready", lambda ready=ready: ready)
-        for job in ("front-end", "tile-kernel"):
+        for job in ("ssim", "binning", "tile-kernel", "projection"):
             monkeypatch.setitem(compile_ahead.HELPER_JOBS, job, lambda job=job: compiled.append(job))
-        compile_ahead.run_helper_jobs(["front-end", "tile-kernel"], str(claims), said.append)
+        compile_ahead.run_helper_jobs(["ssim", "binning", "tile-kernel", "projection"], str(claims), said.append)
         assert said == compiled == done
         assert compile_ahead.claim(str(claims), "tile-kernel") is not ready  # this process may take it if skipped
+
+
+def test_every_job_is_the_helpers_first_or_shared_and_a_group_names_shared_jobs():
+    assert set(compile_ahead.TILE_KERNEL_JOBS) | set(compile_ahead.EITHER_PROCESS) == set(compile_ahead.HELPER_JOBS)
+    assert not set(compile_ahead.TILE_KERNEL_JOBS) & set(compile_ahead.EITHER_PROCESS)
+    assert len(set(compile_ahead.EITHER_PROCESS)) == len(compile_ahead.EITHER_PROCESS)
+    assert set(compile_ahead.TILE_KERNEL_REST) <= set(compile_ahead.EITHER_PROCESS)
+    for parts in compile_ahead.JOB_GROUPS.values():
+        assert set(parts) <= set(compile_ahead.EITHER_PROCESS)
+    with pytest.raises(ValueError, match="unknown job 'tiles'"):
+        compile_ahead.job_kernels("tiles")
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
@@ -520,50 +557,6 @@ def test_compile_tile_pass_names_what_the_tile_kernel_calls():
         compile_ahead._tiny_renderer().compile_tile_pass("shade_span")
 
 
-@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
-def test_this_process_takes_the_helpers_last_jobs_that_it_has_not_begun(tmp_path, monkeypatch):
-    """Done with the tile kernel, this process takes the helper's jobs from the last while the helper has not
-    claimed them (it claims each as it begins, in order); never a tile-kernel job, which it has waited for."""
-    jobs = ["shading-stages", "visibility-stages", "front-end", "ssim"]
-    for name, begun, taken in [("on the front end", jobs[:3], ["ssim"]),
-                               ("on the visibility stages", jobs[:2], ["ssim", "front-end"]),
-                               ("done", jobs, []),
-                               ("not started", [], ["ssim", "front-end"])]:
-        claims = tmp_path / name
-        claims.mkdir()
-        for job in begun:
-            assert compile_ahead.claim(str(claims), job)
-        assert list(compile_ahead.jobs_left_to_take(jobs, str(claims))) == taken, name
-        assert not any(compile_ahead.claim(str(claims), job) for job in taken)  # the helper then skips them
-    for begun, taken in [([], ["ssim"]), (jobs[:3], ["ssim"]), (jobs, [])]:  # before the tile kernel: one left to it
-        claims = tmp_path / f"leaving one after {len(begun)}"
-        claims.mkdir()
-        for job in begun:
-            assert compile_ahead.claim(str(claims), job)
-        assert list(compile_ahead.jobs_left_to_take(jobs, str(claims), leave=1)) == taken
-    assert list(compile_ahead.jobs_left_to_take(jobs[:3], str(tmp_path / "not started"), leave=1)) == []
-
-    import numba
-
-    import imaging.kernel_cache
-
-    done_here = []
-
-    def start_helper(helper_jobs, claims):  # a helper still on its visibility stages when this process is done
-        assert compile_ahead.claim(claims, "shading-stages") and compile_ahead.claim(claims, "visibility-stages")
-        return object()
-
-    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
-    monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
-    monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
-    monkeypatch.setattr(compile_ahead, "_start_helper", start_helper)
-    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer(done_here))
-    monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: done_here.append(f"wait {line}"))
-    monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: done_here.append("finish"))
-    for job in ("front-end", "ssim"):
-        monkeypatch.setitem(compile_ahead.HELPER_JOBS, job, lambda job=job: done_here.append(job))
-    assert compile_ahead.compile_ahead(("front-end", "ssim")) is True
-    assert done_here == [*HERE, "ssim", "wait visibility-stages", *AFTER, "front-end", "finish"]
-    fresh = tmp_path / "with the tile kernel"
-    fresh.mkdir()
-    assert list(compile_ahead.jobs_left_to_take([*jobs, "tile-kernel"], str(fresh))) == ["ssim", "front-end"]
+def test_compile_front_end_kernel_names_the_front_ends_kernels():
+    with pytest.raises(ValueError, match="'clip_triangles' is not one of project_vertex_range, setup_triangle_range"):
+        compile_ahead._tiny_renderer().compile_front_end_kernel("clip_triangles")

@@ -10,16 +10,17 @@ for the experiment, SSIM.  ``compile_ahead`` splits that work between two proces
 - a helper process compiles, into the same cache, what the shading pass's chain of calls needs first
   (``"shading-stages"``: the primitive's corners, and ``bilinear_span`` and its samplers), then the
   stages the visibility pass calls (``"visibility-stages"``: the triangle setup, the span coverage and the
-  depth test), then the other jobs (``HELPER_JOBS``), saying each job's name when it is done;
+  depth test), saying each job's name when it is done;
 - meanwhile this process compiles a tile's clear and store and the rest of the shading pass
   (``HERE_FIRST``, ``Renderer.compile_tile_pass``: with the argument types the tile kernel gives them,
-  from an empty frame's bundles), which by the time it comes to those stages finds them in the
-  cache, waits for the helper's "visibility-stages", then compiles the visibility pass itself, then
-  the tile kernel (``compile_tile_kernel``), which finds both passes in the cache (it calls them
-  through their addresses: ``imaging/pass_calls.py``), unless the helper, done with its other jobs
-  first, has taken it (``EITHER_PROCESS``: ``compile_tile_driver``, the tile kernel alone), and waits
-  for the helper to finish its jobs (a kernel the helper is still compiling when the work first
-  calls it would be compiled twice).
+  from an empty frame's bundles), which by the time it comes to those stages finds them in the cache;
+- then each process, as it comes free, takes the next of the other jobs (``EITHER_PROCESS``, the longest
+  first): SSIM for the experiment, the front end's three kernels (``JOB_GROUPS``), the tile kernel
+  alone (``compile_tile_driver``: it calls the two passes through their addresses, ``imaging/pass_calls.py``,
+  so it needs only the clear and the store it links) and the visibility pass (here once the helper has said
+  "visibility-stages");
+- this process then waits for the helper to finish its jobs (a kernel the helper is still compiling when the
+  work first calls it would be compiled twice).
 
 The helper is a fork of this process where that is safe (``_can_fork``: Linux, one thread), made once
 numba has loaded its registries, so it starts compiling at once; else a new interpreter
@@ -27,11 +28,15 @@ numba has loaded its registries, so it starts compiling at once; else a new inte
 importing and setting up numba.  The shading pass's chain of calls (its primitive setup, then the span
 stages, then itself) is the part that cannot be split: each needs what the one before it returns.
 
-Each job is done by one process: the one that first creates its file in a folder of claims (``claim``).
-The helper claims its jobs in order as it begins them; this process, once its part before the tile kernel
-is done, takes back those the helper has not begun, from the last (``jobs_left_to_take``): all but one
-before it compiles the visibility pass and the tile kernel (the helper does that one meanwhile), any after.  So the experiment's
-front end, say, is compiled here while the helper is on SSIM.
+Each job is done by one process: the one that first creates its file in a folder of claims (``claim``), as it
+begins the job; the other skips it.  Both go through the shared jobs in the same order, so they share them out as
+a queue: whoever is free takes the longest left.  Before, the helper had the front end as one job (0.97 s of CPU)
+after its stages, and this process the visibility pass and the tile kernel after the shading pass: in the jeep's
+cold first frame the helper ended 0.22-0.25 s before this process (two timelines).  With the front end in three
+jobs and the four shared, the two ended within 0.02-0.09 s of each other (two timelines); the frame the command
+line's way took 0.96 and 0.99x the time (medians of the ratios of 12 and 8 alternating pairs, in a slow hour: the
+machine's noise is larger than the change), the README's first command cold 0.94x (8 alternating pairs, 6.9 s
+against 7.3 s, medians).
 
 Only the jobs with something to compile are given to the helper (``pending_jobs``: after an edit to
 one stage most kernels load from the cache), and no helper starts when one process has all the
@@ -100,14 +105,29 @@ def compile_shading_stages() -> None:
 
 
 def compile_tile_driver() -> None:
-    """The tile kernel alone (``Renderer.compile_tile_driver``), for whichever process comes to it first: this one
-    once it has compiled the visibility pass, or the helper once its jobs are done (``EITHER_PROCESS``)."""
+    """The tile kernel alone (``Renderer.compile_tile_driver``): it calls the two passes by address, so either process
+    may compile it while the other compiles a pass."""
     _tiny_renderer().compile_tile_driver()
 
 
-def compile_front_end() -> None:
-    """The front end's kernels (projection, triangle setup, binning) for a small mesh."""
-    _tiny_renderer().compile_front_end()
+def compile_visibility_pass() -> None:
+    """The visibility pass (``Renderer.compile_tile_pass``), once its stages are in the cache."""
+    _tiny_renderer().compile_tile_pass("visibility_pass")
+
+
+def compile_projection() -> None:
+    """The front end's projection of the vertices (``clip.project_vertex_range``)."""
+    _tiny_renderer().compile_front_end_kernel("project_vertex_range")
+
+
+def compile_triangle_setup() -> None:
+    """The front end's triangle setup (``rasterize.setup_triangle_range``)."""
+    _tiny_renderer().compile_front_end_kernel("setup_triangle_range")
+
+
+def compile_binning() -> None:
+    """The front end's binning into tiles (``rasterize.bin_chunk``)."""
+    _tiny_renderer().compile_front_end_kernel("bin_chunk")
 
 
 def compile_ssim() -> None:
@@ -122,46 +142,45 @@ def compile_ssim() -> None:
 
 #: What the helper process can compile, by name.
 HELPER_JOBS = {"shading-stages": compile_shading_stages, "visibility-stages": compile_visibility_stages,
-               "front-end": compile_front_end, "ssim": compile_ssim, "tile-kernel": compile_tile_driver}
-#: The helper's jobs that ``compile_ahead`` gives it whatever it is asked for, first: what the tile kernel's passes
-#: call.
+               "ssim": compile_ssim, "binning": compile_binning, "projection": compile_projection,
+               "tile-kernel": compile_tile_driver, "visibility-pass": compile_visibility_pass,
+               "triangle-setup": compile_triangle_setup}
+#: Names for several jobs, as callers ask for them.
+JOB_GROUPS = {"front-end": ("projection", "triangle-setup", "binning")}
+#: The helper's first jobs, whatever it is asked for: what the tile kernel's passes call.
 TILE_KERNEL_JOBS = ("shading-stages", "visibility-stages")
-#: The job done by whichever process comes to it first: this one, after the visibility pass, or the helper, after its
-#: other jobs (once this process's tile clear and store, which it links, are in the cache: ``_tile_driver_ready``).
-#: In the jeep's cold first frame the helper ended 0.26 and 0.67 s before this process, which then compiled the
-#: tile kernel (0.3-0.45 s).
-EITHER_PROCESS = "tile-kernel"
-#: What this process compiles meanwhile (``Renderer.compile_tile_pass``), in this order, before the tile kernel:
-#: a tile's clear and store first, which gives the helper time to finish the shading stages.
+#: What this process compiles first (``Renderer.compile_tile_pass``), in this order: a tile's clear and store, which
+#: give the helper time to finish the shading stages, then the rest of the shading pass.
 HERE_FIRST = ("clear_tile", "store_depth", "shading_pass")
+#: The rest of the tile kernel, given whatever is asked for: either process takes these.
+TILE_KERNEL_REST = ("tile-kernel", "visibility-pass")
+#: The jobs taken by whichever process is free first, each process going through them in this order: the longest
+#: first (compile CPU on the 2-core machine, one process: SSIM 1.5 s, the binning 0.48 s, the projection 0.32 s, the
+#: tile kernel 0.28 s, the visibility pass 0.26 s, the triangle setup 0.17 s), so that what is left at the end is
+#: short.  The helper comes to them after its first jobs, this process after its own.
+EITHER_PROCESS = ("ssim", "binning", "projection", "tile-kernel", "visibility-pass", "triangle-setup")
 
 
 def job_kernels(job: str) -> list:
-    """The numba functions that the helper job ``job`` (or the tile kernel's shading pass, ``"shading"``) calls
-    (the front end's: its entries, which call the rest): ``kernel_cache.kernels_to_compile`` of them is what
-    the job compiles."""
-    from imaging.compiled import InnerDispatcher
-    from imaging.kernel_cache import FingerprintCaching
+    """The numba functions that the helper job ``job`` (or the tile kernel's shading pass, ``"shading"``) calls:
+    ``kernel_cache.kernels_to_compile`` of them is what the job compiles."""
     from raster import clip, rasterize, stages, texture, tiles
 
-    if job == "visibility-stages":
-        return [tiles.primitive_corners, rasterize.pixel_bbox, stages.triangle_setup, stages.span_coverage,
-                stages.depth_test_span]
-    if job == "shading-stages":
-        return [tiles.primitive_corners, texture.level_geometry, texture.bilinear_span]
-    if job == "shading":
-        return [tiles.shading_pass]
-    if job == "front-end":
-        return [value for module in (clip, rasterize) for value in vars(module).values()
-                if isinstance(value, FingerprintCaching) and not isinstance(value, InnerDispatcher)
-                and value.py_func.__module__ == module.__name__]
+    kernels = {"visibility-stages": [tiles.primitive_corners, rasterize.pixel_bbox, stages.triangle_setup,
+                                     stages.span_coverage, stages.depth_test_span],
+               "shading-stages": [tiles.primitive_corners, texture.level_geometry, texture.bilinear_span],
+               "shading": [tiles.shading_pass], "visibility-pass": [tiles.visibility_pass],
+               "tile-kernel": [tiles.raster_tile_list], "projection": [clip.project_vertex_range],
+               "triangle-setup": [rasterize.setup_triangle_range], "binning": [rasterize.bin_chunk]}
     if job == "ssim":
         from imaging.metrics import _ssim_valid
 
         return [_ssim_valid]
-    if job == EITHER_PROCESS:
-        return [tiles.raster_tile_list]
-    raise ValueError(f"compile_ahead: unknown job {job!r}; known: {', '.join(HELPER_JOBS)}")
+    if job in JOB_GROUPS:
+        return [kernel for part in JOB_GROUPS[job] for kernel in kernels[part]]
+    if job not in kernels:
+        raise ValueError(f"compile_ahead: unknown job {job!r}; known: {', '.join([*HELPER_JOBS, *JOB_GROUPS])}")
+    return kernels[job]
 
 
 def pending_jobs(jobs: tuple[str, ...]) -> list[str]:
@@ -186,50 +205,46 @@ def usable_cores() -> int:
 
 
 def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
-    """Compile the two passes and the tile kernel here while a helper process compiles the shading pass's texture
-    stages, the visibility pass's stages and ``jobs`` (names of ``HELPER_JOBS``), of which this process takes
-    back those the helper has not begun when it is done (see the module docstring); True when it did (two cores
-    were usable and both processes had something to compile: after an edit to one stage most kernels load from
-    the cache, and a helper would only cost its start)."""
+    """Compile the tile kernel and ``jobs`` (names of ``HELPER_JOBS`` or ``JOB_GROUPS``) in two processes at once: a
+    helper the shading pass's texture stages and the visibility pass's stages, this process the shading pass, then
+    each the rest, whichever is free first (see the module docstring); True when it did (two cores were usable and
+    there was work for both: after an edit to one stage most kernels load from the cache, and a helper would only
+    cost its start)."""
     import numba
 
     from raster import tiles
     from imaging.kernel_cache import is_cached
 
-    unknown = [job for job in jobs if job not in HELPER_JOBS]
+    unknown = [job for job in jobs if job not in HELPER_JOBS and job not in JOB_GROUPS]
     if unknown:
-        raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join(HELPER_JOBS)}")
+        raise ValueError(f"compile_ahead: unknown job {unknown[0]!r}; known: {', '.join([*HELPER_JOBS, *JOB_GROUPS])}")
     if numba.config.DISABLE_JIT or os.name != "posix" or all(map(is_cached, tiles.TILE_KERNEL)) or usable_cores() < 2:
         return False
-    asked = [job for job in jobs if job not in TILE_KERNEL_JOBS and job != EITHER_PROCESS]  # (those given always)
-    helper_jobs = pending_jobs((*TILE_KERNEL_JOBS, *asked))
-    if not helper_jobs or (set(helper_jobs) <= set(TILE_KERNEL_JOBS) and not pending_jobs(("shading",))):
+    asked = {part for job in jobs for part in JOB_GROUPS.get(job, (job,))} | set(TILE_KERNEL_REST)
+    first = pending_jobs(TILE_KERNEL_JOBS)
+    either = pending_jobs(tuple(job for job in EITHER_PROCESS if job in asked))
+    # the visibility pass waits for its stages: with them, one process's work in a row
+    chains = bool(first or "visibility-pass" in either) + len(pending_jobs(("shading",)))
+    if chains + len([job for job in either if job != "visibility-pass"]) < 2:
         return False  # one process's work at most: numba compiles it here when the frame needs it
-    helper_jobs += pending_jobs((EITHER_PROCESS,))
     try:
         claims = tempfile.mkdtemp(prefix="tweenlab-compile-")
     except OSError:  # no temporary folder to be had: numba compiles here, as without the helper
         return False
     frozen_before = gc.get_freeze_count()
     try:
-        helper = _start_helper(helper_jobs, claims)
+        helper = _start_helper(first + either, claims)
         if helper is None:
             return False
         try:
             renderer = _tiny_renderer()
             for name in HERE_FIRST:
                 renderer.compile_tile_pass(name)
-            taken = []
-            for job in jobs_left_to_take(helper_jobs, claims, leave=1):  # the helper has one after its stages
-                HELPER_JOBS[job]()
-                taken.append(job)
-            if "visibility-stages" in helper_jobs:
-                _wait_for_line(helper, "visibility-stages")  # else the pass would compile its stages again here
-            renderer.compile_tile_pass("visibility_pass")
-            if claim(claims, EITHER_PROCESS):  # else the helper, done before us, has begun it
-                renderer.compile_tile_kernel()
-            for job in jobs_left_to_take([job for job in helper_jobs if job not in taken], claims):
-                HELPER_JOBS[job]()
+            for job in either:
+                if job == "visibility-pass" and "visibility-stages" in first:
+                    _wait_for_line(helper, "visibility-stages")  # else the pass would compile its stages again here
+                if claim(claims, job):  # else the other process has begun it
+                    HELPER_JOBS[job]()
         except BaseException:  # Ctrl-C, or a failure here: stop the helper at once
             _finish(helper, timeout=0.0)
             raise
@@ -253,10 +268,10 @@ def claim(claims: str, job: str) -> bool:
 
 def run_helper_jobs(jobs: list[str], claims: str, say) -> None:
     """The helper's part, forked or a new interpreter: in order, each job it can ``claim`` (the others this process
-    has taken back), then ``say(job)`` (its line to this process); ``EITHER_PROCESS`` only once what it links is in
-    the cache (``_tile_driver_ready``: else this process, which compiles that, takes it)."""
+    has taken), then ``say(job)`` (its line to this process); the tile kernel only once what it links is in the
+    cache (``_tile_driver_ready``: else this process, which compiles that, takes it)."""
     for job in jobs:
-        if job == EITHER_PROCESS and not _tile_driver_ready():
+        if job == "tile-kernel" and not _tile_driver_ready():
             continue
         if claim(claims, job):
             HELPER_JOBS[job]()
@@ -270,19 +285,6 @@ def _tile_driver_ready() -> bool:
     from raster import tiles
 
     return not kernels_to_compile([tiles.clear_tile, tiles.store_depth])
-
-
-def jobs_left_to_take(helper_jobs: list[str], claims: str, leave: int = 0):
-    """The helper's jobs, last first, that this process takes, while the helper has not begun them (it claims each
-    as it begins, in order: so this stops at the first it has claimed): of those after the tile kernel's, all but
-    the first ``leave``.  Before the tile kernel this process leaves the helper one, for it to do while this
-    process compiles the visibility pass and the tile kernel; after it, it takes any: the experiment's front end, say, when the helper is
-    still on SSIM."""
-    later = [job for job in helper_jobs if job not in TILE_KERNEL_JOBS and job != EITHER_PROCESS]
-    for job in reversed(later[leave:]):
-        if not claim(claims, job):
-            return
-        yield job
 
 
 def _start_helper(jobs: list[str], claims: str):
