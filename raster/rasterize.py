@@ -60,8 +60,8 @@ def pixel_bbox(ax, ay, bx, by, cx, cy, width, height):
     i1 = (max_x - HALF) >> SUBPIXEL_BITS
     j0 = (min_y - HALF + SUBPIXEL_ONE - 1) >> SUBPIXEL_BITS
     j1 = (max_y - HALF) >> SUBPIXEL_BITS
-    i0 = larger(i0, 0)
-    j0 = larger(j0, 0)
+    i0 = larger(i0, np.int64(0))  # (an int64 0, not a literal: one compile of larger for both)
+    j0 = larger(j0, np.int64(0))
     i1 = smaller(i1, width - 1)
     j1 = smaller(j1, height - 1)
     return i0, j0, i1, j1
