@@ -42,6 +42,14 @@ same numbers, on the machine of the third session; on a Zen 3 the same frames to
 with them.  Imaging's loops run over whole image rows, where the masks cost more than the tail
 saves (SSIM 25 % slower with them): it keeps the plain ones.
 
+Loop strength reduction: the same ``*_masked`` functions compile without LLVM's loop strength reduction, a pass
+of its machine-code generation that rewrites a loop's address arithmetic (``-disable-lsr``, switched on and off
+as the tails are, ``no_loop_strength_reduction``).  It took 40 % of the binning kernel's machine-code generation
+(57 of 105 ms) and 12 % of the shading pass's, for frames no faster: with it and without, the jeep's 784x364 and
+1920x1080 frames and the 20k- and 200k-triangle scenes, one thread and two, took the same time within the
+machine's noise (four and three alternating runs), the same images.  The jeep's cold first frame in one process:
+20.65 -> 20.24 billion instructions (valgrind).
+
 Parallelism: ``run_parts(kernel, arguments)`` calls ``kernel(*arguments, part, parts)``
 once per part on a pool of Python threads (the calling thread takes part 0), instead of
 numba's ``prange``, whose parallel passes cost seconds of compile time for a loop whose
@@ -80,6 +88,11 @@ IN_PLACE_ENTRY_OPTIONS = dict(ENTRY_OPTIONS, _nrt=False)
 #: LLVM's setting for loop tails while a ``*_masked`` function compiles, and its default (see "Loop tails").
 MASKED_TAILS, SCALAR_TAILS = ("-prefer-predicate-over-epilogue=predicate-else-scalar-epilogue",
                               "-prefer-predicate-over-epilogue=scalar-epilogue")
+
+
+#: LLVM's setting for loop strength reduction while a ``*_masked`` function compiles, and its default (see "Loop
+#: strength reduction").
+NO_LSR, LSR = "-disable-lsr", "-disable-lsr=false"
 
 
 #: LLVM's names of AMD's x86 cores without AVX-512 (``llvm.get_host_cpu_name()``): their masked AVX stores
@@ -131,6 +144,20 @@ def masked_loop_tails():
 
 
 @contextmanager
+def no_loop_strength_reduction():
+    """``NO_LSR`` in LLVM for the compiles inside the block (see "Loop strength reduction"), under numba's compiler
+    lock, as ``masked_loop_tails``: the default again after it, for any other compile."""
+    import llvmlite.binding as llvm
+
+    with global_compiler_lock:
+        llvm.set_option("tweenlab", NO_LSR)
+        try:
+            yield
+        finally:
+            llvm.set_option("tweenlab", LSR)
+
+
+@contextmanager
 def no_collections_while_compiling():
     """Python's cyclic garbage collector off for the compiles inside the block (re-entrant: the functions a
     compile calls compile inside it, and the outermost block turns it back on, if it was on), under numba's
@@ -160,11 +187,11 @@ class CachedDispatcher(FingerprintCaching, CPUDispatcher):
 
 
 class MaskedTailsDispatcher(CachedDispatcher):
-    """numba's dispatcher, compiling with masked loop tails (``masked_loop_tails``).  Loading from the
-    cache compiles nothing and is unchanged."""
+    """numba's dispatcher, compiling with masked loop tails (``masked_loop_tails``) and without loop strength
+    reduction (``no_loop_strength_reduction``).  Loading from the cache compiles nothing and is unchanged."""
 
     def compile(self, sig):
-        with masked_loop_tails():
+        with masked_loop_tails(), no_loop_strength_reduction():
             return super().compile(sig)
 
 
