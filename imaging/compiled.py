@@ -48,7 +48,10 @@ as the tails are, ``no_loop_strength_reduction``).  It took 40 % of the binning 
 (57 of 105 ms) and 12 % of the shading pass's, for frames no faster: with it and without, the jeep's 784x364 and
 1920x1080 frames and the 20k- and 200k-triangle scenes, one thread and two, took the same time within the
 machine's noise (four and three alternating runs), the same images.  The jeep's cold first frame in one process:
-20.65 -> 20.24 billion instructions (valgrind).
+20.62 -> 20.04 billion instructions (valgrind; with one compile less of ``scalar.larger``, 0.05 of them).
+Both settings are re-entrant (``LlvmSetting``): a compile compiles the functions it calls inside itself, and a
+callee's end set the tails back before its caller was optimised, so on the CPUs where masked tails pay off the
+passes, which call stages, got scalar tails after all (not measurable on this Zen 3, which takes none).
 
 Parallelism: ``run_parts(kernel, arguments)`` calls ``kernel(*arguments, part, parts)``
 once per part on a pool of Python threads (the calling thread takes part 0), instead of
@@ -64,6 +67,7 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor, wait
 from contextlib import contextmanager
+from dataclasses import dataclass
 from functools import lru_cache
 from types import SimpleNamespace
 
@@ -125,36 +129,53 @@ def masked_tails_here() -> bool:
     return masked_tails_pay_off(name, has_avx512)
 
 
+@dataclass
+class LlvmSetting:
+    """An LLVM option (``on``) for the compiles inside ``with setting.while_compiling():`` and its default (``off``)
+    after them.  Re-entrant: a compile compiles the functions it calls inside itself, and only the outermost block
+    sets the option back (``depth``), so the caller's own optimisation and machine code, made after its callees'
+    compiles, are made with it too.  Under numba's compiler lock, so no other thread's compile sees it.  (LLVM's
+    options are the process's: ``MASKED_TAILS_SETTING`` and ``NO_LSR_SETTING`` are its only two instances.)"""
+
+    on: str
+    off: str
+    depth: int = 0
+
+    @contextmanager
+    def while_compiling(self):
+        import llvmlite.binding as llvm
+
+        with global_compiler_lock:
+            if self.depth == 0:
+                llvm.set_option("tweenlab", self.on)
+            self.depth += 1
+            try:
+                yield
+            finally:
+                self.depth -= 1
+                if self.depth == 0:
+                    llvm.set_option("tweenlab", self.off)
+
+
+MASKED_TAILS_SETTING = LlvmSetting(MASKED_TAILS, SCALAR_TAILS)
+NO_LSR_SETTING = LlvmSetting(NO_LSR, LSR)
+
+
 @contextmanager
 def masked_loop_tails():
-    """``MASKED_TAILS`` in LLVM for the compiles inside the block, where they pay off (``masked_tails_here``),
-    under numba's compiler lock (which is re-entrant: the functions a compile calls compile inside it), so no
-    other thread's compile sees it.  An LLVM without the option ignores it."""
-    import llvmlite.binding as llvm
-
-    with global_compiler_lock:
-        if not masked_tails_here():
+    """``MASKED_TAILS`` in LLVM for the compiles inside the block, where they pay off (``masked_tails_here``):
+    ``MASKED_TAILS_SETTING``.  An LLVM without the option ignores it."""
+    if not masked_tails_here():
+        with global_compiler_lock:
             yield
-            return
-        llvm.set_option("tweenlab", MASKED_TAILS)
-        try:
-            yield
-        finally:
-            llvm.set_option("tweenlab", SCALAR_TAILS)
+        return
+    with MASKED_TAILS_SETTING.while_compiling():
+        yield
 
 
-@contextmanager
 def no_loop_strength_reduction():
-    """``NO_LSR`` in LLVM for the compiles inside the block (see "Loop strength reduction"), under numba's compiler
-    lock, as ``masked_loop_tails``: the default again after it, for any other compile."""
-    import llvmlite.binding as llvm
-
-    with global_compiler_lock:
-        llvm.set_option("tweenlab", NO_LSR)
-        try:
-            yield
-        finally:
-            llvm.set_option("tweenlab", LSR)
+    """``NO_LSR`` in LLVM for the compiles inside the block (see "Loop strength reduction"): ``NO_LSR_SETTING``."""
+    return NO_LSR_SETTING.while_compiling()
 
 
 @contextmanager

@@ -205,45 +205,54 @@ def test_a_masked_tails_function_compiles_inside_the_setting_and_gives_the_plain
 
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
 def test_a_masked_tails_function_makes_its_machine_code_without_loop_strength_reduction(monkeypatch, tmp_path):
-    """LLVM's loop strength reduction is off while a ``*_masked`` function compiles, its machine code included (the
-    library is finalised inside the block), and back on after it, for any other compile; the same numbers as the
-    plain decorator's.  NB: machine code is made when a library is finalised, which ``lowered`` records."""
+    """LLVM's loop strength reduction is off while a ``*_masked`` entry compiles, and stays off for its own machine
+    code, made after the inner function it calls has compiled inside it (the setting is re-entrant: checked by
+    mutation, an inner compile's end turned it back on before); back on after the entry, for any other compile.
+    The same numbers as the plain decorator's."""
     import llvmlite.binding as llvm
     from numba.core.codegen import CPUCodeLibrary
 
     import imaging.compiled as compiled
 
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # a fresh cache: this process compiles
-    settings, lowered = [], []
-    real_set_option, real_finalize = llvm.set_option, CPUCodeLibrary.finalize
+    settings, machine_code = [], []
+    real_set_option, real_emit = llvm.set_option, CPUCodeLibrary._finalize_final_module
 
     def recording_set_option(name, option):
         if "lsr" in option:
             settings.append(option)
         real_set_option(name, option)
 
-    def recording_finalize(library):
-        lowered.append(settings[-1] if settings else None)
-        return real_finalize(library)
+    def recording_emit(library):
+        machine_code.append((library.name, settings[-1] if settings else None))
+        return real_emit(library)
 
     monkeypatch.setattr(llvm, "set_option", recording_set_option)
-    monkeypatch.setattr(CPUCodeLibrary, "finalize", recording_finalize)
+    monkeypatch.setattr(CPUCodeLibrary, "_finalize_final_module", recording_emit)
 
-    def running_sum(values, out):
-        total = 0.0
-        for k in range(values.shape[0]):
-            total += values[k] * 0.25
-            out[k] = total
-        return total
+    def quarter(value):
+        return value * 0.25
 
+    def summing_steps(step):
+        def running_sum(values, out):
+            total = 0.0
+            for k in range(values.shape[0]):
+                total += step(values[k])
+                out[k] = total
+            return total
+
+        return running_sum
+
+    entry = compiled.entry_masked(summing_steps(compiled.inner_masked(quarter)))
+    plain = numba.njit(summing_steps(numba.njit(quarter)))
     values, got, expected = np.linspace(-2.0, 5.0, 13), np.zeros(13), np.zeros(13)
-    total = compiled.entry_masked(running_sum)(values, got)
-    ours, lowered[:] = list(lowered), []
-    assert total == numba.njit(error_model="numpy")(running_sum)(values, expected)
+    total = entry(values, got)
+    ours, machine_code[:] = list(machine_code), []
+    assert total == plain(values, expected)
     np.testing.assert_array_equal(got, expected)
-    assert settings == [compiled.NO_LSR, compiled.LSR]  # on for the compile, back to the default after
-    assert ours and set(ours) == {compiled.NO_LSR}  # every library of ours made inside the setting
-    assert lowered and set(lowered) == {compiled.LSR}  # the plain njit's after it, with LLVM's default
+    assert settings == [compiled.NO_LSR, compiled.LSR]  # once on for the entry and what it calls, then the default
+    assert ours and {setting for _name, setting in ours} == {compiled.NO_LSR}, ours
+    assert machine_code and {setting for _name, setting in machine_code} == {compiled.LSR}  # the plain njit's after
 
 
 @pytest.mark.skipif(not JIT, reason="with NUMBA_DISABLE_JIT=1 nothing compiles")
