@@ -15,7 +15,8 @@ Sections, each in fresh processes so that one does not warm the next:
    process each time (the fingerprinted cache recompiles what depends on the edit);
 3. warm frame times against llvmpipe, one table per thread count
    (``NUMBA_NUM_THREADS = LP_NUM_THREADS``, set before either starts), medians over
-   the repeats, llvmpipe's time including the read-back.  Scenes: the jeep at
+   the repeats, taken in ``FRAME_ROUNDS`` turns (ours, then llvmpipe's, and again), so that a slow
+   spell of the machine falls on both; llvmpipe's time including the read-back.  Scenes: the jeep at
    784x364 textured with the depth test; tiled to ~20k, 200k (and 2M) triangles;
    the jeep at 1920x1080 (and 3840x2160);
 4. the 2-thread frames quiet and beside a busy process (one core spinning), in
@@ -95,8 +96,21 @@ def frame_times_ms(function, repeats: int, warmup: int = 1) -> list[float]:
     return times
 
 
-def median_ms(function, repeats: int, warmup: int = 1) -> float:
-    return float(np.median(frame_times_ms(function, repeats, warmup)))
+#: Turns of the frame tables: ours, then llvmpipe's, then ours again...  This machine runs 1.2-2x slower in some
+#: spells than in others (seconds to minutes); one renderer's frames all taken before the other's made the 2-thread
+#: jeep's ratio move from 0.89 to 1.23 between runs, a spell on one side only.
+FRAME_ROUNDS = 3
+
+
+def alternated_frame_times(functions, repeats: int, rounds: int = FRAME_ROUNDS) -> list[list[float]]:
+    """Each of ``functions``' frame times (ms), at least ``repeats`` of each, taken in ``rounds`` turns, one function's
+    frames after the other's (a warm-up frame at the start of each turn)."""
+    per_round = max(1, -(-repeats // rounds))
+    times = [[] for _ in functions]
+    for _round in range(rounds):
+        for function, taken in zip(functions, times):
+            taken += frame_times_ms(function, per_round)
+    return times
 
 
 class Llvmpipe:
@@ -345,13 +359,15 @@ def frame_table(args) -> list[tuple]:
     rows = []
     for name, mesh, width, height, camera, repeats in scenes(args):
         renderer = Renderer(mesh, RenderSettings(width=width, height=height, texture_filter=args.filter))
-        ours = median_ms(lambda: renderer.render(mesh.positions, camera), repeats)
-        ours_image = renderer.render(mesh.positions, camera).color
-        theirs, agreement = None, ""
+        frames = [lambda: renderer.render(mesh.positions, camera)]
         if gl is not None:
             frame, release = gl.prepare(mesh, camera, width, height, args.filter)
-            theirs = median_ms(frame, repeats)
-            their_image = frame()
+            frames.append(frame)
+        times = alternated_frame_times(frames, repeats)
+        ours, theirs, agreement = float(np.median(times[0])), None, ""
+        if gl is not None:
+            theirs = float(np.median(times[1]))
+            ours_image, their_image = renderer.render(mesh.positions, camera).color, frame()
             release()
             mse = np.mean((ours_image.astype(np.float64) - their_image) ** 2)
             agreement = f"{10 * np.log10(255 ** 2 / mse):.1f} dB" if mse > 0 else "identical"
