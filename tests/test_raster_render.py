@@ -377,20 +377,20 @@ def test_trilinear_with_infinite_uvs_matches_the_reference():
 
 def _lists_handed_out(monkeypatch, counts, tile_rows, tiles_x):
     """The tile lists ``run_tiles`` hands out with two threads, in order, for ``counts`` binned primitives per tile."""
-    import raster.render as render_module
+    import raster.tile_lists as tile_lists
 
     tile_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     bins = (tile_start, np.zeros(int(tile_start[-1]), np.int64), tiles_x, 64)
     handed_out = []
-    monkeypatch.setattr(render_module.tiles, "raster_tile_list", lambda tile_list, *rest: handed_out.append(tile_list))
-    monkeypatch.setattr(render_module, "get_num_threads", lambda: 2)
+    monkeypatch.setattr(tile_lists.tiles, "raster_tile_list", lambda tile_list, *rest: handed_out.append(tile_list))
+    monkeypatch.setattr(tile_lists, "get_num_threads", lambda: 2)
 
     def in_order(work, chunk_count, per_thread=None, workers=None):  # one thread, in the order given
         for chunk in range(chunk_count):
             work(chunk, per_thread())
 
-    monkeypatch.setattr(render_module, "run_chunks", in_order)
-    render_module.run_tiles(tile_rows * tiles_x, (0, 0), (bins, None, None, None, None, None))
+    monkeypatch.setattr(tile_lists, "run_chunks", in_order)
+    tile_lists.run_tiles(tile_rows * tiles_x, (0, 0), (bins, None, None, None, None, None))
     return handed_out
 
 
@@ -401,7 +401,7 @@ def test_tile_lists_are_runs_of_a_row_each_tile_once_the_most_work_first(monkeyp
     row a list touches, the same run of columns (a list never holds two tiles that are not neighbours in a row, or
     their copies in the rows below); the lists with the most binned primitives come first.  Row lists are cut in
     halves when whole ones would leave a thread more than ``UNBALANCED`` over an even share, and only then."""
-    import raster.render as render_module
+    import raster.tile_lists as tile_lists
 
     rng = np.random.default_rng(tile_rows * 100 + tiles_x)
     counts = rng.integers(40, 50, (tile_rows, tiles_x))
@@ -420,7 +420,7 @@ def test_tile_lists_are_runs_of_a_row_each_tile_once_the_most_work_first(monkeyp
     assert work == sorted(work, reverse=True)
     row_lists = min(tile_rows, 8)
     whole = [int(counts.reshape(tile_rows, tiles_x)[start::row_lists].sum()) for start in range(row_lists)]
-    cut = tiles_x > 1 and render_module.list_makespan(whole, 2) > (1 + render_module.UNBALANCED) * sum(whole) / 2
+    cut = tiles_x > 1 and tile_lists.list_makespan(whole, 2) > (1 + tile_lists.UNBALANCED) * sum(whole) / 2
     assert len(handed_out) == row_lists * (2 if cut else 1)
     if spread == "middle rows" and tile_rows == 6:
         assert cut  # three heavy rows and three light ones: whole rows leave one thread two of the heavy ones
@@ -434,7 +434,7 @@ def test_list_makespan_is_within_grahams_bound(work, workers):
     """The busiest thread of the greedy hand-out has at least an even share and the largest list, and at most an
     even share plus the largest list (Graham's bound for lists taken as threads come free); its work is one of the
     sums the lists can make."""
-    from raster.render import list_makespan
+    from raster.tile_lists import list_makespan
 
     makespan = list_makespan(work, workers)
     largest = max(work, default=0)
@@ -448,7 +448,7 @@ def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
     import threading
     import time
 
-    import raster.render as render_module
+    import raster.tile_lists as tile_lists
 
     started, ended = threading.Event(), []
 
@@ -460,12 +460,12 @@ def test_run_tiles_raises_only_when_every_thread_has_ended(monkeypatch):
         time.sleep(0.2)
         ended.append(len(tile_list))
 
-    monkeypatch.setattr(render_module.tiles, "raster_tile_list", tile_list_kernel)
-    monkeypatch.setattr(render_module, "get_num_threads", lambda: 2)
+    monkeypatch.setattr(tile_lists.tiles, "raster_tile_list", tile_list_kernel)
+    monkeypatch.setattr(tile_lists, "get_num_threads", lambda: 2)
     tile_start = np.zeros(4 * 2 + 1, np.int64)  # 2 x 4 tiles, nothing binned
     bins = (tile_start, np.zeros(0, np.int64), 2, 64)
     with pytest.raises(ValueError, match="the caller's list failed"):
-        render_module.run_tiles(8, (0, 0), (bins, None, None, None, None, None))
+        tile_lists.run_tiles(8, (0, 0), (bins, None, None, None, None, None))
     assert ended  # the pool thread's list was finished before the error reached us
 
 
