@@ -14,7 +14,8 @@ Sections, each in fresh processes so that one does not warm the next:
    ``raster/stages.py`` changed, then changed back: the next frame in a new
    process each time (the fingerprinted cache recompiles what depends on the edit);
 3. warm frame times against llvmpipe, one table per thread count
-   (``NUMBA_NUM_THREADS = LP_NUM_THREADS``, set before either starts), medians over
+   (``NUMBA_NUM_THREADS = LP_NUM_THREADS``, set before either starts; the 1-thread table pinned to one
+   core), medians over
    the repeats, taken in ``FRAME_ROUNDS`` turns (ours, then llvmpipe's, and again), so that a slow
    spell of the machine falls on both; llvmpipe's time including the read-back.  Scenes: the jeep at
    784x364 textured with the depth test; tiled to ~20k, 200k (and 2M) triangles;
@@ -41,6 +42,13 @@ from pathlib import Path
 if "--threads-child" in sys.argv:  # one thread count per process: llvmpipe and numba read these at start
     _threads = sys.argv[sys.argv.index("--threads-child") + 1]
     os.environ["LP_NUM_THREADS"] = os.environ["NUMBA_NUM_THREADS"] = _threads
+    # The 1-thread table on one core: ours draws on the calling thread, llvmpipe on a worker thread of its own, which
+    # the OS may put on the other core.  A process's frames here are sometimes slow throughout (one fresh process of
+    # eight drew the jeep's 1-thread frame in 7.9 ms instead of 4.8-5.5); where that is its core, two threads on two
+    # cores would be timed on two machines.  llvmpipe's 1-thread frames took the same time pinned (5.34-7.30 ms at
+    # 784x364, 28.5-29.8 ms at 1920x1080) as not (5.63 and 29.8 ms).
+    if _threads == "1" and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 os.environ.setdefault("LP_NUM_THREADS", "2")  # llvmpipe reads it when its first context is created
 
 import numpy as np  # noqa: E402

@@ -47,7 +47,8 @@ of its machine-code generation that rewrites a loop's address arithmetic (``-dis
 as the tails are, ``no_loop_strength_reduction``).  It took 40 % of the binning kernel's machine-code generation
 (57 of 105 ms) and 12 % of the shading pass's, for frames no faster: with it and without, the jeep's 784x364 and
 1920x1080 frames and the 20k- and 200k-triangle scenes, one thread and two, took the same time within the
-machine's noise (four and three alternating runs), the same images.  The jeep's cold first frame in one process:
+machine's noise (four and three alternating runs), the same images.  Imaging's kernels keep it: without it SSIM took
+3-5 % and the 2x downscale 10-15 % longer (five alternating runs).  The jeep's cold first frame in one process:
 20.62 -> 20.04 billion instructions (valgrind; with one compile less of ``scalar.larger``, 0.05 of them).
 Both settings are re-entrant (``LlvmSetting``): a compile compiles the functions it calls inside itself, and a
 callee's end set the tails back before its caller was optimised, so on the CPUs where masked tails pay off the
