@@ -296,18 +296,10 @@ class Renderer:
         return FrameBuffer(color=color, depth=depth if want_depth else None)
 
     @_one_at_a_time
-    def compile_tile_kernel(self) -> None:
-        """Compile (or load from numba's cache) the tile kernel for this Renderer's tables without
-        rendering anything: the back end run on the front end of a frame with no primitive and no
-        tile (the bundles' types do not depend on the mesh or the settings).  ``tweenlab.compile_ahead``
-        runs it while another process compiles the front end's kernels."""
-        self._back_end(self._front_end(None, None, 1, 1), self.mesh.positions, None, False)
-
-    @_one_at_a_time
     def compile_tile_driver(self) -> None:
         """Compile (or load from numba's cache) the tile kernel alone, ``tiles.raster_tile_list`` with the argument
-        types ``run_tiles`` gives it, without the two passes it calls by address (``compile_tile_kernel`` compiles
-        those too): for a process that has not compiled the passes, while another does.  It links a tile's clear
+        types ``run_tiles`` gives it, without the two passes it calls by address (``compile_tile_pass`` compiles
+        those): for a process that has not compiled the passes, while another does.  It links a tile's clear
         and store, which it compiles unless they are in the cache."""
         from numba import typeof
 

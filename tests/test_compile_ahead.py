@@ -522,7 +522,7 @@ SPLIT_TYPES = textwrap.dedent("""
     visibility = compiled[len(shading):]
     renderer.compile_tile_driver()
     driver = compiled[len(shading) + len(visibility):]
-    renderer.compile_tile_kernel()
+    renderer._back_end(renderer._front_end(None, None, 1, 1), renderer.mesh.positions, None, False)  # a frame's back end
     print(json.dumps({"shading": shading, "visibility": visibility, "tile kernel": driver,
                       "then": compiled[len(shading) + len(visibility) + len(driver):]}))
 """)
