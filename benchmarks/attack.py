@@ -165,7 +165,7 @@ HOSTILE_NAMES = ["../secret.png", "..\\secret.png", "..\\..\\..\\..\\..\\secret.
 
 def hostile_ms3d(folder: Path, texture: str) -> Path:
     from raster.jeep import build_jeep
-    from raster.ms3d import save_ms3d
+    from raster.ms3d_writer import save_ms3d
 
     mesh = build_jeep()
     mesh.materials[0].texture_file = texture[:127]

@@ -12,7 +12,8 @@ from .camera import Camera, CameraError, default_camera, parse_camera
 from .jeep import build_jeep, default_jeep_path, load_default_jeep
 from .loaders import MissingTextureWarning, ModelWarning, load_model, load_texture
 from .mesh import Material, Mesh, ModelFormatError, mesh_differences
-from .ms3d import load_ms3d, save_ms3d
+from .ms3d import load_ms3d
+from .ms3d_writer import save_ms3d
 from .obj import load_obj, save_obj
 # NB: the one-call function ``raster.render.render`` is not re-exported: its name would hide the module.
 from .render import FrameBuffer, Renderer, RenderError, RenderSettings

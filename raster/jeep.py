@@ -461,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m raster.jeep [FOLDER]``: write jeep.ms3d and jeep.png (default: the repository's assets/)."""
     import argparse
 
-    from .ms3d import save_ms3d
+    from .ms3d_writer import save_ms3d
 
     parser = argparse.ArgumentParser(prog="python -m raster.jeep",
                                      description="Build tweenlab's own jeep from boxes and cylinders and write "

@@ -19,7 +19,7 @@ from raster.jeep import build_jeep
 from raster.loaders import (MissingTextureWarning, ReferencePathWarning, load_model, read_texture,
                             resolve_reference)
 from raster.mesh import ModelFormatError
-from raster.ms3d import save_ms3d
+from raster.ms3d_writer import save_ms3d
 from raster.obj import load_obj
 from tweenlab.spec import SpecError, load_spec
 

@@ -17,7 +17,8 @@ from raster.jeep import build_jeep, default_jeep_path
 from raster.loaders import (MissingTextureWarning, checker_texture, load_model, load_texture,
                             resolve_texture_path)
 from raster.mesh import Material, Mesh, ModelFormatError, bounding_box_centres, mesh_differences
-from raster.ms3d import encode_ms3d, load_ms3d, ms3d_sections, parse_ms3d, save_ms3d
+from raster.ms3d import load_ms3d, ms3d_sections, parse_ms3d
+from raster.ms3d_writer import encode_ms3d, save_ms3d
 from raster.obj import load_obj, save_obj
 
 # The Psionic jeep's groups and triangle counts, as its README measures them.
