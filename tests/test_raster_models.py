@@ -1,5 +1,6 @@
-"""MS3D and OBJ loaders: the Psionic jeep's counts, exact round trips, every optional MS3D section,
-textures found the way Windows-made files name them, and bad input that only ever raises ModelFormatError."""
+"""MS3D models (and the loaders' dispatch): the Psionic jeep's counts, exact round trips through MS3D and OBJ,
+every optional MS3D section, and bad input that only ever raises ModelFormatError.  Textures are in
+test_raster_textures.py, the OBJ reader's own cases in test_raster_obj.py."""
 from __future__ import annotations
 
 import shutil
@@ -11,15 +12,15 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from PIL import Image
 
 from raster.jeep import build_jeep, default_jeep_path
-from raster.loaders import (MissingTextureWarning, checker_texture, load_model, load_texture,
-                            resolve_texture_path)
+from raster.loaders import MissingTextureWarning, load_model
 from raster.mesh import Material, Mesh, ModelFormatError, bounding_box_centres, mesh_differences
 from raster.ms3d import load_ms3d, ms3d_sections, parse_ms3d
 from raster.ms3d_writer import encode_ms3d, save_ms3d
 from raster.obj import load_obj, save_obj
+
+from mesh_checks import check_mesh_invariants
 
 # The Psionic jeep's groups and triangle counts, as its README measures them.
 PSIONIC_PARTS = {"frw": 192, "rrw": 192, "flw": 192, "rlw": 192, "rsteer": 36, "lsteer": 36, "main": 1192}
@@ -28,28 +29,6 @@ PSIONIC_PARTS = {"frw": 192, "rrw": 192, "flw": 192, "rlw": 192, "rsteer": 36, "
 @pytest.fixture(scope="module")
 def jeep_bytes() -> bytes:
     return default_jeep_path().read_bytes()
-
-
-def check_mesh_invariants(mesh: Mesh) -> None:
-    """What every loaded mesh promises the rasterizer (raster/mesh.py)."""
-    vertex_count, triangle_count, part_count = mesh.vertex_count, mesh.triangle_count, len(mesh.part_names)
-    assert mesh.positions.shape == (vertex_count, 3) and mesh.positions.dtype == np.float64
-    assert mesh.triangles.shape == (triangle_count, 3) and mesh.triangles.dtype == np.int32
-    assert mesh.corner_uvs.shape == (triangle_count, 3, 2) and mesh.corner_uvs.dtype == np.float32
-    assert mesh.corner_normals.shape == (triangle_count, 3, 3) and mesh.corner_normals.dtype == np.float32
-    assert np.isfinite(mesh.positions).all() and np.isfinite(mesh.corner_uvs).all()
-    assert np.isfinite(mesh.corner_normals).all()
-    if triangle_count:
-        assert 0 <= mesh.triangles.min() and mesh.triangles.max() < vertex_count
-        assert 0 <= mesh.triangle_parts.min() and mesh.triangle_parts.max() < part_count
-        # Every vertex is used, and by one part only: its own.
-        assert np.array_equal(np.unique(mesh.triangles), np.arange(vertex_count))
-        assert np.array_equal(mesh.vertex_parts[mesh.triangles], np.repeat(mesh.triangle_parts[:, None], 3, axis=1))
-        # Unit normals: float32 storage of a unit vector is within a few ulps of length 1.
-        assert np.allclose(np.linalg.norm(mesh.corner_normals, axis=2), 1.0, atol=1e-4)
-    assert mesh.part_pivots.shape == (part_count, 3)
-    assert len(mesh.part_materials) == part_count
-    assert all(-1 <= index < len(mesh.materials) for index in mesh.part_materials)
 
 
 # ---------------------------------------------------------------------------------------- the Psionic jeep
@@ -357,227 +336,6 @@ def test_mutated_and_truncated_psionic_jeep_load_or_raise_model_format_error(psi
         mutated[offset] = value
     cut = data.draw(st.integers(0, len(original)))
     load_or_reject(bytes(mutated[:cut]))
-
-
-# ---------------------------------------------------------------------------------------- textures
-
-
-def write_cube_ms3d(folder: Path, texture_file: str) -> Path:
-    mesh = build_jeep()
-    mesh.materials[0].texture_file = texture_file
-    mesh.materials[0].texture = None  # write no texture: the test places its own
-    return save_ms3d(mesh, folder / "model.ms3d", write_textures=False)
-
-
-@pytest.mark.parametrize("texture_file", [".\\Maps\\JEEP.PNG", "maps/jeep.png", "C:\\Users\\art\\maps\\Jeep.png",
-                                          "..\\elsewhere\\JEEP.png"])
-def test_windows_and_case_insensitive_texture_paths_resolve_beside_the_model(tmp_path, texture_file):
-    (tmp_path / "maps").mkdir()
-    painted = np.zeros((4, 8, 3), np.uint8)
-    painted[0] = (255, 0, 0)  # top row red: row 0 stays the top row
-    Image.fromarray(painted).save(tmp_path / "maps" / "jeep.png")
-    if "elsewhere" not in texture_file:
-        model = write_cube_ms3d(tmp_path, texture_file)
-    else:
-        # A path that climbs out of the model's folder still falls back to the bare name beside the model.
-        shutil.copy(tmp_path / "maps" / "jeep.png", tmp_path / "jeep.png")
-        model = write_cube_ms3d(tmp_path, texture_file)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", MissingTextureWarning)
-        material = load_ms3d(model).materials[0]
-    assert not material.texture_missing and material.texture_path is not None
-    assert np.array_equal(material.texture, painted)
-
-
-def test_missing_texture_warns_and_falls_back_to_a_marked_checker(tmp_path):
-    model = write_cube_ms3d(tmp_path, ".\\gone.jpg")
-    with pytest.warns(MissingTextureWarning, match="gone.jpg"):
-        mesh = load_model(model)
-    material = mesh.materials[0]
-    assert material.texture_missing and material.texture_path is None
-    assert np.array_equal(material.texture, checker_texture())
-    # Magenta and black only: no real texture looks like that.
-    assert {tuple(colour) for colour in material.texture.reshape(-1, 3)} == {(255, 0, 255), (0, 0, 0)}
-
-
-def test_undecodable_texture_warns_and_falls_back(tmp_path):
-    (tmp_path / "broken.png").write_bytes(b"not a png at all")
-    with pytest.warns(MissingTextureWarning, match="cannot read"):
-        material = load_ms3d(write_cube_ms3d(tmp_path, "broken.png")).materials[0]
-    assert material.texture_missing
-
-
-def test_resolve_texture_path_prefers_exact_match_and_returns_none_when_absent(tmp_path):
-    (tmp_path / "Tex.png").write_bytes(b"")
-    (tmp_path / "tex.png").write_bytes(b"")
-    assert resolve_texture_path(tmp_path / "m.ms3d", ".\\tex.png") == tmp_path / "tex.png"
-    assert resolve_texture_path(tmp_path / "m.ms3d", ".\\Tex.png") == tmp_path / "Tex.png"
-    assert resolve_texture_path(tmp_path / "m.ms3d", "other.png") is None
-    assert resolve_texture_path(tmp_path / "m.ms3d", "  ") is None
-
-
-@pytest.mark.parametrize("mode", ["P", "P+transparency", "L", "LA", "I;16", "RGBA", "RGB", "CMYK", "1"])
-def test_load_texture_converts_every_mode_to_rgb_or_rgba_uint8_top_row_first(tmp_path, mode):
-    rgb = np.zeros((6, 10, 3), np.uint8)
-    rgb[0] = (250, 250, 250)  # a bright top row in every mode, including 1-bit
-    rgb[1:, :5] = (10, 200, 60)
-    image = Image.fromarray(rgb)
-    if mode == "I;16":
-        image = Image.fromarray(rgb[:, :, 0].astype(np.uint16) * 257)
-    elif mode == "P+transparency":
-        image = image.convert("P")
-        image.info["transparency"] = 0  # palette entry 0 transparent: the array gets an alpha channel
-    else:
-        image = image.convert(mode)
-    suffix = ".tif" if mode in ("CMYK", "I;16") else ".png"
-    path = tmp_path / f"texture{suffix}"
-    image.save(path)
-    array = load_texture(path)
-    assert array.dtype == np.uint8 and array.ndim == 3 and array.shape[:2] == (6, 10) and array.shape[2] in (3, 4)
-    # Row 0 is the top of the picture: brighter than the dark rest on the right.
-    assert array[0, :, :3].astype(int).mean() > 200 and array[3, 7, :3].astype(int).mean() < 60
-    if mode == "P+transparency":
-        assert array.shape[2] == 4
-
-
-def test_load_texture_of_a_missing_file_warns_and_returns_the_checker(tmp_path):
-    with pytest.warns(MissingTextureWarning):
-        assert np.array_equal(load_texture(tmp_path / "none.png"), checker_texture())
-
-
-# ---------------------------------------------------------------------------------------- OBJ
-
-
-def write(path: Path, text: str) -> Path:
-    path.write_text(text, encoding="utf-8")
-    return path
-
-
-def test_obj_polygons_negative_indices_parts_and_materials(tmp_path):
-    (tmp_path / "Tex").mkdir()
-    Image.fromarray(np.full((2, 2, 3), 77, np.uint8)).save(tmp_path / "Tex" / "Wood.PNG")
-    write(tmp_path / "parts.mtl", """
-newmtl wood
-Kd 0.5 0.4 0.3
-Ns 10
-d 0.75
-map_Kd -s 1 1 1 -o 0 0 .\\tex\\wood.png
-newmtl red
-Kd 1 0 0
-""")
-    model = write(tmp_path / "parts.obj", """# a quad, a pentagon and a triangle
-mtllib parts.mtl
-v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-vt 0 0
-vt 1 0
-vt 1 1
-vt 0 1
-vn 0 0 1
-o plate
-usemtl wood
-f 1/1/1 2/2/1 3/3/1 4/4/1
-v 0 0 1
-v 1 0 1
-v 1.5 0.5 1
-v 1 1 1
-v 0 1 1
-g roof
-f -5//1 -4//1 -3//1 -2//1 -1//1
-usemtl red
-f 5 6 \\
-  7
-""")
-    mesh = load_obj(model)
-    check_mesh_invariants(mesh)
-    assert mesh.triangle_count == 2 + 3 + 1  # quad -> 2, pentagon -> 3, triangle -> 1
-    assert mesh.part_names == ["plate", "roof", "roof:red"]
-    assert [int((mesh.triangle_parts == part).sum()) for part in range(3)] == [2, 3, 1]
-    assert [mesh.materials[index].name for index in mesh.part_materials] == ["wood", "wood", "red"]
-    wood = mesh.materials[mesh.part_materials[0]]
-    assert np.allclose(wood.diffuse, [0.5, 0.4, 0.3, 0.75]) and wood.shininess == 10.0 and wood.transparency == 0.75
-    assert wood.texture_file == ".\\tex\\wood.png" and not wood.texture_missing
-    assert np.array_equal(wood.texture, np.full((2, 2, 3), 77, np.uint8))
-    # OBJ's vt is already v-up: taken as it is.
-    assert np.array_equal(mesh.corner_uvs[0], [[0, 0], [1, 0], [1, 1]])
-    # Corners without vn get the face normal (the triangle 5 6 7 lies in the plane z = 1, CCW from +z).
-    assert np.allclose(mesh.corner_normals[-1], [[0, 0, 1]] * 3)
-    # Vertices 5, 6, 7 are used by "roof" and "roof:red": each is split in two.
-    assert mesh.file_vertex_count == 9 and mesh.vertex_count == 12
-
-
-@pytest.mark.parametrize("line, expected", [
-    ("f 1 2 0", "index in 1..3"),
-    ("f 1 2 4", "index in 1..3"),
-    ("f 1 2 -4", "index in 1..3"),
-    ("f 1/9 2 3", "texture coordinate index"),
-    ("f 1 2", "at least 3 corners"),
-    ("f 1 2 x", "integer vertex index"),
-    ("f 1/1/1/1 2 3", "v/vt/vn"),
-    ("v 1 nan 0", "finite numbers"),
-    ("v 1 2", "3 to 7 numbers"),
-    ("vn 1 2 three", "numbers after 'vn'"),
-])
-def test_malformed_obj_names_file_line_and_expectation(tmp_path, line, expected):
-    model = write(tmp_path / "bad.obj", f"v 0 0 0\nv 1 0 0\nv 0 1 0\n{line}\n")
-    with pytest.raises(ModelFormatError) as caught:
-        load_obj(model)
-    message = str(caught.value)
-    assert str(model) in message and "line 4:" in message and expected in message, message
-
-
-def test_obj_missing_material_library_and_material_warn(tmp_path):
-    model = write(tmp_path / "m.obj", "mtllib none.mtl\nusemtl ghost\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    with pytest.warns(UserWarning) as record:
-        mesh = load_obj(model)
-    assert any("none.mtl" in str(item.message) for item in record)
-    assert [material.name for material in mesh.materials] == ["ghost"] and mesh.part_names == ["default"]
-
-
-_CUBE_OBJ = """mtllib cube.mtl
-o cube
-usemtl paint
-v -1 -1 -1
-v 1 -1 -1
-v 1 1 -1
-v -1 1 -1
-v -1 -1 1
-v 1 -1 1
-v 1 1 1
-v -1 1 1
-vt 0 0
-vt 1 0
-vt 1 1
-vn 0 0 -1
-f 1/1/1 4/2/1 3/3/1 2/1/1
-f 5/1 6/2 7/3 8/1
-f 1//1 2//1 6//1 5//1
-f -5 -6 -2 -1
-f -8 -4 -1 -5
-f -7 -6 -2 -3
-"""
-
-
-@settings(max_examples=60, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(edits=st.lists(st.tuples(st.integers(0, len(_CUBE_OBJ) - 1),
-                                st.sampled_from(list("0123456789-/ .\nfvtn#e\\x"))), min_size=1, max_size=4),
-       cut=st.integers(0, len(_CUBE_OBJ)))
-def test_mutated_obj_loads_or_raises_model_format_error(tmp_path, edits, cut):
-    text = list(_CUBE_OBJ)
-    for offset, character in edits:
-        text[offset] = character
-    model = write(tmp_path / "cube.obj", "".join(text)[:cut])
-    write(tmp_path / "cube.mtl", "newmtl paint\nKd 1 1 1\n")
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            mesh = load_obj(model)
-    except ModelFormatError as error:
-        assert str(model) in str(error) and "line " in str(error)
-        return
-    check_mesh_invariants(mesh)
 
 
 def test_load_model_dispatches_by_suffix_in_any_case(tmp_path):
