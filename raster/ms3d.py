@@ -1,4 +1,5 @@
-"""MilkShape 3D (``.ms3d``) binary models, versions 3 and 4: a checked reader and an exact writer.
+"""MilkShape 3D (``.ms3d``) binary models, versions 3 and 4: a checked reader (the exact writer,
+``encode_ms3d`` and ``save_ms3d``, is ``raster/ms3d_writer.py``, with this module's layout).
 
 The layout (little-endian, packed, as MilkShape's published specification gives it)::
 
@@ -28,8 +29,7 @@ count stays in ``Mesh.file_vertex_count``); a part's pivot is its bounding-box c
 group comment says ``pivot=x,y,z`` (what ``save_ms3d`` writes for a pivot placed elsewhere).
 
 Every malformed input raises ``ModelFormatError`` naming the file, the byte offset and what was
-expected; counts are checked against the bytes left before anything is allocated.  The writer
-(``encode_ms3d``, ``save_ms3d``) is in ``raster/ms3d_writer.py``, with this module's layout.
+expected; counts are checked against the bytes left before anything is allocated.
 """
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """MilkShape 3D (``.ms3d``) version 4 written exactly: ``encode_ms3d`` (the bytes) and ``save_ms3d`` (a file,
-and its textures as PNG beside it).
+and its textures beside it, in the formats their names' suffixes give).
 
 The layout and the conventions are the reader's (``raster/ms3d.py``, whose dtypes and sizes this module
 uses): ``t = 1 - v`` on the way out, nudged by an ulp where the reader's ``1 - t`` would not give ``v`` back;
