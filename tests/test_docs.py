@@ -142,12 +142,12 @@ def _defined_names(source: Path) -> set[str]:
 
 
 def test_every_file_function_the_docs_name_exists():
-    """``path.py:name`` in README.md and docs/ (the lessons' "where it lives") names a real definition: a
-    refactor that renames a stage must update the page that sends a student there.  A bare ``stages.py``
-    is looked up in each package folder."""
+    """``path.py:name`` in README.md and docs/ (the lessons' "where it lives"), and a test as pytest names it
+    (``tests/test_x.py::test_y``), names a real definition: a refactor that renames a stage or moves a test must
+    update the page that sends a student there.  A bare ``stages.py`` is looked up in each package folder."""
     import re
 
-    reference = re.compile(r"([\w/]+\.py):([A-Za-z_]\w*)")
+    reference = re.compile(r"([\w/]+\.py)::?([A-Za-z_]\w*)")
     missing = []
     for page in [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))]:
         for match in reference.finditer(page.read_text(encoding="utf-8")):
