@@ -33,6 +33,9 @@ half-written (temporary or truncated files left after the run that should clean 
 two runs mixed); outside opens (files opened outside the model's folder and the interpreter's own
 files, seen by an audit hook); multi-line (a command's error over more than one stderr line).
 A fixed system has a row of zeros after "cases".
+
+The families' shared parts (the tally, the watch on opens, the sandbox, the hostile names) are in
+``attack_common.py``; the glTF families in ``attack_gltf.py``.
 """
 from __future__ import annotations
 
@@ -44,123 +47,15 @@ import signal
 import subprocess
 import sys
 import tempfile
-import textwrap
 import threading
 import time
-import warnings
-from collections import Counter
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+import numpy as np
+from PIL import Image
 
-import numpy as np  # noqa: E402
-from PIL import Image  # noqa: E402
-
-COLUMNS = ("cases", "tracebacks", "hangs", "memory spikes", "half-written", "outside opens", "multi-line")
-PSIONIC = REPO.parent / "shared" / "assets" / "psionic-jeep" / "jeep1.ms3d"
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
-
-
-class Tally:
-    def __init__(self):
-        self.rows: dict[str, Counter] = {}
-
-    def add(self, family: str, **counts) -> None:
-        row = self.rows.setdefault(family, Counter())
-        row["cases"] += 1
-        row.update({key.replace("_", " ").replace("half written", "half-written").replace("multi line", "multi-line"):
-                    value for key, value in counts.items() if value})
-
-    def table(self) -> str:
-        lines = ["| family | " + " | ".join(COLUMNS) + " |", "|---|" + "---:|" * len(COLUMNS)]
-        total = Counter()
-        for family, row in self.rows.items():
-            total.update(row)
-            lines.append(f"| {family} | " + " | ".join(str(row.get(column, 0)) for column in COLUMNS) + " |")
-        lines.append("| **all** | " + " | ".join(str(total.get(column, 0)) for column in COLUMNS) + " |")
-        return "\n".join(lines)
-
-
-# ------------------------------------------------------------------ watching opens
-
-
-class OpenWatch:
-    """An audit hook (installed once) recording the files opened while ``active``."""
-
-    def __init__(self):
-        self.active, self.paths = False, []
-        ignored = {os.path.realpath(sys.prefix), os.path.realpath(sys.base_prefix), str(REPO)}
-        self.ignored = tuple(ignored)
-        sys.addaudithook(self.hook)
-
-    def hook(self, event, args):
-        if self.active and event == "open" and args and isinstance(args[0], (str, bytes, os.PathLike)):
-            self.paths.append(os.fsdecode(args[0]))
-
-    def outside(self, allowed: list[Path]) -> int:
-        roots = [os.path.realpath(folder) for folder in allowed]
-        count = 0
-        for name in self.paths:
-            real = os.path.realpath(name)
-            if any(real == root or real.startswith(root + os.sep) for root in roots):
-                continue
-            if real.startswith(self.ignored) or real.endswith((".py", ".pyc", ".so")):
-                continue
-            count += 1
-        return count
-
-    def run(self, function, allowed: list[Path], limit: float = 20.0):
-        """(exception or None, outside opens, hang) of ``function()`` under an alarm of ``limit`` seconds."""
-        self.paths = []
-        self.active = True
-        hang = False
-
-        def alarm(signum, frame):
-            raise TimeoutError("case took too long")
-
-        previous = signal.signal(signal.SIGALRM, alarm)
-        signal.setitimer(signal.ITIMER_REAL, limit)
-        error = None
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                function()
-        except TimeoutError:
-            hang = True
-        except ValueError:
-            pass  # the project's bad-input errors are all ValueError subclasses
-        except BaseException as caught:  # noqa: BLE001 - counting them is the point
-            error = caught
-        finally:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, previous)
-            self.active = False
-        return error, self.outside(allowed), hang
-
-
-# ------------------------------------------------------------------ sandbox
-
-
-def make_sandbox(top: Path) -> Path:
-    """``top/secret.png`` (a real image, outside), ``top/model/`` (the model's folder) with a texture."""
-    model = top / "model"
-    model.mkdir(parents=True)
-    Image.new("RGB", (8, 8), (0, 255, 0)).save(top / "secret.png")
-    Image.new("RGB", (8, 8), (255, 0, 0)).save(model / "tex.png")
-    (model / "link.png").symlink_to(top / "secret.png")
-    os.mkfifo(model / "fifo.png")
-    os.mkfifo(model / "fifo.mtl")
-    (model / "zero.png").symlink_to("/dev/zero")
-    return model
-
-
-HOSTILE_NAMES = ["../secret.png", "..\\secret.png", "..\\..\\..\\..\\..\\secret.png", "{top}/secret.png", "/etc/passwd",
-                 "/etc/shadow", "/proc/self/environ", "/proc/kmsg", "/dev/zero", "/dev/urandom", "C:\\secret.png",
-                 "C:\\..\\..\\secret.png", "link.png", "./link.png", "fifo.png", "zero.png", "model/../../secret.png",
-                 "//etc/passwd", "\\\\server\\share\\secret.png", "~/secret.png", "tex.png/../../secret.png",
-                 "....//secret.png", "%2e%2e/secret.png", "../model/../secret.png", "/" + "a/" * 200 + "secret.png",
-                 "{top}/model/../secret.png", "/proc/self/fd/0", "/proc/self/cwd/secret.png", "fifo.mtl", "."]
+from attack_common import ENV, HOSTILE_NAMES, PSIONIC, OpenWatch, Tally, make_sandbox
+from attack_gltf import attack_gltf, gltf_bombs
 
 
 def hostile_ms3d(folder: Path, texture: str) -> Path:
@@ -213,153 +108,6 @@ def attack_loaders(tally: Tally, watch: OpenWatch, mutations: int, seed: int, to
         (model / "p.mtl").write_text(f"newmtl m\nmap_Kd {name}\nmap_d {name}\n")
         error, outside, hang = watch.run(lambda: load_obj(model / "p.obj"), allowed)
         tally.add("hostile paths", tracebacks=int(error is not None), hangs=int(hang), outside_opens=outside)
-
-
-# ------------------------------------------------------------------ glTF
-
-
-def _peak_kib() -> int:
-    import resource
-
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-
-
-def driving_jeep_gltf(folder: Path, name: str) -> Path:
-    """The embedded jeep with a 'drive' animation as ``folder/name`` (.glb, or .gltf with its .bin)."""
-    from raster.gltf_writer import Clip, ClipChannel, save_gltf
-    from raster.jeep import build_jeep
-
-    clip = Clip("drive", [ClipChannel("root", "translation", np.array([0.0, 1.0, 2.0]), [[0, 0, 0], [0, 0, -6], [2, 0, -12]]),
-                          ClipChannel("frw", "rotation", np.array([0.0, 2.0]), [[1, 0, 0, 0], [0, 1, 0, 0]])])
-    return save_gltf(build_jeep(), folder / name, animation=clip)
-
-
-def _load_and_pose(path: Path) -> None:
-    from raster.gltf import load_gltf_scene, pose_at
-
-    scene = load_gltf_scene(path)
-    for animation in scene.animations:
-        for t in (animation.start, 0.5 * (animation.start + animation.end), animation.end + 1.0):
-            pose_at(scene, animation, t)
-
-
-HOSTILE_VALUES = [-1, 0, 1, 3, 2**31 - 1, 2**32 + 4, 2**63, 10**30, 1e308, -1e308, 0.5, float("nan"), float("inf"), True,
-                  None, "", "x", "SCALAR", "MAT4", [], [0], [0, 0, 0], [1e308] * 16, {}, {"bufferView": 0}, 5126, 5125,
-                  "../secret.png", "/etc/passwd", "data:,", "data:application/octet-stream;base64,AAAA"]
-
-
-def _json_slots(tree, path=()):
-    """Every (container, key) of the JSON tree, depth first."""
-    items = tree.items() if isinstance(tree, dict) else enumerate(tree) if isinstance(tree, list) else ()
-    for key, value in items:
-        yield tree, key
-        if isinstance(value, (dict, list)) and len(path) < 8:
-            yield from _json_slots(value, path + (key,))
-
-
-def attack_gltf(tally: Tally, watch: OpenWatch, mutations: int, seed: int, top: Path, spike_mib: float) -> None:
-    """Mutated GLB bytes, mutated glTF JSON fields and hostile URIs, loaded in this process (opens audited,
-    peak RSS growth per case against ``spike_mib``)."""
-    import urllib.parse
-
-    model = make_sandbox(top)
-    allowed = [model]
-    rng = random.Random(seed + 11)
-    glb = driving_jeep_gltf(top, "source.glb").read_bytes()
-    json_length = int.from_bytes(glb[12:16], "little")
-    target = model / "m.glb"
-
-    def run(family, function):
-        before = _peak_kib()
-        error, outside, hang = watch.run(function, allowed)
-        spike = int((_peak_kib() - before) / 1024 > spike_mib)
-        if error is not None:
-            print(f"{family}: {type(error).__name__}: {error}"[:300], file=sys.stderr)
-        tally.add(family, tracebacks=int(error is not None), hangs=int(hang), outside_opens=outside, memory_spikes=spike)
-
-    for case in range(mutations):
-        data = bytearray(glb)
-        for _ in range(rng.randint(1, 6)):
-            # three edits in four in the JSON chunk (where a byte changes a field), the rest anywhere
-            where = rng.randrange(20, 20 + json_length) if rng.random() < 0.75 else rng.randrange(len(data))
-            data[where] = rng.randrange(256) if rng.random() < 0.5 else rng.choice(b'0123456789-.e",:{}[] ')
-        cut = len(data) if rng.random() < 0.85 else rng.randrange(len(data))
-        target.write_bytes(bytes(data[:cut]))
-        run("mutated GLB", lambda: _load_and_pose(target))
-
-    gltf = driving_jeep_gltf(model, "j.gltf")
-    document = json.loads(gltf.read_text())
-    for case in range(mutations // 2):
-        tree = json.loads(json.dumps(document))
-        for _ in range(rng.randint(1, 3)):
-            slots = list(_json_slots(tree))
-            container, key = slots[rng.randrange(len(slots))]
-            if isinstance(container, dict) and rng.random() < 0.15:
-                del container[key]
-            else:
-                container[key] = rng.choice(HOSTILE_VALUES)
-        (model / "mutant.gltf").write_text(json.dumps(tree))
-        run("mutated glTF JSON", lambda: _load_and_pose(model / "mutant.gltf"))
-
-    names = [name.format(top=top) for name in HOSTILE_NAMES]
-    names += [urllib.parse.quote(name) for name in names] + ["file:///etc/passwd", "http://127.0.0.1:9/j.bin",
-                                                            "file:j.bin", "j.bin#../../secret.png", "j.bin?x=1"]
-    for name in names:
-        tree = json.loads(json.dumps(document))
-        tree["buffers"][0]["uri"] = name
-        (model / "uri.gltf").write_text(json.dumps(tree))
-        run("hostile glTF uris", lambda: _load_and_pose(model / "uri.gltf"))
-        tree = json.loads(json.dumps(document))
-        tree["images"][0] = {"uri": name}
-        (model / "uri.gltf").write_text(json.dumps(tree))
-        run("hostile glTF uris", lambda: _load_and_pose(model / "uri.gltf"))
-    for link in ("link", "fifo", "zero"):
-        tree = json.loads(json.dumps(document))
-        (model / "special.bin").unlink(missing_ok=True)
-        if link == "link":
-            (top / "outside.bin").write_bytes((model / "j.bin").read_bytes())
-            (model / "special.bin").symlink_to(top / "outside.bin")
-        elif link == "fifo":
-            os.mkfifo(model / "special.bin")
-        else:
-            (model / "special.bin").symlink_to("/dev/zero")
-        tree["buffers"][0]["uri"] = "special.bin"
-        (model / "uri.gltf").write_text(json.dumps(tree))
-        run("hostile glTF uris", lambda: _load_and_pose(model / "uri.gltf"))
-
-
-def gltf_bombs(folder: Path, bomb_png: Path) -> list[Path]:
-    """The driving jeep with its texture replaced by the bomb: in a bufferView (.glb), in a data URI and as
-    a file (.gltf), and a 20000^2 RGBA header in a data URI."""
-    import base64
-    import struct
-    import zlib
-
-    def chunk(kind: bytes, payload: bytes) -> bytes:
-        return struct.pack(">I", len(payload)) + kind + payload + struct.pack(">I", zlib.crc32(kind + payload))
-
-    header = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 20_000, 20_000, 8, 6, 0, 0, 0))
-              + chunk(b"IDAT", zlib.compress(b"\0" * 5)) + chunk(b"IEND", b""))
-    bomb = bomb_png.read_bytes()
-    source = driving_jeep_gltf(folder, "bombsource.gltf")
-    document = json.loads(source.read_text())
-    binary = (folder / "bombsource.bin").read_bytes()
-    binary += b"\0" * (-len(binary) % 4)
-    paths = []
-    for name, image in (("bomb_view.gltf", None), ("bomb_data.gltf", "data:image/png;base64," + base64.b64encode(bomb).decode()),
-                        ("bomb_file.gltf", bomb_png.name),
-                        ("bomb_header.gltf", "data:image/png;base64," + base64.b64encode(header).decode())):
-        tree = json.loads(json.dumps(document))
-        if image is None:
-            tree["bufferViews"].append({"buffer": 0, "byteOffset": len(binary), "byteLength": len(bomb)})
-            tree["images"][0] = {"bufferView": len(tree["bufferViews"]) - 1, "mimeType": "image/png"}
-            tree["buffers"][0] = {"uri": "bomb_view.bin", "byteLength": len(binary) + len(bomb)}
-            (folder / "bomb_view.bin").write_bytes(binary + bomb)
-        else:
-            tree["images"][0] = {"uri": image}
-        (folder / name).write_text(json.dumps(tree))
-        paths.append(folder / name)
-    return paths
 
 
 # ------------------------------------------------------------------ subprocesses
