@@ -14,23 +14,15 @@ from PIL import Image
 
 from imaging import ImageError, load_image
 from imaging.io import ImageBudget, read_regular_file
-from raster.jeep import build_jeep
 from raster.loaders import (MissingTextureWarning, ReferencePathWarning, load_model, read_texture,
                             resolve_reference)
 from raster.mesh import ModelFormatError
-from raster.ms3d_writer import save_ms3d
 from raster.obj import load_obj
 from tweenlab.spec import SpecError, load_spec
 
 from hostile_helpers import REPO, posix_only, run_python
+from loader_helpers import ms3d_naming_texture
 
-
-
-def textured_ms3d(folder: Path, texture_file: str) -> Path:
-    mesh = build_jeep()
-    mesh.materials[0].texture_file = texture_file
-    mesh.materials[0].texture = None
-    return save_ms3d(mesh, folder / "model.ms3d", write_textures=False)
 
 
 # ------------------------------------------------------------------ files that are not files
@@ -233,7 +225,7 @@ def outside_image(tmp_path) -> Path:
 
 @pytest.mark.parametrize("name", ["..\\..\\outside.png", "../../outside.png", "{absolute}", "..\\../a/../outside.png"])
 def test_a_texture_outside_the_model_folder_is_refused_and_not_opened(outside_image, name, monkeypatch):
-    model = textured_ms3d(outside_image.parent / "a" / "b", name.format(absolute=outside_image))
+    model = ms3d_naming_texture(outside_image.parent / "a" / "b", name.format(absolute=outside_image))
     opened = []
     real_open = os.open
     monkeypatch.setattr(os, "open", lambda path, *a, **k: (opened.append(os.fspath(path)), real_open(path, *a, **k))[1])
@@ -244,7 +236,7 @@ def test_a_texture_outside_the_model_folder_is_refused_and_not_opened(outside_im
 
 
 def test_an_asset_path_lets_the_same_texture_in(outside_image):
-    model = textured_ms3d(outside_image.parent / "a" / "b", "../../outside.png")
+    model = ms3d_naming_texture(outside_image.parent / "a" / "b", "../../outside.png")
     with warnings.catch_warnings():
         warnings.simplefilter("error", ReferencePathWarning)
         mesh = load_model(model, asset_paths=[outside_image.parent])

@@ -20,7 +20,7 @@ from raster.ms3d import load_ms3d, ms3d_sections, parse_ms3d
 from raster.ms3d_writer import encode_ms3d, save_ms3d
 from raster.obj import load_obj, save_obj
 
-from mesh_checks import check_mesh_invariants
+from loader_helpers import check_mesh_invariants
 
 # The Psionic jeep's groups and triangle counts, as its README measures them.
 PSIONIC_PARTS = {"frw": 192, "rrw": 192, "flw": 192, "rlw": 192, "rsteer": 36, "lsteer": 36, "main": 1192}

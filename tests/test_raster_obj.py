@@ -14,7 +14,7 @@ from PIL import Image
 from raster.mesh import ModelFormatError
 from raster.obj import load_obj
 
-from mesh_checks import check_mesh_invariants
+from loader_helpers import check_mesh_invariants
 
 
 def write(path: Path, text: str) -> Path:

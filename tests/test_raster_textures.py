@@ -4,23 +4,15 @@ from __future__ import annotations
 
 import shutil
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from raster.jeep import build_jeep
 from raster.loaders import MissingTextureWarning, checker_texture, load_model, load_texture, resolve_texture_path
 from raster.ms3d import load_ms3d
-from raster.ms3d_writer import save_ms3d
 
-
-def write_cube_ms3d(folder: Path, texture_file: str) -> Path:
-    mesh = build_jeep()
-    mesh.materials[0].texture_file = texture_file
-    mesh.materials[0].texture = None  # write no texture: the test places its own
-    return save_ms3d(mesh, folder / "model.ms3d", write_textures=False)
+from loader_helpers import ms3d_naming_texture
 
 
 @pytest.mark.parametrize("texture_file", [".\\Maps\\JEEP.PNG", "maps/jeep.png", "C:\\Users\\art\\maps\\Jeep.png",
@@ -31,11 +23,11 @@ def test_windows_and_case_insensitive_texture_paths_resolve_beside_the_model(tmp
     painted[0] = (255, 0, 0)  # top row red: row 0 stays the top row
     Image.fromarray(painted).save(tmp_path / "maps" / "jeep.png")
     if "elsewhere" not in texture_file:
-        model = write_cube_ms3d(tmp_path, texture_file)
+        model = ms3d_naming_texture(tmp_path, texture_file)
     else:
         # A path that climbs out of the model's folder still falls back to the bare name beside the model.
         shutil.copy(tmp_path / "maps" / "jeep.png", tmp_path / "jeep.png")
-        model = write_cube_ms3d(tmp_path, texture_file)
+        model = ms3d_naming_texture(tmp_path, texture_file)
     with warnings.catch_warnings():
         warnings.simplefilter("error", MissingTextureWarning)
         material = load_ms3d(model).materials[0]
@@ -44,7 +36,7 @@ def test_windows_and_case_insensitive_texture_paths_resolve_beside_the_model(tmp
 
 
 def test_missing_texture_warns_and_falls_back_to_a_marked_checker(tmp_path):
-    model = write_cube_ms3d(tmp_path, ".\\gone.jpg")
+    model = ms3d_naming_texture(tmp_path, ".\\gone.jpg")
     with pytest.warns(MissingTextureWarning, match="gone.jpg"):
         mesh = load_model(model)
     material = mesh.materials[0]
@@ -57,7 +49,7 @@ def test_missing_texture_warns_and_falls_back_to_a_marked_checker(tmp_path):
 def test_undecodable_texture_warns_and_falls_back(tmp_path):
     (tmp_path / "broken.png").write_bytes(b"not a png at all")
     with pytest.warns(MissingTextureWarning, match="cannot read"):
-        material = load_ms3d(write_cube_ms3d(tmp_path, "broken.png")).materials[0]
+        material = load_ms3d(ms3d_naming_texture(tmp_path, "broken.png")).materials[0]
     assert material.texture_missing
 
 

@@ -1,9 +1,15 @@
-"""What every loaded mesh promises the rasterizer, checked: shared by the loaders' tests."""
+"""What the loaders' tests share: the promises every loaded mesh makes the rasterizer, checked
+(``check_mesh_invariants``), and an MS3D file whose material names a texture file it does not write
+(``ms3d_naming_texture``)."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
+from raster.jeep import build_jeep
 from raster.mesh import Mesh
+from raster.ms3d_writer import save_ms3d
 
 
 def check_mesh_invariants(mesh: Mesh) -> None:
@@ -26,3 +32,12 @@ def check_mesh_invariants(mesh: Mesh) -> None:
     assert mesh.part_pivots.shape == (part_count, 3)
     assert len(mesh.part_materials) == part_count
     assert all(-1 <= index < len(mesh.materials) for index in mesh.part_materials)
+
+
+def ms3d_naming_texture(folder: Path, texture_file: str) -> Path:
+    """Our jeep as ``folder/model.ms3d``, its material naming ``texture_file`` and no texture written: the test
+    places (or withholds) the file itself."""
+    mesh = build_jeep()
+    mesh.materials[0].texture_file = texture_file
+    mesh.materials[0].texture = None
+    return save_ms3d(mesh, folder / "model.ms3d", write_textures=False)
