@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+# attack_common puts the repository on sys.path, for the project's packages imported in the families below
 from attack_common import ENV, HOSTILE_NAMES, PSIONIC, OpenWatch, Tally, make_sandbox
 from attack_gltf import attack_gltf, gltf_bombs
 
