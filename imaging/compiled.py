@@ -59,7 +59,9 @@ once per part on a pool of Python threads (the calling thread takes part 0), ins
 numba's ``prange``, whose parallel passes cost seconds of compile time for a loop whose
 body is one call.  ``run_chunks(work, chunk_count)`` hands chunks out to the calling thread and
 the pool's as each comes free, and returns when the chunks are done (not waiting for a pool
-thread the OS has not run yet): the rasterizer's tiles and front end.  Cost of the pool: ~0.1 ms a call.
+thread the OS has not run yet): the rasterizer's tiles and front end; a pool thread that wakes on the core of
+another of the call's threads moves itself to another core (``imaging/placement.py``: beside a busy process,
+the two threads had shared one core).  Cost of the pool: ~0.1 ms a call.
 """
 from __future__ import annotations
 
@@ -81,6 +83,7 @@ from numba.core.registry import CPUDispatcher
 from .final_module import DriverCompiler, EntryCompiler, InlinedCompiler, InnerCompiler
 from .lean_pipeline import LeanCompiler  # numba's passes, two of them where they have something to do
 from .kernel_cache import FingerprintCaching
+from .placement import core_spread
 
 #: numba's options of the two kinds (caching is ``enable_caching``: ``kernel_cache.FingerprintCaching``).
 INNER_OPTIONS = dict(no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy", _nrt=False)
@@ -380,26 +383,36 @@ def run_chunks(work, chunk_count: int, per_thread=None, workers: int | None = No
         return
     chunks = iter(range(chunk_count))  # next() on a shared iterator (under the GIL): each chunk to one thread
     left, errors, finished = [chunk_count], [], threading.Condition()
+    spread, cores, caller = core_spread(), {}, threading.get_ident()  # cores: thread -> core of its chunk
 
     def take():
-        state = None
-        for chunk in chunks:
-            if errors:  # a chunk failed: no more are started (those left are counted off by the caller)
-                with finished:
-                    left[0] -= 1
-                continue
-            try:
-                if state is None and per_thread is not None:
-                    state = per_thread()
-                work(chunk, state)
-            except Exception as error:  # handed to the caller, which raises it (a Ctrl-C in the caller goes on up)
-                errors.append(error)
-            finally:
-                with finished:
-                    left[0] -= 1
-                    finished.notify_all()
+        state, restore, thread = None, None, threading.get_ident()
+        try:
+            for chunk in chunks:
+                if errors:  # a chunk failed: no more are started (those left are counted off by the caller)
+                    with finished:
+                        left[0] -= 1
+                    continue
+                try:
+                    if spread is not None:  # a helper on another thread's core moves (imaging/placement.py)
+                        restore = spread.keep_apart(cores, thread, thread != caller, restore)
+                    if state is None and per_thread is not None:
+                        state = per_thread()
+                    work(chunk, state)
+                except Exception as error:  # handed to the caller, which raises it (a Ctrl-C in the caller goes on up)
+                    errors.append(error)
+                finally:
+                    with finished:
+                        left[0] -= 1
+                        finished.notify_all()
+        finally:
+            cores.pop(thread, None)
+            if restore is not None:
+                spread.give_back(restore)
 
     pool = helper_threads(workers - 1)
+    if spread is not None:
+        spread.keep_apart(cores, caller, False, None)  # the caller's core, known before a helper wakes
     for _ in range(min(workers, chunk_count) - 1):
         pool.submit(take)
     try:
