@@ -21,7 +21,8 @@ Sections, each in fresh processes so that one does not warm the next:
    784x364 textured with the depth test; tiled to ~20k, 200k (and 2M) triangles;
    the jeep at 1920x1080 (and 3840x2160);
 4. the 2-thread frames quiet and beside a busy process (one core spinning), in
-   alternated spells in one process, as ratios: ours, llvmpipe's, and ours over llvmpipe's.
+   alternated spells in one process, ours and llvmpipe's in turns within each spell, as ratios:
+   ours, llvmpipe's, and ours over llvmpipe's.
 
 The machine is shared: quote ``ours / llvmpipe`` from the same run and the load
 average the script prints.  Targets (issue 8): cold first frame <= 3 s, edit loop
@@ -387,11 +388,17 @@ def frame_table(args) -> list[tuple]:
 #: Quiet and busy spells per scene in the busy table, alternated (the machine's own load falls on both).
 BUSY_ROUNDS = 3
 
+#: Turns of ours and llvmpipe's frames within each spell of the busy table.  Where the process spinning beside
+#: them runs moves within a spell, and with it the frames' time (the same code's 200k-triangle frames took 35 ms in
+#: one spell and 49 ms in the next): one renderer's frames all taken before the other's put the two in different
+#: parts of the spell.
+BUSY_TURNS = 4
+
 
 def busy_table(args) -> list[tuple]:
     """Per scene, ``BUSY_ROUNDS`` rounds of: frames quiet, then frames beside a process spinning on one
-    core, ours and llvmpipe's in each spell.  Rows ``(name, size, ours quiet, ours busy, llvmpipe quiet,
-    llvmpipe busy)``, medians in ms over every round's frames."""
+    core, ours and llvmpipe's in each spell, in ``BUSY_TURNS`` turns.  Rows ``(name, size, ours quiet, ours busy,
+    llvmpipe quiet, llvmpipe busy)``, medians in ms over every round's frames."""
     gl = open_llvmpipe()
     rows = []
     for name, mesh, width, height, camera, repeats in scenes(args):
@@ -399,16 +406,17 @@ def busy_table(args) -> list[tuple]:
         ours_frame = lambda: renderer.render(mesh.positions, camera)  # noqa: E731
         gl_frame, release = gl.prepare(mesh, camera, width, height, args.filter) if gl else (None, None)
         times = {key: [] for key in ("ours quiet", "ours busy", "gl quiet", "gl busy")}
-        per_spell = max(3, repeats // BUSY_ROUNDS)
+        per_spell = 2 * max(3, repeats // BUSY_ROUNDS)
+        frames = [ours_frame] + ([gl_frame] if gl_frame is not None else [])
         for _round in range(BUSY_ROUNDS):
             for spell in ("quiet", "busy"):
                 spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if spell == "busy" else None
                 try:
                     if spinner is not None:
                         time.sleep(0.2)  # the spinner running before the first frame
-                    times[f"ours {spell}"] += frame_times_ms(ours_frame, per_spell)
-                    if gl_frame is not None:
-                        times[f"gl {spell}"] += frame_times_ms(gl_frame, per_spell)
+                    spell_times = alternated_frame_times(frames, per_spell, rounds=BUSY_TURNS)
+                    for side, taken in zip(("ours", "gl"), spell_times):
+                        times[f"{side} {spell}"] += taken
                 finally:
                     if spinner is not None:
                         spinner.kill()
@@ -443,7 +451,7 @@ def print_table(title: str, rows: list) -> None:
 
 def print_busy_table(rows: list) -> None:
     print(f"\n## 4. warm frames, 2 threads, quiet and beside a process spinning on one core, {BUSY_ROUNDS} rounds "
-          f"alternated ({load_note()})\n")
+          f"alternated, ours and llvmpipe's in {BUSY_TURNS} turns in each ({load_note()})\n")
     print("The target is the last column: our ratio to llvmpipe beside the busy process over that ratio quiet, "
           "<= 1.2 (ours degrades no more than 1.2x llvmpipe's degradation).\n")
     print("| scene | size | ours quiet ms | ours busy ms | ours busy / quiet | llvmpipe busy / quiet "
