@@ -389,8 +389,8 @@ def frame_table(args) -> list[tuple]:
 BUSY_ROUNDS = 3
 
 #: Turns of ours and llvmpipe's frames within each spell of the busy table.  Where the process spinning beside
-#: them runs moves within a spell, and with it the frames' time (the same code's 200k-triangle frames took 35 ms in
-#: one spell and 49 ms in the next): one renderer's frames all taken before the other's put the two in different
+#: them runs moves within a spell, and with it the frames' time (the same code's 200k-triangle frames took 45 ms in
+#: one spell and 61 ms in the next): one renderer's frames all taken before the other's put the two in different
 #: parts of the spell.
 BUSY_TURNS = 4
 
