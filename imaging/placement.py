@@ -6,8 +6,9 @@ Why: Linux wakes a thread on the core of the thread that woke it when no core is
 spinning on one of two cores, the pool's thread, woken by the calling thread, so came to share the calling
 thread's core, and the spinner kept the other core to itself: the two threads of a frame got one core between
 them, not one and a half.  Traced (each tile list's core, ten 2-thread frames of 200k triangles beside a
-spinner), the two threads were on the same core for the whole frame in five of the ten; and the OS's balancer
-leaves them so, as two threads on one core and one on the other is as even, by count, as the other way round.
+spinner), the two threads were on the same core for the whole frame in five of the ten; the OS's balancer left
+them so (by count, two threads on one core and one on the other is as even as the other way round: our reading of
+why, not measured).
 Measured beside the spinner, a 2-thread frame's time over its quiet time, with and without the move in
 alternating rounds in one process (24 Dec 2026, Zen 5): the jeep at 784x364 2.27 -> 1.35, at 1920x1080
 1.91 -> 1.37, 200k triangles 1.60 -> 1.36, where a fair share of two cores between three threads gives 1.33
