@@ -2,7 +2,7 @@
 another thread of the same call is working on moves itself to one of the process's other cores, for as long
 as it has chunks, and then takes back the cores it was allowed before.
 
-Why: Linux wakes a thread on the core of the thread that woke it when no core is idle.  Beside a process
+Why: Linux may wake a thread on the core of the thread that woke it when no core is idle.  Beside a process
 spinning on one of two cores, the pool's thread, woken by the calling thread, so came to share the calling
 thread's core, and the spinner kept the other core to itself: the two threads of a frame got one core between
 them, not one and a half.  Traced (each tile list's core, ten 2-thread frames of 200k triangles beside a
