@@ -61,7 +61,7 @@ class CoreSpread:
         """The cores a moved thread was allowed before (``keep_apart``'s ``restore``)."""
         try:
             self.set_affinity(restore)
-        except OSError:  # a core gone offline: the OS has already widened the thread's cores
+        except OSError:  # the OS refuses (a core gone offline, say): the thread keeps the cores it has
             pass
 
 
@@ -74,7 +74,7 @@ def core_spread() -> CoreSpread | None:
     try:
         import ctypes
 
-        sched_getcpu = ctypes.CDLL(None, use_errno=True).sched_getcpu
+        sched_getcpu = ctypes.CDLL(None).sched_getcpu
     except (OSError, AttributeError):
         return None
     sched_getcpu.restype, sched_getcpu.argtypes = ctypes.c_int, []
