@@ -1,6 +1,6 @@
 """imaging.placement: a helper of run_chunks on another thread's core moves to the cores it may use that no other
 thread of the call is on, once, never the caller, never outside the cores it was allowed; and it takes back the
-cores it had when it has no more chunks."""
+cores it had when it has no more chunks.  Linux's calls act on the calling thread alone."""
 from __future__ import annotations
 
 import os
@@ -87,7 +87,28 @@ def test_core_spread_reports_a_core_the_process_may_run_on():
     if spread is None:
         pytest.skip("no way to ask a thread's core on this OS")
     assert spread.current_cpu() in os.sched_getaffinity(0)
-    assert spread.get_affinity() == os.sched_getaffinity(0)
+
+
+@pytest.mark.skipif(core_spread() is None or len(os.sched_getaffinity(0)) < 2, reason="needs Linux and two cores")
+def test_core_spread_moves_the_calling_thread_alone():
+    """A move is the moving thread's own: another thread (here the test's) keeps its cores, and the moved thread
+    runs on the core it was given."""
+    spread = core_spread()
+    before = spread.get_affinity()
+    target = max(before)
+    seen = []
+
+    def moved_thread():
+        spread.set_affinity({target})
+        seen.append((spread.get_affinity(), spread.current_cpu()))
+        spread.give_back(before)
+        seen.append(spread.get_affinity())
+
+    thread = threading.Thread(target=moved_thread)
+    thread.start()
+    thread.join(timeout=30)
+    assert seen == [({target}, target), before]
+    assert spread.get_affinity() == before  # this thread was not moved
 
 
 @pytest.mark.skipif(not hasattr(os, "sched_setaffinity") or len(os.sched_getaffinity(0)) < 2,
