@@ -23,14 +23,22 @@ Counted with valgrind (instructions, the same in a busy minute as in a quiet one
 frame in one process: 31.02 -> 29.47 billion (0.95x), the same images.  Type inference is
 ``remembered_typing.NopythonTypeInferenceRemembering``, lowering ``remembered_typing.NativeLoweringRemembering``
 (see there).
+
+The passes run one after another (``LeanPassManager``) without what numba's pass manager does around each for
+its debugging: an event sent to its listeners, with the function's argument and return types written out as
+text, three timers, and after each pass over the untyped IR a walk of every statement checking that the pass
+left no ``ir.Del``.  About 35 passes for each of the first frame's 45 functions: the jeep's cold first frame in
+one process 19.93 -> 19.56 billion instructions (0.98x, valgrind), the same machine code.  Where those are
+wanted (a listener for the passes' events, as numba's ``NUMBA_CHROME_TRACE`` registers; the IR printed around
+passes, ``NUMBA_DEBUG_PRINT_AFTER`` and the like), numba's own runs each pass.
 """
 from __future__ import annotations
 
 import functools
 
-from numba.core import ir, types
+from numba.core import errors, event, ir, types
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
-from numba.core.compiler_machinery import register_pass
+from numba.core.compiler_machinery import PassManager, register_pass
 from numba.core.rewrites import rewrite_registry
 from numba.core.typed_passes import NativeLowering, NopythonRewrites, NopythonTypeInference
 from numba.core.untyped_passes import InlineClosureLikes
@@ -117,13 +125,40 @@ IN_PLACE_OF = {InlineClosureLikes: InlineClosureLikesWhereAny, NopythonRewrites:
                NopythonTypeInference: NopythonTypeInferenceRemembering, NativeLowering: NativeLoweringRemembering}
 
 
+#: The event numba's pass manager sends around each pass.
+PASS_EVENT = "numba:run_pass"
+
+
+class LeanPassManager(PassManager):
+    """numba's pass manager, running each pass (its initialization, the pass, its finalizer, within numba's context
+    for errors: "During: Pass ...") without numba's debugging around it: no event, no timers (``exec_times`` stays
+    empty), no check for ``ir.Del`` after it.  numba's own ``_runPass`` where the debugging is asked for
+    (``wants_numbas_runner``)."""
+
+    def wants_numbas_runner(self) -> bool:
+        """Whether someone listens to the passes' events, or asked numba to print the IR around some of them."""
+        listeners = getattr(event, "_registered", None)  # (numba's own registry; another numba's: its runner)
+        return (listeners is None or bool(listeners.get(PASS_EVENT)) or bool(self._print_before)
+                or bool(self._print_after) or bool(self._print_wrap) or self._ENFORCING)
+
+    def _runPass(self, index, pss, internal_state):
+        if self.wants_numbas_runner():
+            return super()._runPass(index, pss, internal_state)
+        pss.analysis = self._analysis
+        with errors.new_error_context("Pass {name}", name=pss.name()):
+            pss.run_initialization(internal_state)
+            pss.run_pass(internal_state)
+            pss.run_finalizer(internal_state)
+
+
 def lean_nopython_pipeline(state):
-    """numba's nopython pipeline (``DefaultPassBuilder.define_nopython_pipeline``), the passes of ``IN_PLACE_OF``
-    replaced: by the ones that look first, and type inference by the one that remembers; not finalized (a caller
-    may add passes)."""
-    pipeline = DefaultPassBuilder.define_nopython_pipeline(state)
+    """numba's nopython pipeline (``DefaultPassBuilder.define_nopython_pipeline``) in a ``LeanPassManager``, the
+    passes of ``IN_PLACE_OF`` replaced: by the ones that look first, and type inference by the one that remembers;
+    not finalized (a caller may add passes)."""
+    numbas = DefaultPassBuilder.define_nopython_pipeline(state)
+    pipeline = LeanPassManager(numbas.pipeline_name)
     pipeline.passes = [(IN_PLACE_OF.get(pass_class, pass_class), description)
-                       for pass_class, description in pipeline.passes]
+                       for pass_class, description in numbas.passes]
     return pipeline
 
 

@@ -122,3 +122,83 @@ def test_our_kernels_compile_through_the_lean_pipeline():
                        tiles.raster_tile_list):
         assert issubclass(dispatcher._compiler.pipeline_class, LeanCompiler), dispatcher
     assert not issubclass(entry_parallel(plain)._compiler.pipeline_class, LeanCompiler)
+
+
+class _PassNames(numba.core.event.Listener):
+    """Records the names of the passes whose events it hears."""
+
+    def __init__(self):
+        self.names = []
+
+    def on_start(self, event):
+        self.names.append(event.data["name"])
+
+    def on_end(self, event):
+        pass
+
+
+def test_the_passes_run_without_numbas_debugging_unless_someone_listens(monkeypatch):
+    """The lean pass manager sends no event for its passes (numba's sends one around each); with a listener for
+    them, as ``NUMBA_CHROME_TRACE`` registers, numba's own runner runs them and the listener hears every one."""
+    from numba.core import event
+
+    def quiet(values):
+        return values[0] + 1.0
+
+    def told(values):
+        return values[0] + 1.5
+
+    def heard(values):
+        return values[0] + 2.0
+
+    sent = []
+    trigger = event.trigger_event
+
+    def recording_trigger(kind, data=None):
+        sent.append((kind, (data or {}).get("name", "") if isinstance(data, dict) else ""))
+        return trigger(kind, data)
+
+    monkeypatch.setattr(event, "trigger_event", recording_trigger)
+    assert numba.njit(pipeline_class=LeanCompiler)(quiet)(np.ones(2)) == 2.0
+    assert numba.njit(told)(np.ones(2)) == 2.5  # numba's own compiler, for comparison
+    assert not [name for kind, name in sent if kind == lean_pipeline.PASS_EVENT and "quiet]" in name]
+    assert len([name for kind, name in sent if kind == lean_pipeline.PASS_EVENT and "told]" in name]) >= 25
+    listener = _PassNames()
+    event.register(lean_pipeline.PASS_EVENT, listener)
+    try:
+        assert numba.njit(pipeline_class=LeanCompiler)(heard)(np.ones(2)) == 3.0
+    finally:
+        event.unregister(lean_pipeline.PASS_EVENT, listener)
+    names = [name for name in listener.names if "heard]" in name]
+    assert any(name.startswith("tweenlab_nopython_type_inference_remembering") for name in names)
+    assert len(names) >= 25  # every pass of the pipeline
+
+
+def test_the_lean_pass_manager_asks_for_numbas_runner_where_debugging_is_wanted(monkeypatch):
+    from numba.core import event
+
+    manager = lean_pipeline.LeanPassManager("test")
+    manager.passes = [(lean_pipeline.NopythonTypeInferenceRemembering, "typing")]
+    manager.finalize()
+    assert not manager.wants_numbas_runner()
+    manager._print_after = ["tweenlab_nopython_type_inference_remembering"]  # as NUMBA_DEBUG_PRINT_AFTER asks
+    assert manager.wants_numbas_runner()
+    manager._print_after = []
+    listener = _PassNames()
+    event.register(lean_pipeline.PASS_EVENT, listener)
+    try:
+        assert manager.wants_numbas_runner()
+    finally:
+        event.unregister(lean_pipeline.PASS_EVENT, listener)
+    monkeypatch.delattr(event, "_registered")  # another numba, whose listeners we cannot see: its runner
+    assert manager.wants_numbas_runner()
+
+
+def test_an_error_in_a_pass_still_names_the_pass():
+    """numba's context for errors stays: a typing error says during which pass it happened."""
+
+    def wrong(values):
+        return values + "text"
+
+    with pytest.raises(numba.core.errors.TypingError, match="During: Pass tweenlab_nopython_type_inference"):
+        numba.njit(pipeline_class=LeanCompiler)(wrong)(np.ones(2))
