@@ -190,7 +190,9 @@ COLD_SCRIPT = textwrap.dedent("""
     started, cpu_started = time.perf_counter(), time.process_time()
     sys.path.insert(0, {repo!r})
     if {ahead!r}:
+        import gc
         import tweenlab.cli  # the command line's settings for numba, made before numba is imported
+        gc.disable()  # as tweenlab.cli.run_program starts a command
     from numba.core import event
     exclusive, stack = {{}}, []
 
@@ -219,6 +221,7 @@ COLD_SCRIPT = textwrap.dedent("""
     if {ahead!r}:
         from tweenlab.compile_ahead import compile_ahead
         compile_ahead()
+        tweenlab.cli.start_collecting()  # as tweenlab.commands.compile_notice ends the command's start
     before, cpu_before = time.perf_counter(), time.process_time()
     renderer.render(mesh.positions, default_camera(mesh.positions, 784 / 364))
     print(json.dumps(dict(frame_s=time.perf_counter() - before, frame_cpu_s=time.process_time() - cpu_before,
@@ -231,8 +234,8 @@ def cold_frame(repo: Path, model_path: str | None, filter_name: str, cache_dir: 
                ahead: bool = False) -> dict:
     """The first frame in a new process: with ``cache_dir`` numba's cache goes there (empty: compiles),
     without it to the package's own __pycache__ (as a student's edits are).  ``ahead``: the command line's
-    way, its settings for numba (``tweenlab.cli``) and first ``tweenlab.compile_ahead`` (two processes compile
-    at once)."""
+    way, its settings for numba (``tweenlab.cli``), the collector off from the start and first
+    ``tweenlab.compile_ahead`` (two processes compile at once), then ``cli.start_collecting``."""
     import json
 
     env = dict(os.environ)

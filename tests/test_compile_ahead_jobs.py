@@ -165,33 +165,75 @@ def test_the_helper_is_ready_for_the_tile_kernel_once_the_clear_and_the_store_ar
         assert compile_ahead._tile_driver_ready() is ready
 
 
-@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
-@pytest.mark.parametrize("frozen_before", [False, True])
-def test_the_objects_frozen_for_the_compiles_go_back_to_the_collector_after(monkeypatch, frozen_before):
-    """Setting numba up for the helper freezes this process's objects (``gc.freeze``: the compiles' collections do
-    not walk them); when ``compile_ahead`` is done they are the collector's again, unless they were frozen before."""
-    import gc
+class _CollectorWatchingRenderer(_RecordingRenderer):
+    """A ``_RecordingRenderer`` that records, for each compile, whether Python's collector was on."""
 
+    def compile_tile_pass(self, name):
+        import gc
+
+        self.record.append(gc.isenabled())
+
+
+def _compile_ahead_compiling_nothing(monkeypatch, renderer, start_helper=None):
+    """``compile_ahead`` with its helper and its compiles stood in for (the logic only: nothing compiles)."""
     import imaging.kernel_cache
 
-    def start_helper(jobs, claims):
-        compile_ahead._set_up_numba()  # as the forked helper is started
-        assert gc.get_freeze_count() > 0
+    def record_start(jobs, claims):
+        if start_helper is not None:
+            start_helper()
         for job in jobs:
             assert compile_ahead.claim(claims, job)
         return object()
 
-    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)  # the logic only: nothing compiles
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)
     monkeypatch.setattr(imaging.kernel_cache, "is_cached", lambda dispatcher: False)
     monkeypatch.setattr(compile_ahead, "usable_cores", lambda: 2)
-    monkeypatch.setattr(compile_ahead, "_start_helper", start_helper)
-    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: _RecordingRenderer([]))
+    monkeypatch.setattr(compile_ahead, "_start_helper", record_start)
+    monkeypatch.setattr(compile_ahead, "_tiny_renderer", lambda: renderer)
     monkeypatch.setattr(compile_ahead, "_wait_for_line", lambda helper, line: None)
     monkeypatch.setattr(compile_ahead, "_finish", lambda helper, timeout=None: None)
-    if frozen_before:
-        gc.freeze()
+    return compile_ahead.compile_ahead(("front-end",))
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
+@pytest.mark.parametrize("collecting_before", [True, False])
+def test_no_collections_while_compiling_ahead_and_what_was_compiled_is_kept_frozen(monkeypatch, collecting_before):
+    """The collector is off from before the helper starts (a forked helper inherits that) to the end of the compiles
+    here; then every object is in the permanent generation (``gc.freeze``), and the collector is on again if it was
+    on before."""
+    import gc
+
+    seen = []
+    was_enabled = gc.isenabled()
+    (gc.enable if collecting_before else gc.disable)()
     try:
-        assert compile_ahead.compile_ahead(("front-end",))
-        assert (gc.get_freeze_count() > 0) is frozen_before
+        gc.unfreeze()
+        assert _compile_ahead_compiling_nothing(monkeypatch, _CollectorWatchingRenderer(seen),
+                                                start_helper=lambda: seen.append(gc.isenabled()))
+        assert seen == [False] * (1 + len(compile_ahead.HERE_FIRST))  # the helper's start, then each compile here
+        assert gc.get_freeze_count() > 0
+        assert gc.isenabled() is collecting_before
     finally:
         gc.unfreeze()
+        (gc.enable if was_enabled else gc.disable)()
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
+def test_a_failed_compile_ahead_freezes_nothing_and_turns_the_collector_back_on(monkeypatch):
+    """A compile that fails here (or a Ctrl-C) leaves the objects to the collector, which is on again."""
+    import gc
+
+    class FailingRenderer(_RecordingRenderer):
+        def compile_tile_pass(self, name):
+            raise RuntimeError("a compile that failed")
+
+    was_enabled = gc.isenabled()
+    gc.enable()
+    gc.unfreeze()
+    try:
+        with pytest.raises(RuntimeError, match="a compile that failed"):
+            _compile_ahead_compiling_nothing(monkeypatch, FailingRenderer([]))
+        assert gc.get_freeze_count() == 0
+        assert gc.isenabled()
+    finally:
+        (gc.enable if was_enabled else gc.disable)()

@@ -238,6 +238,8 @@ def _main(argv: list[str] | None) -> int:
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
+    if not getattr(args, "compiles", False):
+        start_collecting()  # (a command that compiles does, once it has compiled: commands.compile_notice)
     try:
         with warnings.catch_warnings():
             # A warning is for the user: one plain line naming the command, not our source line.
@@ -260,11 +262,32 @@ def _main(argv: list[str] | None) -> int:
 
 
 def run_program() -> int:
-    """The ``tweenlab`` program (its console script and ``python -m tweenlab``): ``main`` on ``sys.argv``,
-    then ``skip_final_collection`` before the interpreter exits.  Tests call ``main``."""
+    """The ``tweenlab`` program (its console script and ``python -m tweenlab``): ``main`` on ``sys.argv``, Python's
+    garbage collector off while the command starts (``start_collecting``), then ``skip_final_collection`` before the
+    interpreter exits.  Tests call ``main``."""
+    import gc
+
+    gc.disable()
     status = main()
     skip_final_collection()
     return status
+
+
+def start_collecting() -> None:
+    """The end of the command line's start, which ``run_program`` makes with the collector off: every object made so
+    far (the modules imported, numba's registries; for a command that compiles, its kernels) moves to the
+    collector's permanent generation (``gc.freeze``), where no collection walks it, and the collector is on again.
+    A command that compiles calls it once it has (``commands.compile_notice``, or where it renders nothing), any
+    other before it runs; nothing when the collector is on (``main`` called by a test or another program).
+
+    The imports of a first frame set off about 220 collections (numpy, numba and its registries, ours), which walk
+    the modules' objects again and again: 0.04-0.06 s of the jeep's cold first frame on the 2-core machine (Zen 5,
+    ``gc.callbacks`` timing them), all of it before the compile helper is forked, while the other core waits."""
+    import gc
+
+    if not gc.isenabled():
+        gc.freeze()
+        gc.enable()
 
 
 def skip_final_collection() -> None:

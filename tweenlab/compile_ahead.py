@@ -231,7 +231,8 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
         claims = tempfile.mkdtemp(prefix="tweenlab-compile-")
     except OSError:  # no temporary folder to be had: numba compiles here, as without the helper
         return False
-    frozen_before = gc.get_freeze_count()
+    collecting = gc.isenabled()
+    gc.disable()  # no collections in either process until the compiles are done: _keep_what_was_compiled
     try:
         helper = _start_helper(first + either, claims)
         if helper is None:
@@ -249,11 +250,27 @@ def compile_ahead(jobs: tuple[str, ...] = ("front-end",)) -> bool:
             _finish(helper, timeout=0.0)
             raise
         _finish(helper)  # all its jobs: a kernel it is still compiling would be compiled again here
+        _keep_what_was_compiled()
     finally:
         shutil.rmtree(claims, ignore_errors=True)
-        if not frozen_before:
-            gc.unfreeze()  # (frozen by _set_up_numba, for the compiles)
+        if collecting:
+            gc.enable()
     return True
+
+
+def _keep_what_was_compiled() -> None:
+    """The end of ``compile_ahead``'s stretch without collections (the collector is on again after it, if it was
+    before): every object the process holds (its modules, numba's registries and the kernels just compiled, which
+    live as long as the process) moves to the collector's permanent generation (``gc.freeze``), where no collection
+    walks it.
+
+    Measured on the 2-core machine (Zen 5), the jeep's cold first frame the command line's way, Python's collections
+    timed (``gc.callbacks``), three runs of each: collections on between the compiles (each compile ends with one
+    walking what it made; everything frozen before the fork, given back after), 10 in this process and 15 in the
+    helper, 0.040-0.049 s and 0.045-0.060 s; off to the end and given back after, none during the compiles and two in
+    the frame, 0.052-0.063 s; off, then frozen, none in either.  The price: the cycles of the compiles' garbage are
+    never collected, the process's peak memory 200 MB against 189 MB."""
+    gc.freeze()
 
 
 def claim(claims: str, job: str) -> bool:
@@ -365,12 +382,8 @@ class ForkedHelper:
 
 def _set_up_numba() -> None:
     """Load numba's typing and lowering registries, which its first compile in a process would (0.4-0.6 s on the
-    2-core machine), so that a forked helper starts with them; then move every object made so far (the modules,
-    numba's registries) out of the garbage collector's reach (``gc.freeze``): they live as long as the process,
-    and the collections the compiles set off no longer walk them (the jeep's first frame the command line's way:
-    0.09 s of collections in this process instead of 0.16-0.21 s, one full collection instead of two).
-    ``compile_ahead`` gives them back to the collector when it is done (``gc.unfreeze``), unless they were frozen
-    before it began; the helper keeps them frozen to its end."""
+    2-core machine), so that a forked helper starts with them.  (The collector is off by then, in both processes
+    to their compiles' end: ``compile_ahead``, ``_keep_what_was_compiled``.)"""
     try:
         from numba.core.registry import cpu_target
 
@@ -378,7 +391,6 @@ def _set_up_numba() -> None:
         cpu_target.target_context.refresh()
     except (ImportError, AttributeError):  # another numba's internals: its first compile loads them
         pass
-    gc.freeze()
 
 
 def _run_forked_helper(parent_pid: int, jobs: list[str], claims: str, write_end: int):
@@ -451,6 +463,7 @@ def main(argv: list[str]) -> int:
     from .cli import skip_final_collection
     from .workers import exit_with_parent
 
+    gc.disable()  # as the forked helper: its objects live until it exits (compile_ahead._keep_what_was_compiled)
     exit_with_parent(int(argv[0]))
     run_helper_jobs(argv[2:], argv[1], lambda job: print(job, flush=True))
     skip_final_collection()

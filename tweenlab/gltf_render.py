@@ -186,6 +186,10 @@ def _render(source: Path, document: dict, args) -> int:
             from .commands import compile_notice
 
             compile_notice()
+        else:
+            from .cli import start_collecting
+
+            start_collecting()  # (nothing to render)
         if scheduler is not None:
             from .distributed import render_frames_dask
 

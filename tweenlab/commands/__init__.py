@@ -14,7 +14,8 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
     The line says what: the kernels, once, on a machine whose cache holds none of them; else the functions
     that will compile, by name (after an edit, those it changed: ``kernel_cache.kernels_to_compile``).
     Then compile on two cores at once (``tweenlab.compile_ahead``: the tile kernel here, the ``ahead``
-    jobs in a helper process).  Returns whether it printed."""
+    jobs in a helper process).  Returns whether it printed.  The command line's start ends here
+    (``cli.start_collecting``): a command that compiles is marked so (``compiles=True``) and calls this."""
     import sys
 
     import numba
@@ -22,9 +23,12 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
     from raster import tiles
     from imaging import kernel_cache
 
+    from ..cli import start_collecting
+
     wanted = (*tiles.TILE_KERNEL, *dispatchers)
     pending = [] if numba.config.DISABLE_JIT else kernel_cache.kernels_to_compile(wanted)
     if not pending:
+        start_collecting()
         return False
     everything = {id(kernel) for kernel in kernel_cache.kernels_to_compile(wanted, cached=lambda kernel: False)}
     if len(pending) < len(everything):
@@ -38,7 +42,10 @@ def compile_notice(*dispatchers, ahead: tuple[str, ...] = ("front-end",)) -> boo
         print(f"compiling tweenlab's kernels for this machine (once, ~{COLD_COMPILE_SECONDS} s)", file=sys.stderr)
     from ..compile_ahead import compile_ahead
 
-    compile_ahead(ahead)
+    try:
+        compile_ahead(ahead)  # its compiles with the collector off too, and then frozen
+    finally:
+        start_collecting()
     return True
 
 

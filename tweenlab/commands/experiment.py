@@ -71,7 +71,7 @@ def register(subparsers) -> None:
                         help="write the experiment's motion as a glTF animation of the model and stop")
     parser.add_argument("--asset-path", action="append", default=[], metavar="DIR",
                         help="a folder the model's textures may come from besides its own (repeatable)")
-    parser.set_defaults(run=run)
+    parser.set_defaults(run=run, compiles=True)  # its start ends where it compiles: cli.start_collecting
 
 
 def run(args) -> int:
@@ -96,6 +96,9 @@ def run(args) -> int:
     if args.export_gltf is not None:
         from ..animation_experiment import export_jeep_motion
 
+        from ..cli import start_collecting
+
+        start_collecting()  # (nothing compiles)
         print(f"wrote {export_jeep_motion(args.export_gltf, settings)} (animation 'drive', one key interval = 1 s)")
         return 0
     _check_frame_budget(settings)

@@ -50,7 +50,7 @@ def register(subparsers) -> None:
                         help="a folder the model's textures and material libraries may come from besides its own (repeatable)")
     parser.add_argument("--max-frames", type=int, default=None, metavar="N",
                         help=f"refuse schedules of more than N frames (default tweenlab.frame_schedule.MAX_FRAMES = {MAX_FRAMES})")
-    parser.set_defaults(run=run)
+    parser.set_defaults(run=run, compiles=True)  # its start ends where it compiles: cli.start_collecting
 
 
 def run(args) -> int:
@@ -87,6 +87,9 @@ def run(args) -> int:
         asset_paths=tuple(args.asset_path), max_frames=MAX_FRAMES if args.max_frames is None else args.max_frames,
         announce=compile_notice,  # after every check: a refused command prints its one line only
     )
+    from ..cli import start_collecting
+
+    start_collecting()  # (where every frame was there already, nothing compiled)
     if args.html or args.html_inline:
         from ..html import write_render_page
 

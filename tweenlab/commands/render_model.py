@@ -125,7 +125,7 @@ def register(subparsers) -> None:
                         help="fast: the numba rasterizer; reference: raster/reference.py, plain numpy, slow (default fast)")
     parser.add_argument("--without", action="append", default=[], choices=sorted(WITHOUT),
                         help="reference renderer only: turn one idea off to see what it is for (repeatable)")
-    parser.set_defaults(run=run)
+    parser.set_defaults(run=run, compiles=True)  # its start ends where it compiles: cli.start_collecting
 
 
 def run(args) -> int:
@@ -184,6 +184,9 @@ def run(args) -> int:
     if args.renderer == "reference":
         from raster.reference import reference_render
 
+        from ..cli import start_collecting
+
+        start_collecting()  # (nothing compiles)
         switches = {WITHOUT[name]: False for name in args.without}
 
         class _Reference:  # the reference renderer behind the Renderer's interface, for the timing below
