@@ -82,6 +82,7 @@ from numba.core.registry import CPUDispatcher
 # what LLVM does with a function's own module:
 from .final_module import DriverCompiler, EntryCompiler, InlinedCompiler, InnerCompiler
 from .lean_pipeline import LeanCompiler  # numba's passes, two of them where they have something to do
+from .frame_room import COMPILE_ROOM
 from .kernel_cache import FingerprintCaching
 from .placement import core_spread
 
@@ -203,12 +204,12 @@ def no_collections_while_compiling():
 
 class CachedDispatcher(FingerprintCaching, CPUDispatcher):
     """numba's dispatcher, with its machine code cached on disk under the function's fingerprint, compiling
-    without garbage collections (``no_collections_while_compiling``).  Loading from the cache is a compile
-    call too."""
+    without garbage collections (``no_collections_while_compiling``) and with room on the interpreter's frame
+    stack (``frame_room.COMPILE_ROOM``).  Loading from the cache is a compile call too."""
 
     def compile(self, sig):
         with no_collections_while_compiling():
-            return super().compile(sig)
+            return COMPILE_ROOM.call(super().compile, sig)
 
 
 class MaskedTailsDispatcher(CachedDispatcher):
