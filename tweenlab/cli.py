@@ -281,7 +281,7 @@ def start_collecting() -> None:
     other before it runs; nothing when the collector is on (``main`` called by a test or another program).
 
     The imports of a first frame set off about 220 collections (numpy, numba and its registries, ours), which walk
-    the modules' objects again and again: 0.04-0.06 s of the jeep's cold first frame on the 2-core machine (Zen 5,
+    the modules' objects again and again: 0.04-0.07 s of the jeep's cold first frame on the 2-core machine (Zen 5,
     ``gc.callbacks`` timing them), all of it before the compile helper is forked, while the other core waits."""
     import gc
 
