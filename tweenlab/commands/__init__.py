@@ -1,9 +1,10 @@
 """One module per subcommand; each defines ``register(subparsers)`` that adds its parser and sets ``run``."""
 
 
-#: Seconds a cold compile of the kernels took on the 2-core reference machine (quiet, compiling on both
-#: cores: ``tweenlab.compile_ahead``), for the notice.
-COLD_COMPILE_SECONDS = 5
+#: Seconds a cold compile of the kernels takes on the 2-core reference machine (compiling on both cores:
+#: ``tweenlab.compile_ahead``), for the notice: the README's first command cold less the same warm, 1.5-3.4 s in
+#: the fifteenth session (docs/raster-speed.md).
+COLD_COMPILE_SECONDS = 3
 #: Functions named in the line about a partial compile (after an edit), before "and N more".
 NAMES_SHOWN = 8
 
