@@ -7,8 +7,8 @@ the same depths of its call stack thousands of times (type inference, lowering, 
 functions a kernel calls), and where one of those depths falls at the end of a chunk, every call there
 maps and unmaps one: in the jeep's cold first frame the command line's way, 13,188 maps and 11,083
 unmaps of 16 KB in its two processes together (``strace -f``).  A call across a chunk's end costs ~11 us on
-the 2-core machine, ~0.05 us elsewhere (a function called in a loop at each depth of a recursion in turn),
-so ~0.07 s of each process's ~1.6 s of compile CPU.
+the 2-core machine, ~0.05 us elsewhere (a function called in a loop at each depth of a recursion in turn):
+~0.07 s a process at that price, before the page faults of the new chunks (see "Measured" below).
 
 ``FrameRoom.call(function, *arguments)`` calls ``function`` through a function whose frame asks for a large
 stack (``co_stacksize``: ``slots`` values, which the interpreter reserves and never writes), so that the chunk
@@ -19,8 +19,7 @@ compile holds): a nested one is already inside the room.  ``COMPILE_ROOM`` is th
 
 Measured there: 13,188 maps of 16 KB in the two processes, 513 with the room; minor page faults 25,500 ->
 19,300 in the command's process and 28,500 -> 22,100 in the helper; the two processes' CPU 0.82-1.07x (median
-0.93x) and the frame's wall time 0.83-1.05x (median 0.92x), eight alternating pairs.  On a Python whose frames
-are not on such a stack the room is a larger frame object, made once per outermost compile.
+0.93x) and the frame's wall time 0.83-1.05x (median 0.92x), eight alternating pairs.
 """
 from __future__ import annotations
 

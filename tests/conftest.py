@@ -1,6 +1,7 @@
-"""Shared test fixtures: where the seed's Psionic jeep lives, and hypothesis profiles."""
+"""Shared test fixtures: where the seed's Psionic jeep lives, hypothesis profiles, Python's collector put back."""
 from __future__ import annotations
 
+import gc
 import os
 from pathlib import Path
 
@@ -20,6 +21,16 @@ settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("dev", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+@pytest.fixture
+def collector_restored():
+    """Python's garbage collector on or off after the test as it was before, and nothing left frozen (for tests that
+    turn it off or freeze objects, as the command line's start does)."""
+    was_enabled = gc.isenabled()
+    yield
+    gc.unfreeze()
+    (gc.enable if was_enabled else gc.disable)()
 
 
 @pytest.fixture(scope="session")

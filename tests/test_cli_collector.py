@@ -1,20 +1,10 @@
-"""The command line's start without garbage collections (``tweenlab.cli.run_program``, ``cli.start_collecting``)."""
+"""The command line's start without garbage collections (``tweenlab.cli.run_program``, ``cli.start_collecting``); each
+test leaves the collector as it found it (``conftest.collector_restored``)."""
 from __future__ import annotations
 
 import gc
 
-import pytest
-
 from tweenlab import cli
-
-
-@pytest.fixture
-def collector_restored():
-    """The collector as it was after the test, and nothing left frozen."""
-    was_enabled = gc.isenabled()
-    yield
-    gc.unfreeze()
-    (gc.enable if was_enabled else gc.disable)()
 
 
 def test_the_program_starts_its_command_with_the_collector_off(monkeypatch, collector_restored):

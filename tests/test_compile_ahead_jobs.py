@@ -1,5 +1,6 @@
 """tweenlab.compile_ahead's plan, with a renderer that compiles nothing: which jobs the helper gets, who takes each shared
-job, the tile kernel taken only once what it links is cached, and the collector's objects given back after."""
+job, the tile kernel taken only once what it links is cached, and no collections while compiling, what was compiled kept
+frozen after."""
 from __future__ import annotations
 
 import numba
@@ -197,29 +198,25 @@ def _compile_ahead_compiling_nothing(monkeypatch, renderer, start_helper=None):
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
 @pytest.mark.parametrize("collecting_before", [True, False])
-def test_no_collections_while_compiling_ahead_and_what_was_compiled_is_kept_frozen(monkeypatch, collecting_before):
+def test_no_collections_while_compiling_ahead_and_what_was_compiled_is_kept_frozen(monkeypatch, collecting_before,
+                                                                                    collector_restored):
     """The collector is off from before the helper starts (a forked helper inherits that) to the end of the compiles
     here; then every object is in the permanent generation (``gc.freeze``), and the collector is on again if it was
     on before."""
     import gc
 
     seen = []
-    was_enabled = gc.isenabled()
     (gc.enable if collecting_before else gc.disable)()
-    try:
-        gc.unfreeze()
-        assert _compile_ahead_compiling_nothing(monkeypatch, _CollectorWatchingRenderer(seen),
-                                                start_helper=lambda: seen.append(gc.isenabled()))
-        assert seen == [False] * (1 + len(compile_ahead.HERE_FIRST))  # the helper's start, then each compile here
-        assert gc.get_freeze_count() > 0
-        assert gc.isenabled() is collecting_before
-    finally:
-        gc.unfreeze()
-        (gc.enable if was_enabled else gc.disable)()
+    gc.unfreeze()
+    assert _compile_ahead_compiling_nothing(monkeypatch, _CollectorWatchingRenderer(seen),
+                                            start_helper=lambda: seen.append(gc.isenabled()))
+    assert seen == [False] * (1 + len(compile_ahead.HERE_FIRST))  # the helper's start, then each compile here
+    assert gc.get_freeze_count() > 0
+    assert gc.isenabled() is collecting_before
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with NUMBA_DISABLE_JIT=1 there are no kernels to cache")
-def test_a_failed_compile_ahead_freezes_nothing_and_turns_the_collector_back_on(monkeypatch):
+def test_a_failed_compile_ahead_freezes_nothing_and_turns_the_collector_back_on(monkeypatch, collector_restored):
     """A compile that fails here (or a Ctrl-C) leaves the objects to the collector, which is on again."""
     import gc
 
@@ -227,13 +224,9 @@ def test_a_failed_compile_ahead_freezes_nothing_and_turns_the_collector_back_on(
         def compile_tile_pass(self, name):
             raise RuntimeError("a compile that failed")
 
-    was_enabled = gc.isenabled()
     gc.enable()
     gc.unfreeze()
-    try:
-        with pytest.raises(RuntimeError, match="a compile that failed"):
-            _compile_ahead_compiling_nothing(monkeypatch, FailingRenderer([]))
-        assert gc.get_freeze_count() == 0
-        assert gc.isenabled()
-    finally:
-        (gc.enable if was_enabled else gc.disable)()
+    with pytest.raises(RuntimeError, match="a compile that failed"):
+        _compile_ahead_compiling_nothing(monkeypatch, FailingRenderer([]))
+    assert gc.get_freeze_count() == 0
+    assert gc.isenabled()
